@@ -1,0 +1,25 @@
+//! The one query contact needs from a shape.
+
+use glam::DVec3;
+
+/// The closest surface point to a query point, and whether the query point
+/// was inside the shape. Coordinates in the shape's local frame, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    /// Closest point on the surface.
+    pub point: DVec3,
+    /// Whether the query point lies inside the shape.
+    pub is_inside: bool,
+}
+
+/// A rigid shape the sheet can touch: anything that projects a point onto
+/// its surface. Implemented for parry shapes in [`crate::coupling`], and by
+/// [`crate::contact::Ball`] for rapier-free use.
+pub trait ContactShape: Send + Sync {
+    /// Projects `point` (local frame, m) onto the shape's surface (not onto
+    /// its interior: a point inside gets the nearest boundary point).
+    fn project_local_point(&self, point: DVec3) -> SurfacePoint;
+
+    /// The shape's local axis-aligned bounding box `(min, max)`, m.
+    fn local_aabb(&self) -> (DVec3, DVec3);
+}

@@ -1,0 +1,18 @@
+//! Contact between the sheet and rigid bodies: the predictor–corrector
+//! projection of MODEL.md §4.
+//!
+//! The sheet never sees a rigid-body engine: a body is a [`ContactBody`]
+//! snapshot (pose, velocities, inverse mass and inertia) with a
+//! [`ContactShape`] that answers point projections. The rapier glue
+//! ([`crate::coupling`]) fills those snapshots from rapier and parry and hands
+//! the resulting impulses back.
+
+mod ball;
+mod contact_body;
+mod contact_shape;
+mod projection;
+
+pub use ball::Ball;
+pub use contact_body::ContactBody;
+pub use contact_shape::{ContactShape, SurfacePoint};
+pub use projection::{ContactParameters, ContactReport, ContactSolver};

@@ -1,0 +1,234 @@
+//! The predictor–corrector projection (MODEL.md §4).
+//!
+//! For one body and one step `Δt`, with node velocities `v_i` already kicked
+//! to the half step and the body at velocities `(V₀, Ω₀)`:
+//!
+//! ```text
+//! x*_i  = x_i + Δt·v_i                       predicted node positions
+//! repeat k = 0, 1, …                         (V_0 = V₀, Ω_0 = Ω₀)
+//!   P_k   = pose of the body after Δt at (V_k, Ω_k)
+//!   q_i   = closest surface point of P_k to x*_i, for every x*_i inside P_k
+//!   J_i   = m_i·(q_i − x*_i)/Δt              impulse that puts node i on the surface
+//!   V_k+1 = V₀ − M⁻¹·Σ J_i
+//!   Ω_k+1 = Ω₀ − I⁻¹·Σ (q_i − c_k) × J_i     (c_k: predicted centre of mass)
+//! until the projected set is unchanged and |ΔV| + |ΔΩ|·extent ≤ tol·(|V₀| + |Ω₀|·extent)
+//! v_i += J_i/m_i ;  the body keeps (V, Ω) and books the impulse −Σ J_i
+//! ```
+//!
+//! Momentum is conserved by construction: the body takes exactly the
+//! opposite of what the nodes take. The fixed-point map contracts by about
+//! `Σm_i/M` per iteration (0.01 for the paper's sphere). The energy the
+//! projection removes is booked from the actual velocity changes `Δu` of
+//! nodes and bodies: `J·(u + Δu/2)`, `u` the velocity before the step's
+//! first kick (see [`crate::ledger`] for why). Fixed nodes take no part in
+//! contact.
+//!
+//! Only nodes whose predicted position lies in the body's swept, expanded
+//! AABB are tested: a sheet far from every body costs one AABB test a node.
+
+use super::ContactBody;
+use crate::network::Nodes;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// Settings of the projection iteration.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ContactParameters {
+    /// Relative tolerance on the body's velocity between two iterations,
+    /// dimensionless (default: `1e-12`).
+    pub tolerance: f64,
+    /// Iteration cap per body and step (default: `50`). Reaching it is
+    /// reported in [`ContactReport::cap_hits`], and the last iterate is used.
+    pub max_iterations: u32,
+}
+
+impl Default for ContactParameters {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-12,
+            max_iterations: 50,
+        }
+    }
+}
+
+/// What the contact stage did in one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactReport {
+    /// Largest number of iterations any body needed.
+    pub iterations: u32,
+    /// Number of bodies whose iteration reached the cap without converging.
+    pub cap_hits: u32,
+    /// Nodes projected, over all bodies.
+    pub nodes_in_contact: u32,
+    /// Kinetic energy removed by the projection (nodes and bodies), J.
+    pub dissipated: f64,
+    /// Work done on the nodes by immovable (kinematic or fixed) bodies, J.
+    pub external_work: f64,
+}
+
+/// Scratch memory of the projection (no allocation per step once warm).
+#[derive(Clone, Debug, Default)]
+pub struct ContactSolver {
+    candidates: Vec<u32>,
+    predicted: Vec<DVec3>,
+    correction: Vec<DVec3>,
+    inside: Vec<bool>,
+}
+
+impl ContactSolver {
+    /// Projects the nodes out of every body over the step `dt` (s), updating
+    /// node velocities and the bodies' velocities and impulses. Bodies are
+    /// treated one after the other (Gauss–Seidel).
+    ///
+    /// The node velocities are half-step velocities: they were kicked by
+    /// `kick·force/m` (`kick` in s, `force` in N) since the last integer
+    /// time. The energy booked as dissipated refers to the velocities before
+    /// that kick, `J·(v^n + J/2m)` per node (see [`crate::ledger`]), which
+    /// keeps the ledger exact for a node riding on a body.
+    pub fn solve(
+        &mut self,
+        nodes: &mut Nodes,
+        force: &[DVec3],
+        kick: f64,
+        bodies: &mut [ContactBody],
+        dt: f64,
+        params: &ContactParameters,
+    ) -> ContactReport {
+        let mut report = ContactReport::default();
+        for body in bodies.iter_mut() {
+            body.nodes_in_contact = 0;
+            self.solve_body(nodes, force, kick, body, dt, params, &mut report);
+        }
+        report
+    }
+
+    fn gather_candidates(&mut self, nodes: &Nodes, lo: DVec3, hi: DVec3, dt: f64) {
+        self.candidates.clear();
+        self.predicted.clear();
+        for i in 0..nodes.len() {
+            if nodes.inv_mass[i] == 0.0 {
+                continue;
+            }
+            let xs = nodes.position[i] + dt * nodes.velocity[i];
+            if xs.cmpge(lo).all() && xs.cmple(hi).all() {
+                self.candidates.push(i as u32);
+                self.predicted.push(xs);
+            }
+        }
+        let n = self.candidates.len();
+        self.correction.clear();
+        self.correction.resize(n, DVec3::ZERO);
+        self.inside.clear();
+        self.inside.resize(n, false);
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn solve_body(
+        &mut self,
+        nodes: &mut Nodes,
+        force: &[DVec3],
+        kick: f64,
+        body: &mut ContactBody,
+        dt: f64,
+        params: &ContactParameters,
+        report: &mut ContactReport,
+    ) {
+        let (v0, w0) = (body.linvel, body.angvel);
+        let (lo_now, hi_now) = body.world_aabb(body.rotation, body.translation);
+        let extent = 0.5 * (hi_now - lo_now).length();
+        let speed_scale = v0.length() + w0.length() * extent;
+        // The AABB swept over the step at the current velocities, expanded by
+        // one more step of motion: it holds the predicted body for any velocity
+        // change up to 100 % during the iteration (checked below).
+        let (r1, t1, _) = body.predicted_pose(v0, w0, dt);
+        let (lo_next, hi_next) = body.world_aabb(r1, t1);
+        let margin = DVec3::splat(dt * speed_scale + 1e-12 * extent);
+        let (lo, hi) = (lo_now.min(lo_next) - margin, hi_now.max(hi_next) + margin);
+        self.gather_candidates(nodes, lo, hi, dt);
+        if self.candidates.is_empty() {
+            return;
+        }
+
+        let (mut vk, mut wk) = (v0, w0);
+        let mut converged = false;
+        let mut iterations = 0;
+        let (mut j_lin, mut j_ang) = (DVec3::ZERO, DVec3::ZERO);
+        while iterations < params.max_iterations {
+            iterations += 1;
+            let (rot, trans, com) = body.predicted_pose(vk, wk, dt);
+            let inv_rot = rot.inverse();
+            let mut changed = false;
+            j_lin = DVec3::ZERO;
+            j_ang = DVec3::ZERO;
+            for c in 0..self.candidates.len() {
+                let i = self.candidates[c] as usize;
+                let xs = self.predicted[c];
+                let proj = body.shape.project_local_point(inv_rot * (xs - trans));
+                let corr = if proj.is_inside {
+                    let q = rot * proj.point + trans;
+                    let j = nodes.mass[i] / dt * (q - xs);
+                    j_lin += j;
+                    j_ang += (q - com).cross(j);
+                    q - xs
+                } else {
+                    DVec3::ZERO
+                };
+                changed |= proj.is_inside != self.inside[c];
+                self.inside[c] = proj.is_inside;
+                self.correction[c] = corr;
+            }
+            let v_next = v0 - body.inv_mass * j_lin;
+            let w_next = w0 - body.inv_inertia * j_ang;
+            let change = (v_next - vk).length() + (w_next - wk).length() * extent;
+            vk = v_next;
+            wk = w_next;
+            if !changed && change <= params.tolerance * speed_scale {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            report.cap_hits += 1;
+        }
+        report.iterations = report.iterations.max(iterations);
+
+        // Apply: nodes onto the surface, the body takes the opposite impulse.
+        let mut de_nodes = 0.0;
+        let mut count = 0;
+        for c in 0..self.candidates.len() {
+            if self.inside[c] {
+                let i = self.candidates[c] as usize;
+                let dv = self.correction[c] / dt;
+                let u = nodes.velocity[i];
+                de_nodes += 0.5 * nodes.mass[i] * (2.0 * u + dv).dot(dv) - kick * dv.dot(force[i]);
+                nodes.velocity[i] = u + dv;
+                count += 1;
+            }
+        }
+        // A dynamic body's kinetic energy changes by ½·(u_old + u_new)·Δp; an
+        // immovable (kinematic, fixed or locked) one does work u·J on the nodes.
+        let mut de_body = 0.0;
+        let mut work = 0.0;
+        for k in 0..3 {
+            if body.inv_mass[k] > 0.0 {
+                de_body -= 0.5 * (v0[k] + vk[k]) * j_lin[k];
+            } else {
+                work += v0[k] * j_lin[k];
+            }
+        }
+        if body.inv_inertia == glam::DMat3::ZERO {
+            work += w0.dot(j_ang);
+        } else {
+            de_body -= 0.5 * (w0 + wk).dot(j_ang);
+        }
+        body.linvel = vk;
+        body.angvel = wk;
+        body.impulse -= j_lin;
+        body.angular_impulse -= j_ang;
+        body.nodes_in_contact += count;
+        report.nodes_in_contact += count;
+        report.external_work += work;
+        report.dissipated += work - (de_nodes + de_body);
+    }
+}

@@ -1,0 +1,143 @@
+//! The library's one error type.
+//!
+//! Every fallible call of `maille` returns [`MailleError`]. Each variant
+//! names what is wrong and, where it is a bad input, what is allowed, so the
+//! binary can print it as it stands.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in `maille`.
+#[derive(Debug, thiserror::Error)]
+pub enum MailleError {
+    /// A parameter is outside the range the model accepts.
+    #[error("invalid `{name}` = {value}: {allowed}")]
+    InvalidParameter {
+        /// The parameter's name, as it appears in the API or on the command line.
+        name: &'static str,
+        /// The value that was given, formatted.
+        value: String,
+        /// What values are allowed.
+        allowed: &'static str,
+    },
+
+    /// A network with no node in it.
+    #[error("the network has no nodes: a sheet needs at least two nodes and one link")]
+    EmptyNetwork,
+
+    /// A link refers to a node index that does not exist.
+    #[error(
+        "link {link} refers to node {node}, but the network has only {nodes} nodes (indices 0..{nodes})"
+    )]
+    LinkNodeOutOfRange {
+        /// Index of the offending link.
+        link: usize,
+        /// The node index it refers to.
+        node: usize,
+        /// Number of nodes in the network.
+        nodes: usize,
+    },
+
+    /// A link joins a node to itself, or two nodes at the same place.
+    #[error(
+        "link {link} between nodes {a} and {b} has reference length {length} m: links must join two distinct nodes at a positive distance"
+    )]
+    DegenerateLink {
+        /// Index of the offending link.
+        link: usize,
+        /// First node.
+        a: usize,
+        /// Second node.
+        b: usize,
+        /// Its reference length, m.
+        length: f64,
+    },
+
+    /// A named selection of nodes picks no node, so it would silently do nothing.
+    #[error("the node selection `{name}` picks no node: {hint}")]
+    EmptySelection {
+        /// Name of the selection.
+        name: String,
+        /// What to change so that it selects something.
+        hint: String,
+    },
+
+    /// A rigid body cannot be used as it is set up.
+    #[error("rigid body: {0}")]
+    Body(String),
+
+    /// The solution stopped being physical: a non-finite value, or an energy
+    /// balance error past the limit the run was given.
+    #[error("unstable at t = {time:.6e} s (step {step}, dt = {dt:.3e} s): {quantity}")]
+    Unstable {
+        /// Simulated time when the instability was detected, s.
+        time: f64,
+        /// Index of the step.
+        step: u64,
+        /// The step size in use, s.
+        dt: f64,
+        /// The offending quantity and its value.
+        quantity: String,
+    },
+
+    /// Reading or writing a file failed.
+    #[error("cannot write `{path}`: {source}")]
+    Io {
+        /// The file or directory concerned.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// Serialising a result failed.
+    #[error("cannot serialise `{path}`: {source}")]
+    Json {
+        /// The file concerned.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: serde_json::Error,
+    },
+}
+
+/// Shorthand for `Result<T, MailleError>`.
+pub type Result<T> = std::result::Result<T, MailleError>;
+
+/// Checks that `value` is finite and strictly positive.
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(MailleError::InvalidParameter {
+            name,
+            value: format!("{value}"),
+            allowed: "a finite number greater than zero",
+        })
+    }
+}
+
+/// Checks that `value` is finite and not negative.
+pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(MailleError::InvalidParameter {
+            name,
+            value: format!("{value}"),
+            allowed: "a finite number, zero or greater",
+        })
+    }
+}
+
+/// Checks that `value` is finite.
+pub(crate) fn finite(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(MailleError::InvalidParameter {
+            name,
+            value: format!("{value}"),
+            allowed: "a finite number",
+        })
+    }
+}

@@ -1,0 +1,48 @@
+//! # maille
+//!
+//! Chain-mail armor under ballistic impact, after G. N. Mseis and T. I.
+//! Zohdi, "Micromechanical modeling and numerical simulation of chain-mail
+//! armor" (Int. J. Fracture 170:183–190, 2011).
+//!
+//! A sheet is a network of lumped masses joined by tension-only,
+//! viscoplastic, thermally softening links that heat as they yield and
+//! rupture past a plastic-strain limit ([`material`]). A rigid projectile —
+//! a rapier body — strikes it; contact is the paper's predictor–corrector
+//! projection ([`contact`]), fed by parry's point queries through the
+//! [`coupling`] to rapier. SI units throughout.
+//!
+//! ```no_run
+//! use maille::scenario::{Scenario, SupportCase};
+//! use maille::simulation::Simulation;
+//!
+//! let run = Simulation::new(&Scenario::paper(SupportCase::Edges, 600.0))?.run()?;
+//! assert!(run.summary.energy_balance_error < 1e-3);
+//! # Ok::<(), maille::MailleError>(())
+//! ```
+//!
+//! Map of the crate (see ARCHITECTURE.md): [`network`] (nodes, links,
+//! builders, supports), [`material`] (the link law), [`sheet`] (the state and
+//! the stages of a step), [`integrators`], [`contact`], [`coupling`],
+//! [`ledger`], [`scenario`], [`simulation`] (runs, histories, summaries).
+
+// One concept per file, named after its type (rapier's rule), so `network`
+// holds `network.rs`.
+#![allow(clippy::module_inception)]
+
+pub mod contact;
+pub mod coupling;
+pub mod error;
+pub mod integrators;
+pub mod ledger;
+pub mod material;
+pub mod network;
+pub mod output;
+pub mod scenario;
+pub mod sheet;
+#[cfg(feature = "rapier-f64")]
+pub mod simulation;
+
+pub use error::{MailleError, Result};
+pub use glam;
+#[cfg(feature = "rapier-f64")]
+pub use rapier3d_f64;

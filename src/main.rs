@@ -1,0 +1,181 @@
+//! `maille`: the command-line program. Parses, validates into a scenario,
+//! calls the library, reports.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use maille::integrators::TimeStep;
+use maille::scenario::{Scenario, SupportCase, paper_cases};
+use maille::simulation::{RunOutput, Simulation, Summary, run_batch};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "maille",
+    version,
+    about = "Chain-mail armor under impact (Mseis & Zohdi 2011)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Settings shared by `paper` and `run`.
+#[derive(clap::Args, Clone)]
+struct Common {
+    /// Output folder.
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// Nodes per side of the square sheet (paper: 105).
+    #[arg(long, default_value_t = 105)]
+    nodes: usize,
+    /// Step as a fraction of the critical step, in (0, 1].
+    #[arg(long, default_value_t = 0.5)]
+    dt_safety: f64,
+    /// Time limit, s.
+    #[arg(long, default_value_t = 150e-6)]
+    t_end: f64,
+}
+
+impl Common {
+    fn apply(&self, mut s: Scenario) -> Scenario {
+        s.sheet.nodes_per_side = self.nodes;
+        s.time_step = TimeStep::Stable {
+            safety: self.dt_safety,
+        };
+        s.end.t_end = self.t_end;
+        s
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SupportsArg {
+    /// Nodes on the four edges fixed.
+    Edges,
+    /// Nodes within 2.7 mm of a corner fixed.
+    Corners,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the paper's six cases (corners and edges at 400, 500, 600 m/s).
+    Paper {
+        #[command(flatten)]
+        common: Common,
+        /// Threads running cases side by side (default: the machine's cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Run one case.
+    Run {
+        /// Support case.
+        #[arg(long, value_enum, default_value = "edges")]
+        supports: SupportsArg,
+        /// Impact speed, m/s.
+        #[arg(long, default_value_t = 600.0)]
+        speed: f64,
+        #[command(flatten)]
+        common: Common,
+    },
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("maille: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn real_main() -> Result<()> {
+    match Cli::parse().command {
+        Command::Paper { common, threads } => {
+            let scenarios: Vec<Scenario> =
+                paper_cases().into_iter().map(|s| common.apply(s)).collect();
+            for s in &scenarios {
+                s.validate().with_context(|| format!("case {}", s.name))?;
+            }
+            let threads = threads
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let results = run_batch(&scenarios, threads);
+            let mut summaries = Vec::new();
+            for (s, r) in scenarios.iter().zip(results) {
+                let out = r.with_context(|| format!("case {}", s.name))?;
+                write_case(&common.out.join(&s.name), &out)?;
+                summaries.push(out.summary);
+            }
+            maille::output::write_json(&common.out.join("summary.json"), &summaries)?;
+            print_table(&summaries);
+            println!("\nwrote {}", common.out.join("summary.json").display());
+        }
+        Command::Run {
+            supports,
+            speed,
+            common,
+        } => {
+            let case = match supports {
+                SupportsArg::Edges => SupportCase::Edges,
+                SupportsArg::Corners => SupportCase::Corners,
+            };
+            let scenario = common.apply(Scenario::paper(case, speed));
+            let out = Simulation::new(&scenario)?.run()?;
+            write_case(&common.out, &out)?;
+            print_table(std::slice::from_ref(&out.summary));
+            println!("\nwrote {}", common.out.display());
+        }
+    }
+    Ok(())
+}
+
+fn write_case(dir: &Path, out: &RunOutput) -> Result<()> {
+    out.write(dir)
+        .with_context(|| format!("writing {}", dir.display()))
+}
+
+fn print_table(rows: &[Summary]) {
+    println!(
+        "{:<8} {:>6} {:>11} {:>10} {:>10} {:>8} {:>7} {:>7} {:>7} {:>9} {:>6} {:>7}",
+        "supports",
+        "v0",
+        "outcome",
+        "v_end",
+        "t_rupt",
+        "T_max",
+        "broken",
+        "contact",
+        "support",
+        "ledger",
+        "steps",
+        "wall"
+    );
+    println!(
+        "{:<8} {:>6} {:>11} {:>10} {:>10} {:>8} {:>7} {:>7} {:>7} {:>9} {:>6} {:>7}",
+        "", "m/s", "", "m/s", "µs", "K", "links", "region", "5 mm", "error", "", "s"
+    );
+    for s in rows {
+        let outcome = match s.outcome {
+            Some(o) => format!("{o:?}").to_lowercase(),
+            None => "-".into(),
+        };
+        let rupture = s
+            .first_rupture_time_s
+            .map_or("-".to_string(), |t| format!("{:.2}", t * 1e6));
+        println!(
+            "{:<8} {:>6.0} {:>11} {:>10.1} {:>10} {:>8.1} {:>7} {:>7} {:>7} {:>9.2e} {:>6} {:>7.3}",
+            s.supports,
+            s.impact_speed_m_s,
+            outcome,
+            s.final_velocity_m_s,
+            rupture,
+            s.max_temperature_k,
+            s.broken_links,
+            s.broken_links_in_contact_region,
+            s.broken_links_near_supports,
+            s.energy_balance_error,
+            s.steps,
+            s.wall_time_s
+        );
+    }
+}

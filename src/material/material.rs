@@ -1,0 +1,120 @@
+//! Material parameters and physics switches.
+
+use crate::error::{MailleError, Result, non_negative, positive};
+use serde::{Deserialize, Serialize};
+
+/// The link material (MODEL.md §6: aluminium). SI units.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Material {
+    /// Mass density ρ, kg/m³ (default: `2700`). Enters only the optional
+    /// link-area rule `A0 = m/(2ρh)`; the lumped node mass sets the inertia.
+    pub density: f64,
+    /// Young's modulus 𝔼, Pa (default: `70e9`).
+    pub youngs_modulus: f64,
+    /// Initial yield stress σy0 at the initial temperature θ0, Pa
+    /// (default: `400e6`).
+    pub yield_stress: f64,
+    /// Flow-rule modulus `a` of `dEp/dt = a·(σ/σy − 1)`, 1/s (default: `100`).
+    pub flow_rate: f64,
+    /// Thermal-softening modulus `d` of `σy = σy0 + d·(1 − θ/θ0)`, Pa
+    /// (default: `1e6`).
+    pub thermal_softening: f64,
+    /// Specific heat `c`, J/(kg·K) (default: `900`).
+    pub specific_heat: f64,
+    /// Thermal conductivity `k`, W/(m·K) (default: `250`).
+    pub conductivity: f64,
+    /// Plastic strain at rupture `Ep*`, dimensionless (default: `0.03`).
+    pub rupture_plastic_strain: f64,
+    /// Initial (reference) temperature θ0 of the sheet, K (default: `300`;
+    /// not given by the paper).
+    pub initial_temperature: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self::aluminium()
+    }
+}
+
+impl Material {
+    /// The paper's aluminium (MODEL.md §6).
+    pub fn aluminium() -> Self {
+        Self {
+            density: 2700.0,
+            youngs_modulus: 70e9,
+            yield_stress: 400e6,
+            flow_rate: 100.0,
+            thermal_softening: 1e6,
+            specific_heat: 900.0,
+            conductivity: 250.0,
+            rupture_plastic_strain: 0.03,
+            initial_temperature: 300.0,
+        }
+    }
+
+    /// Checks every parameter: moduli, yield stress, flow rate, specific
+    /// heat, rupture strain, density and temperature strictly positive and
+    /// finite; softening modulus and conductivity finite and not negative.
+    pub fn validate(&self) -> Result<()> {
+        positive("density", self.density)?;
+        positive("youngs_modulus", self.youngs_modulus)?;
+        positive("yield_stress", self.yield_stress)?;
+        positive("flow_rate", self.flow_rate)?;
+        non_negative("thermal_softening", self.thermal_softening)?;
+        positive("specific_heat", self.specific_heat)?;
+        non_negative("conductivity", self.conductivity)?;
+        positive("rupture_plastic_strain", self.rupture_plastic_strain)?;
+        positive("initial_temperature", self.initial_temperature)?;
+        if self.thermal_softening > 0.0 && !(self.yield_stress / self.thermal_softening).is_finite()
+        {
+            return Err(MailleError::InvalidParameter {
+                name: "thermal_softening",
+                value: self.thermal_softening.to_string(),
+                allowed: "a value small enough that σy0/d is finite",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Which parts of the model a run computes. Everything is on by default (the
+/// paper's model); a switched-off part is not computed at all.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModelSwitches {
+    /// Viscoplastic flow (default: `true`). Off: the links stay elastic.
+    pub plasticity: bool,
+    /// Thermal field: plastic heating and conduction (default: `true`).
+    /// Off: isothermal at θ0; plastic work is still booked in the ledger,
+    /// as heat given to a bath.
+    pub thermal: bool,
+    /// Fourier conduction along the links (default: `true`); needs
+    /// `thermal`. Off: adiabatic, only the plastic term heats.
+    pub conduction: bool,
+    /// Rupture at `Ep > Ep*` (default: `true`).
+    pub rupture: bool,
+}
+
+impl Default for ModelSwitches {
+    fn default() -> Self {
+        Self {
+            plasticity: true,
+            thermal: true,
+            conduction: true,
+            rupture: true,
+        }
+    }
+}
+
+impl ModelSwitches {
+    /// Elastic links only: no plasticity, heat or rupture.
+    pub fn elastic() -> Self {
+        Self {
+            plasticity: false,
+            thermal: false,
+            conduction: false,
+            rupture: false,
+        }
+    }
+}

@@ -1,0 +1,132 @@
+//! The paper's plain square sheet.
+
+use super::{Links, Network, Nodes};
+use crate::error::{MailleError, Result, positive};
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// How the reference cross-section `A0` of each link is chosen (the paper
+/// does not give it; MODEL.md §6).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LinkArea {
+    /// `A0 = t·h`: the sheet's cross-section per grid line, thickness times
+    /// node spacing (3.654 × 10⁻⁷ m² for the paper's sheet). The default.
+    SheetSection,
+    /// `A0 = m/(2ρh)`: the links' own material makes up the lumped node mass
+    /// (each node carries half of each of its four links), ρ in kg/m³.
+    FromNodeMass {
+        /// Material density ρ, kg/m³.
+        density: f64,
+    },
+    /// A given area, m².
+    Explicit(f64),
+}
+
+/// Builder of an `n × n` square grid of nodes in the x–y plane, centred on
+/// the origin, each node joined to its four neighbours along the grid lines:
+/// `n²` nodes and `2·n·(n−1)` links.
+///
+/// Defaults are the paper's sheet (MODEL.md §6). Node `(i, j)` (`i` along x,
+/// `j` along y) has index `i + n·j`; its coordinates are `(i − (n−1)/2)·h`
+/// and `(j − (n−1)/2)·h`, so the sheet is mirror-symmetric bit for bit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[must_use]
+pub struct SquareGrid {
+    /// Nodes along each side, `n ≥ 2` (default: `105`).
+    pub nodes_per_side: usize,
+    /// Side length of the square, m (default: `0.076`).
+    pub side: f64,
+    /// Sheet thickness `t`, m (default: `0.5e-3`).
+    pub thickness: f64,
+    /// Lumped mass of every node, kg (default: `7.0748e-7`).
+    pub node_mass: f64,
+    /// Link cross-section rule (default: [`LinkArea::SheetSection`], `t·h`).
+    pub link_area: LinkArea,
+    /// Initial temperature of every node, K (default: `300`).
+    pub temperature: f64,
+}
+
+impl Default for SquareGrid {
+    fn default() -> Self {
+        Self {
+            nodes_per_side: 105,
+            side: 0.076,
+            thickness: 0.5e-3,
+            node_mass: 7.0748e-7,
+            link_area: LinkArea::SheetSection,
+            temperature: 300.0,
+        }
+    }
+}
+
+impl SquareGrid {
+    /// The paper's sheet: 105 × 105 nodes over 76 mm.
+    pub fn paper() -> Self {
+        Self::default()
+    }
+
+    /// Sets the number of nodes per side.
+    pub fn nodes_per_side(mut self, n: usize) -> Self {
+        self.nodes_per_side = n;
+        self
+    }
+
+    /// Node spacing `h = side/(n − 1)`, m.
+    pub fn spacing(&self) -> f64 {
+        self.side / (self.nodes_per_side as f64 - 1.0)
+    }
+
+    /// The link cross-section `A0` this builder gives, m².
+    pub fn area(&self) -> f64 {
+        let h = self.spacing();
+        match self.link_area {
+            LinkArea::SheetSection => self.thickness * h,
+            LinkArea::FromNodeMass { density } => self.node_mass / (2.0 * density * h),
+            LinkArea::Explicit(a) => a,
+        }
+    }
+
+    /// Builds the network. Errors on fewer than 2 nodes per side, or a
+    /// non-positive length, thickness, mass, density, area or temperature.
+    pub fn build(&self) -> Result<Network> {
+        let n = self.nodes_per_side;
+        if !(2..=46_000).contains(&n) {
+            return Err(MailleError::InvalidParameter {
+                name: "nodes per side",
+                value: n.to_string(),
+                allowed: "an integer from 2 to 46000",
+            });
+        }
+        positive("sheet side", self.side)?;
+        positive("sheet thickness", self.thickness)?;
+        positive("node mass", self.node_mass)?;
+        positive("initial temperature", self.temperature)?;
+        if let LinkArea::FromNodeMass { density } = self.link_area {
+            positive("density", density)?;
+        }
+        let area = positive("link area", self.area())?;
+        let h = self.spacing();
+        let c = (n as f64 - 1.0) / 2.0;
+        let mut nodes = Nodes::default();
+        for j in 0..n {
+            for i in 0..n {
+                let p = DVec3::new((i as f64 - c) * h, (j as f64 - c) * h, 0.0);
+                nodes.push(p, self.node_mass, self.temperature);
+            }
+        }
+        let mut links = Links::default();
+        let id = |i: usize, j: usize| (i + n * j) as u32;
+        for j in 0..n {
+            for i in 0..n {
+                if i + 1 < n {
+                    links.push(id(i, j), id(i + 1, j), area);
+                }
+                if j + 1 < n {
+                    links.push(id(i, j), id(i, j + 1), area);
+                }
+            }
+        }
+        Network::new(nodes, links)
+    }
+}

@@ -1,0 +1,73 @@
+//! Link arrays (struct of arrays).
+
+/// The chain rings between nodes: two node indices, the reference geometry
+/// and the material state, one entry per link in each array.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Links {
+    pub(crate) node_a: Vec<u32>,
+    pub(crate) node_b: Vec<u32>,
+    pub(crate) rest_length: Vec<f64>,
+    pub(crate) area: Vec<f64>,
+    pub(crate) plastic_strain: Vec<f64>,
+    pub(crate) intact: Vec<bool>,
+}
+
+impl Links {
+    /// Number of links, intact or ruptured.
+    pub fn len(&self) -> usize {
+        self.node_a.len()
+    }
+
+    /// True when there is no link.
+    pub fn is_empty(&self) -> bool {
+        self.node_a.is_empty()
+    }
+
+    /// Adds an intact, stress-free link between nodes `a` and `b` with
+    /// reference cross-section `area` (m²). Its reference length is set from
+    /// the nodes' reference positions by [`crate::network::Network::new`].
+    pub fn push(&mut self, a: u32, b: u32, area: f64) -> usize {
+        self.node_a.push(a);
+        self.node_b.push(b);
+        self.rest_length.push(f64::NAN);
+        self.area.push(area);
+        self.plastic_strain.push(0.0);
+        self.intact.push(true);
+        self.node_a.len() - 1
+    }
+
+    /// First end node of each link.
+    pub fn node_a(&self) -> &[u32] {
+        &self.node_a
+    }
+
+    /// Second end node of each link.
+    pub fn node_b(&self) -> &[u32] {
+        &self.node_b
+    }
+
+    /// Reference lengths `L0`, m.
+    pub fn rest_lengths(&self) -> &[f64] {
+        &self.rest_length
+    }
+
+    /// Reference cross-sections `A0`, m².
+    pub fn areas(&self) -> &[f64] {
+        &self.area
+    }
+
+    /// Plastic (Green–Lagrange) strains `Ep`, dimensionless.
+    pub fn plastic_strains(&self) -> &[f64] {
+        &self.plastic_strain
+    }
+
+    /// Intact flags: `false` once a link has ruptured, for good.
+    pub fn intact(&self) -> &[bool] {
+        &self.intact
+    }
+
+    /// Number of ruptured links.
+    pub fn broken_count(&self) -> usize {
+        self.intact.iter().filter(|&&ok| !ok).count()
+    }
+}

@@ -1,0 +1,100 @@
+//! The general network type.
+
+use super::{Links, NodeSelection, Nodes};
+use crate::error::{MailleError, Result};
+use glam::DVec3;
+
+/// A sheet's topology and state: [`Nodes`] and the [`Links`] between them.
+///
+/// Build one from any node and link lists with [`Network::new`], or the
+/// paper's square sheet with [`crate::network::SquareGrid`]. The network is
+/// stress-free in the configuration it is built in: each link's reference
+/// length `L0` is the distance between its nodes' reference positions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Network {
+    pub(crate) nodes: Nodes,
+    pub(crate) links: Links,
+}
+
+impl Network {
+    /// Validates `nodes` and `links` and sets every link's reference length.
+    ///
+    /// Errors: an empty node list, a non-finite position, a mass, area or
+    /// temperature that is not finite and positive, a link to a node that
+    /// does not exist, a link of zero length.
+    pub fn new(nodes: Nodes, mut links: Links) -> Result<Self> {
+        if nodes.is_empty() {
+            return Err(MailleError::EmptyNetwork);
+        }
+        for i in 0..nodes.len() {
+            let p = nodes.reference_position[i];
+            if !p.is_finite() {
+                return Err(MailleError::InvalidParameter {
+                    name: "node position",
+                    value: format!("{p} (node {i})"),
+                    allowed: "finite coordinates, m",
+                });
+            }
+            crate::error::positive("node mass", nodes.mass[i])?;
+            crate::error::positive("node temperature", nodes.temperature[i])?;
+        }
+        let n = nodes.len();
+        for l in 0..links.len() {
+            let (a, b) = (links.node_a[l] as usize, links.node_b[l] as usize);
+            for node in [a, b] {
+                if node >= n {
+                    return Err(MailleError::LinkNodeOutOfRange {
+                        link: l,
+                        node,
+                        nodes: n,
+                    });
+                }
+            }
+            let length = nodes.reference_position[a].distance(nodes.reference_position[b]);
+            if a == b || length <= 0.0 {
+                return Err(MailleError::DegenerateLink {
+                    link: l,
+                    a,
+                    b,
+                    length,
+                });
+            }
+            crate::error::positive("link area", links.area[l])?;
+            links.rest_length[l] = length;
+        }
+        Ok(Self { nodes, links })
+    }
+
+    /// The nodes.
+    pub fn nodes(&self) -> &Nodes {
+        &self.nodes
+    }
+
+    /// The nodes, mutable (velocities, temperatures, supports).
+    pub fn nodes_mut(&mut self) -> &mut Nodes {
+        &mut self.nodes
+    }
+
+    /// The links.
+    pub fn links(&self) -> &Links {
+        &self.links
+    }
+
+    /// Fixes every node of `selection` in place.
+    pub fn fix(&mut self, selection: &NodeSelection) {
+        for &i in selection.indices() {
+            self.nodes.fix(i as usize);
+        }
+    }
+
+    /// Reference midpoint of link `l`, m.
+    pub fn link_reference_midpoint(&self, l: usize) -> DVec3 {
+        let p = &self.nodes.reference_position;
+        0.5 * (p[self.links.node_a[l] as usize] + p[self.links.node_b[l] as usize])
+    }
+
+    /// Total mass of the nodes, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.nodes.mass.iter().sum()
+    }
+}

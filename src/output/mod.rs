@@ -1,0 +1,23 @@
+//! Files a run writes.
+
+use crate::error::{MailleError, Result};
+use serde::Serialize;
+use std::path::Path;
+
+/// Writes `value` as pretty JSON to `path`, creating the parent folder.
+pub fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|source| MailleError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+    }
+    let text = serde_json::to_string_pretty(value).map_err(|source| MailleError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    std::fs::write(path, text + "\n").map_err(|source| MailleError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}

@@ -1,0 +1,9 @@
+//! A chain-mail sheet: the network, its material, and the stages of a step.
+//!
+//! [`Sheet`] owns the state; the stages (kick, contact, drift, link update,
+//! heat update) are its methods in `stages.rs`, shared by every integrator.
+
+mod sheet;
+mod stages;
+
+pub use sheet::{RuptureEvent, Sheet, SheetTotals};

@@ -1,0 +1,224 @@
+//! The sheet: state, constants and totals.
+
+use crate::contact::{ContactParameters, ContactSolver};
+use crate::error::Result;
+use crate::ledger::EnergyLedger;
+use crate::material::{Material, ModelSwitches};
+use crate::network::Network;
+use glam::DVec3;
+
+/// A link rupture: which link, and when.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RuptureEvent {
+    /// Index of the link.
+    pub link: u32,
+    /// Simulated time of the rupture, s.
+    pub time: f64,
+}
+
+/// Running totals of a sheet, updated by every step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SheetTotals {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Kinetic energy of the nodes at the current time, J.
+    pub kinetic_energy: f64,
+    /// Elastic energy stored in the intact links, J.
+    pub elastic_energy: f64,
+    /// Heat content `Σ m·c·(θ − θ0)`, J (zero when isothermal).
+    pub heat_content: f64,
+    /// Plastic work done since the start, J.
+    pub plastic_work: f64,
+    /// Elastic energy the ruptured links held when they broke, J.
+    pub released_at_rupture: f64,
+    /// Kinetic energy removed by the contact projections, J.
+    pub contact_dissipation: f64,
+    /// Work done by prescribed nodes and immovable bodies, J.
+    pub external_work: f64,
+    /// Impulse the supports (fixed and prescribed nodes) gave the sheet, N·s.
+    pub support_impulse: DVec3,
+    /// Largest axial tangent stiffness of any intact link at the last link
+    /// update, N/m (taut stiffness for slack links).
+    pub max_tangent_stiffness: f64,
+    /// Largest inverse mass of a free node, 1/kg.
+    pub max_inv_mass: f64,
+    /// Highest node temperature now, K.
+    pub max_temperature: f64,
+    /// Ruptured links so far.
+    pub broken_links: usize,
+    /// Steps whose contact iteration hit its cap.
+    pub contact_cap_hits: u64,
+    /// Nodes projected by contact in the last step.
+    pub nodes_in_contact: u32,
+}
+
+/// A chain-mail sheet: its [`Network`], [`Material`] and [`ModelSwitches`],
+/// the per-step accumulators, and the running [`SheetTotals`].
+///
+/// A sheet is advanced by an [`crate::integrators::Integrator`]; rigid bodies
+/// enter a step as [`crate::contact::ContactBody`] snapshots.
+#[derive(Clone, Debug)]
+pub struct Sheet {
+    pub(crate) network: Network,
+    pub(crate) material: Material,
+    pub(crate) switches: ModelSwitches,
+    pub(crate) contact_parameters: ContactParameters,
+    // Per-link constants, derived once.
+    pub(crate) inv_rest_length_sq: Vec<f64>,
+    pub(crate) area_over_length: Vec<f64>,
+    pub(crate) volume: Vec<f64>,
+    // Per-node accumulators of the last link update.
+    pub(crate) force: Vec<DVec3>,
+    pub(crate) heat: Vec<f64>,
+    pub(crate) contact: ContactSolver,
+    pub(crate) totals: SheetTotals,
+    pub(crate) ruptures: Vec<RuptureEvent>,
+}
+
+impl Sheet {
+    /// A sheet of `network` made of `material`, computing the parts of the
+    /// model that `switches` turn on. The network is taken as it is: its
+    /// current positions, velocities, temperatures and supports are the
+    /// initial state. Errors if a material parameter is out of range.
+    pub fn new(network: Network, material: Material, switches: ModelSwitches) -> Result<Self> {
+        material.validate()?;
+        let links = &network.links;
+        let inv_rest_length_sq = links.rest_length.iter().map(|l| 1.0 / (l * l)).collect();
+        let area_over_length = links
+            .area
+            .iter()
+            .zip(&links.rest_length)
+            .map(|(a, l)| a / l)
+            .collect();
+        let volume = links
+            .area
+            .iter()
+            .zip(&links.rest_length)
+            .map(|(a, l)| a * l)
+            .collect();
+        let n = network.nodes.len();
+        let mut sheet = Self {
+            network,
+            material,
+            switches,
+            contact_parameters: ContactParameters::default(),
+            inv_rest_length_sq,
+            area_over_length,
+            volume,
+            force: vec![DVec3::ZERO; n],
+            heat: vec![0.0; n],
+            contact: ContactSolver::default(),
+            totals: SheetTotals::default(),
+            ruptures: Vec::new(),
+        };
+        sheet.totals.broken_links = sheet.network.links.broken_count();
+        // Forces, stored energy and stiffness of the initial state.
+        sheet.update_links(0.0);
+        sheet.measure_nodes(0.0);
+        Ok(sheet)
+    }
+
+    /// Sets the contact iteration's parameters.
+    #[must_use]
+    pub fn with_contact_parameters(mut self, parameters: ContactParameters) -> Self {
+        self.contact_parameters = parameters;
+        self
+    }
+
+    /// The network (nodes and links).
+    pub fn network(&self) -> &Network {
+        &self.network
+    }
+
+    /// The material.
+    pub fn material(&self) -> &Material {
+        &self.material
+    }
+
+    /// The model switches.
+    pub fn switches(&self) -> ModelSwitches {
+        self.switches
+    }
+
+    /// The contact parameters.
+    pub fn contact_parameters(&self) -> &ContactParameters {
+        &self.contact_parameters
+    }
+
+    /// Running totals.
+    pub fn totals(&self) -> &SheetTotals {
+        &self.totals
+    }
+
+    /// Every rupture so far, in order.
+    pub fn ruptures(&self) -> &[RuptureEvent] {
+        &self.ruptures
+    }
+
+    /// Net force on each node from its links at the last link update, N.
+    pub fn link_forces(&self) -> &[DVec3] {
+        &self.force
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.totals.time
+    }
+
+    /// The largest stable step of central differences at the current state,
+    /// s: `1/√(k_t,max · (1/m)_max)` (infinite if no node is free).
+    ///
+    /// For a straight chain or a flat grid at rest this is `L0/c`, `c` the
+    /// lattice wave speed `L0·√(𝔼·A0/(L0·m))`: `2/ω_max` exactly. Stretched
+    /// links are stiffer (see [`crate::material::link_law::tangent_stiffness`]),
+    /// so the step shrinks as the sheet is loaded. A safety factor below 1
+    /// covers links folded onto one another, which add their stiffnesses.
+    pub fn critical_time_step(&self) -> f64 {
+        let k = self.totals.max_tangent_stiffness * self.totals.max_inv_mass;
+        if k > 0.0 {
+            1.0 / k.sqrt()
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Total momentum of the nodes `Σ m·v`, kg·m/s.
+    pub fn momentum(&self) -> DVec3 {
+        let n = &self.network.nodes;
+        n.velocity.iter().zip(&n.mass).map(|(v, m)| *m * *v).sum()
+    }
+
+    /// Mean temperature of the nodes, K.
+    pub fn mean_temperature(&self) -> f64 {
+        let t = &self.network.nodes.temperature;
+        t.iter().sum::<f64>() / t.len() as f64
+    }
+
+    /// Mean temperature of the given nodes, K.
+    pub fn mean_temperature_of(&self, indices: &[u32]) -> f64 {
+        let t = &self.network.nodes.temperature;
+        indices.iter().map(|&i| t[i as usize]).sum::<f64>() / indices.len().max(1) as f64
+    }
+
+    /// The sheet's columns of the energy ledger, with the bodies' kinetic
+    /// energy `kinetic_bodies` (J) and the run's `initial` energy (J).
+    pub fn ledger(&self, kinetic_bodies: f64, initial: f64) -> EnergyLedger {
+        let t = &self.totals;
+        EnergyLedger {
+            kinetic_nodes: t.kinetic_energy,
+            kinetic_bodies,
+            elastic: t.elastic_energy,
+            heat: if self.switches.thermal {
+                t.heat_content
+            } else {
+                t.plastic_work
+            },
+            released_at_rupture: t.released_at_rupture,
+            contact_dissipation: t.contact_dissipation,
+            external_work: t.external_work,
+            initial,
+        }
+    }
+}

@@ -1,0 +1,74 @@
+//! The history of a run: one row every record interval and on every rupture.
+
+use crate::ledger::EnergyLedger;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// One row of the history.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HistoryRow {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Projectile centre of mass, m.
+    pub projectile_position: DVec3,
+    /// Projectile velocity, m/s.
+    pub projectile_velocity: DVec3,
+    /// Ruptured links so far.
+    pub broken_links: usize,
+    /// Highest node temperature, K.
+    pub max_temperature: f64,
+    /// Mean temperature of the whole sheet, K.
+    pub mean_temperature: f64,
+    /// Mean temperature of the contact region, K.
+    pub mean_temperature_contact: f64,
+    /// Every term of the energy ledger, J.
+    pub ledger: EnergyLedger,
+}
+
+/// The rows of a run, in time order.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct History {
+    /// The rows.
+    pub rows: Vec<HistoryRow>,
+}
+
+impl History {
+    /// The CSV header, with units.
+    pub const CSV_HEADER: &'static str = "time_s,projectile_x_m,projectile_y_m,projectile_z_m,\
+projectile_vx_m_s,projectile_vy_m_s,projectile_vz_m_s,broken_links,max_temperature_k,\
+mean_temperature_k,mean_temperature_contact_k,kinetic_nodes_j,kinetic_bodies_j,elastic_j,heat_j,\
+released_at_rupture_j,contact_dissipation_j,external_work_j,initial_energy_j,balance_error";
+
+    /// Writes the history as CSV (header with units, one row per line).
+    pub fn write_csv(&self, mut out: impl std::io::Write) -> std::io::Result<()> {
+        writeln!(out, "{}", Self::CSV_HEADER)?;
+        for r in &self.rows {
+            let (p, v, l) = (r.projectile_position, r.projectile_velocity, &r.ledger);
+            writeln!(
+                out,
+                "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+                r.time,
+                p.x,
+                p.y,
+                p.z,
+                v.x,
+                v.y,
+                v.z,
+                r.broken_links,
+                r.max_temperature,
+                r.mean_temperature,
+                r.mean_temperature_contact,
+                l.kinetic_nodes,
+                l.kinetic_bodies,
+                l.elastic,
+                l.heat,
+                l.released_at_rupture,
+                l.contact_dissipation,
+                l.external_work,
+                l.initial,
+                l.balance_error()
+            )?;
+        }
+        Ok(())
+    }
+}

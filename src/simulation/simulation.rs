@@ -1,0 +1,433 @@
+//! One run: a sheet and a rapier world stepped on one clock.
+
+use super::perforation::supported_nodes;
+use super::{History, HistoryRow, Summary};
+use crate::contact::ContactBody;
+use crate::coupling::CouplingManager;
+use crate::coupling::rapier::{RapierCoupling, check_speed_cap};
+use crate::error::{MailleError, Result};
+use crate::integrators::{CentralDifference, Integrator, StepReport, TimeStep};
+use crate::network::NodeSelection;
+use crate::scenario::{Scenario, Supports};
+use crate::sheet::{RuptureEvent, Sheet};
+use glam::DVec3;
+use rapier3d_f64::prelude::{
+    ColliderBuilder, ColliderHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
+};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The projectile went through and cleared the sheet: its rear is past
+    /// every node still connected to a support.
+    Perforated,
+    /// The projectile was stopped and turned back.
+    Stopped,
+    /// The time limit came first.
+    TimeLimit,
+}
+
+/// What a finished run gives back.
+#[derive(Clone, Debug)]
+pub struct RunOutput {
+    /// The summary.
+    pub summary: Summary,
+    /// The history rows.
+    pub history: History,
+    /// Every rupture, in order.
+    pub ruptures: Vec<RuptureEvent>,
+}
+
+impl RunOutput {
+    /// Writes `history.csv` and `summary.json` into `dir` (created if needed).
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| MailleError::Io { path, source }
+        };
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let csv = dir.join("history.csv");
+        let file = std::fs::File::create(&csv).map_err(io(&csv))?;
+        let mut w = std::io::BufWriter::new(file);
+        self.history.write_csv(&mut w).map_err(io(&csv))?;
+        std::io::Write::flush(&mut w).map_err(io(&csv))?;
+        let json = dir.join("summary.json");
+        crate::output::write_json(&json, &self.summary)
+    }
+}
+
+/// A sheet, a rapier world holding the projectile, and the bookkeeping of a
+/// run: step it with [`Simulation::step`] or run it to its end with
+/// [`Simulation::run`].
+///
+/// The sheet and rapier share one clock: each step, the sheet's integrator
+/// runs first (its contact stage predicts the projectile's pose after `Δt`
+/// and gives it the reversed contact impulse), then rapier steps with the
+/// same `Δt`, moving the projectile to exactly that pose.
+pub struct Simulation {
+    scenario: Scenario,
+    sheet: Sheet,
+    integrator: Box<dyn Integrator + Send>,
+    world: PhysicsWorld,
+    projectile: RigidBodyHandle,
+    coupled: Vec<ColliderHandle>,
+    bodies: Vec<ContactBody>,
+    contact_region: NodeSelection,
+    supports: Option<NodeSelection>,
+    direction: DVec3,
+    initial_energy: f64,
+    history: History,
+    next_record: f64,
+    largest_balance_error: f64,
+    supported: Vec<bool>,
+    supported_at_broken: usize,
+    first_rupture_time: Option<f64>,
+    max_temperature: f64,
+    dt_range: (f64, f64),
+    outcome: Option<Outcome>,
+    wall: Duration,
+}
+
+impl Simulation {
+    /// Builds the sheet, its supports and the rapier world of `scenario`.
+    pub fn new(scenario: &Scenario) -> Result<Self> {
+        scenario.validate()?;
+        let mut network = scenario.sheet.build()?;
+        let supports = match scenario.supports {
+            Supports::None => None,
+            Supports::Edges => Some(NodeSelection::edges(&network)?),
+            Supports::Corners { radius } => Some(NodeSelection::corners(&network, radius)?),
+        };
+        if let Some(s) = &supports {
+            network.fix(s);
+        }
+        let p = &scenario.projectile;
+        let direction = p.unit_direction();
+        let contact_region =
+            NodeSelection::within_axis("contact region", &network, p.aim, direction, p.radius)?;
+        let sheet = Sheet::new(network, scenario.material.clone(), scenario.switches)?
+            .with_contact_parameters(scenario.contact);
+
+        if let TimeStep::Fixed(dt) = scenario.time_step {
+            let limit = sheet.critical_time_step();
+            if dt > limit {
+                return Err(MailleError::InvalidParameter {
+                    name: "dt",
+                    value: format!("{dt:e} s"),
+                    allowed: "a step no larger than the critical step of the sheet at rest \
+                              (1/√(k·(1/m)max), printed by `maille check`)",
+                });
+            }
+        }
+
+        let mut world = PhysicsWorld::new();
+        world.gravity = DVec3::ZERO;
+        world.integration_parameters.normalized_max_linear_velocity = f64::MAX;
+        check_speed_cap(&world.integration_parameters, p.speed)?;
+        let (projectile, collider) = world.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(p.initial_center())
+                .linvel(p.initial_velocity())
+                .can_sleep(false),
+            ColliderBuilder::ball(p.radius).mass(p.mass),
+        );
+
+        let kinetic_body = world.bodies[projectile].kinetic_energy();
+        let initial_energy = sheet.ledger(kinetic_body, 0.0).total();
+        let max_temperature = sheet.totals().max_temperature;
+        let mut sim = Self {
+            scenario: scenario.clone(),
+            sheet,
+            integrator: Box::new(CentralDifference),
+            world,
+            projectile,
+            coupled: vec![collider],
+            bodies: Vec::with_capacity(1),
+            contact_region,
+            supports,
+            direction,
+            initial_energy,
+            history: History::default(),
+            next_record: 0.0,
+            largest_balance_error: 0.0,
+            supported: Vec::new(),
+            supported_at_broken: usize::MAX,
+            first_rupture_time: None,
+            max_temperature,
+            dt_range: (f64::INFINITY, 0.0),
+            outcome: None,
+            wall: Duration::ZERO,
+        };
+        sim.record();
+        sim.next_record = scenario.record_interval;
+        Ok(sim)
+    }
+
+    /// The sheet.
+    pub fn sheet(&self) -> &Sheet {
+        &self.sheet
+    }
+
+    /// The rapier world.
+    pub fn world(&self) -> &PhysicsWorld {
+        &self.world
+    }
+
+    /// The scenario being run.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The history so far.
+    pub fn history(&self) -> &History {
+        &self.history
+    }
+
+    /// The contact region (nodes within one projectile radius of the axis).
+    pub fn contact_region(&self) -> &NodeSelection {
+        &self.contact_region
+    }
+
+    /// The fixed nodes, if any.
+    pub fn supports(&self) -> Option<&NodeSelection> {
+        self.supports.as_ref()
+    }
+
+    /// Projectile velocity, m/s.
+    pub fn projectile_velocity(&self) -> DVec3 {
+        self.world.bodies[self.projectile].linvel()
+    }
+
+    /// Projectile centre of mass, m.
+    pub fn projectile_position(&self) -> DVec3 {
+        self.world.bodies[self.projectile].center_of_mass()
+    }
+
+    /// Projectile momentum, kg·m/s.
+    pub fn projectile_momentum(&self) -> DVec3 {
+        let rb = &self.world.bodies[self.projectile];
+        rb.mass() * rb.linvel()
+    }
+
+    /// The energy ledger now.
+    pub fn ledger(&self) -> crate::ledger::EnergyLedger {
+        let kinetic_body = self.world.bodies[self.projectile].kinetic_energy();
+        self.sheet.ledger(kinetic_body, self.initial_energy)
+    }
+
+    /// How the run ended, once it has.
+    pub fn outcome(&self) -> Option<Outcome> {
+        self.outcome
+    }
+
+    /// One step of sheet and rapier on the shared clock; also checks the end
+    /// conditions. Errors when the run goes unstable.
+    pub fn step(&mut self) -> Result<StepReport> {
+        let start = Instant::now();
+        let t = self.sheet.time();
+        let end = self.scenario.end.clone();
+        // Equal steps up to the next record time, none above the rule's step:
+        // rows land on exact times and the step never jumps.
+        let dt_rule = self.scenario.time_step.step_for(&self.sheet);
+        let to_record = self.next_record.min(end.t_end) - t;
+        let dt = to_record / (to_record / dt_rule).ceil().max(1.0);
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(MailleError::Unstable {
+                time: t,
+                step: self.sheet.totals().steps,
+                dt,
+                quantity: "the step size is not a positive number".into(),
+            });
+        }
+
+        let mut coupling = RapierCoupling {
+            bodies: &mut self.world.bodies,
+            colliders: &self.world.colliders,
+            coupled: &self.coupled,
+        };
+        coupling.gather(&mut self.bodies)?;
+        let report = self
+            .integrator
+            .step(&mut self.sheet, &mut self.bodies, dt)?;
+        coupling.scatter(&self.bodies);
+        self.world.integration_parameters.dt = dt;
+        self.world.step();
+
+        self.dt_range = (self.dt_range.0.min(dt), self.dt_range.1.max(dt));
+        let totals = *self.sheet.totals();
+        self.max_temperature = self.max_temperature.max(totals.max_temperature);
+        if report.ruptures > 0 && self.first_rupture_time.is_none() {
+            self.first_rupture_time = Some(totals.time);
+        }
+        let ledger = self.ledger();
+        let error = ledger.balance_error();
+        if error.abs() > self.largest_balance_error.abs() {
+            self.largest_balance_error = error;
+        }
+        if error.is_nan() || error.abs() > end.max_balance_error {
+            return Err(MailleError::Unstable {
+                time: totals.time,
+                step: totals.steps,
+                dt,
+                quantity: format!(
+                    "energy balance error {:.3e} exceeds the limit {:.1e} (total {:.6e} J against {:.6e} J in)",
+                    error,
+                    end.max_balance_error,
+                    ledger.total(),
+                    ledger.initial + ledger.external_work
+                ),
+            });
+        }
+
+        let at_record = totals.time >= self.next_record - 1e-9 * self.scenario.record_interval;
+        if at_record {
+            while self.next_record <= totals.time + 1e-9 * self.scenario.record_interval {
+                self.next_record += self.scenario.record_interval;
+            }
+        }
+        if at_record || report.ruptures > 0 {
+            self.record();
+        }
+        if at_record {
+            self.check_end();
+        }
+        if self.outcome.is_none() && totals.time >= end.t_end * (1.0 - 1e-12) {
+            self.outcome = Some(Outcome::TimeLimit);
+        }
+        if self.outcome.is_some() && !at_record && report.ruptures == 0 {
+            self.record();
+        }
+        self.wall += start.elapsed();
+        Ok(report)
+    }
+
+    /// Steps until an end condition holds, then summarises.
+    pub fn run(mut self) -> Result<RunOutput> {
+        while self.outcome.is_none() {
+            self.step()?;
+        }
+        Ok(self.finish())
+    }
+
+    /// The summary of the run so far (complete once [`Self::outcome`] is set).
+    pub fn summary(&self) -> Summary {
+        let network = self.sheet.network();
+        let links = network.links();
+        let radius = self.scenario.projectile.radius;
+        let aim = self.scenario.projectile.aim;
+        let d = self.direction;
+        let fixed: Vec<DVec3> = self
+            .supports
+            .iter()
+            .flat_map(|s| s.indices())
+            .map(|&i| network.nodes().reference_positions()[i as usize])
+            .collect();
+        let (mut in_contact, mut near_supports) = (0, 0);
+        for l in (0..links.len()).filter(|&l| !links.intact()[l]) {
+            let m = network.link_reference_midpoint(l);
+            let r = m - aim;
+            if (r - r.dot(d) * d).length() <= radius {
+                in_contact += 1;
+            }
+            if fixed.iter().any(|f| f.distance(m) <= 5e-3) {
+                near_supports += 1;
+            }
+        }
+        let t = self.sheet.totals();
+        Summary {
+            name: self.scenario.name.clone(),
+            supports: self.scenario.supports.label().to_string(),
+            impact_speed_m_s: self.scenario.projectile.speed,
+            outcome: self.outcome,
+            perforated: self.outcome == Some(Outcome::Perforated),
+            final_velocity_m_s: self.projectile_velocity().dot(d),
+            first_rupture_time_s: self.first_rupture_time,
+            max_temperature_k: self.max_temperature,
+            broken_links: t.broken_links,
+            broken_links_in_contact_region: in_contact,
+            broken_links_near_supports: near_supports,
+            energy_balance_error: self.largest_balance_error.abs(),
+            final_balance_error: self.ledger().balance_error(),
+            steps: t.steps,
+            end_time_s: t.time,
+            wall_time_s: self.wall.as_secs_f64(),
+            integrator: self.integrator.name().to_string(),
+            nodes: network.nodes().len(),
+            links: links.len(),
+            dt_min_s: self.dt_range.0,
+            dt_max_s: self.dt_range.1,
+            contact_cap_hits: t.contact_cap_hits,
+        }
+    }
+
+    fn finish(self) -> RunOutput {
+        RunOutput {
+            summary: self.summary(),
+            ruptures: self.sheet.ruptures().to_vec(),
+            history: self.history,
+        }
+    }
+
+    fn record(&mut self) {
+        let totals = self.sheet.totals();
+        let row = HistoryRow {
+            time: totals.time,
+            projectile_position: self.projectile_position(),
+            projectile_velocity: self.projectile_velocity(),
+            broken_links: totals.broken_links,
+            max_temperature: totals.max_temperature,
+            mean_temperature: self.sheet.mean_temperature(),
+            mean_temperature_contact: self
+                .sheet
+                .mean_temperature_of(self.contact_region.indices()),
+            ledger: self.ledger(),
+        };
+        if self.history.rows.last().is_some_and(|r| r.time == row.time) {
+            self.history.rows.pop();
+        }
+        self.history.rows.push(row);
+    }
+
+    /// End conditions checked at each record time: turned back, or gone
+    /// through (rear of the projectile past every supported node).
+    fn check_end(&mut self) {
+        let end = &self.scenario.end;
+        let d = self.direction;
+        if end.stop_on_rebound && self.projectile_velocity().dot(d) < 0.0 {
+            self.outcome = Some(Outcome::Stopped);
+            return;
+        }
+        let broken = self.sheet.totals().broken_links;
+        if !end.stop_on_perforation || broken == 0 {
+            return;
+        }
+        if self.supported_at_broken != broken {
+            supported_nodes(self.sheet.network(), &mut self.supported);
+            self.supported_at_broken = broken;
+        }
+        let collider = &self.world.colliders[self.coupled[0]];
+        let aabb = collider.compute_aabb();
+        let rear = (0..8)
+            .map(|k| {
+                let c = DVec3::new(
+                    if k & 1 == 0 { aabb.mins.x } else { aabb.maxs.x },
+                    if k & 2 == 0 { aabb.mins.y } else { aabb.maxs.y },
+                    if k & 4 == 0 { aabb.mins.z } else { aabb.maxs.z },
+                );
+                c.dot(d)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let x = self.sheet.network().nodes().positions();
+        let front = (0..x.len())
+            .filter(|&i| self.supported[i])
+            .map(|i| x[i].dot(d))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if rear > front {
+            self.outcome = Some(Outcome::Perforated);
+        }
+    }
+}

@@ -1,0 +1,56 @@
+//! The summary of a run.
+
+use super::Outcome;
+use serde::{Deserialize, Serialize};
+
+/// The figures of one run, as written to `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub name: String,
+    /// Support case: `edges`, `corners` or `none`.
+    pub supports: String,
+    /// Impact speed, m/s.
+    pub impact_speed_m_s: f64,
+    /// How the run ended (`null` while it runs).
+    pub outcome: Option<Outcome>,
+    /// Whether the projectile went through and cleared the sheet.
+    pub perforated: bool,
+    /// Projectile velocity along the initial direction of flight at the end,
+    /// m/s: positive still moving on, negative turned back.
+    pub final_velocity_m_s: f64,
+    /// Time of the first rupture, s (`null` if none).
+    pub first_rupture_time_s: Option<f64>,
+    /// Highest node temperature over the run, K.
+    pub max_temperature_k: f64,
+    /// Ruptured links at the end.
+    pub broken_links: usize,
+    /// Ruptured links whose reference midpoint lies within one projectile
+    /// radius of the impact axis.
+    pub broken_links_in_contact_region: usize,
+    /// Ruptured links whose reference midpoint lies within 5 mm of a fixed
+    /// node.
+    pub broken_links_near_supports: usize,
+    /// Largest relative error of the energy ledger over the run (magnitude).
+    pub energy_balance_error: f64,
+    /// Relative error of the energy ledger at the end (signed).
+    pub final_balance_error: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time at the end, s.
+    pub end_time_s: f64,
+    /// Wall time of the stepping, s.
+    pub wall_time_s: f64,
+    /// The integrator used.
+    pub integrator: String,
+    /// Nodes in the sheet.
+    pub nodes: usize,
+    /// Links in the sheet.
+    pub links: usize,
+    /// Smallest step taken, s.
+    pub dt_min_s: f64,
+    /// Largest step taken, s.
+    pub dt_max_s: f64,
+    /// Steps whose contact iteration reached its cap without converging.
+    pub contact_cap_hits: u64,
+}
