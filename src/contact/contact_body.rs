@@ -80,6 +80,19 @@ impl ContactBody {
         (rotation, translation, com)
     }
 
+    /// Moves the body over `dt` (s) at its current velocities, as a
+    /// force-free rigid body (rapier does the same for a body without
+    /// forces), and clears the step's impulses. For scenes without a
+    /// rigid-body engine.
+    pub fn integrate(&mut self, dt: f64) {
+        let (rotation, translation, com) = self.predicted_pose(self.linvel, self.angvel, dt);
+        self.rotation = rotation;
+        self.translation = translation;
+        self.center_of_mass = com;
+        self.impulse = DVec3::ZERO;
+        self.angular_impulse = DVec3::ZERO;
+    }
+
     /// World AABB `(min, max)` of the shape at pose `(rotation, translation)`, m.
     pub fn world_aabb(&self, rotation: DQuat, translation: DVec3) -> (DVec3, DVec3) {
         let (lo, hi) = self.shape.local_aabb();

@@ -18,8 +18,9 @@ use crate::sheet::Sheet;
 /// 4 links     at x^{n+1}: flow rule Ep^n → Ep^{n+1} (mid-step stretch, θ^n),
 ///             rupture, plastic heat, conduction; link forces f^{n+1}
 /// 5 heat      θ^{n+1} = θ^n + Q/(m·c)
-/// 6 kick      v^{n+1} = v^{n+½} + ½Δt·f^{n+1}/m
-/// 7 measure   kinetic energy, heat content, max temperature; finiteness check
+/// 6 kick      v^{n+1} = v^{n+½} + ½Δt·f^{n+1}/m, measuring kinetic energy,
+///             heat content and max temperature in the same pass
+/// 7 check     every measured total finite
 /// ```
 ///
 /// The rigid-body engine then moves the bodies over the same `Δt` with the
@@ -39,13 +40,12 @@ impl Integrator for CentralDifference {
         dt: f64,
     ) -> Result<StepReport> {
         let broken_before = sheet.totals.broken_links;
-        sheet.kick(0.5 * dt);
+        sheet.kick::<false>(0.5 * dt);
         let contact = sheet.project_contacts(bodies, dt);
         sheet.drift(dt);
         sheet.update_links(dt);
         sheet.update_temperatures();
-        sheet.kick(0.5 * dt);
-        sheet.measure_nodes(0.5 * dt);
+        sheet.kick::<true>(0.5 * dt);
         sheet.advance_clock(dt);
         if let Some(quantity) = sheet.non_finite_quantity() {
             return Err(MailleError::Unstable {

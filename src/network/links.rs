@@ -9,6 +9,7 @@ pub struct Links {
     pub(crate) rest_length: Vec<f64>,
     pub(crate) area: Vec<f64>,
     pub(crate) plastic_strain: Vec<f64>,
+    pub(crate) strain: Vec<f64>,
     pub(crate) intact: Vec<bool>,
 }
 
@@ -32,6 +33,7 @@ impl Links {
         self.rest_length.push(f64::NAN);
         self.area.push(area);
         self.plastic_strain.push(0.0);
+        self.strain.push(0.0);
         self.intact.push(true);
         self.node_a.len() - 1
     }
@@ -59,6 +61,12 @@ impl Links {
     /// Plastic (Green–Lagrange) strains `Ep`, dimensionless.
     pub fn plastic_strains(&self) -> &[f64] {
         &self.plastic_strain
+    }
+
+    /// Green–Lagrange strains `E` at the last link update, dimensionless
+    /// (the value at rupture for a ruptured link).
+    pub fn strains(&self) -> &[f64] {
+        &self.strain
     }
 
     /// Intact flags: `false` once a link has ruptured, for good.

@@ -48,6 +48,13 @@ impl Nodes {
         &self.position
     }
 
+    /// Mutable current positions, m: set an initial deformation here before
+    /// building a [`crate::sheet::Sheet`] (the reference positions, and so
+    /// the links' reference lengths, stay as built).
+    pub fn positions_mut(&mut self) -> &mut [DVec3] {
+        &mut self.position
+    }
+
     /// Reference (initial) positions, m.
     pub fn reference_positions(&self) -> &[DVec3] {
         &self.reference_position

@@ -116,7 +116,7 @@ impl Sheet {
         sheet.totals.broken_links = sheet.network.links.broken_count();
         // Forces, stored energy and stiffness of the initial state.
         sheet.update_links(0.0);
-        sheet.measure_nodes(0.0);
+        sheet.kick::<true>(0.0);
         Ok(sheet)
     }
 
@@ -130,6 +130,12 @@ impl Sheet {
     /// The network (nodes and links).
     pub fn network(&self) -> &Network {
         &self.network
+    }
+
+    /// The network, mutable: change velocities, temperatures or supports
+    /// between steps (the topology and reference geometry are fixed).
+    pub fn network_mut(&mut self) -> &mut Network {
+        &mut self.network
     }
 
     /// The material.

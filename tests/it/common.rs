@@ -1,0 +1,48 @@
+//! Shared builders for the tests.
+
+use maille::glam::DVec3;
+use maille::material::{Material, ModelSwitches};
+use maille::network::{Links, Network, Nodes};
+use maille::sheet::Sheet;
+
+/// The paper's node mass, kg.
+pub const NODE_MASS: f64 = 7.0748e-7;
+/// The paper's node spacing, m.
+pub const SPACING: f64 = 0.076 / 104.0;
+/// The paper's default link area t·h, m².
+pub const AREA: f64 = 0.5e-3 * SPACING;
+
+/// A straight chain of `n` nodes along x from the origin, spacing
+/// `SPACING`, paper mass and area, at 300 K.
+pub fn chain(n: usize) -> Network {
+    let mut nodes = Nodes::default();
+    for i in 0..n {
+        nodes.push(DVec3::new(i as f64 * SPACING, 0.0, 0.0), NODE_MASS, 300.0);
+    }
+    let mut links = Links::default();
+    for i in 0..n - 1 {
+        links.push(i as u32, i as u32 + 1, AREA);
+    }
+    Network::new(nodes, links).unwrap()
+}
+
+/// One link of reference length `SPACING` between two fixed nodes, held at
+/// stretch `stretch` along x.
+pub fn held_link(stretch: f64, switches: ModelSwitches, material: Material) -> Sheet {
+    let mut network = chain(2);
+    let nodes = network.nodes_mut();
+    nodes.fix(0);
+    nodes.fix(1);
+    nodes.positions_mut()[1] = DVec3::new(stretch * SPACING, 0.0, 0.0);
+    Sheet::new(network, material, switches).unwrap()
+}
+
+/// Lattice wave speed `L0·√(𝔼·A0/(L0·m))` of the paper's links, m/s.
+pub fn lattice_speed() -> f64 {
+    SPACING * (70e9 * AREA / (SPACING * NODE_MASS)).sqrt()
+}
+
+/// Relative difference `|a − b|/|b|`.
+pub fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}

@@ -1,0 +1,67 @@
+//! The energy ledger closes: kinetic + stored + heat + released + contact
+//! dissipation = initial energy, with every term booked.
+
+use maille::material::ModelSwitches;
+use maille::scenario::{Scenario, SupportCase};
+use maille::simulation::Simulation;
+
+#[test]
+fn elastic_impact_keeps_the_ledger_within_1e_4() {
+    let mut scenario = Scenario::paper(SupportCase::Edges, 300.0);
+    scenario.sheet.nodes_per_side = 41;
+    scenario.switches = ModelSwitches::elastic();
+    scenario.end.t_end = 40e-6;
+    let run = Simulation::new(&scenario).unwrap().run().unwrap();
+    let s = &run.summary;
+    assert_eq!(s.broken_links, 0);
+    assert!(
+        s.energy_balance_error < 1e-4,
+        "ledger error {:e}",
+        s.energy_balance_error
+    );
+    // The sheet took a real share of the energy, so the ledger was tested.
+    let last = run.history.rows.last().unwrap().ledger;
+    assert!(
+        last.kinetic_nodes + last.elastic > 0.1 * last.initial,
+        "{last:?}"
+    );
+    assert_eq!(last.heat, 0.0);
+}
+
+#[test]
+fn paper_case_keeps_the_ledger_within_1e_3() {
+    let scenario = Scenario::paper(SupportCase::Edges, 600.0);
+    let run = Simulation::new(&scenario).unwrap().run().unwrap();
+    let s = &run.summary;
+    assert!(s.broken_links > 0 && s.max_temperature_k > 310.0);
+    assert!(
+        s.energy_balance_error < 1e-3,
+        "ledger error {:e}",
+        s.energy_balance_error
+    );
+    let last = run.history.rows.last().unwrap().ledger;
+    assert!(last.heat > 0.0 && last.released_at_rupture > 0.0 && last.contact_dissipation > 0.0);
+}
+
+#[test]
+fn ledger_error_falls_with_the_step() {
+    // Second order: halving the step divides the drift by about four.
+    let error = |safety: f64| {
+        let mut scenario = Scenario::paper(SupportCase::Edges, 300.0);
+        scenario.sheet.nodes_per_side = 41;
+        scenario.switches = ModelSwitches::elastic();
+        scenario.end.t_end = 20e-6;
+        scenario.time_step = maille::integrators::TimeStep::Stable { safety };
+        Simulation::new(&scenario)
+            .unwrap()
+            .run()
+            .unwrap()
+            .summary
+            .energy_balance_error
+    };
+    let (coarse, fine) = (error(0.8), error(0.4));
+    assert!(
+        coarse / fine > 2.5,
+        "ledger error {coarse:e} at safety 0.8, {fine:e} at 0.4"
+    );
+}

@@ -1,0 +1,15 @@
+//! maille's integration tests, in one binary so they link once.
+//!
+//! Each module opens with the invariant it checks, in plain words; every
+//! test asserts a number a wrong solver would miss.
+
+mod cli;
+mod common;
+mod contact;
+mod energy;
+mod link_law;
+mod momentum;
+mod smith1958;
+mod supports;
+mod symmetry;
+mod waves;
