@@ -6,9 +6,11 @@ use maille::scenario::{Scenario, SupportCase};
 use maille::simulation::Simulation;
 use std::collections::BTreeSet;
 
-type Link = ((usize, usize), (usize, usize));
+type Node = (usize, usize);
+type Link = (Node, Node);
+type Symmetry = fn(Node, usize) -> Node;
 
-fn canonical(a: (usize, usize), b: (usize, usize)) -> Link {
+fn canonical(a: Node, b: Node) -> Link {
     if a <= b { (a, b) } else { (b, a) }
 }
 
@@ -39,7 +41,7 @@ fn first_ruptures_keep_the_four_fold_symmetry() {
         "{} links broke first",
         broken.len()
     );
-    let maps: [fn((usize, usize), usize) -> (usize, usize); 3] = [
+    let maps: [Symmetry; 3] = [
         |(i, j), n| (n - 1 - i, j),
         |(i, j), n| (i, n - 1 - j),
         |(i, j), _| (j, i),
