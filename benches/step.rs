@@ -78,7 +78,7 @@ fn time_plain_springs() -> f64 {
     let n = 105;
     let network = SquareGrid::paper().nodes_per_side(n).build().unwrap();
     let links = network.links();
-    let (a, b): (Vec<u32>, Vec<u32>) = (links.node_a().to_vec(), links.node_b().to_vec());
+    let ends = links.ends().to_vec();
     let rest: Vec<f64> = links.rest_lengths().to_vec();
     let k = 70e9 * links.areas()[0] / rest[0];
     let mut x: Vec<DVec3> = network.nodes().positions().to_vec();
@@ -101,8 +101,8 @@ fn time_plain_springs() -> f64 {
                 *xi += dt * *vi;
             }
             f.fill(DVec3::ZERO);
-            for l in 0..a.len() {
-                let (ia, ib) = (a[l] as usize, b[l] as usize);
+            for (l, &[ia, ib]) in ends.iter().enumerate() {
+                let (ia, ib) = (ia as usize, ib as usize);
                 let d = x[ib] - x[ia];
                 let len = d.length();
                 let t = k * (len - rest[l]) / len * d;
@@ -113,7 +113,7 @@ fn time_plain_springs() -> f64 {
                 *vi += (0.5 * dt * inv_m) * *fi;
             }
         }
-        samples.push(start.elapsed().as_secs_f64() / (BATCH as f64 * a.len() as f64) * 1e9);
+        samples.push(start.elapsed().as_secs_f64() / (BATCH as f64 * ends.len() as f64) * 1e9);
         black_box(&x);
     }
     let ns = median(samples);

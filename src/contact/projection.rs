@@ -106,15 +106,24 @@ impl ContactSolver {
     fn gather_candidates(&mut self, nodes: &Nodes, lo: DVec3, hi: DVec3, dt: f64) {
         self.candidates.clear();
         self.predicted.clear();
-        for i in 0..nodes.len() {
-            if nodes.inv_mass[i] == 0.0 {
+        let n = nodes.len();
+        let (x, v, inv_mass) = (
+            &nodes.position[..n],
+            &nodes.velocity[..n],
+            &nodes.inv_mass[..n],
+        );
+        for i in 0..n {
+            // One axis at a time: most nodes are out on the first.
+            let px = x[i].x + dt * v[i].x;
+            if px < lo.x || px > hi.x {
                 continue;
             }
-            let xs = nodes.position[i] + dt * nodes.velocity[i];
-            if xs.cmpge(lo).all() && xs.cmple(hi).all() {
-                self.candidates.push(i as u32);
-                self.predicted.push(xs);
+            let xs = x[i] + dt * v[i];
+            if xs.y < lo.y || xs.y > hi.y || xs.z < lo.z || xs.z > hi.z || inv_mass[i] == 0.0 {
+                continue;
             }
+            self.candidates.push(i as u32);
+            self.predicted.push(xs);
         }
         let n = self.candidates.len();
         self.correction.clear();

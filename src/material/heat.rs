@@ -30,7 +30,8 @@ pub fn plastic_heat(
 }
 
 /// Heat conducted from node `b` to node `a` over `dt` (s) along a link of
-/// current length `length` (m) and area `area` (m²), J.
+/// current length `length` (m) and area `area` (m²), J:
+/// `k·A·(θ_b − θ_a)/ℓ·Δt`.
 #[inline(always)]
 pub fn conducted_heat(
     conductivity: f64,

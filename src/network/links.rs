@@ -4,8 +4,7 @@
 /// and the material state, one entry per link in each array.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Links {
-    pub(crate) node_a: Vec<u32>,
-    pub(crate) node_b: Vec<u32>,
+    pub(crate) ends: Vec<[u32; 2]>,
     pub(crate) rest_length: Vec<f64>,
     pub(crate) area: Vec<f64>,
     pub(crate) plastic_strain: Vec<f64>,
@@ -16,36 +15,30 @@ pub struct Links {
 impl Links {
     /// Number of links, intact or ruptured.
     pub fn len(&self) -> usize {
-        self.node_a.len()
+        self.ends.len()
     }
 
     /// True when there is no link.
     pub fn is_empty(&self) -> bool {
-        self.node_a.is_empty()
+        self.ends.is_empty()
     }
 
     /// Adds an intact, stress-free link between nodes `a` and `b` with
     /// reference cross-section `area` (m²). Its reference length is set from
     /// the nodes' reference positions by [`crate::network::Network::new`].
     pub fn push(&mut self, a: u32, b: u32, area: f64) -> usize {
-        self.node_a.push(a);
-        self.node_b.push(b);
+        self.ends.push([a, b]);
         self.rest_length.push(f64::NAN);
         self.area.push(area);
         self.plastic_strain.push(0.0);
         self.strain.push(0.0);
         self.intact.push(true);
-        self.node_a.len() - 1
+        self.ends.len() - 1
     }
 
-    /// First end node of each link.
-    pub fn node_a(&self) -> &[u32] {
-        &self.node_a
-    }
-
-    /// Second end node of each link.
-    pub fn node_b(&self) -> &[u32] {
-        &self.node_b
+    /// The two end nodes `[a, b]` of each link.
+    pub fn ends(&self) -> &[[u32; 2]] {
+        &self.ends
     }
 
     /// Reference lengths `L0`, m.

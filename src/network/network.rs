@@ -40,7 +40,7 @@ impl Network {
         }
         let n = nodes.len();
         for l in 0..links.len() {
-            let (a, b) = (links.node_a[l] as usize, links.node_b[l] as usize);
+            let [a, b] = links.ends[l].map(|i| i as usize);
             for node in [a, b] {
                 if node >= n {
                     return Err(MailleError::LinkNodeOutOfRange {
@@ -90,7 +90,8 @@ impl Network {
     /// Reference midpoint of link `l`, m.
     pub fn link_reference_midpoint(&self, l: usize) -> DVec3 {
         let p = &self.nodes.reference_position;
-        0.5 * (p[self.links.node_a[l] as usize] + p[self.links.node_b[l] as usize])
+        let [a, b] = self.links.ends[l];
+        0.5 * (p[a as usize] + p[b as usize])
     }
 
     /// Total mass of the nodes, kg.

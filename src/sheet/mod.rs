@@ -6,4 +6,5 @@
 mod sheet;
 mod stages;
 
+pub(crate) use sheet::LinkConstants;
 pub use sheet::{RuptureEvent, Sheet, SheetTotals};

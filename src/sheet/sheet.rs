@@ -7,6 +7,17 @@ use crate::material::{Material, ModelSwitches};
 use crate::network::Network;
 use glam::DVec3;
 
+/// What the link update needs of a link's reference geometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct LinkConstants {
+    /// `1/L0²`, 1/m².
+    pub inv_rest_length_sq: f64,
+    /// `A0/L0`, m.
+    pub area_over_length: f64,
+    /// `V0 = A0·L0`, m³.
+    pub volume: f64,
+}
+
 /// A link rupture: which link, and when.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RuptureEvent {
@@ -65,14 +76,20 @@ pub struct Sheet {
     pub(crate) material: Material,
     pub(crate) switches: ModelSwitches,
     pub(crate) contact_parameters: ContactParameters,
-    // Per-link constants, derived once.
-    pub(crate) inv_rest_length_sq: Vec<f64>,
-    pub(crate) area_over_length: Vec<f64>,
-    pub(crate) volume: Vec<f64>,
+    // Per-link constants, derived once, together: the hot loop reads them all.
+    pub(crate) link_constants: Vec<LinkConstants>,
     // Per-node accumulators of the last link update.
     pub(crate) force: Vec<DVec3>,
     pub(crate) heat: Vec<f64>,
+    // Links set aside for the flow rule by the last link update, and their
+    // mid-step strains.
+    pub(crate) yielding: Vec<u32>,
+    pub(crate) yielding_strain: Vec<f64>,
     pub(crate) contact: ContactSolver,
+    // The fixed and prescribed nodes; stale once the network was lent out
+    // mutably.
+    pub(crate) supports: Vec<u32>,
+    pub(crate) supports_stale: bool,
     pub(crate) totals: SheetTotals,
     pub(crate) ruptures: Vec<RuptureEvent>,
 }
@@ -85,18 +102,16 @@ impl Sheet {
     pub fn new(network: Network, material: Material, switches: ModelSwitches) -> Result<Self> {
         material.validate()?;
         let links = &network.links;
-        let inv_rest_length_sq = links.rest_length.iter().map(|l| 1.0 / (l * l)).collect();
-        let area_over_length = links
+        let n_links = links.len();
+        let link_constants = links
             .area
             .iter()
             .zip(&links.rest_length)
-            .map(|(a, l)| a / l)
-            .collect();
-        let volume = links
-            .area
-            .iter()
-            .zip(&links.rest_length)
-            .map(|(a, l)| a * l)
+            .map(|(&area, &length)| LinkConstants {
+                inv_rest_length_sq: 1.0 / (length * length),
+                area_over_length: area / length,
+                volume: area * length,
+            })
             .collect();
         let n = network.nodes.len();
         let mut sheet = Self {
@@ -104,12 +119,14 @@ impl Sheet {
             material,
             switches,
             contact_parameters: ContactParameters::default(),
-            inv_rest_length_sq,
-            area_over_length,
-            volume,
+            link_constants,
             force: vec![DVec3::ZERO; n],
             heat: vec![0.0; n],
+            yielding: vec![0; n_links],
+            yielding_strain: vec![0.0; n_links],
             contact: ContactSolver::default(),
+            supports: Vec::new(),
+            supports_stale: true,
             totals: SheetTotals::default(),
             ruptures: Vec::new(),
         };
@@ -135,6 +152,7 @@ impl Sheet {
     /// The network, mutable: change velocities, temperatures or supports
     /// between steps (the topology and reference geometry are fixed).
     pub fn network_mut(&mut self) -> &mut Network {
+        self.supports_stale = true;
         &mut self.network
     }
 

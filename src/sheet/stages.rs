@@ -3,7 +3,7 @@
 //! Each stage is one pass over flat arrays; the equation it discretises is
 //! written above it.
 
-use super::{RuptureEvent, Sheet};
+use super::{LinkConstants, RuptureEvent, Sheet};
 use crate::contact::{ContactBody, ContactReport};
 use crate::material::flow_rule::{mseis_zohdi2011_update, yield_stress};
 use crate::material::heat::{conducted_heat, plastic_heat};
@@ -24,46 +24,61 @@ impl Sheet {
     /// links, so the ledger's drift shows the scheme's error rather than its
     /// O(Δt²) oscillation (see [`crate::ledger`]).
     pub(crate) fn kick<const MEASURE: bool>(&mut self, h: f64) {
-        let c = self.material.specific_heat;
-        let theta0 = self.material.initial_temperature;
+        if self.supports_stale {
+            self.refresh_supports();
+        }
         let nodes = &mut self.network.nodes;
         let n = nodes.position.len();
-        let (velocity, inv_mass, mass) = (
+        let (velocity, inv_mass, force) = (
             &mut nodes.velocity[..n],
             &nodes.inv_mass[..n],
-            &nodes.mass[..n],
+            &self.force[..n],
         );
-        let (temperature, force) = (&nodes.temperature[..n], &self.force[..n]);
+        // A fixed node is an inverse mass of zero: the kick leaves it alone.
+        for i in 0..n {
+            velocity[i] += (h * inv_mass[i]) * force[i];
+        }
         let mut reaction = DVec3::ZERO;
         let mut power = 0.0;
-        let (mut kinetic, mut heat) = (0.0, 0.0);
-        let mut max_theta = f64::NEG_INFINITY;
-        let mut max_inv_mass: f64 = 0.0;
-        for i in 0..n {
-            let (f, inv_m) = (force[i], inv_mass[i]);
-            if inv_m > 0.0 {
-                velocity[i] += (h * inv_m) * f;
-            } else {
-                reaction -= f;
-                power -= f.dot(velocity[i]);
-            }
-            if MEASURE {
-                kinetic += 0.5
-                    * (mass[i] * velocity[i].length_squared() - h * h * inv_m * f.length_squared());
-                heat += mass[i] * (temperature[i] - theta0);
-                max_theta = max_theta.max(temperature[i]);
-                max_inv_mass = max_inv_mass.max(inv_m);
-            }
+        for &i in &self.supports {
+            let i = i as usize;
+            reaction -= force[i];
+            power -= force[i].dot(velocity[i]);
         }
         let t = &mut self.totals;
         t.support_impulse += h * reaction;
         t.external_work += h * power;
         if MEASURE {
+            let c = self.material.specific_heat;
+            let theta0 = self.material.initial_temperature;
+            let (mass, temperature) = (&nodes.mass[..n], &nodes.temperature[..n]);
+            let (mut kinetic, mut heat) = (0.0, 0.0);
+            let mut max_theta = f64::NEG_INFINITY;
+            for i in 0..n {
+                let f = force[i];
+                kinetic += 0.5
+                    * (mass[i] * velocity[i].length_squared()
+                        - h * h * inv_mass[i] * f.length_squared());
+                heat += mass[i] * (temperature[i] - theta0);
+                if temperature[i] > max_theta {
+                    max_theta = temperature[i];
+                }
+            }
             t.kinetic_energy = kinetic;
             t.heat_content = if self.switches.thermal { c * heat } else { 0.0 };
             t.max_temperature = max_theta;
-            t.max_inv_mass = max_inv_mass;
         }
+    }
+
+    /// Lists the fixed and prescribed nodes and the largest free inverse
+    /// mass, after the supports changed.
+    pub(crate) fn refresh_supports(&mut self) {
+        let nodes = &self.network.nodes;
+        self.supports = (0..nodes.len() as u32)
+            .filter(|&i| nodes.inv_mass[i as usize] == 0.0)
+            .collect();
+        self.totals.max_inv_mass = nodes.inv_mass.iter().copied().fold(0.0, f64::max);
+        self.supports_stale = false;
     }
 
     /// **Contact**: the predictor–corrector projection of the nodes out of
@@ -116,12 +131,15 @@ impl Sheet {
     /// `E_prev` is the strain of the previous update, so `E_mid` is the
     /// strain at the middle of the step to second order. With `dt = 0` the
     /// pass only evaluates forces, stored energy and stiffness.
+    ///
+    /// Two loops: the first does every link whose mid-step stress is below
+    /// the yield stress of the hottest node (most of them: no call, no flow
+    /// rule) and sets the others aside; the second runs the flow rule,
+    /// heating and rupture on those, then loads them the same way.
     pub(crate) fn update_links(&mut self, dt: f64) {
         let material = &self.material;
         let switches = self.switches;
         let youngs = material.youngs_modulus;
-        let flow_rate = material.flow_rate;
-        let rupture_strain = material.rupture_plastic_strain;
         let theta0 = material.initial_temperature;
         let thermal = switches.thermal;
         let plasticity = switches.plasticity && dt > 0.0;
@@ -137,124 +155,116 @@ impl Sheet {
 
         let nodes = &self.network.nodes;
         let nn = nodes.position.len();
-        let (x, theta) = (&nodes.position[..nn], &nodes.temperature[..nn]);
         let links = &mut self.network.links;
-        let n = links.node_a.len();
-        let (node_a, node_b) = (&links.node_a[..n], &links.node_b[..n]);
+        let n = links.ends.len();
+        let ends = &links.ends[..n];
         let (intact, plastic) = (&mut links.intact[..n], &mut links.plastic_strain[..n]);
         let strain_prev = &mut links.strain[..n];
-        let (rest_length, area) = (&links.rest_length[..n], &links.area[..n]);
-        let inv_l0_sq = &self.inv_rest_length_sq[..n];
-        let area_over_length = &self.area_over_length[..n];
-        let volume = &self.volume[..n];
-        let force = &mut self.force[..nn];
-        let heat = &mut self.heat[..nn];
-        force.fill(DVec3::ZERO);
+        let (yielding, yielding_strain) = (&mut self.yielding[..n], &mut self.yielding_strain[..n]);
+        let mut load = LinkLoad {
+            x: &nodes.position[..nn],
+            theta: &nodes.temperature[..nn],
+            constants: &self.link_constants[..n],
+            force: &mut self.force[..nn],
+            heat: &mut self.heat[..nn],
+            youngs,
+            conductivity: if conduction {
+                material.conductivity * dt
+            } else {
+                0.0
+            },
+            elastic_energy: 0.0,
+            max_stiffness: 0.0,
+        };
+        load.force.fill(DVec3::ZERO);
         if thermal {
-            heat.fill(0.0);
+            load.heat.fill(0.0);
         }
 
-        let mut elastic_energy = 0.0;
-        let mut plastic_work = 0.0;
-        let mut released = 0.0;
-        let mut max_stiffness: f64 = 0.0;
-        let mut broken = 0;
-        let time = self.totals.time + dt;
-
+        let mut deferred = 0;
         for l in 0..n {
             if !intact[l] {
                 continue;
             }
-            let (a, b) = (node_a[l] as usize, node_b[l] as usize);
-            // Network::new checked every index; saying so once lets the
-            // compiler drop the bounds checks of every gather and scatter.
-            assert!(a < nn && b < nn);
-            let d = x[b] - x[a];
-            let stretch_sq = d.length_squared() * inv_l0_sq[l];
+            let [a, b] = ends[l].map(|i| i as usize);
+            let (d, stretch_sq) = load.stretch(l, a, b);
             let strain = green_lagrange_strain(stretch_sq);
             let strain_mid = 0.5 * (strain_prev[l] + strain);
             strain_prev[l] = strain;
-            let mut ep = plastic[l];
-
+            let ep = plastic[l];
             if plasticity {
-                let s_mid = youngs * (strain_mid - ep);
-                let stretch_mid_sq = 2.0 * strain_mid + 1.0;
                 // σ_mid > σy(θ_max): the only links that may flow.
-                if s_mid > 0.0 && stretch_mid_sq * s_mid * s_mid > yield_floor_sq {
-                    let sy = yield_stress(
-                        material.yield_stress,
-                        material.thermal_softening,
-                        0.5 * (theta[a] + theta[b]),
-                        theta0,
-                    );
-                    let updated =
-                        mseis_zohdi2011_update(youngs, flow_rate, sy, stretch_mid_sq, ep, dt);
-                    if updated != ep {
-                        let q = plastic_heat(youngs, volume[l], strain_mid, ep, updated);
-                        plastic_work += q;
-                        if thermal {
-                            heat[a] += 0.5 * q;
-                            heat[b] += 0.5 * q;
-                        }
-                        ep = updated;
-                        plastic[l] = updated;
-                        if switches.rupture && updated > rupture_strain {
-                            intact[l] = false;
-                            // The energy it held when it broke: at mid-step,
-                            // where the flow rule found Ep > Ep* (kick 1 has
-                            // already moved the first half step's work).
-                            released +=
-                                volume[l] * stored_energy_density(youngs, strain_mid, updated);
-                            self.ruptures.push(RuptureEvent {
-                                link: l as u32,
-                                time,
-                            });
-                            broken += 1;
-                            continue;
-                        }
-                    }
+                let s_mid = youngs * (strain_mid - ep);
+                if s_mid > 0.0 && (2.0 * strain_mid + 1.0) * s_mid * s_mid > yield_floor_sq {
+                    yielding[deferred] = l as u32;
+                    yielding_strain[deferred] = strain_mid;
+                    deferred += 1;
+                    continue;
                 }
             }
+            load.apply(l, a, b, d, stretch_sq, strain - ep);
+        }
 
-            let elastic_strain = strain - ep;
-            let pk2 = if elastic_strain > 0.0 {
-                let s = youngs * elastic_strain;
-                elastic_energy += volume[l] * (0.5 * s * elastic_strain);
-                let f = (area_over_length[l] * s) * d;
-                force[a] += f;
-                force[b] -= f;
-                s
-            } else {
-                0.0
-            };
-            max_stiffness = max_stiffness.max(tangent_stiffness(
-                area_over_length[l],
+        let mut plastic_work = 0.0;
+        let mut released = 0.0;
+        let mut broken = 0;
+        let time = self.totals.time + dt;
+        for k in 0..deferred {
+            let (l, strain_mid) = (yielding[k] as usize, yielding_strain[k]);
+            let [a, b] = ends[l].map(|i| i as usize);
+            let (d, stretch_sq) = load.stretch(l, a, b);
+            let old = plastic[l];
+            let theta = 0.5 * (load.theta[a] + load.theta[b]);
+            let sy = yield_stress(
+                material.yield_stress,
+                material.thermal_softening,
+                theta,
+                theta0,
+            );
+            let ep = mseis_zohdi2011_update(
                 youngs,
-                stretch_sq.max(1.0),
-                pk2,
-            ));
-
-            // Equal end temperatures conduct nothing: most of a cold sheet.
-            if conduction && theta[a] != theta[b] {
-                let length = stretch_sq.sqrt() * rest_length[l];
-                let q = conducted_heat(
-                    material.conductivity,
-                    area[l],
-                    length,
-                    theta[a],
-                    theta[b],
-                    dt,
-                );
-                heat[a] += q;
-                heat[b] -= q;
+                material.flow_rate,
+                sy,
+                2.0 * strain_mid + 1.0,
+                old,
+                dt,
+            );
+            plastic[l] = ep;
+            let volume = load.constants[l].volume;
+            let q = plastic_heat(youngs, volume, strain_mid, old, ep);
+            plastic_work += q;
+            if thermal {
+                load.heat[a] += 0.5 * q;
+                load.heat[b] += 0.5 * q;
             }
+            if switches.rupture && ep > material.rupture_plastic_strain {
+                intact[l] = false;
+                // The energy it held when it broke: at mid-step, where the
+                // flow rule found Ep > Ep* (kick 1 has already moved the first
+                // half step's work).
+                released += volume * stored_energy_density(youngs, strain_mid, ep);
+                self.ruptures.push(RuptureEvent {
+                    link: l as u32,
+                    time,
+                });
+                broken += 1;
+                continue;
+            }
+            load.apply(
+                l,
+                a,
+                b,
+                d,
+                stretch_sq,
+                green_lagrange_strain(stretch_sq) - ep,
+            );
         }
 
         let t = &mut self.totals;
-        t.elastic_energy = elastic_energy;
+        t.elastic_energy = load.elastic_energy;
         t.plastic_work += plastic_work;
         t.released_at_rupture += released;
-        t.max_tangent_stiffness = max_stiffness;
+        t.max_tangent_stiffness = load.max_stiffness;
         t.broken_links += broken;
     }
 
@@ -297,5 +307,69 @@ impl Sheet {
             .iter()
             .find(|(_, v)| !v.is_finite())
             .map(|(name, v)| format!("{name} is {v}"))
+    }
+}
+
+/// The arrays the link update reads and writes for one link whose plastic
+/// strain is settled, and the totals it accumulates.
+struct LinkLoad<'a> {
+    x: &'a [DVec3],
+    theta: &'a [f64],
+    constants: &'a [LinkConstants],
+    force: &'a mut [DVec3],
+    heat: &'a mut [f64],
+    youngs: f64,
+    /// `k·Δt`, or zero with conduction off, W·s/(m·K).
+    conductivity: f64,
+    elastic_energy: f64,
+    max_stiffness: f64,
+}
+
+impl LinkLoad<'_> {
+    /// `x_b − x_a` and `λ² = |x_b − x_a|²/L0²` of link `l`.
+    #[inline(always)]
+    fn stretch(&self, l: usize, a: usize, b: usize) -> (DVec3, f64) {
+        let d = self.x[b] - self.x[a];
+        (d, d.length_squared() * self.constants[l].inv_rest_length_sq)
+    }
+
+    /// Applies the link force `±(A0·S/L0)·d` to both ends, books the stored
+    /// energy and the tangent stiffness, and conducts heat along the link.
+    #[inline(always)]
+    fn apply(
+        &mut self,
+        l: usize,
+        a: usize,
+        b: usize,
+        d: DVec3,
+        stretch_sq: f64,
+        elastic_strain: f64,
+    ) {
+        let c = self.constants[l];
+        let elastic_strain = elastic_strain.max(0.0);
+        let pk2 = self.youngs * elastic_strain;
+        let f = (c.area_over_length * pk2) * d;
+        self.force[a] += f;
+        self.force[b] -= f;
+        self.elastic_energy += c.volume * (0.5 * pk2 * elastic_strain);
+        let k = tangent_stiffness(c.area_over_length, self.youngs, stretch_sq.max(1.0), pk2);
+        if k > self.max_stiffness {
+            self.max_stiffness = k;
+        }
+        // Equal end temperatures conduct nothing: most of a cold sheet.
+        // k·A0/ℓ = k·(A0/L0)/λ.
+        let (ta, tb) = (self.theta[a], self.theta[b]);
+        if self.conductivity > 0.0 && ta != tb {
+            let q = conducted_heat(
+                self.conductivity,
+                c.area_over_length,
+                stretch_sq.sqrt(),
+                ta,
+                tb,
+                1.0,
+            );
+            self.heat[a] += q;
+            self.heat[b] -= q;
+        }
     }
 }

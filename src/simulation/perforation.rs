@@ -19,8 +19,8 @@ pub(crate) fn supported_nodes(network: &Network, out: &mut Vec<bool>) {
     for l in 0..links.len() {
         if links.intact[l] {
             let (a, b) = (
-                find(&mut parent, links.node_a[l]),
-                find(&mut parent, links.node_b[l]),
+                find(&mut parent, links.ends[l][0]),
+                find(&mut parent, links.ends[l][1]),
             );
             if a != b {
                 parent[a.max(b) as usize] = a.min(b);

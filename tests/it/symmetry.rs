@@ -31,8 +31,8 @@ fn first_ruptures_keep_the_four_fold_symmetry() {
         .iter()
         .map(|r| {
             canonical(
-                ij(links.node_a()[r.link as usize]),
-                ij(links.node_b()[r.link as usize]),
+                ij(links.ends()[r.link as usize][0]),
+                ij(links.ends()[r.link as usize][1]),
             )
         })
         .collect();
