@@ -33,7 +33,7 @@ fn paper_state(switches: ModelSwitches) -> (Sheet, ContactBody, f64) {
         inv_inertia,
     )
     .with_linvel(DVec3::new(0.0, 0.0, 600.0));
-    let dt = 0.5 * sheet.critical_time_step();
+    let dt = 0.4 * sheet.critical_time_step();
     let mut cd = CentralDifference;
     while sheet.time() < WARM_UP {
         cd.step(&mut sheet, std::slice::from_mut(&mut ball), dt)

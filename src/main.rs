@@ -30,7 +30,7 @@ struct Common {
     #[arg(long, default_value_t = 105)]
     nodes: usize,
     /// Step as a fraction of the critical step, in (0, 1].
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.4)]
     dt_safety: f64,
     /// Time limit, s.
     #[arg(long, default_value_t = 150e-6)]
@@ -155,10 +155,7 @@ fn print_table(rows: &[Summary]) {
         "", "m/s", "", "m/s", "µs", "K", "links", "region", "5 mm", "error", "", "s"
     );
     for s in rows {
-        let outcome = match s.outcome {
-            Some(o) => format!("{o:?}").to_lowercase(),
-            None => "-".into(),
-        };
+        let outcome = s.outcome.map_or("-", |o| o.label());
         let rupture = s
             .first_rupture_time_s
             .map_or("-".to_string(), |t| format!("{:.2}", t * 1e6));

@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "snake_case")]
 pub enum TimeStep {
     /// `Δt = safety · Sheet::critical_time_step()`, recomputed every step from
-    /// the current tangent stiffness (default: safety `0.5`).
+    /// the current tangent stiffness (default: safety `0.4`: every paper
+    /// case then keeps its energy ledger within 5 × 10⁻⁴; runs stay stable
+    /// up to about `1.0`).
     Stable {
         /// Fraction of the critical step, in (0, 1].
         safety: f64,
@@ -21,7 +23,7 @@ pub enum TimeStep {
 
 impl Default for TimeStep {
     fn default() -> Self {
-        TimeStep::Stable { safety: 0.5 }
+        TimeStep::Stable { safety: 0.4 }
     }
 }
 

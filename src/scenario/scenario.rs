@@ -129,7 +129,7 @@ pub struct Scenario {
     pub supports: Supports,
     /// The projectile (default: the paper's sphere at 600 m/s).
     pub projectile: Projectile,
-    /// The step rule (default: `0.5 ×` the critical step, every step).
+    /// The step rule (default: `0.4 ×` the critical step, every step).
     pub time_step: TimeStep,
     /// The contact iteration (default: tolerance `1e-12`, cap `50`).
     pub contact: ContactParameters,

@@ -23,12 +23,30 @@ use std::time::{Duration, Instant};
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     /// The projectile went through and cleared the sheet: its rear is past
-    /// every node still connected to a support.
+    /// every node still connected to a support, and those are at least half
+    /// of the sheet.
     Perforated,
+    /// The sheet tore from its supports and goes on with the projectile:
+    /// the projectile's rear is past every node still connected to a support,
+    /// but those are less than half of the sheet.
+    TornOff,
     /// The projectile was stopped and turned back.
     Stopped,
     /// The time limit came first.
     TimeLimit,
+}
+
+impl Outcome {
+    /// The outcome as written in summaries: `perforated`, `torn_off`,
+    /// `stopped`, `time_limit`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Outcome::Perforated => "perforated",
+            Outcome::TornOff => "torn_off",
+            Outcome::Stopped => "stopped",
+            Outcome::TimeLimit => "time_limit",
+        }
+    }
 }
 
 /// What a finished run gives back.
@@ -351,6 +369,11 @@ impl Simulation {
             broken_links_in_contact_region: in_contact,
             broken_links_near_supports: near_supports,
             energy_balance_error: self.largest_balance_error.abs(),
+            supported_fraction: {
+                let mut supported = Vec::new();
+                supported_nodes(network, &mut supported);
+                fraction(&supported)
+            },
             final_balance_error: self.ledger().balance_error(),
             steps: t.steps,
             end_time_s: t.time,
@@ -362,6 +385,12 @@ impl Simulation {
             dt_max_s: self.dt_range.1,
             contact_cap_hits: t.contact_cap_hits,
         }
+    }
+
+    /// Fraction of the nodes connected to a support through intact links,
+    /// as of the last perforation check (all of them before any rupture).
+    fn supported_fraction(&self) -> f64 {
+        fraction(&self.supported)
     }
 
     fn finish(self) -> RunOutput {
@@ -427,7 +456,18 @@ impl Simulation {
             .map(|i| x[i].dot(d))
             .fold(f64::NEG_INFINITY, f64::max);
         if rear > front {
-            self.outcome = Some(Outcome::Perforated);
+            self.outcome = Some(if self.supported_fraction() >= 0.5 {
+                Outcome::Perforated
+            } else {
+                Outcome::TornOff
+            });
         }
     }
+}
+
+fn fraction(flags: &[bool]) -> f64 {
+    if flags.is_empty() {
+        return 1.0;
+    }
+    flags.iter().filter(|&&s| s).count() as f64 / flags.len() as f64
 }

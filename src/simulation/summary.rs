@@ -31,6 +31,9 @@ pub struct Summary {
     /// Ruptured links whose reference midpoint lies within 5 mm of a fixed
     /// node.
     pub broken_links_near_supports: usize,
+    /// Fraction of the nodes still connected to a support through intact
+    /// links at the last check (1 while nothing has broken).
+    pub supported_fraction: f64,
     /// Largest relative error of the energy ledger over the run (magnitude).
     pub energy_balance_error: f64,
     /// Relative error of the energy ledger at the end (signed).
