@@ -29,12 +29,18 @@ fn paper_state(switches: ModelSwitches) -> (Sheet, ContactBody, f64) {
     let r = 3.35e-3;
     let mass = 4.4e-3;
     let inv_inertia = DMat3::from_diagonal(DVec3::splat(1.0 / (0.4 * mass * r * r)));
-    let mut ball = ContactBody::new(Arc::new(Ball { radius: r }), DVec3::new(0.0, 0.0, -r), mass, inv_inertia)
-        .with_linvel(DVec3::new(0.0, 0.0, 600.0));
+    let mut ball = ContactBody::new(
+        Arc::new(Ball { radius: r }),
+        DVec3::new(0.0, 0.0, -r),
+        mass,
+        inv_inertia,
+    )
+    .with_linvel(DVec3::new(0.0, 0.0, 600.0));
     let dt = 0.4 * sheet.critical_time_step();
     let mut cd = CentralDifference;
     while sheet.time() < WARM_UP {
-        cd.step(&mut sheet, std::slice::from_mut(&mut ball), dt).unwrap();
+        cd.step(&mut sheet, std::slice::from_mut(&mut ball), dt)
+            .unwrap();
         ball.integrate(dt);
     }
     (sheet, ball, dt)
@@ -47,7 +53,8 @@ fn time_model(state: &(Sheet, ContactBody, f64)) -> f64 {
     let mut cd = CentralDifference;
     let start = Instant::now();
     for _ in 0..BATCH {
-        cd.step(&mut sheet, std::slice::from_mut(&mut ball), dt).unwrap();
+        cd.step(&mut sheet, std::slice::from_mut(&mut ball), dt)
+            .unwrap();
         ball.integrate(dt);
     }
     let t = start.elapsed().as_secs_f64() / (BATCH as f64 * links);
@@ -78,7 +85,14 @@ impl PlainSprings {
             p.z = 1e-3 * (-(p.x * p.x + p.y * p.y) / 4e-4).exp();
         }
         let n = x.len();
-        Self { ends: links.ends().to_vec(), rest, k, x, v: vec![DVec3::ZERO; n], f: vec![DVec3::ZERO; n] }
+        Self {
+            ends: links.ends().to_vec(),
+            rest,
+            k,
+            x,
+            v: vec![DVec3::ZERO; n],
+            f: vec![DVec3::ZERO; n],
+        }
     }
 
     fn time(&mut self) -> f64 {
@@ -116,7 +130,10 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    println!("105 × 105 paper sheet, fixed edges, sphere in contact {:.0} µs into a 600 m/s impact", WARM_UP * 1e6);
+    println!(
+        "105 × 105 paper sheet, fixed edges, sphere in contact {:.0} µs into a 600 m/s impact",
+        WARM_UP * 1e6
+    );
     println!("{REPEATS} rounds of {BATCH}-step batches, one thread; medians\n");
     let mut springs = PlainSprings::new();
     let elastic = paper_state(ModelSwitches::elastic());
@@ -134,8 +151,17 @@ fn main() {
         r_full.push(f / floor);
     }
     let links = full.0.network().links().len() as f64;
-    println!("{:<46} {:>8} {:>10} {:>8}", "", "ns/link", "µs/step", "× floor");
-    println!("{:<46} {:>8.2} {:>10.1} {:>8.2}", "plain linear springs (floor)", median(t_floor.clone()), median(t_floor) * links * 1e-3, 1.0);
+    println!(
+        "{:<46} {:>8} {:>10} {:>8}",
+        "", "ns/link", "µs/step", "× floor"
+    );
+    println!(
+        "{:<46} {:>8.2} {:>10.1} {:>8.2}",
+        "plain linear springs (floor)",
+        median(t_floor.clone()),
+        median(t_floor) * links * 1e-3,
+        1.0
+    );
     println!(
         "{:<46} {:>8.2} {:>10.1} {:>8.2}",
         "maille, elastic links (plasticity, heat off)",

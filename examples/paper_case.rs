@@ -18,7 +18,10 @@ fn main() -> Result<(), maille::MailleError> {
             let v = sim.projectile_velocity().z;
             let broken = sim.sheet().totals().broken_links;
             let ledger = sim.ledger().balance_error();
-            println!("t = {:5.1} µs   v = {v:6.1} m/s   broken links {broken:3}   ledger {ledger:+.1e}", t * 1e6);
+            println!(
+                "t = {:5.1} µs   v = {v:6.1} m/s   broken links {broken:3}   ledger {ledger:+.1e}",
+                t * 1e6
+            );
             next_print += 2.5e-6;
         }
     }

@@ -28,6 +28,7 @@
 // One concept per file, named after its type (rapier's rule), so `network`
 // holds `network.rs`.
 #![allow(clippy::module_inception)]
+#![warn(missing_docs)]
 
 pub mod contact;
 pub mod coupling;

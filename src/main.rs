@@ -23,9 +23,9 @@ struct Cli {
 /// Settings shared by `paper` and `run`.
 #[derive(clap::Args, Clone)]
 struct Common {
-    /// Output folder.
-    #[arg(long, default_value = "results")]
-    out: PathBuf,
+    /// Output folder (default: `results` for `paper`, `results/<supports>-<speed>` for `run`).
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Nodes per side of the square sheet (paper: 105).
     #[arg(long, default_value_t = 105)]
     nodes: usize,
@@ -101,14 +101,18 @@ fn real_main() -> Result<()> {
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let results = run_batch(&scenarios, threads);
             let mut summaries = Vec::new();
+            let dir = common
+                .out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("results"));
             for (s, r) in scenarios.iter().zip(results) {
                 let out = r.with_context(|| format!("case {}", s.name))?;
-                write_case(&common.out.join(&s.name), &out)?;
+                write_case(&dir.join(&s.name), &out)?;
                 summaries.push(out.summary);
             }
-            maille::output::write_json(&common.out.join("summary.json"), &summaries)?;
+            maille::output::write_json(&dir.join("summary.json"), &summaries)?;
             print_table(&summaries);
-            println!("\nwrote {}", common.out.join("summary.json").display());
+            println!("\nwrote {}", dir.join("summary.json").display());
         }
         Command::Run {
             supports,
@@ -120,10 +124,14 @@ fn real_main() -> Result<()> {
                 SupportsArg::Corners => SupportCase::Corners,
             };
             let scenario = common.apply(Scenario::paper(case, speed));
+            let dir = common
+                .out
+                .clone()
+                .unwrap_or_else(|| Path::new("results").join(&scenario.name));
             let out = Simulation::new(&scenario)?.run()?;
-            write_case(&common.out, &out)?;
+            write_case(&dir, &out)?;
             print_table(std::slice::from_ref(&out.summary));
-            println!("\nwrote {}", common.out.display());
+            println!("\nwrote {}", dir.display());
         }
     }
     Ok(())
