@@ -1,5 +1,6 @@
 //! Material parameters and physics switches.
 
+use super::LinkLawKind;
 use crate::error::{MailleError, Result, non_negative, positive};
 use serde::{Deserialize, Serialize};
 
@@ -7,6 +8,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Material {
+    /// The link law (default: the paper's Green–Lagrange link).
+    pub law: LinkLawKind,
     /// Mass density ρ, kg/m³ (default: `2700`). Enters only the optional
     /// link-area rule `A0 = m/(2ρh)`; the lumped node mass sets the inertia.
     pub density: f64,
@@ -41,6 +44,7 @@ impl Material {
     /// The paper's aluminium (MODEL.md §6).
     pub fn aluminium() -> Self {
         Self {
+            law: LinkLawKind::GreenLagrange,
             density: 2700.0,
             youngs_modulus: 70e9,
             yield_stress: 400e6,

@@ -12,4 +12,5 @@ pub mod heat;
 pub mod link_law;
 mod material;
 
+pub use link_law::{GreenLagrange, Hookean, LinkLaw, LinkLawKind};
 pub use material::{Material, ModelSwitches};

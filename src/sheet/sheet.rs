@@ -1,5 +1,6 @@
 //! The sheet: state, constants and totals.
 
+use super::link_update::Deferred;
 use crate::contact::{ContactParameters, ContactSolver};
 use crate::error::Result;
 use crate::ledger::EnergyLedger;
@@ -81,10 +82,8 @@ pub struct Sheet {
     // Per-node accumulators of the last link update.
     pub(crate) force: Vec<DVec3>,
     pub(crate) heat: Vec<f64>,
-    // Links set aside for the flow rule by the last link update, and their
-    // mid-step strains.
-    pub(crate) yielding: Vec<u32>,
-    pub(crate) yielding_strain: Vec<f64>,
+    // Links set aside for the flow rule by the last link evaluation.
+    pub(crate) deferred: Vec<Deferred>,
     pub(crate) contact: ContactSolver,
     // The fixed and prescribed nodes; stale once the network was lent out
     // mutably.
@@ -122,8 +121,7 @@ impl Sheet {
             link_constants,
             force: vec![DVec3::ZERO; n],
             heat: vec![0.0; n],
-            yielding: vec![0; n_links],
-            yielding_strain: vec![0.0; n_links],
+            deferred: Vec::with_capacity(n_links),
             contact: ContactSolver::default(),
             supports: Vec::new(),
             supports_stale: true,
