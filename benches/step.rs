@@ -37,7 +37,7 @@ fn paper_state(switches: ModelSwitches) -> (Sheet, ContactBody, f64) {
     )
     .with_linvel(DVec3::new(0.0, 0.0, 600.0));
     let dt = 0.4 * sheet.critical_time_step();
-    let mut cd = CentralDifference;
+    let mut cd = CentralDifference::default();
     while sheet.time() < WARM_UP {
         cd.step(&mut sheet, std::slice::from_mut(&mut ball), dt)
             .unwrap();
@@ -50,7 +50,7 @@ fn paper_state(switches: ModelSwitches) -> (Sheet, ContactBody, f64) {
 fn time_model(state: &(Sheet, ContactBody, f64)) -> f64 {
     let (mut sheet, mut ball, dt) = (state.0.clone(), state.1.clone(), state.2);
     let links = sheet.network().links().len() as f64;
-    let mut cd = CentralDifference;
+    let mut cd = CentralDifference::default();
     let start = Instant::now();
     for _ in 0..BATCH {
         cd.step(&mut sheet, std::slice::from_mut(&mut ball), dt)

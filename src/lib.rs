@@ -42,6 +42,8 @@ pub mod scenario;
 pub mod sheet;
 #[cfg(feature = "rapier-f64")]
 pub mod simulation;
+#[cfg(feature = "rapier-f64")]
+pub mod studies;
 
 pub use error::{MailleError, Result};
 pub use glam;

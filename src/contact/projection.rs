@@ -74,6 +74,7 @@ pub struct ContactSolver {
     predicted: Vec<DVec3>,
     correction: Vec<DVec3>,
     inside: Vec<bool>,
+    contacts: Vec<u32>,
 }
 
 impl ContactSolver {
@@ -96,11 +97,18 @@ impl ContactSolver {
         params: &ContactParameters,
     ) -> ContactReport {
         let mut report = ContactReport::default();
+        self.contacts.clear();
         for body in bodies.iter_mut() {
             body.nodes_in_contact = 0;
             self.solve_body(nodes, force, kick, body, dt, params, &mut report);
         }
         report
+    }
+
+    /// The nodes the last [`Self::solve`] projected (a node touching two
+    /// bodies appears twice).
+    pub fn contacts(&self) -> &[u32] {
+        &self.contacts
     }
 
     fn gather_candidates(&mut self, nodes: &Nodes, lo: DVec3, hi: DVec3, dt: f64) {
@@ -212,6 +220,7 @@ impl ContactSolver {
                 let u = nodes.velocity[i];
                 de_nodes += 0.5 * nodes.mass[i] * (2.0 * u + dv).dot(dv) - kick * dv.dot(force[i]);
                 nodes.velocity[i] = u + dv;
+                self.contacts.push(i as u32);
                 count += 1;
             }
         }

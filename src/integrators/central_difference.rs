@@ -1,6 +1,6 @@
 //! Explicit central difference (velocity Verlet, kick–drift–kick).
 
-use super::{Integrator, StepReport};
+use super::{Integrator, StepReport, TimeStep};
 use crate::contact::ContactBody;
 use crate::error::{MailleError, Result};
 use crate::sheet::Sheet;
@@ -26,19 +26,28 @@ use crate::sheet::Sheet;
 /// The rigid-body engine then moves the bodies over the same `Δt` with the
 /// velocities stage 2 left them, which is the pose stage 2 predicted.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct CentralDifference;
+pub struct CentralDifference {
+    time_step: TimeStep,
+}
+
+impl CentralDifference {
+    /// Central differences taking the steps `time_step` gives.
+    pub fn new(time_step: TimeStep) -> Self {
+        Self { time_step }
+    }
+}
 
 impl Integrator for CentralDifference {
     fn name(&self) -> &'static str {
         "central-difference"
     }
 
-    fn step(
-        &mut self,
-        sheet: &mut Sheet,
-        bodies: &mut [ContactBody],
-        dt: f64,
-    ) -> Result<StepReport> {
+    fn preferred_step(&self, sheet: &Sheet) -> f64 {
+        self.time_step.step_for(sheet)
+    }
+
+    /// Takes exactly `dt`.
+    fn step(&mut self, sheet: &mut Sheet, bodies: &mut [ContactBody], dt: f64) -> Result<StepReport> {
         let broken_before = sheet.totals.broken_links;
         sheet.kick::<false>(0.5 * dt);
         let contact = sheet.project_contacts(bodies, dt);
@@ -59,6 +68,9 @@ impl Integrator for CentralDifference {
             dt,
             force_evaluations: 1,
             ruptures: (sheet.totals.broken_links - broken_before) as u32,
+            iterations: 1,
+            staggered_passes: 1,
+            rejected: 0,
             contact,
         })
     }

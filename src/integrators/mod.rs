@@ -1,26 +1,42 @@
 //! Time integrators. Each one is a file; all of them drive the same
 //! [`crate::sheet::Sheet`] stages, so the physics exists once.
+//!
+//! - [`CentralDifference`]: explicit, kick–drift–kick, the default;
+//! - [`ImplicitMidpoint`]: the paper's staggered generalised-midpoint scheme,
+//!   fixed-point iterated, with Zohdi's adaptive step.
 
 mod central_difference;
+mod implicit_midpoint;
 mod time_step;
 
 pub use central_difference::CentralDifference;
+pub use implicit_midpoint::{ImplicitMidpoint, ImplicitMidpointSettings};
 pub use time_step::TimeStep;
 
 use crate::contact::{ContactBody, ContactReport};
 use crate::error::Result;
 use crate::sheet::Sheet;
+use serde::{Deserialize, Serialize};
 
 /// What one step did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepReport {
     /// The step taken, s.
     pub dt: f64,
-    /// Link-force evaluations done (one per link update).
+    /// Link-force evaluations done (one per link update), rejected attempts
+    /// included.
     pub force_evaluations: u32,
     /// Links that ruptured during the step.
     pub ruptures: u32,
-    /// The contact stage's report.
+    /// Fixed-point iterations of the accepted attempt (1 for an explicit
+    /// step).
+    pub iterations: u32,
+    /// Staggered mechanical–thermal passes of the accepted attempt (1 for an
+    /// explicit step).
+    pub staggered_passes: u32,
+    /// Attempts rejected (and redone with a smaller step) before this one.
+    pub rejected: u32,
+    /// The contact stage's report (of the accepted attempt's last iterate).
     pub contact: ContactReport,
 }
 
@@ -28,18 +44,60 @@ pub struct StepReport {
 ///
 /// `bodies` are snapshots at the start of the step; on return they hold the
 /// velocities and the impulses the sheet gave them, for the coupling to
-/// hand back to the rigid-body engine, which then moves them by the same
-/// `dt`.
+/// hand back to the rigid-body engine, which then moves them by the step
+/// taken.
 pub trait Integrator {
     /// A short name, as on the command line.
     fn name(&self) -> &'static str;
 
-    /// Advances by `dt` (s). Errors with [`crate::MailleError::Unstable`]
-    /// when the state stops being finite.
-    fn step(
-        &mut self,
-        sheet: &mut Sheet,
-        bodies: &mut [ContactBody],
-        dt: f64,
-    ) -> Result<StepReport>;
+    /// The step the integrator would take next from the sheet's state, s.
+    fn preferred_step(&self, sheet: &Sheet) -> f64;
+
+    /// Advances by a step of at most `dt_max` (s) and reports the step taken.
+    /// Errors with [`crate::MailleError::Unstable`] when the state stops
+    /// being finite or an implicit iteration cannot converge.
+    fn step(&mut self, sheet: &mut Sheet, bodies: &mut [ContactBody], dt_max: f64) -> Result<StepReport>;
+}
+
+/// Which integrator a run uses, with its settings.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum IntegratorSettings {
+    /// Explicit central difference (the default).
+    #[default]
+    CentralDifference,
+    /// The paper's staggered implicit midpoint rule.
+    ImplicitMidpoint(ImplicitMidpointSettings),
+}
+
+impl IntegratorSettings {
+    /// The implicit midpoint rule with its default settings.
+    pub fn implicit_midpoint() -> Self {
+        IntegratorSettings::ImplicitMidpoint(ImplicitMidpointSettings::default())
+    }
+
+    /// The name, as on the command line.
+    pub fn name(&self) -> &'static str {
+        match self {
+            IntegratorSettings::CentralDifference => "central-difference",
+            IntegratorSettings::ImplicitMidpoint(_) => "implicit-midpoint",
+        }
+    }
+
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            IntegratorSettings::CentralDifference => Ok(()),
+            IntegratorSettings::ImplicitMidpoint(s) => s.validate(),
+        }
+    }
+
+    /// The integrator these settings describe, taking its steps by
+    /// `time_step` (the initial step of an adaptive one).
+    pub fn build(&self, time_step: TimeStep) -> Box<dyn Integrator + Send> {
+        match self {
+            IntegratorSettings::CentralDifference => Box::new(CentralDifference::new(time_step)),
+            IntegratorSettings::ImplicitMidpoint(s) => Box::new(ImplicitMidpoint::new(s.clone(), time_step)),
+        }
+    }
 }

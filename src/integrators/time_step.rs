@@ -13,7 +13,8 @@ pub enum TimeStep {
     /// case then keeps its energy ledger within 5 × 10⁻⁴; runs stay stable
     /// up to about `1.0`).
     Stable {
-        /// Fraction of the critical step, in (0, 1].
+        /// Multiple of the critical step, in (0, 100]. The command line keeps
+        /// it in (0, 1]; stability studies go beyond.
         safety: f64,
     },
     /// A fixed step, s, as given. It is checked against the critical step
@@ -31,11 +32,11 @@ impl TimeStep {
     /// Checks the rule's parameter.
     pub fn validate(&self) -> Result<()> {
         match *self {
-            TimeStep::Stable { safety } if !(safety > 0.0 && safety <= 1.0) => {
+            TimeStep::Stable { safety } if !(safety > 0.0 && safety <= 100.0) => {
                 Err(MailleError::InvalidParameter {
                     name: "dt safety",
                     value: safety.to_string(),
-                    allowed: "a fraction of the critical step in (0, 1]",
+                    allowed: "a multiple of the critical step in (0, 100] (central differences are unstable above about 1)",
                 })
             }
             TimeStep::Fixed(dt) if !(dt.is_finite() && dt > 0.0) => {

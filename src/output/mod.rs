@@ -1,5 +1,8 @@
 //! Files a run writes.
 
+#[cfg(feature = "rapier-f64")]
+pub mod plot;
+
 use crate::error::{MailleError, Result};
 use serde::Serialize;
 use std::path::Path;

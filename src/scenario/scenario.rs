@@ -2,7 +2,7 @@
 
 use crate::contact::ContactParameters;
 use crate::error::{MailleError, Result, finite, positive};
-use crate::integrators::TimeStep;
+use crate::integrators::{IntegratorSettings, TimeStep};
 use crate::material::{Material, ModelSwitches};
 use crate::network::SquareGrid;
 use glam::DVec3;
@@ -129,7 +129,10 @@ pub struct Scenario {
     pub supports: Supports,
     /// The projectile (default: the paper's sphere at 600 m/s).
     pub projectile: Projectile,
-    /// The step rule (default: `0.4 ×` the critical step, every step).
+    /// The integrator (default: central differences).
+    pub integrator: IntegratorSettings,
+    /// The step rule (default: `0.4 ×` the critical step, every step); the
+    /// initial step of an adaptive integrator.
     pub time_step: TimeStep,
     /// The contact iteration (default: tolerance `1e-12`, cap `50`).
     pub contact: ContactParameters,
@@ -149,6 +152,7 @@ impl Default for Scenario {
             switches: ModelSwitches::default(),
             supports: Supports::Edges,
             projectile: Projectile::default(),
+            integrator: IntegratorSettings::default(),
             time_step: TimeStep::default(),
             contact: ContactParameters::default(),
             end: EndConditions::default(),
@@ -162,6 +166,7 @@ impl Scenario {
     pub fn validate(&self) -> Result<()> {
         self.material.validate()?;
         self.time_step.validate()?;
+        self.integrator.validate()?;
         let p = &self.projectile;
         positive("projectile radius", p.radius)?;
         positive("projectile mass", p.mass)?;

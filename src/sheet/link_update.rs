@@ -9,7 +9,7 @@ use crate::material::{GreenLagrange, Hookean, LinkLaw, LinkLawKind};
 use glam::DVec3;
 
 /// Where the flow rule takes the strain of a step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum FlowStrain {
     /// `(E_prev + E)/2`, `E_prev` the strain of the last update and `E` the
     /// strain at the current positions, the end of the step; `E_prev` then
@@ -17,8 +17,12 @@ pub(crate) enum FlowStrain {
     MidStep,
     /// The strain at the current positions, which are already the point of
     /// the step where the flow rule is evaluated (the implicit midpoint
-    /// rule's `x_φ`).
-    AtPositions,
+    /// rule's `x_φ`); the forces there see the plastic strain
+    /// `Ep_φ = (1 − φ)·Ep_old + φ·Ep_new`.
+    AtPositions {
+        /// φ of the generalised midpoint rule.
+        phi: f64,
+    },
 }
 
 /// The totals of one link evaluation, booked by [`Sheet::commit_links`].
@@ -95,7 +99,10 @@ impl Sheet {
             theta0,
         );
         let yield_floor_sq = yield_floor * yield_floor;
-        let mid_step = flow == FlowStrain::MidStep;
+        let (mid_step, new_weight) = match flow {
+            FlowStrain::MidStep => (true, 1.0),
+            FlowStrain::AtPositions { phi } => (false, phi),
+        };
 
         let nodes = &self.network.nodes;
         let nn = nodes.position.len();
@@ -191,14 +198,22 @@ impl Sheet {
                 load.heat[b] += 0.5 * q;
             }
             if switches.rupture && ep > material.rupture_plastic_strain {
-                // The energy it held when it broke, at the flow strain, where
-                // the flow rule found Ep > Ep*.
+                // The energy it held when it broke. Central differences: at
+                // mid-step, where the flow rule found Ep > Ep* (kick 1 has
+                // applied its force for the first half step). Implicit: it
+                // carries no force over the whole step, so all it held at the
+                // start, less the step's plastic heat.
                 entry.ruptured = true;
-                load.pass.released += volume * stored_energy_density(youngs, entry.flow_strain, ep);
+                load.pass.released += if mid_step {
+                    volume * stored_energy_density(youngs, entry.flow_strain, ep)
+                } else {
+                    volume * stored_energy_density(youngs, strain_prev[l], old) - q
+                };
                 load.pass.ruptures += 1;
                 continue;
             }
-            load.apply(l, a, b, d, stretch_sq, L::strain(stretch_sq) - ep);
+            let ep_force = old + new_weight * (ep - old);
+            load.apply(l, a, b, d, stretch_sq, L::strain(stretch_sq) - ep_force);
         }
         load.pass
     }

@@ -9,5 +9,5 @@ mod summary;
 
 pub use batch::run_batch;
 pub use history::{History, HistoryRow};
-pub use simulation::{Outcome, RunOutput, Simulation};
+pub use simulation::{Outcome, RunOutput, Simulation, StepRecord};
 pub use summary::Summary;

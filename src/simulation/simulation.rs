@@ -6,7 +6,7 @@ use crate::contact::ContactBody;
 use crate::coupling::CouplingManager;
 use crate::coupling::rapier::{RapierCoupling, check_speed_cap};
 use crate::error::{MailleError, Result};
-use crate::integrators::{CentralDifference, Integrator, StepReport, TimeStep};
+use crate::integrators::{Integrator, StepReport, TimeStep};
 use crate::network::NodeSelection;
 use crate::scenario::{Scenario, Supports};
 use crate::sheet::{RuptureEvent, Sheet};
@@ -49,6 +49,23 @@ impl Outcome {
     }
 }
 
+/// One step of a run, as the integrator took it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepRecord {
+    /// Time at the end of the step, s.
+    pub time: f64,
+    /// The step, s.
+    pub dt: f64,
+    /// Fixed-point iterations (1 for an explicit step).
+    pub iterations: u32,
+    /// Staggered mechanical–thermal passes (1 for an explicit step).
+    pub staggered_passes: u32,
+    /// Attempts rejected before this step was accepted.
+    pub rejected: u32,
+    /// Link-force evaluations, rejected attempts included.
+    pub force_evaluations: u32,
+}
+
 /// What a finished run gives back.
 #[derive(Clone, Debug)]
 pub struct RunOutput {
@@ -56,6 +73,8 @@ pub struct RunOutput {
     pub summary: Summary,
     /// The history rows.
     pub history: History,
+    /// Every step taken.
+    pub steps: Vec<StepRecord>,
     /// Every rupture, in order.
     pub ruptures: Vec<RuptureEvent>,
 }
@@ -73,6 +92,22 @@ impl RunOutput {
         let mut w = std::io::BufWriter::new(file);
         self.history.write_csv(&mut w).map_err(io(&csv))?;
         std::io::Write::flush(&mut w).map_err(io(&csv))?;
+        let steps = dir.join("steps.csv");
+        let file = std::fs::File::create(&steps).map_err(io(&steps))?;
+        let mut w = std::io::BufWriter::new(file);
+        (|| -> std::io::Result<()> {
+            use std::io::Write;
+            writeln!(w, "time_s,dt_s,iterations,staggered_passes,rejected,force_evaluations")?;
+            for s in &self.steps {
+                writeln!(
+                    w,
+                    "{:e},{:e},{},{},{},{}",
+                    s.time, s.dt, s.iterations, s.staggered_passes, s.rejected, s.force_evaluations
+                )?;
+            }
+            w.flush()
+        })()
+        .map_err(io(&steps))?;
         let json = dir.join("summary.json");
         crate::output::write_json(&json, &self.summary)
     }
@@ -106,6 +141,7 @@ pub struct Simulation {
     first_rupture_time: Option<f64>,
     max_temperature: f64,
     dt_range: (f64, f64),
+    step_log: Vec<StepRecord>,
     outcome: Option<Outcome>,
     wall: Duration,
 }
@@ -160,7 +196,8 @@ impl Simulation {
         let mut sim = Self {
             scenario: scenario.clone(),
             sheet,
-            integrator: Box::new(CentralDifference),
+            integrator: scenario.integrator.build(scenario.time_step),
+            step_log: Vec::new(),
             world,
             projectile,
             coupled: vec![collider],
@@ -250,7 +287,7 @@ impl Simulation {
         let end = self.scenario.end.clone();
         // Equal steps up to the next record time, none above the rule's step:
         // rows land on exact times and the step never jumps.
-        let dt_rule = self.scenario.time_step.step_for(&self.sheet);
+        let dt_rule = self.integrator.preferred_step(&self.sheet);
         let to_record = self.next_record.min(end.t_end) - t;
         let dt = to_record / (to_record / dt_rule).ceil().max(1.0);
         if !(dt.is_finite() && dt > 0.0) {
@@ -268,12 +305,20 @@ impl Simulation {
             coupled: &self.coupled,
         };
         coupling.gather(&mut self.bodies)?;
-        let report = self
-            .integrator
-            .step(&mut self.sheet, &mut self.bodies, dt)?;
+        let report = self.integrator.step(&mut self.sheet, &mut self.bodies, dt)?;
         coupling.scatter(&self.bodies);
+        // The integrator may have taken less than asked (an adaptive one cuts).
+        let dt = report.dt;
         self.world.integration_parameters.dt = dt;
         self.world.step();
+        self.step_log.push(StepRecord {
+            time: self.sheet.time(),
+            dt,
+            iterations: report.iterations,
+            staggered_passes: report.staggered_passes,
+            rejected: report.rejected,
+            force_evaluations: report.force_evaluations,
+        });
 
         self.dt_range = (self.dt_range.0.min(dt), self.dt_range.1.max(dt));
         let totals = *self.sheet.totals();
@@ -384,6 +429,10 @@ impl Simulation {
             dt_min_s: self.dt_range.0,
             dt_max_s: self.dt_range.1,
             contact_cap_hits: t.contact_cap_hits,
+            force_evaluations: self.step_log.iter().map(|s| s.force_evaluations as u64).sum(),
+            rejected_steps: self.step_log.iter().map(|s| s.rejected as u64).sum(),
+            mean_iterations: self.step_log.iter().map(|s| s.iterations as f64).sum::<f64>()
+                / self.step_log.len().max(1) as f64,
         }
     }
 
@@ -398,6 +447,7 @@ impl Simulation {
             summary: self.summary(),
             ruptures: self.sheet.ruptures().to_vec(),
             history: self.history,
+            steps: self.step_log,
         }
     }
 

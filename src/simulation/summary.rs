@@ -56,4 +56,10 @@ pub struct Summary {
     pub dt_max_s: f64,
     /// Steps whose contact iteration reached its cap without converging.
     pub contact_cap_hits: u64,
+    /// Link-force evaluations over the run (the work of the integrator).
+    pub force_evaluations: u64,
+    /// Steps rejected and redone with a smaller step (adaptive integrator).
+    pub rejected_steps: u64,
+    /// Mean fixed-point iterations per step (1 for central differences).
+    pub mean_iterations: f64,
 }

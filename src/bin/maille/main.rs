@@ -3,11 +3,13 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
-use maille::integrators::TimeStep;
+use maille::integrators::{IntegratorSettings, TimeStep};
 use maille::scenario::{Scenario, SupportCase, paper_cases};
 use maille::simulation::{RunOutput, Simulation, Summary, run_batch};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+mod studies;
 
 #[derive(Parser)]
 #[command(
@@ -35,15 +37,41 @@ struct Common {
     /// Time limit, s.
     #[arg(long, default_value_t = 150e-6)]
     t_end: f64,
+    /// Time integrator.
+    #[arg(long, value_enum, default_value = "central-difference")]
+    integrator: IntegratorArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum IntegratorArg {
+    /// Explicit central difference (velocity Verlet).
+    CentralDifference,
+    /// The paper's staggered implicit midpoint rule, adaptive step.
+    ImplicitMidpoint,
 }
 
 impl Common {
+    fn check(&self) -> Result<()> {
+        if !(self.dt_safety > 0.0 && self.dt_safety <= 1.0) {
+            anyhow::bail!(
+                "invalid `dt safety` = {}: a fraction of the critical step in (0, 1] \
+                 (larger steps are unstable; `maille stress` measures where)",
+                self.dt_safety
+            );
+        }
+        Ok(())
+    }
+
     fn apply(&self, mut s: Scenario) -> Scenario {
         s.sheet.nodes_per_side = self.nodes;
         s.time_step = TimeStep::Stable {
             safety: self.dt_safety,
         };
         s.end.t_end = self.t_end;
+        s.integrator = match self.integrator {
+            IntegratorArg::CentralDifference => IntegratorSettings::CentralDifference,
+            IntegratorArg::ImplicitMidpoint => IntegratorSettings::implicit_midpoint(),
+        };
         s
     }
 }
@@ -77,6 +105,36 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// Work–precision study of every integrator (writes work_precision.csv,
+    /// orders.json, work_precision.png).
+    Accuracy {
+        /// Output folder.
+        #[arg(long, default_value = "results/accuracy")]
+        out: PathBuf,
+        /// Only the smooth problem (skips the paper case, about a minute).
+        #[arg(long)]
+        smooth_only: bool,
+    },
+    /// Stability of each integrator and the stress set (writes stress.csv,
+    /// stability.csv).
+    Stress {
+        /// Output folder.
+        #[arg(long, default_value = "results/stress")]
+        out: PathBuf,
+        /// Threads running cases side by side (default: the machine's cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Nodes per side of the stress set's sheets (paper: 105).
+        #[arg(long, default_value_t = 105)]
+        nodes: usize,
+        /// Central differences only (the implicit runs take most of the time).
+        #[arg(long)]
+        explicit_only: bool,
+    },
+}
+
+fn threads_or_cores(threads: Option<usize>) -> usize {
+    threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
 fn main() -> ExitCode {
@@ -91,15 +149,21 @@ fn main() -> ExitCode {
 
 fn real_main() -> Result<()> {
     match Cli::parse().command {
+        Command::Accuracy { out, smooth_only } => studies::accuracy(&out, smooth_only)?,
+        Command::Stress {
+            out,
+            threads,
+            nodes,
+            explicit_only,
+        } => studies::stress(&out, threads_or_cores(threads), nodes, explicit_only)?,
         Command::Paper { common, threads } => {
+            common.check()?;
             let scenarios: Vec<Scenario> =
                 paper_cases().into_iter().map(|s| common.apply(s)).collect();
             for s in &scenarios {
                 s.validate().with_context(|| format!("case {}", s.name))?;
             }
-            let threads = threads
-                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let results = run_batch(&scenarios, threads);
+            let results = run_batch(&scenarios, threads_or_cores(threads));
             let mut summaries = Vec::new();
             let dir = common
                 .out
@@ -119,6 +183,7 @@ fn real_main() -> Result<()> {
             speed,
             common,
         } => {
+            common.check()?;
             let case = match supports {
                 SupportsArg::Edges => SupportCase::Edges,
                 SupportsArg::Corners => SupportCase::Corners,

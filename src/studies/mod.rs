@@ -1,0 +1,8 @@
+//! Studies of the solver itself: run time against error, and stability.
+
+pub mod accuracy;
+pub mod smooth;
+pub mod stress;
+
+pub use accuracy::{AccuracyReport, AccuracySettings, run_accuracy};
+pub use smooth::SmoothImpulse;
