@@ -47,7 +47,12 @@ impl Integrator for CentralDifference {
     }
 
     /// Takes exactly `dt`.
-    fn step(&mut self, sheet: &mut Sheet, bodies: &mut [ContactBody], dt: f64) -> Result<StepReport> {
+    fn step(
+        &mut self,
+        sheet: &mut Sheet,
+        bodies: &mut [ContactBody],
+        dt: f64,
+    ) -> Result<StepReport> {
         let broken_before = sheet.totals.broken_links;
         sheet.kick::<false>(0.5 * dt);
         let contact = sheet.project_contacts(bodies, dt);

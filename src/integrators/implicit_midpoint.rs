@@ -211,15 +211,27 @@ impl ImplicitMidpoint {
     fn step_factor(&self, attempt: &Attempt) -> f64 {
         let s = &self.settings;
         let (e1, ek) = (attempt.first_residual, attempt.last_residual);
-        if !(e1 > 0.0) || !ek.is_finite() {
+        if e1.is_nan() || e1 <= 0.0 || !ek.is_finite() {
             return if attempt.converged { s.max_growth } else { 0.1 };
         }
         let p = s.contraction_order;
-        let kd = if attempt.converged { s.target_iterations } else { s.max_iterations } as f64;
+        let kd = if attempt.converged {
+            s.target_iterations
+        } else {
+            s.max_iterations
+        } as f64;
         let k = attempt.decisive_iterations.max(1) as f64;
         let target = (s.tolerance / e1).powf(1.0 / (p * kd));
-        let achieved = if ek > 0.0 { (ek / e1).powf(1.0 / (p * k)) } else { 0.0 };
-        if achieved > 0.0 { target / achieved } else { s.max_growth }
+        let achieved = if ek > 0.0 {
+            (ek / e1).powf(1.0 / (p * k))
+        } else {
+            0.0
+        };
+        if achieved > 0.0 {
+            target / achieved
+        } else {
+            s.max_growth
+        }
     }
 
     fn save_start(&mut self, sheet: &Sheet, bodies: &[ContactBody]) {
@@ -252,12 +264,14 @@ impl ImplicitMidpoint {
         // step measured them), and the last step's heating rate.
         let nodes = &sheet.network.nodes;
         self.dx.clear();
-        self.dx
-            .extend((0..n).map(|i| dt * self.v0[i] + (0.5 * dt * dt * nodes.inv_mass[i]) * sheet.force[i]));
+        self.dx.extend(
+            (0..n).map(|i| dt * self.v0[i] + (0.5 * dt * dt * nodes.inv_mass[i]) * sheet.force[i]),
+        );
         self.v1.clone_from(&self.v0);
         self.theta1.clear();
         if self.heating_rate.len() == n {
-            self.theta1.extend((0..n).map(|i| self.theta0[i] + dt * self.heating_rate[i]));
+            self.theta1
+                .extend((0..n).map(|i| self.theta0[i] + dt * self.heating_rate[i]));
         } else {
             self.theta1.extend_from_slice(&self.theta0);
         }
@@ -277,7 +291,13 @@ impl ImplicitMidpoint {
             attempt.passes = pass_no;
             // The thermal field, frozen for this mechanical pass.
             let mut max_theta = f64::NEG_INFINITY;
-            for (t, (t0, t1)) in sheet.network.nodes.temperature.iter_mut().zip(self.theta0.iter().zip(&self.theta1)) {
+            for (t, (t0, t1)) in sheet
+                .network
+                .nodes
+                .temperature
+                .iter_mut()
+                .zip(self.theta0.iter().zip(&self.theta1))
+            {
                 *t = (1.0 - phi) * t0 + phi * t1;
                 max_theta = max_theta.max(*t);
             }
@@ -285,7 +305,13 @@ impl ImplicitMidpoint {
             let mut k = 0;
             while k < s.max_iterations {
                 k += 1;
-                for (x, (x0, dx)) in sheet.network.nodes.position.iter_mut().zip(self.x0.iter().zip(&self.dx)) {
+                for (x, (x0, dx)) in sheet
+                    .network
+                    .nodes
+                    .position
+                    .iter_mut()
+                    .zip(self.x0.iter().zip(&self.dx))
+                {
                     *x = *x0 + phi * *dx;
                 }
                 attempt.pass = sheet.evaluate_links(dt, FlowStrain::AtPositions { phi }, max_theta);
@@ -371,7 +397,13 @@ impl ImplicitMidpoint {
     }
 
     /// Books the converged attempt as the step and measures the new state.
-    fn commit(&mut self, sheet: &mut Sheet, bodies: &[ContactBody], dt: f64, attempt: &Attempt) -> u32 {
+    fn commit(
+        &mut self,
+        sheet: &mut Sheet,
+        bodies: &[ContactBody],
+        dt: f64,
+        attempt: &Attempt,
+    ) -> u32 {
         let time = sheet.totals.time + dt;
         // Supports: fixed and prescribed nodes keep v0; they take −f(xφ).
         if sheet.supports_stale {
@@ -391,7 +423,9 @@ impl ImplicitMidpoint {
             let mut beyond = 0.0;
             for &i in sheet.contact.contacts() {
                 let i = i as usize;
-                let kinetic = 0.5 * nodes.mass[i] * (self.v1[i].length_squared() - self.v0[i].length_squared());
+                let kinetic = 0.5
+                    * nodes.mass[i]
+                    * (self.v1[i].length_squared() - self.v0[i].length_squared());
                 beyond += kinetic - sheet.force[i].dot(self.dx[i]);
             }
             let bodies_kinetic: f64 = bodies
@@ -408,14 +442,23 @@ impl ImplicitMidpoint {
             }
         }
         self.heating_rate.clear();
-        self.heating_rate.extend(self.theta1.iter().zip(&self.theta0).map(|(t1, t0)| (t1 - t0) / dt));
+        self.heating_rate.extend(
+            self.theta1
+                .iter()
+                .zip(&self.theta0)
+                .map(|(t1, t0)| (t1 - t0) / dt),
+        );
         let nodes = &mut sheet.network.nodes;
         for (x, (x0, dx)) in nodes.position.iter_mut().zip(self.x0.iter().zip(&self.dx)) {
             *x = *x0 + *dx;
         }
         nodes.velocity.clone_from(&self.v1);
         nodes.temperature.clone_from(&self.theta1);
-        let max_theta = self.theta1.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let max_theta = self
+            .theta1
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
         sheet.commit_links(&attempt.pass, time);
         // The state at t_n+1: stored energy and stiffness, then the nodes.
         let measure = sheet.evaluate_links(0.0, FlowStrain::MidStep, max_theta);
@@ -438,10 +481,18 @@ impl Integrator for ImplicitMidpoint {
         }
     }
 
-    fn step(&mut self, sheet: &mut Sheet, bodies: &mut [ContactBody], dt_max: f64) -> Result<StepReport> {
+    fn step(
+        &mut self,
+        sheet: &mut Sheet,
+        bodies: &mut [ContactBody],
+        dt_max: f64,
+    ) -> Result<StepReport> {
         let (dt_min, dt_cap) = *self.bounds.get_or_insert_with(|| {
             let critical = sheet.critical_time_step();
-            (self.settings.min_step * critical, self.settings.max_step * critical)
+            (
+                self.settings.min_step * critical,
+                self.settings.max_step * critical,
+            )
         });
         let mut dt = self.preferred_step(sheet).min(dt_max);
         if self.settings.adaptive {
@@ -498,7 +549,9 @@ impl Integrator for ImplicitMidpoint {
                         attempt.last_residual,
                         self.settings.tolerance,
                         if self.settings.adaptive {
-                            format!("; the step would be cut below the smallest allowed, {dt_min:.3e} s")
+                            format!(
+                                "; the step would be cut below the smallest allowed, {dt_min:.3e} s"
+                            )
                         } else {
                             String::from("; adaptive stepping is off")
                         }

@@ -56,7 +56,12 @@ pub trait Integrator {
     /// Advances by a step of at most `dt_max` (s) and reports the step taken.
     /// Errors with [`crate::MailleError::Unstable`] when the state stops
     /// being finite or an implicit iteration cannot converge.
-    fn step(&mut self, sheet: &mut Sheet, bodies: &mut [ContactBody], dt_max: f64) -> Result<StepReport>;
+    fn step(
+        &mut self,
+        sheet: &mut Sheet,
+        bodies: &mut [ContactBody],
+        dt_max: f64,
+    ) -> Result<StepReport>;
 }
 
 /// Which integrator a run uses, with its settings.
@@ -97,7 +102,9 @@ impl IntegratorSettings {
     pub fn build(&self, time_step: TimeStep) -> Box<dyn Integrator + Send> {
         match self {
             IntegratorSettings::CentralDifference => Box::new(CentralDifference::new(time_step)),
-            IntegratorSettings::ImplicitMidpoint(s) => Box::new(ImplicitMidpoint::new(s.clone(), time_step)),
+            IntegratorSettings::ImplicitMidpoint(s) => {
+                Box::new(ImplicitMidpoint::new(s.clone(), time_step))
+            }
         }
     }
 }

@@ -21,7 +21,11 @@ pub(crate) fn register_font() {
     FONT.call_once(|| {
         // The embedded font always parses; if it did not, plotting would
         // fail with an error naming the file, not here.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
     });
 }
 
@@ -50,7 +54,11 @@ pub fn work_precision_png(report: &AccuracyReport, path: &Path) -> Result<()> {
     root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
     let panels = root.split_evenly((1, problems.len()));
     for (panel, &problem) in panels.iter().zip(&problems) {
-        let rows: Vec<_> = report.rows.iter().filter(|r| r.problem == problem).collect();
+        let rows: Vec<_> = report
+            .rows
+            .iter()
+            .filter(|r| r.problem == problem)
+            .collect();
         let (mut t0, mut t1, mut e0, mut e1) = (f64::INFINITY, 0.0_f64, f64::INFINITY, 0.0_f64);
         for r in &rows {
             t0 = t0.min(r.wall_time_s);
@@ -60,10 +68,19 @@ pub fn work_precision_png(report: &AccuracyReport, path: &Path) -> Result<()> {
                 e1 = e1.max(r.velocity_l2_error);
             }
         }
-        let (t0, t1) = (10f64.powf(t0.log10().floor()), 10f64.powf(t1.log10().ceil()));
-        let (e0, e1) = (10f64.powf(e0.log10().floor()), 10f64.powf(e1.log10().ceil()));
+        let (t0, t1) = (
+            10f64.powf(t0.log10().floor()),
+            10f64.powf(t1.log10().ceil()),
+        );
+        let (e0, e1) = (
+            10f64.powf(e0.log10().floor()),
+            10f64.powf(e1.log10().ceil()),
+        );
         let mut chart = ChartBuilder::on(panel)
-            .caption(format!("work–precision: {}", problem.label()), ("sans-serif", 22))
+            .caption(
+                format!("work–precision: {}", problem.label()),
+                ("sans-serif", 22),
+            )
             .margin(12)
             .x_label_area_size(44)
             .y_label_area_size(64)
@@ -78,7 +95,11 @@ pub fn work_precision_png(report: &AccuracyReport, path: &Path) -> Result<()> {
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(|e| plot_error(path, e))?;
-        for family in [Family::CentralDifference, Family::ImplicitFixed, Family::ImplicitAdaptive] {
+        for family in [
+            Family::CentralDifference,
+            Family::ImplicitFixed,
+            Family::ImplicitAdaptive,
+        ] {
             // In sweep order: coarse to fine step, loose to tight tolerance.
             let pts: Vec<(f64, f64)> = rows
                 .iter()
@@ -90,7 +111,9 @@ pub fn work_precision_png(report: &AccuracyReport, path: &Path) -> Result<()> {
                 .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
                 .map_err(|e| plot_error(path, e))?
                 .label(family.label())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2))
+                });
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))
                 .map_err(|e| plot_error(path, e))?;

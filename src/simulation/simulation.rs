@@ -97,7 +97,10 @@ impl RunOutput {
         let mut w = std::io::BufWriter::new(file);
         (|| -> std::io::Result<()> {
             use std::io::Write;
-            writeln!(w, "time_s,dt_s,iterations,staggered_passes,rejected,force_evaluations")?;
+            writeln!(
+                w,
+                "time_s,dt_s,iterations,staggered_passes,rejected,force_evaluations"
+            )?;
             for s in &self.steps {
                 writeln!(
                     w,
@@ -305,7 +308,9 @@ impl Simulation {
             coupled: &self.coupled,
         };
         coupling.gather(&mut self.bodies)?;
-        let report = self.integrator.step(&mut self.sheet, &mut self.bodies, dt)?;
+        let report = self
+            .integrator
+            .step(&mut self.sheet, &mut self.bodies, dt)?;
         coupling.scatter(&self.bodies);
         // The integrator may have taken less than asked (an adaptive one cuts).
         let dt = report.dt;
@@ -429,9 +434,17 @@ impl Simulation {
             dt_min_s: self.dt_range.0,
             dt_max_s: self.dt_range.1,
             contact_cap_hits: t.contact_cap_hits,
-            force_evaluations: self.step_log.iter().map(|s| s.force_evaluations as u64).sum(),
+            force_evaluations: self
+                .step_log
+                .iter()
+                .map(|s| s.force_evaluations as u64)
+                .sum(),
             rejected_steps: self.step_log.iter().map(|s| s.rejected as u64).sum(),
-            mean_iterations: self.step_log.iter().map(|s| s.iterations as f64).sum::<f64>()
+            mean_iterations: self
+                .step_log
+                .iter()
+                .map(|s| s.iterations as f64)
+                .sum::<f64>()
                 / self.step_log.len().max(1) as f64,
         }
     }

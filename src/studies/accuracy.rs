@@ -215,7 +215,12 @@ fn implicit(adaptive: bool, tolerance: f64) -> IntegratorSettings {
     })
 }
 
-fn trace(problem: Problem, settings: &AccuracySettings, integrator: &IntegratorSettings, safety: f64) -> Result<Trace> {
+fn trace(
+    problem: Problem,
+    settings: &AccuracySettings,
+    integrator: &IntegratorSettings,
+    safety: f64,
+) -> Result<Trace> {
     let time_step = TimeStep::Stable { safety };
     match problem {
         Problem::Smooth => trace_smooth(&settings.smooth, integrator, time_step),
@@ -254,7 +259,11 @@ fn trace(problem: Problem, settings: &AccuracySettings, integrator: &IntegratorS
     }
 }
 
-fn trace_smooth(problem: &SmoothImpulse, integrator: &IntegratorSettings, time_step: TimeStep) -> Result<Trace> {
+fn trace_smooth(
+    problem: &SmoothImpulse,
+    integrator: &IntegratorSettings,
+    time_step: TimeStep,
+) -> Result<Trace> {
     let mut sheet = problem.sheet()?;
     let probe_node = problem.probe();
     let mut stepper = integrator.build(time_step);
@@ -275,7 +284,9 @@ fn trace_smooth(problem: &SmoothImpulse, integrator: &IntegratorSettings, time_s
         let error = sheet.ledger(0.0, initial).balance_error().abs();
         trace.ledger_error = trace.ledger_error.max(error);
         if sheet.time() >= next - 1e-9 * interval {
-            trace.probe.push(sheet.network().nodes().velocities()[probe_node].z);
+            trace
+                .probe
+                .push(sheet.network().nodes().velocities()[probe_node].z);
             next += interval;
         }
     }
@@ -293,7 +304,14 @@ fn l2(a: &[f64], reference: &[f64]) -> f64 {
     (num / den).sqrt()
 }
 
-fn errors(problem: Problem, family: Family, safety: f64, tolerance: Option<f64>, t: &Trace, r: &Trace) -> WorkPrecisionRow {
+fn errors(
+    problem: Problem,
+    family: Family,
+    safety: f64,
+    tolerance: Option<f64>,
+    t: &Trace,
+    r: &Trace,
+) -> WorkPrecisionRow {
     let n = t.probe.len().min(r.probe.len());
     let scale = r.probe.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let paper = problem == Problem::PaperEdges500;
@@ -324,16 +342,25 @@ fn errors(problem: Problem, family: Family, safety: f64, tolerance: Option<f64>,
 
 /// Least-squares slope of `log y` against `log x`.
 fn slope(points: &[(f64, f64)]) -> f64 {
-    let pts: Vec<(f64, f64)> = points.iter().filter(|p| p.1 > 0.0).map(|p| (p.0.ln(), p.1.ln())).collect();
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.1 > 0.0)
+        .map(|p| (p.0.ln(), p.1.ln()))
+        .collect();
     let n = pts.len() as f64;
     let (sx, sy): (f64, f64) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
-    let (sxx, sxy): (f64, f64) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0 * p.0, a.1 + p.0 * p.1));
+    let (sxx, sxy): (f64, f64) = pts
+        .iter()
+        .fold((0.0, 0.0), |a, p| (a.0 + p.0 * p.0, a.1 + p.0 * p.1));
     (n * sxy - sx * sy) / (n * sxx - sx * sx)
 }
 
 /// Runs the study. `progress` hears a line before each run (the library
 /// never prints).
-pub fn run_accuracy(settings: &AccuracySettings, progress: &mut dyn FnMut(&str)) -> Result<AccuracyReport> {
+pub fn run_accuracy(
+    settings: &AccuracySettings,
+    progress: &mut dyn FnMut(&str),
+) -> Result<AccuracyReport> {
     if settings.safeties.is_empty() || settings.tolerances.is_empty() {
         return Err(MailleError::InvalidParameter {
             name: "accuracy sweep",
@@ -355,26 +382,68 @@ pub fn run_accuracy(settings: &AccuracySettings, progress: &mut dyn FnMut(&str))
     let cd = IntegratorSettings::CentralDifference;
     for &problem in problems {
         let reference_safety = 0.4 / settings.reference_refinement;
-        progress(&format!("{}: reference, central differences at {reference_safety} of the critical step", problem.label()));
+        progress(&format!(
+            "{}: reference, central differences at {reference_safety} of the critical step",
+            problem.label()
+        ));
         let reference = trace(problem, settings, &cd, reference_safety)?;
-        progress(&format!("{}: reference check at {}", problem.label(), 2.0 * reference_safety));
+        progress(&format!(
+            "{}: reference check at {}",
+            problem.label(),
+            2.0 * reference_safety
+        ));
         let half = trace(problem, settings, &cd, 2.0 * reference_safety)?;
         let start = report.rows.len();
         for &safety in &settings.safeties {
-            progress(&format!("{}: central differences at {safety}", problem.label()));
+            progress(&format!(
+                "{}: central differences at {safety}",
+                problem.label()
+            ));
             let t = trace(problem, settings, &cd, safety)?;
-            report.rows.push(errors(problem, Family::CentralDifference, safety, None, &t, &reference));
+            report.rows.push(errors(
+                problem,
+                Family::CentralDifference,
+                safety,
+                None,
+                &t,
+                &reference,
+            ));
         }
         for &safety in &settings.safeties {
-            progress(&format!("{}: implicit midpoint, fixed step {safety}", problem.label()));
-            let t = trace(problem, settings, &implicit(false, settings.fixed_tolerance), safety)?;
-            let row = errors(problem, Family::ImplicitFixed, safety, Some(settings.fixed_tolerance), &t, &reference);
+            progress(&format!(
+                "{}: implicit midpoint, fixed step {safety}",
+                problem.label()
+            ));
+            let t = trace(
+                problem,
+                settings,
+                &implicit(false, settings.fixed_tolerance),
+                safety,
+            )?;
+            let row = errors(
+                problem,
+                Family::ImplicitFixed,
+                safety,
+                Some(settings.fixed_tolerance),
+                &t,
+                &reference,
+            );
             report.rows.push(row);
         }
         for &tolerance in &settings.tolerances {
-            progress(&format!("{}: implicit midpoint, adaptive, tolerance {tolerance:e}", problem.label()));
+            progress(&format!(
+                "{}: implicit midpoint, adaptive, tolerance {tolerance:e}",
+                problem.label()
+            ));
             let t = trace(problem, settings, &implicit(true, tolerance), 0.4)?;
-            report.rows.push(errors(problem, Family::ImplicitAdaptive, 0.4, Some(tolerance), &t, &reference));
+            report.rows.push(errors(
+                problem,
+                Family::ImplicitAdaptive,
+                0.4,
+                Some(tolerance),
+                &t,
+                &reference,
+            ));
         }
         let rows = &report.rows[start..];
         let mut order_cd = 2.0;
@@ -401,11 +470,18 @@ pub fn run_accuracy(settings: &AccuracySettings, progress: &mut dyn FnMut(&str))
             reference_safety,
             difference_to_half_refined: difference,
             estimated_reference_error: difference / (2f64.powf(order_cd.max(0.5)) - 1.0),
-            smallest_error_in_study: rows.iter().map(|r| r.velocity_l2_error).fold(f64::INFINITY, f64::min),
+            smallest_error_in_study: rows
+                .iter()
+                .map(|r| r.velocity_l2_error)
+                .fold(f64::INFINITY, f64::min),
         });
         for level in LEVELS {
             let mut times = Vec::new();
-            for family in [Family::CentralDifference, Family::ImplicitFixed, Family::ImplicitAdaptive] {
+            for family in [
+                Family::CentralDifference,
+                Family::ImplicitFixed,
+                Family::ImplicitAdaptive,
+            ] {
                 let best = rows
                     .iter()
                     .filter(|r| r.integrator == family && r.velocity_l2_error <= level)
@@ -454,7 +530,8 @@ velocity_l2_error,velocity_end_error,first_rupture_error_s,max_temperature_error
                 r.velocity_end_error,
                 opt(r.first_rupture_error_s),
                 opt(r.max_temperature_error_k),
-                r.broken_links_error.map_or(String::new(), |v| v.to_string()),
+                r.broken_links_error
+                    .map_or(String::new(), |v| v.to_string()),
                 r.ledger_drift
             )?;
         }

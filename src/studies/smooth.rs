@@ -48,7 +48,9 @@ impl SmoothImpulse {
     /// The sheet at `t = 0`: the paper's grid at `nodes_per_side`, stretched
     /// uniformly to the pre-strain, edges fixed there, elastic links.
     pub fn sheet(&self) -> Result<Sheet> {
-        let mut network = SquareGrid::paper().nodes_per_side(self.nodes_per_side).build()?;
+        let mut network = SquareGrid::paper()
+            .nodes_per_side(self.nodes_per_side)
+            .build()?;
         let edges = NodeSelection::edges(&network)?;
         let stretch = (1.0 + 2.0 * self.pretension).sqrt();
         let nodes = network.nodes_mut();
@@ -56,9 +58,18 @@ impl SmoothImpulse {
             p.x *= stretch;
             p.y *= stretch;
         }
-        for (p, v) in nodes.reference_positions().to_vec().iter().zip(nodes.velocities_mut()) {
+        for (p, v) in nodes
+            .reference_positions()
+            .to_vec()
+            .iter()
+            .zip(nodes.velocities_mut())
+        {
             let r2 = (p.x * p.x + p.y * p.y) * stretch * stretch;
-            *v = DVec3::new(0.0, 0.0, self.peak_speed * (-r2 / (self.width * self.width)).exp());
+            *v = DVec3::new(
+                0.0,
+                0.0,
+                self.peak_speed * (-r2 / (self.width * self.width)).exp(),
+            );
         }
         network.fix(&edges);
         Sheet::new(network, Material::aluminium(), ModelSwitches::elastic())

@@ -68,7 +68,9 @@ fn edge_600(name: &str, nodes: usize, f: impl FnOnce(&mut Scenario)) -> StressCa
 pub fn stress_cases(nodes: usize, sizes: &[usize]) -> Vec<StressCase> {
     let mut cases = Vec::new();
     for speed in [100.0, 200.0, 400.0, 800.0, 1200.0, 2000.0] {
-        cases.push(edge_600(&format!("speed {speed} m/s"), nodes, |s| s.projectile.speed = speed));
+        cases.push(edge_600(&format!("speed {speed} m/s"), nodes, |s| {
+            s.projectile.speed = speed
+        }));
     }
     for &n in sizes {
         cases.push(edge_600(&format!("sheet {n}x{n}"), n, |_| {}));
@@ -82,8 +84,12 @@ pub fn stress_cases(nodes: usize, sizes: &[usize]) -> Vec<StressCase> {
             s.projectile.direction = DVec3::new(a.sin(), 0.0, a.cos());
         }));
     }
-    cases.push(edge_600("projectile 10x heavier", nodes, |s| s.projectile.mass *= 10.0));
-    cases.push(edge_600("projectile 10x lighter", nodes, |s| s.projectile.mass /= 10.0));
+    cases.push(edge_600("projectile 10x heavier", nodes, |s| {
+        s.projectile.mass *= 10.0
+    }));
+    cases.push(edge_600("projectile 10x lighter", nodes, |s| {
+        s.projectile.mass /= 10.0
+    }));
     cases.push(edge_600("corners 2000 m/s", nodes, |s| {
         s.supports = SupportCase::Corners.supports();
         s.projectile.speed = 2000.0;
@@ -141,7 +147,11 @@ pub fn judge(case: &str, scenario: &Scenario) -> StressOutcome {
 
 /// Runs every case with every integrator, on up to `threads` threads;
 /// results in the order cases × integrators.
-pub fn run_stress(cases: &[StressCase], integrators: &[IntegratorSettings], threads: usize) -> Vec<StressOutcome> {
+pub fn run_stress(
+    cases: &[StressCase],
+    integrators: &[IntegratorSettings],
+    threads: usize,
+) -> Vec<StressOutcome> {
     let jobs: Vec<(String, Scenario)> = cases
         .iter()
         .flat_map(|c| {
@@ -159,7 +169,9 @@ pub fn run_stress(cases: &[StressCase], integrators: &[IntegratorSettings], thre
             scope.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some((name, scenario)) = jobs.get(k) else { break };
+                    let Some((name, scenario)) = jobs.get(k) else {
+                        break;
+                    };
                     let outcome = judge(name, scenario);
                     results.lock().expect("a stress run panicked")[k] = Some(outcome);
                 }
@@ -199,19 +211,25 @@ pub fn stability_scenario(integrator: &IntegratorSettings, safety: f64) -> Scena
     // fixed point still contracts: the limit measured is the scheme's, not
     // the iteration budget's.
     s.integrator = match integrator {
-        IntegratorSettings::ImplicitMidpoint(m) => IntegratorSettings::ImplicitMidpoint(ImplicitMidpointSettings {
-            adaptive: false,
-            max_iterations: 200,
-            target_iterations: 200,
-            ..m.clone()
-        }),
+        IntegratorSettings::ImplicitMidpoint(m) => {
+            IntegratorSettings::ImplicitMidpoint(ImplicitMidpointSettings {
+                adaptive: false,
+                max_iterations: 200,
+                target_iterations: 200,
+                ..m.clone()
+            })
+        }
         other => other.clone(),
     };
     s
 }
 
 /// Runs the stability sweep of `integrator` over `safeties`.
-pub fn stability_sweep(integrator: &IntegratorSettings, safeties: &[f64], threads: usize) -> Result<Vec<StabilityRow>> {
+pub fn stability_sweep(
+    integrator: &IntegratorSettings,
+    safeties: &[f64],
+    threads: usize,
+) -> Result<Vec<StabilityRow>> {
     let critical = {
         let s = stability_scenario(integrator, 0.4);
         Simulation::new(&s)?.sheet().critical_time_step()

@@ -19,7 +19,9 @@ fn isothermal() -> ModelSwitches {
 
 fn step(sheet: &mut Sheet, dt: f64) {
     let mut none: [ContactBody; 0] = [];
-    CentralDifference::default().step(sheet, &mut none, dt).unwrap();
+    CentralDifference::default()
+        .step(sheet, &mut none, dt)
+        .unwrap();
 }
 
 /// Held at a fixed stretch past yield with θ frozen, `dEp/dt = −r(Ep − Ep∞)`

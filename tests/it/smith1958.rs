@@ -70,7 +70,9 @@ fn transverse_impact_matches_the_jump_conditions() {
     let mut none: [ContactBody; 0] = [];
     while sheet.time() < t_end {
         let dt = dt.min(t_end - sheet.time());
-        CentralDifference::default().step(&mut sheet, &mut none, dt).unwrap();
+        CentralDifference::default()
+            .step(&mut sheet, &mut none, dt)
+            .unwrap();
     }
     let t = sheet.time();
     let x = sheet.network().nodes().positions();

@@ -42,7 +42,9 @@ fn tensile_pulse_travels_at_the_lattice_speed() {
             0.0
         };
         sheet.network_mut().nodes_mut().velocities_mut()[0] = DVec3::new(v, 0.0, 0.0);
-        CentralDifference::default().step(&mut sheet, &mut none, dt).unwrap();
+        CentralDifference::default()
+            .step(&mut sheet, &mut none, dt)
+            .unwrap();
         let vel = sheet.network().nodes().velocities();
         times.push(sheet.time());
         s1.push(vel[k1].length());

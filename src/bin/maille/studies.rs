@@ -4,7 +4,9 @@
 use anyhow::{Context, Result};
 use maille::integrators::IntegratorSettings;
 use maille::studies::accuracy::{AccuracySettings, Family, LEVELS, run_accuracy};
-use maille::studies::stress::{STABLE_LEDGER, StabilityRow, StressOutcome, run_stress, stability_sweep, stress_cases};
+use maille::studies::stress::{
+    STABLE_LEDGER, StabilityRow, StressOutcome, run_stress, stability_sweep, stress_cases,
+};
 use std::io::Write;
 use std::path::Path;
 
@@ -12,7 +14,8 @@ fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let file =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     Ok(std::io::BufWriter::new(file))
 }
 
@@ -24,7 +27,10 @@ pub fn accuracy(out: &Path, smooth_only: bool) -> Result<()> {
     let report = run_accuracy(&settings, &mut |line| eprintln!("  {line}"))?;
     let csv = out.join("work_precision.csv");
     let mut w = create(&csv)?;
-    report.write_csv(&mut w).and_then(|_| w.flush()).with_context(|| format!("writing {}", csv.display()))?;
+    report
+        .write_csv(&mut w)
+        .and_then(|_| w.flush())
+        .with_context(|| format!("writing {}", csv.display()))?;
     let json = serde_json::json!({
         "orders": report.orders,
         "references": report.references,
@@ -36,7 +42,18 @@ pub fn accuracy(out: &Path, smooth_only: bool) -> Result<()> {
 
     println!(
         "{:<16} {:<31} {:>6} {:>10} {:>7} {:>9} {:>8} {:>9} {:>9} {:>9} {:>6} {:>9}",
-        "problem", "integrator", "step", "tolerance", "wall s", "force ev", "steps", "v L2 err", "v end err", "t_rupt s", "broken", "ledger"
+        "problem",
+        "integrator",
+        "step",
+        "tolerance",
+        "wall s",
+        "force ev",
+        "steps",
+        "v L2 err",
+        "v end err",
+        "t_rupt s",
+        "broken",
+        "ledger"
     );
     for r in &report.rows {
         println!(
@@ -50,14 +67,21 @@ pub fn accuracy(out: &Path, smooth_only: bool) -> Result<()> {
             r.steps,
             r.velocity_l2_error,
             r.velocity_end_error,
-            r.first_rupture_error_s.map_or("-".into(), |t| format!("{t:.1e}")),
+            r.first_rupture_error_s
+                .map_or("-".into(), |t| format!("{t:.1e}")),
             r.broken_links_error.map_or("-".into(), |b| b.to_string()),
             r.ledger_drift
         );
     }
     println!("\nobserved order (slope of the velocity error against the step):");
     for o in &report.orders {
-        println!("  {:<16} {:<31} {:>5.2}  ({} runs)", o.problem.label(), o.integrator.label(), o.order, o.runs);
+        println!(
+            "  {:<16} {:<31} {:>5.2}  ({} runs)",
+            o.problem.label(),
+            o.integrator.label(),
+            o.order,
+            o.runs
+        );
     }
     println!("\nreference (central differences at 1/16 of the default step):");
     for r in &report.references {
@@ -74,7 +98,13 @@ pub fn accuracy(out: &Path, smooth_only: bool) -> Result<()> {
         let times: Vec<String> = f
             .wall_time_s
             .iter()
-            .map(|(family, t)| format!("{} {}", short(*family), t.map_or("-".into(), |t| format!("{t:.3} s"))))
+            .map(|(family, t)| {
+                format!(
+                    "{} {}",
+                    short(*family),
+                    t.map_or("-".into(), |t| format!("{t:.3} s"))
+                )
+            })
             .collect();
         println!(
             "  {:<16} {:>5.0e}: {:<22} ({})",
@@ -85,7 +115,12 @@ pub fn accuracy(out: &Path, smooth_only: bool) -> Result<()> {
         );
     }
     let _ = LEVELS;
-    println!("\nwrote {}, {}, {}", csv.display(), out.join("orders.json").display(), png.display());
+    println!(
+        "\nwrote {}, {}, {}",
+        csv.display(),
+        out.join("orders.json").display(),
+        png.display()
+    );
     Ok(())
 }
 
@@ -132,7 +167,8 @@ fn print_outcome(label: &str, o: &StressOutcome) {
         o.nodes_per_side,
         if o.stable { "stable" } else { "-" },
         o.ledger_error.map_or("-".into(), |e| format!("{e:.2e}")),
-        o.final_velocity_m_s.map_or("-".into(), |v| format!("{v:.1}")),
+        o.final_velocity_m_s
+            .map_or("-".into(), |v| format!("{v:.1}")),
         o.steps.map_or("-".into(), |s| s.to_string()),
         o.wall_time_s,
         o.outcome
@@ -146,45 +182,72 @@ pub fn stress(out: &Path, threads: usize, nodes: usize, explicit_only: bool) -> 
     }
 
     // 1. Stability: the largest stable fixed step, and 2× and 10× it.
-    println!("stability on the paper case, edges, 600 m/s (stable: no error, ledger within {STABLE_LEDGER:.0e}):");
+    println!(
+        "stability on the paper case, edges, 600 m/s (stable: no error, ledger within {STABLE_LEDGER:.0e}):"
+    );
     let mut stability: Vec<StabilityRow> = Vec::new();
     for integrator in &integrators {
         let sweep = [0.4, 0.6, 0.8, 0.9, 1.0, 1.1, 1.25, 1.5];
         eprintln!("  sweeping the step of {}", integrator.name());
         let rows = stability_sweep(integrator, &sweep, threads)?;
-        let largest = rows.iter().filter(|r| r.outcome.stable).map(|r| r.safety).fold(0.0, f64::max);
-        eprintln!("  {}: 2x and 10x the largest stable step", integrator.name());
+        let largest = rows
+            .iter()
+            .filter(|r| r.outcome.stable)
+            .map(|r| r.safety)
+            .fold(0.0, f64::max);
+        eprintln!(
+            "  {}: 2x and 10x the largest stable step",
+            integrator.name()
+        );
         let beyond = stability_sweep(integrator, &[2.0 * largest, 10.0 * largest], threads)?;
         for r in rows.iter().chain(&beyond) {
-            print_outcome(&format!("dt = {:.2} x critical ({:.2e} s)", r.safety, r.dt_s), &r.outcome);
+            print_outcome(
+                &format!("dt = {:.2} x critical ({:.2e} s)", r.safety, r.dt_s),
+                &r.outcome,
+            );
         }
         let chosen = match integrator {
             IntegratorSettings::CentralDifference => "0.4 x critical".to_string(),
             IntegratorSettings::ImplicitMidpoint(_) => {
-                let mut s = maille::scenario::Scenario::paper(maille::scenario::SupportCase::Edges, 600.0);
+                let mut s =
+                    maille::scenario::Scenario::paper(maille::scenario::SupportCase::Edges, 600.0);
                 s.integrator = integrator.clone();
                 let o = maille::studies::stress::judge("adaptive", &s);
                 let critical = rows[0].dt_s / rows[0].safety;
                 o.mean_dt_s
-                    .map_or("- (the adaptive run failed)".into(), |dt| format!("{:.2} x critical on average (adaptive)", dt / critical))
+                    .map_or("- (the adaptive run failed)".into(), |dt| {
+                        format!("{:.2} x critical on average (adaptive)", dt / critical)
+                    })
             }
         };
-        println!("  => {}: largest stable step {largest} x critical; the program chooses {chosen} by itself\n", integrator.name());
+        println!(
+            "  => {}: largest stable step {largest} x critical; the program chooses {chosen} by itself\n",
+            integrator.name()
+        );
         stability.extend(rows);
         stability.extend(beyond);
     }
-    let rows: Vec<(Option<f64>, &StressOutcome)> = stability.iter().map(|r| (Some(r.safety), &r.outcome)).collect();
+    let rows: Vec<(Option<f64>, &StressOutcome)> = stability
+        .iter()
+        .map(|r| (Some(r.safety), &r.outcome))
+        .collect();
     write_outcomes(&out.join("stability.csv"), &rows)?;
 
     // 2. The stress set, at the default steps.
     let sizes = [21, 53, 105, 209];
     let cases = stress_cases(nodes, &sizes);
-    eprintln!("  the stress set: {} cases x {} integrators", cases.len(), integrators.len());
+    eprintln!(
+        "  the stress set: {} cases x {} integrators",
+        cases.len(),
+        integrators.len()
+    );
     let outcomes = run_stress(&cases, &integrators, threads);
-    println!("stress set (default steps; central differences at 0.4 x critical, implicit adaptive):");
     println!(
-        "  {:<28} {:<19} {:>4} {:>7} {:>9} {:>8} {:>6} {:>7}  {}",
-        "case", "integrator", "n", "", "ledger", "v_end", "steps", "wall s", "outcome"
+        "stress set (default steps; central differences at 0.4 x critical, implicit adaptive):"
+    );
+    println!(
+        "  {:<28} {:<19} {:>4} {:>7} {:>9} {:>8} {:>6} {:>7}  outcome",
+        "case", "integrator", "n", "", "ledger", "v_end", "steps", "wall s"
     );
     for o in &outcomes {
         print_outcome(&o.case, o);
