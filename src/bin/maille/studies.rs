@@ -41,7 +41,7 @@ pub fn accuracy(out: &Path, smooth_only: bool) -> Result<()> {
     maille::output::plot::work_precision_png(&report, &png)?;
 
     println!(
-        "{:<16} {:<31} {:>6} {:>10} {:>7} {:>9} {:>8} {:>9} {:>9} {:>9} {:>6} {:>9}",
+        "{:<16} {:<31} {:>6} {:>10} {:>7} {:>9} {:>8} {:>9} {:>9} {:>9} {:>8} {:>6} {:>9}",
         "problem",
         "integrator",
         "step",
@@ -52,12 +52,13 @@ pub fn accuracy(out: &Path, smooth_only: bool) -> Result<()> {
         "v L2 err",
         "v end err",
         "t_rupt s",
+        "T_max K",
         "broken",
         "ledger"
     );
     for r in &report.rows {
         println!(
-            "{:<16} {:<31} {:>6} {:>10} {:>7.3} {:>9} {:>8} {:>9.2e} {:>9.2e} {:>9} {:>6} {:>9.2e}",
+            "{:<16} {:<31} {:>6} {:>10} {:>7.3} {:>9} {:>8} {:>9.2e} {:>9.2e} {:>9} {:>8} {:>6} {:>9.2e}",
             r.problem.label(),
             r.integrator.label(),
             r.safety,
@@ -69,6 +70,8 @@ pub fn accuracy(out: &Path, smooth_only: bool) -> Result<()> {
             r.velocity_end_error,
             r.first_rupture_error_s
                 .map_or("-".into(), |t| format!("{t:.1e}")),
+            r.max_temperature_error_k
+                .map_or("-".into(), |t| format!("{t:.2}")),
             r.broken_links_error.map_or("-".into(), |b| b.to_string()),
             r.ledger_drift
         );
