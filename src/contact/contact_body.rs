@@ -4,19 +4,42 @@ use super::ContactShape;
 use glam::{DMat3, DQuat, DVec3};
 use std::sync::Arc;
 
+/// One shape of a [`ContactBody`], placed in the body's frame.
+#[derive(Clone)]
+pub struct BodyShape {
+    /// The shape.
+    pub shape: Arc<dyn ContactShape>,
+    /// Rotation of the shape's frame relative to the body's.
+    pub rotation: DQuat,
+    /// Origin of the shape's frame in the body's frame, m.
+    pub translation: DVec3,
+}
+
+impl BodyShape {
+    /// A shape at the body's origin.
+    pub fn at_origin(shape: Arc<dyn ContactShape>) -> Self {
+        Self {
+            shape,
+            rotation: DQuat::IDENTITY,
+            translation: DVec3::ZERO,
+        }
+    }
+}
+
 /// Snapshot of one rigid body at the start of a sheet step, plus the
 /// impulses the step gave it.
 ///
 /// Dynamic bodies take the reversed contact impulses; kinematic and fixed
 /// bodies have zero inverse mass and inertia, so they push the sheet and take
-/// nothing back.
+/// nothing back. A body has one or more shapes (a rapier body with several
+/// colliders); all of them push and are pushed as one rigid body.
 #[derive(Clone)]
 pub struct ContactBody {
-    /// The body's shape.
-    pub shape: Arc<dyn ContactShape>,
-    /// Rotation of the shape's frame at the start of the step.
+    /// The body's shapes.
+    pub shapes: Vec<BodyShape>,
+    /// Rotation of the body's frame at the start of the step.
     pub rotation: DQuat,
-    /// Origin of the shape's frame at the start of the step, m.
+    /// Origin of the body's frame at the start of the step, m.
     pub translation: DVec3,
     /// World centre of mass at the start of the step, m.
     pub center_of_mass: DVec3,
@@ -30,26 +53,25 @@ pub struct ContactBody {
     pub inv_mass: DVec3,
     /// World-frame inverse inertia tensor, 1/(kg·m²).
     pub inv_inertia: DMat3,
+    /// Coulomb friction coefficient between the sheet and this body,
+    /// dimensionless (default: `0`, frictionless as in the paper).
+    pub friction: f64,
     /// Linear impulse the sheet gave the body during the step, N·s.
     pub impulse: DVec3,
-    /// Angular impulse about the centre of mass the sheet gave the body, N·m·s.
+    /// Angular impulse about the centre of mass (at the start of the step)
+    /// the sheet gave the body, N·m·s.
     pub angular_impulse: DVec3,
     /// Nodes in contact with the body after the step's projection.
     pub nodes_in_contact: u32,
 }
 
 impl ContactBody {
-    /// A body at rest at `translation` with no rotation, inverse mass
-    /// `1/mass` (use `f64::INFINITY` for an immovable body) and inverse
-    /// inertia `inv_inertia`.
-    pub fn new(
-        shape: Arc<dyn ContactShape>,
-        translation: DVec3,
-        mass: f64,
-        inv_inertia: DMat3,
-    ) -> Self {
+    /// A body at rest at `translation` with no rotation, one shape at its
+    /// origin, inverse mass `1/mass` (use `f64::INFINITY` for an immovable
+    /// body) and inverse inertia `inv_inertia`.
+    pub fn new(shape: Arc<dyn ContactShape>, translation: DVec3, mass: f64, inv_inertia: DMat3) -> Self {
         Self {
-            shape,
+            shapes: vec![BodyShape::at_origin(shape)],
             rotation: DQuat::IDENTITY,
             translation,
             center_of_mass: translation,
@@ -57,6 +79,7 @@ impl ContactBody {
             angvel: DVec3::ZERO,
             inv_mass: DVec3::splat(1.0 / mass),
             inv_inertia,
+            friction: 0.0,
             impulse: DVec3::ZERO,
             angular_impulse: DVec3::ZERO,
             nodes_in_contact: 0,
@@ -70,8 +93,28 @@ impl ContactBody {
         self
     }
 
-    /// The pose (rotation, translation of the shape frame) and centre of mass
-    /// the body reaches after `dt` (s) at velocities `linvel`, `angvel`.
+    /// Sets the angular velocity, rad/s.
+    #[must_use]
+    pub fn with_angvel(mut self, angvel: DVec3) -> Self {
+        self.angvel = angvel;
+        self
+    }
+
+    /// Sets the friction coefficient with the sheet.
+    #[must_use]
+    pub fn with_friction(mut self, friction: f64) -> Self {
+        self.friction = friction;
+        self
+    }
+
+    /// True when the body takes no impulse back (kinematic or fixed).
+    pub fn is_immovable(&self) -> bool {
+        self.inv_mass == DVec3::ZERO && self.inv_inertia == DMat3::ZERO
+    }
+
+    /// The pose (rotation, translation of the body frame) and centre of mass
+    /// the body reaches after `dt` (s) at velocities `linvel`, `angvel`: a
+    /// rotation about the centre of mass, as rapier integrates it.
     pub fn predicted_pose(&self, linvel: DVec3, angvel: DVec3, dt: f64) -> (DQuat, DVec3, DVec3) {
         let spin = DQuat::from_scaled_axis(angvel * dt);
         let com = self.center_of_mass + linvel * dt;
@@ -93,9 +136,18 @@ impl ContactBody {
         self.angular_impulse = DVec3::ZERO;
     }
 
-    /// World AABB `(min, max)` of the shape at pose `(rotation, translation)`, m.
-    pub fn world_aabb(&self, rotation: DQuat, translation: DVec3) -> (DVec3, DVec3) {
-        let (lo, hi) = self.shape.local_aabb();
+    /// World pose `(rotation, translation)` of shape `k` when the body frame
+    /// is at `(rotation, translation)`.
+    pub fn shape_pose(&self, k: usize, rotation: DQuat, translation: DVec3) -> (DQuat, DVec3) {
+        let s = &self.shapes[k];
+        (rotation * s.rotation, rotation * s.translation + translation)
+    }
+
+    /// World AABB `(min, max)` of shape `k` when the body frame is at
+    /// `(rotation, translation)`, m.
+    pub fn shape_aabb(&self, k: usize, rotation: DQuat, translation: DVec3) -> (DVec3, DVec3) {
+        let (rotation, translation) = self.shape_pose(k, rotation, translation);
+        let (lo, hi) = self.shapes[k].shape.local_aabb();
         let center = rotation * (0.5 * (lo + hi)) + translation;
         let m = DMat3::from_quat(rotation);
         let half = 0.5 * (hi - lo);
@@ -104,8 +156,21 @@ impl ContactBody {
         (center - ext, center + ext)
     }
 
-    /// Kinetic energy `½·m·|v|² + ½·ωᵀ·I·ω`, J, for a dynamic body
-    /// (zero for an immovable one).
+    /// World AABB `(min, max)` of all the body's shapes with the body frame
+    /// at `(rotation, translation)`, m.
+    pub fn world_aabb(&self, rotation: DQuat, translation: DVec3) -> (DVec3, DVec3) {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for k in 0..self.shapes.len() {
+            let (a, b) = self.shape_aabb(k, rotation, translation);
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+        (lo, hi)
+    }
+
+    /// Kinetic energy `½·m·|v|² + ½·ωᵀ·I·ω`, J, of a dynamic body (the
+    /// immovable parts count zero).
     pub fn kinetic_energy(&self) -> f64 {
         let mut e = 0.0;
         for k in 0..3 {
@@ -123,11 +188,13 @@ impl ContactBody {
 impl std::fmt::Debug for ContactBody {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ContactBody")
+            .field("shapes", &self.shapes.len())
             .field("translation", &self.translation)
             .field("rotation", &self.rotation)
             .field("linvel", &self.linvel)
             .field("angvel", &self.angvel)
             .field("inv_mass", &self.inv_mass)
+            .field("friction", &self.friction)
             .field("nodes_in_contact", &self.nodes_in_contact)
             .finish_non_exhaustive()
     }

@@ -13,6 +13,6 @@ mod contact_shape;
 mod projection;
 
 pub use ball::Ball;
-pub use contact_body::ContactBody;
+pub use contact_body::{BodyShape, ContactBody};
 pub use contact_shape::{ContactShape, SurfacePoint};
 pub use projection::{ContactParameters, ContactReport, ContactSolver};

@@ -10,13 +10,17 @@
 //!   q_i   = closest surface point of P_k to x*_i, for every x*_i inside P_k
 //!   J_i   = m_i·(q_i − x*_i)/Δt              impulse that puts node i on the surface
 //!   V_k+1 = V₀ − M⁻¹·Σ J_i
-//!   Ω_k+1 = Ω₀ − I⁻¹·Σ (q_i − c_k) × J_i     (c_k: predicted centre of mass)
+//!   Ω_k+1 = Ω₀ − I⁻¹·Σ (x_i − c) × J_i       (x_i, c: node and centre of mass at the start)
 //! until the projected set is unchanged and |ΔV| + |ΔΩ|·extent ≤ tol·(|V₀| + |Ω₀|·extent)
 //! v_i += J_i/m_i ;  the body keeps (V, Ω) and books the impulse −Σ J_i
 //! ```
 //!
-//! Momentum is conserved by construction: the body takes exactly the
-//! opposite of what the nodes take. The fixed-point map contracts by about
+//! Momentum and angular momentum are conserved by construction: the body
+//! takes exactly the opposite of what the nodes take, at the point where the
+//! node takes it (its position at the start of the step, where its velocity
+//! changes). With friction `μ` (off by default), a projected node's
+//! velocity relative to the body's surface point loses its tangential part,
+//! up to `μ` times the normal velocity change (Coulomb). The fixed-point map contracts by about
 //! `Σm_i/M` per iteration (0.01 for the paper's sphere). The energy the
 //! projection removes is booked from the actual velocity changes `Δu` of
 //! nodes and bodies: `J·(u + Δu/2)`, `u` the velocity before the step's
@@ -25,10 +29,12 @@
 //!
 //! Only nodes whose predicted position lies in the body's swept, expanded
 //! AABB are tested: a sheet far from every body costs one AABB test a node.
+//! A body of several shapes projects a node onto the first shape it is
+//! inside.
 
 use super::ContactBody;
 use crate::network::Nodes;
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 /// Settings of the projection iteration.
@@ -75,6 +81,9 @@ pub struct ContactSolver {
     correction: Vec<DVec3>,
     inside: Vec<bool>,
     contacts: Vec<u32>,
+    /// World pose (rotation, its inverse, translation) of each shape of the
+    /// body being solved, at the current iterate.
+    shape_poses: Vec<(DQuat, DQuat, DVec3)>,
 }
 
 impl ContactSolver {
@@ -115,11 +124,7 @@ impl ContactSolver {
         self.candidates.clear();
         self.predicted.clear();
         let n = nodes.len();
-        let (x, v, inv_mass) = (
-            &nodes.position[..n],
-            &nodes.velocity[..n],
-            &nodes.inv_mass[..n],
-        );
+        let (x, v, inv_mass) = (&nodes.position[..n], &nodes.velocity[..n], &nodes.inv_mass[..n]);
         for i in 0..n {
             // One axis at a time: most nodes are out on the first.
             let px = x[i].x + dt * v[i].x;
@@ -151,13 +156,16 @@ impl ContactSolver {
         params: &ContactParameters,
         report: &mut ContactReport,
     ) {
+        if body.shapes.is_empty() {
+            return;
+        }
         let (v0, w0) = (body.linvel, body.angvel);
         let (lo_now, hi_now) = body.world_aabb(body.rotation, body.translation);
         let extent = 0.5 * (hi_now - lo_now).length();
         let speed_scale = v0.length() + w0.length() * extent;
         // The AABB swept over the step at the current velocities, expanded by
         // one more step of motion: it holds the predicted body for any velocity
-        // change up to 100 % during the iteration (checked below).
+        // change up to 100 % during the iteration.
         let (r1, t1, _) = body.predicted_pose(v0, w0, dt);
         let (lo_next, hi_next) = body.world_aabb(r1, t1);
         let margin = DVec3::splat(dt * speed_scale + 1e-12 * extent);
@@ -167,6 +175,7 @@ impl ContactSolver {
             return;
         }
 
+        let (com0, mu) = (body.center_of_mass, body.friction);
         let (mut vk, mut wk) = (v0, w0);
         let mut converged = false;
         let mut iterations = 0;
@@ -174,25 +183,39 @@ impl ContactSolver {
         while iterations < params.max_iterations {
             iterations += 1;
             let (rot, trans, com) = body.predicted_pose(vk, wk, dt);
-            let inv_rot = rot.inverse();
+            self.shape_poses.clear();
+            self.shape_poses.extend((0..body.shapes.len()).map(|k| {
+                let (r, t) = body.shape_pose(k, rot, trans);
+                (r, r.inverse(), t)
+            }));
+            let poses = &self.shape_poses;
             let mut changed = false;
             j_lin = DVec3::ZERO;
             j_ang = DVec3::ZERO;
             for c in 0..self.candidates.len() {
                 let i = self.candidates[c] as usize;
                 let xs = self.predicted[c];
-                let proj = body.shape.project_local_point(inv_rot * (xs - trans));
-                let corr = if proj.is_inside {
-                    let q = rot * proj.point + trans;
-                    let j = nodes.mass[i] / dt * (q - xs);
+                let mut corr = DVec3::ZERO;
+                let mut inside = false;
+                for (k, &(r, r_inv, t)) in poses.iter().enumerate() {
+                    let proj = body.shapes[k].shape.project_local_point(r_inv * (xs - t));
+                    if proj.is_inside {
+                        let q = r * proj.point + t;
+                        corr = q - xs;
+                        if mu > 0.0 {
+                            corr += dt * friction_change(nodes.velocity[i] + corr / dt, q, corr / dt, vk, wk, com, mu);
+                        }
+                        inside = true;
+                        break;
+                    }
+                }
+                if inside {
+                    let j = nodes.mass[i] / dt * corr;
                     j_lin += j;
-                    j_ang += (q - com).cross(j);
-                    q - xs
-                } else {
-                    DVec3::ZERO
-                };
-                changed |= proj.is_inside != self.inside[c];
-                self.inside[c] = proj.is_inside;
+                    j_ang += (nodes.position[i] - com0).cross(j);
+                }
+                changed |= inside != self.inside[c];
+                self.inside[c] = inside;
                 self.correction[c] = corr;
             }
             let v_next = v0 - body.inv_mass * j_lin;
@@ -249,4 +272,24 @@ impl ContactSolver {
         report.external_work += work;
         report.dissipated += work - (de_nodes + de_body);
     }
+}
+
+/// The Coulomb friction velocity change of a node whose velocity after the
+/// normal projection is `v`, projected to the surface point `q` by the
+/// normal velocity change `dv_normal`, against a body at velocities
+/// `(linvel, angvel)` about `com`: the tangential relative velocity is
+/// removed, up to `μ·|Δv_n|`.
+fn friction_change(v: DVec3, q: DVec3, dv_normal: DVec3, linvel: DVec3, angvel: DVec3, com: DVec3, mu: f64) -> DVec3 {
+    let dn = dv_normal.length();
+    if dn == 0.0 {
+        return DVec3::ZERO;
+    }
+    let n = dv_normal / dn;
+    let relative = v - (linvel + angvel.cross(q - com));
+    let tangential = relative - relative.dot(n) * n;
+    let t = tangential.length();
+    if t == 0.0 {
+        return DVec3::ZERO;
+    }
+    -(t.min(mu * dn) / t) * tangential
 }
