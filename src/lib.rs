@@ -40,12 +40,18 @@ pub mod network;
 pub mod output;
 pub mod scenario;
 pub mod sheet;
-#[cfg(feature = "rapier-f64")]
+#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub mod simulation;
-#[cfg(feature = "rapier-f64")]
+#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub mod studies;
 
 pub use error::{MailleError, Result};
 pub use glam;
+/// The rapier crate the glue is built with: `rapier3d-f64` (feature
+/// `rapier-f64`, the default) or `rapier3d` (feature `rapier-f32`).
 #[cfg(feature = "rapier-f64")]
-pub use rapier3d_f64;
+pub use rapier3d_f64 as rapier;
+/// The rapier crate the glue is built with: `rapier3d-f64` (feature
+/// `rapier-f64`, the default) or `rapier3d` (feature `rapier-f32`).
+#[cfg(all(feature = "rapier-f32", not(feature = "rapier-f64")))]
+pub use rapier3d as rapier;

@@ -7,7 +7,7 @@
 //! [`rapier`], behind the `rapier-f64` feature; nothing else in the crate
 //! names rapier.
 
-#[cfg(feature = "rapier-f64")]
+#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub mod rapier;
 
 use crate::contact::ContactBody;

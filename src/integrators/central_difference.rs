@@ -54,6 +54,7 @@ impl Integrator for CentralDifference {
         dt: f64,
     ) -> Result<StepReport> {
         let broken_before = sheet.totals.broken_links;
+        sheet.begin_step();
         sheet.kick::<false>(0.5 * dt);
         let contact = sheet.project_contacts(bodies, dt);
         sheet.drift(dt);

@@ -321,8 +321,10 @@ impl ImplicitMidpoint {
                 // step, which is what the projection predicts with).
                 let nodes = &mut sheet.network.nodes;
                 let (mut moved, mut change) = (0.0_f64, 0.0_f64);
+                let gravity = sheet.gravity;
                 for i in 0..n {
-                    let v1 = self.v0[i] + (dt * nodes.inv_mass[i]) * sheet.force[i];
+                    let g = if nodes.inv_mass[i] > 0.0 { gravity } else { DVec3::ZERO };
+                    let v1 = self.v0[i] + (dt * nodes.inv_mass[i]) * sheet.force[i] + dt * g;
                     // the average velocity over the step, Δx/Δt
                     nodes.velocity[i] = (1.0 - phi) * self.v0[i] + phi * v1;
                     self.v1[i] = v1;
@@ -410,13 +412,23 @@ impl ImplicitMidpoint {
             sheet.refresh_supports();
         }
         let (mut reaction, mut power) = (DVec3::ZERO, 0.0);
-        for &i in &sheet.supports {
+        for (k, &i) in sheet.supports.iter().enumerate() {
             let i = i as usize;
             reaction -= sheet.force[i];
             power -= sheet.force[i].dot(self.v0[i]);
+            sheet.support_step_impulse[k] = -dt * sheet.force[i];
         }
         sheet.totals.support_impulse += dt * reaction;
         sheet.totals.external_work += dt * power;
+        // Gravity's work on the free nodes, Σ m·g·Δx.
+        if sheet.gravity != DVec3::ZERO {
+            let nodes = &sheet.network.nodes;
+            let work: f64 = (0..self.dx.len())
+                .filter(|&i| nodes.inv_mass[i] > 0.0)
+                .map(|i| nodes.mass[i] * sheet.gravity.dot(self.dx[i]))
+                .sum();
+            sheet.totals.external_work += work;
+        }
         // Contact: what it did beyond the link forces' work.
         if !bodies.is_empty() {
             let nodes = &sheet.network.nodes;
@@ -499,6 +511,7 @@ impl Integrator for ImplicitMidpoint {
             dt = dt.min(dt_cap);
         }
         let broken_before = sheet.totals.broken_links;
+        sheet.begin_step();
         self.save_start(sheet, bodies);
         let mut rejected = 0;
         let mut evaluations = 0;

@@ -1,6 +1,6 @@
 //! Files a run writes.
 
-#[cfg(feature = "rapier-f64")]
+#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub mod plot;
 
 use crate::error::{MailleError, Result};

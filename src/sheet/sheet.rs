@@ -89,6 +89,10 @@ pub struct Sheet {
     // mutably.
     pub(crate) supports: Vec<u32>,
     pub(crate) supports_stale: bool,
+    // The impulse each support gave the sheet over the last step, N·s.
+    pub(crate) support_step_impulse: Vec<DVec3>,
+    // Uniform gravity on the free nodes, m/s².
+    pub(crate) gravity: DVec3,
     pub(crate) totals: SheetTotals,
     pub(crate) ruptures: Vec<RuptureEvent>,
 }
@@ -125,6 +129,8 @@ impl Sheet {
             contact: ContactSolver::default(),
             supports: Vec::new(),
             supports_stale: true,
+            support_step_impulse: Vec::new(),
+            gravity: DVec3::ZERO,
             totals: SheetTotals::default(),
             ruptures: Vec::new(),
         };
@@ -133,6 +139,39 @@ impl Sheet {
         sheet.update_links(0.0);
         sheet.kick::<true>(0.0);
         Ok(sheet)
+    }
+
+    /// Sets a uniform gravity on the free nodes, m/s² (default: none). Its
+    /// work is booked as external work.
+    #[must_use]
+    pub fn with_gravity(mut self, gravity: DVec3) -> Self {
+        self.gravity = gravity;
+        self
+    }
+
+    /// The gravity on the free nodes, m/s².
+    pub fn gravity(&self) -> DVec3 {
+        self.gravity
+    }
+
+    /// Sets the gravity on the free nodes, m/s².
+    pub fn set_gravity(&mut self, gravity: DVec3) {
+        self.gravity = gravity;
+    }
+
+    /// The fixed and prescribed nodes (inverse mass zero), sorted.
+    pub fn supports(&mut self) -> &[u32] {
+        if self.supports_stale {
+            self.refresh_supports();
+        }
+        &self.supports
+    }
+
+    /// The impulse each support (in the order of [`Self::supports`]) gave
+    /// the sheet over the last step, N·s: minus the pull of its links. A
+    /// body holding attached nodes feels the opposite.
+    pub fn support_step_impulses(&self) -> &[DVec3] {
+        &self.support_step_impulse
     }
 
     /// Sets the contact iteration's parameters.

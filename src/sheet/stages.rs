@@ -35,12 +35,21 @@ impl Sheet {
         for i in 0..n {
             velocity[i] += (h * inv_mass[i]) * force[i];
         }
+        let gravity = self.gravity;
+        if gravity != DVec3::ZERO {
+            for i in 0..n {
+                if inv_mass[i] > 0.0 {
+                    velocity[i] += h * gravity;
+                }
+            }
+        }
         let mut reaction = DVec3::ZERO;
         let mut power = 0.0;
-        for &i in &self.supports {
+        for (k, &i) in self.supports.iter().enumerate() {
             let i = i as usize;
             reaction -= force[i];
             power -= force[i].dot(velocity[i]);
+            self.support_step_impulse[k] -= h * force[i];
         }
         let t = &mut self.totals;
         t.support_impulse += h * reaction;
@@ -52,10 +61,9 @@ impl Sheet {
             let (mut kinetic, mut heat) = (0.0, 0.0);
             let mut max_theta = f64::NEG_INFINITY;
             for i in 0..n {
-                let f = force[i];
-                kinetic += 0.5
-                    * (mass[i] * velocity[i].length_squared()
-                        - h * h * inv_mass[i] * f.length_squared());
+                // the acceleration of the kick, gravity included
+                let a = inv_mass[i] * force[i] + if inv_mass[i] > 0.0 { gravity } else { DVec3::ZERO };
+                kinetic += 0.5 * mass[i] * (velocity[i].length_squared() - h * h * a.length_squared());
                 heat += mass[i] * (temperature[i] - theta0);
                 if temperature[i] > max_theta {
                     max_theta = temperature[i];
@@ -74,6 +82,7 @@ impl Sheet {
         self.supports = (0..nodes.len() as u32)
             .filter(|&i| nodes.inv_mass[i as usize] == 0.0)
             .collect();
+        self.support_step_impulse = vec![DVec3::ZERO; self.supports.len()];
         self.totals.max_inv_mass = nodes.inv_mass.iter().copied().fold(0.0, f64::max);
         self.supports_stale = false;
     }
@@ -112,6 +121,25 @@ impl Sheet {
         for (x, v) in nodes.position.iter_mut().zip(&nodes.velocity) {
             *x += dt * *v;
         }
+        // Gravity's work on the free nodes over the step, Σ m·g·Δx.
+        let g = self.gravity;
+        if g != DVec3::ZERO {
+            let mut work = 0.0;
+            for i in 0..nodes.len() {
+                if nodes.inv_mass[i] > 0.0 {
+                    work += nodes.mass[i] * g.dot(nodes.velocity[i]);
+                }
+            }
+            self.totals.external_work += dt * work;
+        }
+    }
+
+    /// Starts a step: clears the per-support impulses of the last one.
+    pub(crate) fn begin_step(&mut self) {
+        if self.supports_stale {
+            self.refresh_supports();
+        }
+        self.support_step_impulse.fill(DVec3::ZERO);
     }
 
     /// **Heat**: `θ_i += Q_i/(m_i·c)`, `Q_i` the heat the link update gave

@@ -11,7 +11,8 @@ use crate::network::NodeSelection;
 use crate::scenario::{Scenario, Supports};
 use crate::sheet::{RuptureEvent, Sheet};
 use glam::DVec3;
-use rapier3d_f64::prelude::{
+use crate::coupling::rapier::convert::{real_in, real_out, vec_in, vec_out};
+use crate::rapier::prelude::{
     ColliderBuilder, ColliderHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
 };
 use serde::{Deserialize, Serialize};
@@ -182,18 +183,18 @@ impl Simulation {
         }
 
         let mut world = PhysicsWorld::new();
-        world.gravity = DVec3::ZERO;
-        world.integration_parameters.normalized_max_linear_velocity = f64::MAX;
+        world.gravity = vec_out(DVec3::ZERO);
+        world.integration_parameters.normalized_max_linear_velocity = crate::rapier::math::Real::MAX;
         check_speed_cap(&world.integration_parameters, p.speed)?;
         let (projectile, collider) = world.insert(
             RigidBodyBuilder::dynamic()
-                .translation(p.initial_center())
-                .linvel(p.initial_velocity())
+                .translation(vec_out(p.initial_center()))
+                .linvel(vec_out(p.initial_velocity()))
                 .can_sleep(false),
-            ColliderBuilder::ball(p.radius).mass(p.mass),
+            ColliderBuilder::ball(real_out(p.radius)).mass(real_out(p.mass)),
         );
 
-        let kinetic_body = world.bodies[projectile].kinetic_energy();
+        let kinetic_body = real_in(world.bodies[projectile].kinetic_energy());
         let initial_energy = sheet.ledger(kinetic_body, 0.0).total();
         let max_temperature = sheet.totals().max_temperature;
         let mut sim = Self {
@@ -257,23 +258,23 @@ impl Simulation {
 
     /// Projectile velocity, m/s.
     pub fn projectile_velocity(&self) -> DVec3 {
-        self.world.bodies[self.projectile].linvel()
+        vec_in(self.world.bodies[self.projectile].linvel())
     }
 
     /// Projectile centre of mass, m.
     pub fn projectile_position(&self) -> DVec3 {
-        self.world.bodies[self.projectile].center_of_mass()
+        vec_in(self.world.bodies[self.projectile].center_of_mass())
     }
 
     /// Projectile momentum, kg·m/s.
     pub fn projectile_momentum(&self) -> DVec3 {
         let rb = &self.world.bodies[self.projectile];
-        rb.mass() * rb.linvel()
+        real_in(rb.mass()) * vec_in(rb.linvel())
     }
 
     /// The energy ledger now.
     pub fn ledger(&self) -> crate::ledger::EnergyLedger {
-        let kinetic_body = self.world.bodies[self.projectile].kinetic_energy();
+        let kinetic_body = real_in(self.world.bodies[self.projectile].kinetic_energy());
         self.sheet.ledger(kinetic_body, self.initial_energy)
     }
 
@@ -314,7 +315,7 @@ impl Simulation {
         coupling.scatter(&self.bodies);
         // The integrator may have taken less than asked (an adaptive one cuts).
         let dt = report.dt;
-        self.world.integration_parameters.dt = dt;
+        self.world.integration_parameters.dt = real_out(dt);
         self.world.step();
         self.step_log.push(StepRecord {
             time: self.sheet.time(),
@@ -503,12 +504,13 @@ impl Simulation {
         }
         let collider = &self.world.colliders[self.coupled[0]];
         let aabb = collider.compute_aabb();
+        let (mins, maxs) = (vec_in(aabb.mins), vec_in(aabb.maxs));
         let rear = (0..8)
             .map(|k| {
                 let c = DVec3::new(
-                    if k & 1 == 0 { aabb.mins.x } else { aabb.maxs.x },
-                    if k & 2 == 0 { aabb.mins.y } else { aabb.maxs.y },
-                    if k & 4 == 0 { aabb.mins.z } else { aabb.maxs.z },
+                    if k & 1 == 0 { mins.x } else { maxs.x },
+                    if k & 2 == 0 { mins.y } else { maxs.y },
+                    if k & 4 == 0 { mins.z } else { maxs.z },
                 );
                 c.dot(d)
             })

@@ -1,0 +1,27 @@
+//! The rapier glue, behind the `rapier-f64` (or `rapier-f32`) feature:
+//! chain-mail sheets in any rapier scene.
+//!
+//! - [`SheetSet`] owns the sheets and hands out [`SheetHandle`]s;
+//! - [`ChainMailPipeline`] steps them against a rapier world: it finds the
+//!   coupled colliders near each sheet through rapier's broad phase,
+//!   substeps the sheets inside one rapier step, gives the dynamic bodies
+//!   the reversed contact impulses, moves attached nodes with their bodies,
+//!   and hands rapier a consistent state;
+//! - [`ParryShape`] makes a parry shape a [`crate::contact::ContactShape`];
+//!   [`check_shape`] refuses the shapes the sheet cannot touch;
+//! - [`RapierCoupling`] is the plain per-step coupling of the paper cases
+//!   ([`crate::simulation`]), where rapier and the sheet share one clock.
+//!
+//! The sheet is always f64; rapier's scalar (f32 or f64) appears only in
+//! `convert.rs`.
+
+pub(crate) mod convert;
+mod coupling;
+mod pipeline;
+mod shape;
+mod sheet_set;
+
+pub use coupling::{RapierCoupling, check_speed_cap};
+pub use pipeline::{ChainMailPipeline, PipelineParameters, PipelineReport, PoseMode};
+pub use shape::{ParryShape, check_shape};
+pub use sheet_set::{Attachment, ChainMailSheet, SheetHandle, SheetSet};

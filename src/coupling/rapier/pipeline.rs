@@ -1,0 +1,555 @@
+//! Stepping chain-mail sheets against a rapier world.
+
+use super::convert::{quat_in, real_in, sdp_in, vec_in, vec_out};
+use super::{ParryShape, SheetSet, check_shape};
+use crate::contact::{BodyShape, ContactBody, ContactShape};
+use crate::error::{MailleError, Result};
+use crate::rapier::geometry::Aabb;
+use crate::rapier::prelude::{
+    BroadPhaseBvh, ColliderHandle, ColliderSet, IntegrationParameters, NarrowPhase, PhysicsWorld, QueryFilter,
+    RigidBodyHandle, RigidBodySet,
+};
+use glam::{DMat3, DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// How the bodies touching a sheet move during the sheet's substeps inside
+/// one rapier step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PoseMode {
+    /// The pose stays where rapier left it; only the velocity reacts to the
+    /// sheet's impulses, which rapier then integrates from the start pose.
+    /// Right when a rapier step is one sheet step; wrong for a fast body
+    /// over many substeps.
+    Frozen,
+    /// The pipeline moves each body in contact with the sheet along with the
+    /// substeps (as rapier would, force-free), and hands rapier a state that
+    /// lands the body where the sheet saw it, with the velocity the sheet
+    /// left it (the default).
+    #[default]
+    Advanced,
+}
+
+/// Settings of [`ChainMailPipeline`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PipelineParameters {
+    /// How bodies move during substeps (default: [`PoseMode::Advanced`]).
+    pub pose_mode: PoseMode,
+    /// Most substeps in one rapier step (default: `1_000_000`); beyond, the
+    /// step is an error naming the substep it would need.
+    pub max_substeps: u32,
+}
+
+impl Default for PipelineParameters {
+    fn default() -> Self {
+        Self {
+            pose_mode: PoseMode::Advanced,
+            max_substeps: 1_000_000,
+        }
+    }
+}
+
+/// What one [`ChainMailPipeline::step`] did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PipelineReport {
+    /// Sheet substeps in the rapier step.
+    pub substeps: u32,
+    /// The substep, s.
+    pub substep: f64,
+    /// Rigid bodies near a sheet during the step.
+    pub bodies_near: usize,
+    /// Largest number of nodes in contact in one substep.
+    pub nodes_in_contact: u32,
+    /// Links that ruptured.
+    pub ruptures: u32,
+    /// Warnings, each given once per pipeline (a speed cap that clips a fast
+    /// coupled body, …). The library never prints: show them.
+    pub warnings: Vec<String>,
+}
+
+/// A rigid body the sheets may touch or hold during one rapier step, as the
+/// pipeline tracks it through the substeps.
+struct Track {
+    handle: Option<RigidBodyHandle>,
+    dynamic: bool,
+    /// Holds attached nodes.
+    holds: bool,
+    body: ContactBody,
+    gravity: DVec3,
+    start_com: DVec3,
+    start_rotation: DQuat,
+    impulse: DVec3,
+    angular_impulse: DVec3,
+    /// Which sheets (by position in the set) it may touch.
+    sheets: Vec<usize>,
+}
+
+/// What [`ChainMailPipeline::finish`] restores after rapier's step.
+struct Pending {
+    handle: RigidBodyHandle,
+    linvel_handed: DVec3,
+    angvel_handed: DVec3,
+    linvel: DVec3,
+    angvel: DVec3,
+}
+
+/// Steps the sheets of a [`SheetSet`] against a rapier world, in the manner
+/// of salva's `FluidsPipeline`.
+///
+/// One rapier step `Δt_r`:
+///
+/// ```text
+/// step():   find the coupled colliders near each sheet (rapier's broad phase)
+///           substep every sheet n = ⌈Δt_r / stable substep⌉ times:
+///             gravity on the tracked dynamic bodies
+///             attached nodes aimed at their body's pose at the substep's end
+///             each sheet's integrator step, contact against the tracked bodies
+///             the attached nodes' link pull on their bodies
+///             the bodies moved over the substep (PoseMode::Advanced)
+///           hand rapier the result: impulses (Frozen), or a velocity that
+///           lands each body where the substeps left it (Advanced)
+/// (rapier's PhysicsPipeline::step)
+/// finish(): the velocities the substeps left, plus whatever rapier's own
+///           contacts and joints added
+/// ```
+///
+/// [`Self::step_world`] does all three for a [`PhysicsWorld`]. Only the
+/// colliders registered with [`Self::couple`] touch the sheets; dynamic
+/// bodies take the reversed contact impulses at the contact points (so
+/// off-centre hits spin them), kinematic and fixed ones push and take
+/// nothing back.
+#[derive(Default)]
+pub struct ChainMailPipeline {
+    /// The settings.
+    pub params: PipelineParameters,
+    coupled: Vec<ColliderHandle>,
+    tracks: Vec<Track>,
+    pending: Vec<Pending>,
+    scratch: Vec<ContactBody>,
+    scratch_track: Vec<usize>,
+    attached_start: Vec<DVec3>,
+    warned_cap: bool,
+    steps: u64,
+    fastest: f64,
+}
+
+impl ChainMailPipeline {
+    /// A pipeline with default settings and no coupled collider.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Lets the collider `handle` touch the sheets. Errors if it does not
+    /// exist, or if its shape cannot touch a sheet ([`check_shape`]: height
+    /// fields, unoriented meshes, shapes without volume) — here, at
+    /// insertion, never mid-run.
+    pub fn couple(&mut self, handle: ColliderHandle, colliders: &ColliderSet) -> Result<()> {
+        let collider = colliders
+            .get(handle)
+            .ok_or_else(|| MailleError::Body(format!("collider {handle:?} is not in the collider set")))?;
+        check_shape(collider.shape()).map_err(|e| MailleError::Body(format!("collider {handle:?}: {e}")))?;
+        if let Err(at) = self.coupled.binary_search_by_key(&key(handle), |h| key(*h)) {
+            self.coupled.insert(at, handle);
+        }
+        Ok(())
+    }
+
+    /// Stops the collider `handle` touching the sheets.
+    pub fn decouple(&mut self, handle: ColliderHandle) {
+        if let Ok(at) = self.coupled.binary_search_by_key(&key(handle), |h| key(*h)) {
+            self.coupled.remove(at);
+        }
+    }
+
+    /// The coupled colliders.
+    pub fn coupled(&self) -> &[ColliderHandle] {
+        &self.coupled
+    }
+
+    /// [`Self::step`], rapier's step, and [`Self::finish`], for a
+    /// [`PhysicsWorld`].
+    pub fn step_world(&mut self, world: &mut PhysicsWorld, sheets: &mut SheetSet) -> Result<PipelineReport> {
+        let report = self.step(
+            vec_in(world.gravity),
+            &world.integration_parameters,
+            sheets,
+            &mut world.bodies,
+            &world.colliders,
+            &world.broad_phase,
+            &world.narrow_phase,
+        )?;
+        world.step();
+        self.finish(&mut world.bodies);
+        Ok(report)
+    }
+
+    /// Advances every sheet over the rapier step `params.dt`, before rapier's
+    /// own step; call [`Self::finish`] after it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        gravity: DVec3,
+        params: &IntegrationParameters,
+        sheets: &mut SheetSet,
+        bodies: &mut RigidBodySet,
+        colliders: &ColliderSet,
+        broad_phase: &BroadPhaseBvh,
+        narrow_phase: &NarrowPhase,
+    ) -> Result<PipelineReport> {
+        let mut report = PipelineReport::default();
+        self.pending.clear();
+        let dt = real_in(params.dt);
+        if !(dt > 0.0) || sheets.is_empty() {
+            return Ok(report);
+        }
+
+        // 1. Where the sheets are, and how far their nodes can go.
+        let mut boxes = Vec::new();
+        for s in sheets.sheets_mut() {
+            s.sheet_mut().set_gravity(gravity);
+            let nodes = s.sheet().network().nodes();
+            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            let mut speed: f64 = 0.0;
+            for (x, v) in nodes.positions().iter().zip(nodes.velocities()) {
+                lo = lo.min(*x);
+                hi = hi.max(*x);
+                speed = speed.max(v.length());
+            }
+            let reach = DVec3::splat(speed * dt + 0.5 * gravity.length() * dt * dt);
+            boxes.push((lo - reach, hi + reach));
+        }
+        let (mut all_lo, mut all_hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for (lo, hi) in &boxes {
+            all_lo = all_lo.min(*lo);
+            all_hi = all_hi.max(*hi);
+        }
+
+        // 2. The coupled colliders near a sheet: through rapier's broad phase
+        //    once its tree is built (after a first rapier step), else all.
+        let candidates: Vec<ColliderHandle> = if self.steps == 0 || self.coupled.len() <= 8 {
+            self.coupled.clone()
+        } else {
+            let margin = DVec3::splat(2.0 * self.fastest * dt);
+            let query = broad_phase.as_query_pipeline(
+                narrow_phase.query_dispatcher(),
+                bodies,
+                colliders,
+                QueryFilter::default(),
+            );
+            let aabb = Aabb::new(vec_out(all_lo - margin), vec_out(all_hi + margin));
+            let mut found: Vec<ColliderHandle> = query
+                .intersect_aabb_conservative(aabb)
+                .map(|(h, _)| h)
+                .filter(|h| self.coupled.binary_search_by_key(&key(*h), |c| key(*c)).is_ok())
+                .collect();
+            // In handle order, whatever order the tree gives: deterministic.
+            found.sort_by_key(|h| key(*h));
+            found
+        };
+        self.tracks.clear();
+        self.fastest = 0.0;
+        let cap = real_in(params.max_linear_velocity());
+        for handle in candidates {
+            let Some(collider) = colliders.get(handle) else { continue };
+            let parent = collider.parent().and_then(|h| bodies.get(h).map(|rb| (h, rb)));
+            let (linvel, angvel) = parent.map_or((DVec3::ZERO, DVec3::ZERO), |(_, rb)| (vec_in(rb.linvel()), vec_in(rb.angvel())));
+            let aabb = collider.compute_aabb();
+            let (lo, hi) = (vec_in(aabb.mins), vec_in(aabb.maxs));
+            let radius = 0.5 * (hi - lo).length();
+            let speed = linvel.length() + angvel.length() * radius;
+            self.fastest = self.fastest.max(speed);
+            if let Some((_, rb)) = parent
+                && rb.is_dynamic()
+                && linvel.length() > 0.95 * cap
+                && !self.warned_cap
+            {
+                self.warned_cap = true;
+                report.warnings.push(format!(
+                    "a coupled body moves at {:.1} m/s, at rapier's speed cap of {cap} m/s \
+                     (IntegrationParameters::normalized_max_linear_velocity): rapier clips it; raise the cap",
+                    linvel.length()
+                ));
+            }
+            let reach = DVec3::splat(speed * dt + 0.5 * gravity.length() * dt * dt);
+            let near: Vec<usize> = boxes
+                .iter()
+                .enumerate()
+                .filter(|(_, (slo, shi))| (lo - reach).cmple(*shi).all() && (hi + reach).cmpge(*slo).all())
+                .map(|(k, _)| k)
+                .collect();
+            if near.is_empty() {
+                continue;
+            }
+            let shape: Arc<dyn ContactShape> = Arc::new(ParryShape(collider.shared_shape().clone()));
+            let pose = collider.position();
+            let (c_rot, c_trans) = (quat_in(pose.rotation), vec_in(pose.translation));
+            let track = match parent {
+                Some((h, rb)) => {
+                    let at = match self.tracks.iter().position(|t| t.handle == Some(h)) {
+                        Some(at) => at,
+                        None => {
+                            self.tracks.push(track_of(h, rb, gravity));
+                            self.tracks.len() - 1
+                        }
+                    };
+                    &mut self.tracks[at]
+                }
+                None => {
+                    let mut body = ContactBody::new(shape.clone(), c_trans, f64::INFINITY, DMat3::ZERO);
+                    body.shapes.clear();
+                    body.rotation = c_rot;
+                    body.inv_mass = DVec3::ZERO;
+                    self.tracks.push(Track {
+                        handle: None,
+                        dynamic: false,
+                        holds: false,
+                        start_com: body.center_of_mass,
+                        start_rotation: body.rotation,
+                        body,
+                        gravity: DVec3::ZERO,
+                        impulse: DVec3::ZERO,
+                        angular_impulse: DVec3::ZERO,
+                        sheets: Vec::new(),
+                    });
+                    self.tracks.last_mut().expect("just pushed")
+                }
+            };
+            let inverse = track.body.rotation.inverse();
+            track.body.shapes.push(BodyShape {
+                shape,
+                rotation: inverse * c_rot,
+                translation: inverse * (c_trans - track.body.translation),
+            });
+            for k in near {
+                if !track.sheets.contains(&k) {
+                    track.sheets.push(k);
+                }
+            }
+        }
+        // Bodies holding attached nodes are tracked too.
+        for s in sheets.sheets_mut() {
+            for a in &s.attachments {
+                let Some(rb) = bodies.get(a.body) else {
+                    return Err(MailleError::Body(format!(
+                        "an attachment's rigid body {:?} is no longer in the body set",
+                        a.body
+                    )));
+                };
+                let at = match self.tracks.iter().position(|t| t.handle == Some(a.body)) {
+                    Some(at) => at,
+                    None => {
+                        self.tracks.push(track_of(a.body, rb, gravity));
+                        self.tracks.len() - 1
+                    }
+                };
+                self.tracks[at].holds = true;
+            }
+        }
+        report.bodies_near = self.tracks.len();
+
+        // 3. The substeps.
+        let mut preferred = f64::INFINITY;
+        for s in sheets.sheets_mut() {
+            let (sheet, integrator) = s.parts();
+            preferred = preferred.min(integrator.preferred_step(sheet));
+        }
+        let wanted = (dt / preferred).ceil().max(1.0);
+        if !(wanted <= self.params.max_substeps as f64) {
+            return Err(MailleError::Unstable {
+                time: 0.0,
+                step: self.steps,
+                dt: preferred,
+                quantity: format!(
+                    "one rapier step of {dt:.3e} s needs {wanted} sheet substeps of at most {preferred:.3e} s, \
+                     more than max_substeps = {}",
+                    self.params.max_substeps
+                ),
+            });
+        }
+        let n = wanted as u32;
+        let h = dt / n as f64;
+        report.substeps = n;
+        report.substep = h;
+        let advanced = self.params.pose_mode == PoseMode::Advanced;
+        for _ in 0..n {
+            for t in &mut self.tracks {
+                if t.dynamic {
+                    t.body.linvel += h * t.gravity;
+                }
+            }
+            // The pose each holding body reaches at the substep's end, at its
+            // current velocity: the attached nodes are aimed there.
+            let aims: Vec<(DQuat, DVec3)> = self
+                .tracks
+                .iter()
+                .map(|t| {
+                    let (r, x, _) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
+                    if advanced { (r, x) } else { (t.body.rotation, t.body.translation) }
+                })
+                .collect();
+            for (k, s) in sheets.sheets_mut().enumerate() {
+                // Attached nodes: velocity that lands them on their body point.
+                self.attached_start.clear();
+                let attachments = s.attachments.clone();
+                {
+                    let nodes = s.sheet_mut().network_mut().nodes_mut();
+                    for a in &attachments {
+                        let t = self.tracks.iter().position(|t| t.handle == Some(a.body)).expect("tracked above");
+                        let (r, x) = aims[t];
+                        for (&i, local) in a.nodes.iter().zip(&a.local) {
+                            let start = nodes.positions()[i as usize];
+                            self.attached_start.push(start);
+                            nodes.velocities_mut()[i as usize] = ((r * *local + x) - start) / h;
+                        }
+                    }
+                }
+                // The bodies this sheet may touch.
+                self.scratch.clear();
+                self.scratch_track.clear();
+                for (ti, t) in self.tracks.iter().enumerate() {
+                    if t.sheets.contains(&k) && !t.body.shapes.is_empty() {
+                        let mut b = t.body.clone();
+                        b.friction = s.friction;
+                        b.impulse = DVec3::ZERO;
+                        b.angular_impulse = DVec3::ZERO;
+                        self.scratch.push(b);
+                        self.scratch_track.push(ti);
+                    }
+                }
+                let (sheet, integrator) = s.parts();
+                let step = integrator.step(sheet, &mut self.scratch, h)?;
+                report.ruptures += step.ruptures;
+                report.nodes_in_contact = report.nodes_in_contact.max(step.contact.nodes_in_contact);
+                for (b, &ti) in self.scratch.iter().zip(&self.scratch_track) {
+                    let t = &mut self.tracks[ti];
+                    t.body.linvel = b.linvel;
+                    t.body.angvel = b.angvel;
+                    t.impulse += b.impulse;
+                    t.angular_impulse += b.angular_impulse;
+                }
+                // The attached nodes' links pull on their bodies, at the nodes.
+                let supports = sheet.supports().to_vec();
+                let reactions = sheet.support_step_impulses();
+                let mut start = self.attached_start.iter();
+                for a in &attachments {
+                    let at = self.tracks.iter().position(|t| t.handle == Some(a.body)).expect("tracked above");
+                    let t = &mut self.tracks[at];
+                    for &i in &a.nodes {
+                        let x = *start.next().expect("one start per attached node");
+                        let Ok(at) = supports.binary_search(&i) else { continue };
+                        let pull = -reactions[at];
+                        let torque = (x - t.body.center_of_mass).cross(pull);
+                        t.impulse += pull;
+                        t.angular_impulse += torque;
+                        if t.dynamic {
+                            t.body.linvel += t.body.inv_mass * pull;
+                            t.body.angvel += t.body.inv_inertia * torque;
+                        }
+                    }
+                }
+            }
+            // Move the bodies over the substep.
+            if advanced {
+                for (t, &(r, x)) in self.tracks.iter_mut().zip(&aims) {
+                    if t.holds {
+                        // where its attached nodes were aimed
+                        let offset = t.body.rotation.inverse() * (t.body.center_of_mass - t.body.translation);
+                        t.body.rotation = r;
+                        t.body.translation = x;
+                        t.body.center_of_mass = x + r * offset;
+                    } else if t.handle.is_some() {
+                        let (r, x, c) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
+                        t.body.rotation = r;
+                        t.body.translation = x;
+                        t.body.center_of_mass = c;
+                    }
+                }
+            }
+        }
+
+        // 4. Hand rapier the result.
+        for t in &self.tracks {
+            let Some(handle) = t.handle else { continue };
+            let Some(rb) = bodies.get_mut(handle) else { continue };
+            if !t.dynamic {
+                continue;
+            }
+            if advanced {
+                // The velocity that lands rapier's body where the substeps left
+                // it: rapier adds gravity before it moves the body.
+                let linvel = (t.body.center_of_mass - t.start_com) / dt - t.gravity * dt;
+                let turn = t.body.rotation * t.start_rotation.inverse();
+                let angvel = turn.to_scaled_axis() / dt;
+                rb.set_linvel(vec_out(linvel), true);
+                rb.set_angvel(vec_out(angvel), true);
+                self.pending.push(Pending {
+                    handle,
+                    linvel_handed: linvel + t.gravity * dt,
+                    angvel_handed: angvel,
+                    linvel: t.body.linvel,
+                    angvel: t.body.angvel,
+                });
+            } else if t.impulse != DVec3::ZERO || t.angular_impulse != DVec3::ZERO {
+                rb.apply_impulse(vec_out(t.impulse), true);
+                rb.apply_torque_impulse(vec_out(t.angular_impulse), true);
+            }
+        }
+        self.steps += 1;
+        Ok(report)
+    }
+
+    /// After rapier's step: gives each body the velocity the sheets' substeps
+    /// left it, plus what rapier's own contacts and joints changed.
+    pub fn finish(&mut self, bodies: &mut RigidBodySet) {
+        for p in self.pending.drain(..) {
+            if let Some(rb) = bodies.get_mut(p.handle) {
+                let extra = vec_in(rb.linvel()) - p.linvel_handed;
+                let extra_spin = vec_in(rb.angvel()) - p.angvel_handed;
+                rb.set_linvel(vec_out(p.linvel + extra), true);
+                rb.set_angvel(vec_out(p.angvel + extra_spin), true);
+            }
+        }
+    }
+}
+
+/// A collider handle as a sortable key.
+fn key(handle: ColliderHandle) -> (u32, u32) {
+    handle.into_raw_parts()
+}
+
+/// The track of rigid body `handle`, with no shape yet.
+fn track_of(handle: RigidBodyHandle, rb: &crate::rapier::prelude::RigidBody, gravity: DVec3) -> Track {
+    let pose = rb.position();
+    let mut body = ContactBody::new(
+        Arc::new(crate::contact::Ball { radius: 0.0 }),
+        vec_in(pose.translation),
+        f64::INFINITY,
+        DMat3::ZERO,
+    );
+    body.shapes.clear();
+    body.rotation = quat_in(pose.rotation);
+    body.center_of_mass = vec_in(rb.center_of_mass());
+    body.linvel = vec_in(rb.linvel());
+    body.angvel = vec_in(rb.angvel());
+    body.inv_mass = DVec3::ZERO;
+    let dynamic = rb.is_dynamic();
+    if dynamic {
+        let mp = rb.mass_properties();
+        body.inv_mass = vec_in(mp.effective_inv_mass);
+        body.inv_inertia = sdp_in(mp.effective_world_inv_inertia);
+    }
+    Track {
+        handle: Some(handle),
+        dynamic,
+        holds: false,
+        start_com: body.center_of_mass,
+        start_rotation: body.rotation,
+        body,
+        gravity: if dynamic { gravity * real_in(rb.gravity_scale()) } else { DVec3::ZERO },
+        impulse: DVec3::ZERO,
+        angular_impulse: DVec3::ZERO,
+        sheets: Vec::new(),
+    }
+}

@@ -1,0 +1,73 @@
+//! parry shapes as [`ContactShape`]s, and which of them the sheet can touch.
+
+use super::convert::{vec_in, vec_out};
+use crate::contact::{ContactShape, SurfacePoint};
+use crate::error::{MailleError, Result};
+use crate::rapier::geometry::{SharedShape, TriMeshFlags};
+use crate::rapier::parry::shape::{Shape, ShapeType};
+use glam::DVec3;
+
+/// A parry shape as a [`ContactShape`]: `project_local_point(pt, solid =
+/// false)`, so that a point inside gets its closest surface point.
+#[derive(Clone)]
+pub struct ParryShape(pub SharedShape);
+
+impl ContactShape for ParryShape {
+    fn project_local_point(&self, point: DVec3) -> SurfacePoint {
+        let p = self.0.project_local_point(vec_out(point), false);
+        SurfacePoint {
+            point: vec_in(p.point),
+            is_inside: p.is_inside,
+        }
+    }
+
+    fn local_aabb(&self) -> (DVec3, DVec3) {
+        let aabb = self.0.compute_local_aabb();
+        (vec_in(aabb.mins), vec_in(aabb.maxs))
+    }
+}
+
+/// Checks that the sheet can touch `shape`: it must have an inside that
+/// parry's point projection reports. Refused, with the reason: height fields
+/// (no inside; parry's location query on them panics), triangle meshes not
+/// built with `TriMeshFlags::ORIENTED` (parry then never reports a point
+/// inside), and the shapes without volume (segments, triangles, polylines).
+/// A compound is checked part by part.
+pub fn check_shape(shape: &dyn Shape) -> Result<()> {
+    let refuse = |what: &str, how: &str| {
+        Err(MailleError::Body(format!(
+            "a {what} cannot touch a chain-mail sheet: {how}. Supported: ball, cuboid, capsule, \
+             cylinder, cone, convex polyhedron, oriented triangle mesh, half-space, voxels, their \
+             rounded versions, and compounds of them"
+        )))
+    };
+    match shape.shape_type() {
+        ShapeType::HeightField => refuse(
+            "height field",
+            "it has no inside for the projection to push nodes out of (and parry's location query on it panics); \
+             model the ground as a cuboid or an oriented triangle mesh",
+        ),
+        ShapeType::Segment | ShapeType::Triangle | ShapeType::Polyline | ShapeType::RoundTriangle => {
+            refuse("shape without volume", "no node is ever inside it, so the sheet would pass through")
+        }
+        ShapeType::TriMesh => {
+            let mesh = shape.as_trimesh().expect("a TriMesh shape type is a TriMesh");
+            if mesh.flags().contains(TriMeshFlags::ORIENTED) {
+                Ok(())
+            } else {
+                refuse(
+                    "triangle mesh without TriMeshFlags::ORIENTED",
+                    "parry reports no point inside an unoriented mesh; build it with TriMeshFlags::ORIENTED",
+                )
+            }
+        }
+        ShapeType::Compound => {
+            let compound = shape.as_compound().expect("a Compound shape type is a Compound");
+            for (_, part) in compound.shapes() {
+                check_shape(part.as_ref())?;
+            }
+            Ok(())
+        }
+        _ => Ok(()),
+    }
+}

@@ -1,0 +1,225 @@
+//! The sheets of a rapier scene, and their attachments to rigid bodies.
+
+use super::convert::{quat_in, vec_in};
+use crate::error::{MailleError, Result};
+use crate::integrators::{Integrator, IntegratorSettings, TimeStep};
+use crate::network::NodeSelection;
+use crate::rapier::prelude::{RigidBodyHandle, RigidBodySet};
+use crate::sheet::Sheet;
+use glam::DVec3;
+
+/// A handle to a sheet of a [`SheetSet`]: copyable, and never valid again
+/// once its sheet is removed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SheetHandle {
+    index: u32,
+    generation: u32,
+}
+
+/// A set of nodes held by a rigid body: they follow it exactly, and the body
+/// feels the pull of their links.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Attachment {
+    /// The body.
+    pub body: RigidBodyHandle,
+    /// The attached nodes.
+    pub nodes: Vec<u32>,
+    /// Each node's position in the body's frame, m.
+    pub(crate) local: Vec<DVec3>,
+}
+
+/// A sheet in a rapier scene: the [`Sheet`], the integrator that advances
+/// it, its attachments and its friction with bodies.
+pub struct ChainMailSheet {
+    sheet: Sheet,
+    integrator: Box<dyn Integrator + Send>,
+    pub(crate) attachments: Vec<Attachment>,
+    /// Coulomb friction coefficient between this sheet and every body,
+    /// dimensionless (default: `0`, frictionless as in the paper).
+    pub friction: f64,
+}
+
+impl ChainMailSheet {
+    /// `sheet`, advanced by central differences at `0.4 ×` its critical step.
+    pub fn new(sheet: Sheet) -> Self {
+        Self {
+            sheet,
+            integrator: IntegratorSettings::CentralDifference.build(TimeStep::default()),
+            attachments: Vec::new(),
+            friction: 0.0,
+        }
+    }
+
+    /// Uses `settings` and `time_step` to advance the sheet.
+    #[must_use]
+    pub fn with_integrator(mut self, settings: &IntegratorSettings, time_step: TimeStep) -> Self {
+        self.integrator = settings.build(time_step);
+        self
+    }
+
+    /// Sets the friction coefficient with every body.
+    #[must_use]
+    pub fn with_friction(mut self, friction: f64) -> Self {
+        self.friction = friction;
+        self
+    }
+
+    /// The sheet.
+    pub fn sheet(&self) -> &Sheet {
+        &self.sheet
+    }
+
+    /// The sheet, mutable (between steps).
+    pub fn sheet_mut(&mut self) -> &mut Sheet {
+        &mut self.sheet
+    }
+
+    /// The integrator.
+    pub fn integrator_mut(&mut self) -> &mut (dyn Integrator + Send) {
+        self.integrator.as_mut()
+    }
+
+    pub(crate) fn parts(&mut self) -> (&mut Sheet, &mut (dyn Integrator + Send)) {
+        (&mut self.sheet, self.integrator.as_mut())
+    }
+
+    /// The attachments.
+    pub fn attachments(&self) -> &[Attachment] {
+        &self.attachments
+    }
+
+    /// Attaches the nodes of `selection` to `body`: from now on they follow
+    /// it (their positions in its frame are fixed as they are now) and pull
+    /// on it. Errors if the body does not exist or a node is already held.
+    pub fn attach(&mut self, selection: &NodeSelection, body: RigidBodyHandle, bodies: &RigidBodySet) -> Result<()> {
+        let rb = bodies
+            .get(body)
+            .ok_or_else(|| MailleError::Body(format!("rigid body {body:?} is not in the body set")))?;
+        let pose = rb.position();
+        let (rotation, translation) = (quat_in(pose.rotation), vec_in(pose.translation));
+        let inverse = rotation.inverse();
+        let nodes = self.sheet.network_mut().nodes_mut();
+        let mut local = Vec::with_capacity(selection.len());
+        for &i in selection.indices() {
+            if nodes.fixed()[i as usize] {
+                return Err(MailleError::InvalidParameter {
+                    name: "attachment",
+                    value: format!("node {i} of selection `{}`", selection.name()),
+                    allowed: "nodes that are not already fixed or attached",
+                });
+            }
+            local.push(inverse * (nodes.positions()[i as usize] - translation));
+            let v = nodes.velocities()[i as usize];
+            nodes.prescribe_velocity(i as usize, v);
+        }
+        self.attachments.push(Attachment {
+            body,
+            nodes: selection.indices().to_vec(),
+            local,
+        });
+        Ok(())
+    }
+}
+
+struct Entry {
+    generation: u32,
+    sheet: Option<ChainMailSheet>,
+}
+
+/// The sheets of a scene. Handles are generational: removing a sheet
+/// invalidates its handle for good.
+#[derive(Default)]
+pub struct SheetSet {
+    entries: Vec<Entry>,
+}
+
+impl SheetSet {
+    /// An empty set.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a sheet; returns its handle.
+    pub fn insert(&mut self, sheet: ChainMailSheet) -> SheetHandle {
+        if let Some(index) = self.entries.iter().position(|e| e.sheet.is_none()) {
+            let e = &mut self.entries[index];
+            e.generation += 1;
+            e.sheet = Some(sheet);
+            return SheetHandle {
+                index: index as u32,
+                generation: e.generation,
+            };
+        }
+        self.entries.push(Entry {
+            generation: 0,
+            sheet: Some(sheet),
+        });
+        SheetHandle {
+            index: self.entries.len() as u32 - 1,
+            generation: 0,
+        }
+    }
+
+    /// Removes a sheet and returns it.
+    pub fn remove(&mut self, handle: SheetHandle) -> Option<ChainMailSheet> {
+        let e = self.entries.get_mut(handle.index as usize)?;
+        if e.generation != handle.generation {
+            return None;
+        }
+        e.sheet.take()
+    }
+
+    /// The sheet of `handle`.
+    pub fn get(&self, handle: SheetHandle) -> Option<&ChainMailSheet> {
+        let e = self.entries.get(handle.index as usize)?;
+        if e.generation == handle.generation { e.sheet.as_ref() } else { None }
+    }
+
+    /// The sheet of `handle`, mutable.
+    pub fn get_mut(&mut self, handle: SheetHandle) -> Option<&mut ChainMailSheet> {
+        let e = self.entries.get_mut(handle.index as usize)?;
+        if e.generation == handle.generation { e.sheet.as_mut() } else { None }
+    }
+
+    /// Number of sheets.
+    pub fn len(&self) -> usize {
+        self.entries.iter().filter(|e| e.sheet.is_some()).count()
+    }
+
+    /// True when there is no sheet.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Every sheet with its handle.
+    pub fn iter(&self) -> impl Iterator<Item = (SheetHandle, &ChainMailSheet)> {
+        self.entries.iter().enumerate().filter_map(|(i, e)| {
+            e.sheet.as_ref().map(|s| {
+                (
+                    SheetHandle {
+                        index: i as u32,
+                        generation: e.generation,
+                    },
+                    s,
+                )
+            })
+        })
+    }
+
+    pub(crate) fn sheets_mut(&mut self) -> impl Iterator<Item = &mut ChainMailSheet> {
+        self.entries.iter_mut().filter_map(|e| e.sheet.as_mut())
+    }
+}
+
+impl std::ops::Index<SheetHandle> for SheetSet {
+    type Output = ChainMailSheet;
+    fn index(&self, handle: SheetHandle) -> &ChainMailSheet {
+        self.get(handle).expect("a stale or foreign SheetHandle")
+    }
+}
+
+impl std::ops::IndexMut<SheetHandle> for SheetSet {
+    fn index_mut(&mut self, handle: SheetHandle) -> &mut ChainMailSheet {
+        self.get_mut(handle).expect("a stale or foreign SheetHandle")
+    }
+}
