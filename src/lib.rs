@@ -49,9 +49,9 @@ pub use error::{MailleError, Result};
 pub use glam;
 /// The rapier crate the glue is built with: `rapier3d-f64` (feature
 /// `rapier-f64`, the default) or `rapier3d` (feature `rapier-f32`).
-#[cfg(feature = "rapier-f64")]
-pub use rapier3d_f64 as rapier;
-/// The rapier crate the glue is built with: `rapier3d-f64` (feature
-/// `rapier-f64`, the default) or `rapier3d` (feature `rapier-f32`).
 #[cfg(all(feature = "rapier-f32", not(feature = "rapier-f64")))]
 pub use rapier3d as rapier;
+/// The rapier crate the glue is built with: `rapier3d-f64` (feature
+/// `rapier-f64`, the default) or `rapier3d` (feature `rapier-f32`).
+#[cfg(feature = "rapier-f64")]
+pub use rapier3d_f64 as rapier;

@@ -69,7 +69,12 @@ impl ContactBody {
     /// A body at rest at `translation` with no rotation, one shape at its
     /// origin, inverse mass `1/mass` (use `f64::INFINITY` for an immovable
     /// body) and inverse inertia `inv_inertia`.
-    pub fn new(shape: Arc<dyn ContactShape>, translation: DVec3, mass: f64, inv_inertia: DMat3) -> Self {
+    pub fn new(
+        shape: Arc<dyn ContactShape>,
+        translation: DVec3,
+        mass: f64,
+        inv_inertia: DMat3,
+    ) -> Self {
         Self {
             shapes: vec![BodyShape::at_origin(shape)],
             rotation: DQuat::IDENTITY,
@@ -140,7 +145,10 @@ impl ContactBody {
     /// is at `(rotation, translation)`.
     pub fn shape_pose(&self, k: usize, rotation: DQuat, translation: DVec3) -> (DQuat, DVec3) {
         let s = &self.shapes[k];
-        (rotation * s.rotation, rotation * s.translation + translation)
+        (
+            rotation * s.rotation,
+            rotation * s.translation + translation,
+        )
     }
 
     /// World AABB `(min, max)` of shape `k` when the body frame is at

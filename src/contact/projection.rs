@@ -124,7 +124,11 @@ impl ContactSolver {
         self.candidates.clear();
         self.predicted.clear();
         let n = nodes.len();
-        let (x, v, inv_mass) = (&nodes.position[..n], &nodes.velocity[..n], &nodes.inv_mass[..n]);
+        let (x, v, inv_mass) = (
+            &nodes.position[..n],
+            &nodes.velocity[..n],
+            &nodes.inv_mass[..n],
+        );
         for i in 0..n {
             // One axis at a time: most nodes are out on the first.
             let px = x[i].x + dt * v[i].x;
@@ -203,7 +207,16 @@ impl ContactSolver {
                         let q = r * proj.point + t;
                         corr = q - xs;
                         if mu > 0.0 {
-                            corr += dt * friction_change(nodes.velocity[i] + corr / dt, q, corr / dt, vk, wk, com, mu);
+                            corr += dt
+                                * friction_change(
+                                    nodes.velocity[i] + corr / dt,
+                                    q,
+                                    corr / dt,
+                                    vk,
+                                    wk,
+                                    com,
+                                    mu,
+                                );
                         }
                         inside = true;
                         break;
@@ -279,7 +292,15 @@ impl ContactSolver {
 /// normal velocity change `dv_normal`, against a body at velocities
 /// `(linvel, angvel)` about `com`: the tangential relative velocity is
 /// removed, up to `μ·|Δv_n|`.
-fn friction_change(v: DVec3, q: DVec3, dv_normal: DVec3, linvel: DVec3, angvel: DVec3, com: DVec3, mu: f64) -> DVec3 {
+fn friction_change(
+    v: DVec3,
+    q: DVec3,
+    dv_normal: DVec3,
+    linvel: DVec3,
+    angvel: DVec3,
+    com: DVec3,
+    mu: f64,
+) -> DVec3 {
     let dn = dv_normal.length();
     if dn == 0.0 {
         return DVec3::ZERO;

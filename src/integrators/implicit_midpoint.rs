@@ -323,7 +323,11 @@ impl ImplicitMidpoint {
                 let (mut moved, mut change) = (0.0_f64, 0.0_f64);
                 let gravity = sheet.gravity;
                 for i in 0..n {
-                    let g = if nodes.inv_mass[i] > 0.0 { gravity } else { DVec3::ZERO };
+                    let g = if nodes.inv_mass[i] > 0.0 {
+                        gravity
+                    } else {
+                        DVec3::ZERO
+                    };
                     let v1 = self.v0[i] + (dt * nodes.inv_mass[i]) * sheet.force[i] + dt * g;
                     // the average velocity over the step, Δx/Δt
                     nodes.velocity[i] = (1.0 - phi) * self.v0[i] + phi * v1;

@@ -62,8 +62,14 @@ impl Sheet {
             let mut max_theta = f64::NEG_INFINITY;
             for i in 0..n {
                 // the acceleration of the kick, gravity included
-                let a = inv_mass[i] * force[i] + if inv_mass[i] > 0.0 { gravity } else { DVec3::ZERO };
-                kinetic += 0.5 * mass[i] * (velocity[i].length_squared() - h * h * a.length_squared());
+                let a = inv_mass[i] * force[i]
+                    + if inv_mass[i] > 0.0 {
+                        gravity
+                    } else {
+                        DVec3::ZERO
+                    };
+                kinetic +=
+                    0.5 * mass[i] * (velocity[i].length_squared() - h * h * a.length_squared());
                 heat += mass[i] * (temperature[i] - theta0);
                 if temperature[i] > max_theta {
                     max_theta = temperature[i];

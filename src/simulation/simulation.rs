@@ -4,17 +4,17 @@ use super::perforation::supported_nodes;
 use super::{History, HistoryRow, Summary};
 use crate::contact::ContactBody;
 use crate::coupling::CouplingManager;
+use crate::coupling::rapier::convert::{real_in, real_out, vec_in, vec_out};
 use crate::coupling::rapier::{RapierCoupling, check_speed_cap};
 use crate::error::{MailleError, Result};
 use crate::integrators::{Integrator, StepReport, TimeStep};
 use crate::network::NodeSelection;
-use crate::scenario::{Scenario, Supports};
-use crate::sheet::{RuptureEvent, Sheet};
-use glam::DVec3;
-use crate::coupling::rapier::convert::{real_in, real_out, vec_in, vec_out};
 use crate::rapier::prelude::{
     ColliderBuilder, ColliderHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
 };
+use crate::scenario::{Scenario, Supports};
+use crate::sheet::{RuptureEvent, Sheet};
+use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -184,7 +184,8 @@ impl Simulation {
 
         let mut world = PhysicsWorld::new();
         world.gravity = vec_out(DVec3::ZERO);
-        world.integration_parameters.normalized_max_linear_velocity = crate::rapier::math::Real::MAX;
+        world.integration_parameters.normalized_max_linear_velocity =
+            crate::rapier::math::Real::MAX;
         check_speed_cap(&world.integration_parameters, p.speed)?;
         let (projectile, collider) = world.insert(
             RigidBodyBuilder::dynamic()

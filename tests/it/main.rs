@@ -10,6 +10,7 @@ mod energy;
 mod implicit;
 mod link_law;
 mod momentum;
+mod plugin;
 mod smith1958;
 mod stability;
 mod supports;

@@ -26,13 +26,14 @@ impl CouplingManager for RapierCoupling<'_> {
     fn gather(&mut self, out: &mut Vec<ContactBody>) -> Result<()> {
         out.clear();
         for &handle in self.coupled {
-            let collider = self
-                .colliders
-                .get(handle)
-                .ok_or_else(|| MailleError::Body(format!("collider {handle:?} is not in the collider set")))?;
+            let collider = self.colliders.get(handle).ok_or_else(|| {
+                MailleError::Body(format!("collider {handle:?} is not in the collider set"))
+            })?;
             let pose = collider.position();
-            let shape: Arc<dyn ContactShape> = Arc::new(ParryShape(collider.shared_shape().clone()));
-            let mut body = ContactBody::new(shape, vec_in(pose.translation), f64::INFINITY, DMat3::ZERO);
+            let shape: Arc<dyn ContactShape> =
+                Arc::new(ParryShape(collider.shared_shape().clone()));
+            let mut body =
+                ContactBody::new(shape, vec_in(pose.translation), f64::INFINITY, DMat3::ZERO);
             body.shapes = vec![BodyShape::at_origin(body.shapes[0].shape.clone())];
             body.rotation = quat_in(pose.rotation);
             if let Some(parent) = collider.parent().and_then(|h| self.bodies.get(h)) {

@@ -6,8 +6,8 @@ use crate::contact::{BodyShape, ContactBody, ContactShape};
 use crate::error::{MailleError, Result};
 use crate::rapier::geometry::Aabb;
 use crate::rapier::prelude::{
-    BroadPhaseBvh, ColliderHandle, ColliderSet, IntegrationParameters, NarrowPhase, PhysicsWorld, QueryFilter,
-    RigidBodyHandle, RigidBodySet,
+    BroadPhaseBvh, ColliderHandle, ColliderSet, IntegrationParameters, NarrowPhase, PhysicsWorld,
+    QueryFilter, RigidBodyHandle, RigidBodySet,
 };
 use glam::{DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
@@ -146,10 +146,11 @@ impl ChainMailPipeline {
     /// fields, unoriented meshes, shapes without volume) — here, at
     /// insertion, never mid-run.
     pub fn couple(&mut self, handle: ColliderHandle, colliders: &ColliderSet) -> Result<()> {
-        let collider = colliders
-            .get(handle)
-            .ok_or_else(|| MailleError::Body(format!("collider {handle:?} is not in the collider set")))?;
-        check_shape(collider.shape()).map_err(|e| MailleError::Body(format!("collider {handle:?}: {e}")))?;
+        let collider = colliders.get(handle).ok_or_else(|| {
+            MailleError::Body(format!("collider {handle:?} is not in the collider set"))
+        })?;
+        check_shape(collider.shape())
+            .map_err(|e| MailleError::Body(format!("collider {handle:?}: {e}")))?;
         if let Err(at) = self.coupled.binary_search_by_key(&key(handle), |h| key(*h)) {
             self.coupled.insert(at, handle);
         }
@@ -170,7 +171,11 @@ impl ChainMailPipeline {
 
     /// [`Self::step`], rapier's step, and [`Self::finish`], for a
     /// [`PhysicsWorld`].
-    pub fn step_world(&mut self, world: &mut PhysicsWorld, sheets: &mut SheetSet) -> Result<PipelineReport> {
+    pub fn step_world(
+        &mut self,
+        world: &mut PhysicsWorld,
+        sheets: &mut SheetSet,
+    ) -> Result<PipelineReport> {
         let report = self.step(
             vec_in(world.gravity),
             &world.integration_parameters,
@@ -201,7 +206,7 @@ impl ChainMailPipeline {
         let mut report = PipelineReport::default();
         self.pending.clear();
         let dt = real_in(params.dt);
-        if !(dt > 0.0) || sheets.is_empty() {
+        if dt.is_nan() || dt <= 0.0 || sheets.is_empty() {
             return Ok(report);
         }
 
@@ -220,7 +225,8 @@ impl ChainMailPipeline {
             let reach = DVec3::splat(speed * dt + 0.5 * gravity.length() * dt * dt);
             boxes.push((lo - reach, hi + reach));
         }
-        let (mut all_lo, mut all_hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        let (mut all_lo, mut all_hi) =
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         for (lo, hi) in &boxes {
             all_lo = all_lo.min(*lo);
             all_hi = all_hi.max(*hi);
@@ -242,19 +248,48 @@ impl ChainMailPipeline {
             let mut found: Vec<ColliderHandle> = query
                 .intersect_aabb_conservative(aabb)
                 .map(|(h, _)| h)
-                .filter(|h| self.coupled.binary_search_by_key(&key(*h), |c| key(*c)).is_ok())
+                .filter(|h| {
+                    self.coupled
+                        .binary_search_by_key(&key(*h), |c| key(*c))
+                        .is_ok()
+                })
                 .collect();
             // In handle order, whatever order the tree gives: deterministic.
             found.sort_by_key(|h| key(*h));
             found
         };
+        // Bodies inserted since rapier's last step have no mass properties yet
+        // (rapier computes them at its next step): compute them now.
+        let holders: Vec<RigidBodyHandle> = sheets
+            .iter()
+            .flat_map(|(_, s)| s.attachments.iter().map(|a| a.body))
+            .chain(
+                candidates
+                    .iter()
+                    .filter_map(|&c| colliders.get(c).and_then(|co| co.parent())),
+            )
+            .collect();
+        for h in holders {
+            if let Some(rb) = bodies.get_mut(h)
+                && rb.is_dynamic()
+                && vec_in(rb.mass_properties().effective_inv_mass) == DVec3::ZERO
+            {
+                rb.recompute_mass_properties_from_colliders(colliders);
+            }
+        }
         self.tracks.clear();
         self.fastest = 0.0;
         let cap = real_in(params.max_linear_velocity());
         for handle in candidates {
-            let Some(collider) = colliders.get(handle) else { continue };
-            let parent = collider.parent().and_then(|h| bodies.get(h).map(|rb| (h, rb)));
-            let (linvel, angvel) = parent.map_or((DVec3::ZERO, DVec3::ZERO), |(_, rb)| (vec_in(rb.linvel()), vec_in(rb.angvel())));
+            let Some(collider) = colliders.get(handle) else {
+                continue;
+            };
+            let parent = collider
+                .parent()
+                .and_then(|h| bodies.get(h).map(|rb| (h, rb)));
+            let (linvel, angvel) = parent.map_or((DVec3::ZERO, DVec3::ZERO), |(_, rb)| {
+                (vec_in(rb.linvel()), vec_in(rb.angvel()))
+            });
             let aabb = collider.compute_aabb();
             let (lo, hi) = (vec_in(aabb.mins), vec_in(aabb.maxs));
             let radius = 0.5 * (hi - lo).length();
@@ -276,13 +311,16 @@ impl ChainMailPipeline {
             let near: Vec<usize> = boxes
                 .iter()
                 .enumerate()
-                .filter(|(_, (slo, shi))| (lo - reach).cmple(*shi).all() && (hi + reach).cmpge(*slo).all())
+                .filter(|(_, (slo, shi))| {
+                    (lo - reach).cmple(*shi).all() && (hi + reach).cmpge(*slo).all()
+                })
                 .map(|(k, _)| k)
                 .collect();
             if near.is_empty() {
                 continue;
             }
-            let shape: Arc<dyn ContactShape> = Arc::new(ParryShape(collider.shared_shape().clone()));
+            let shape: Arc<dyn ContactShape> =
+                Arc::new(ParryShape(collider.shared_shape().clone()));
             let pose = collider.position();
             let (c_rot, c_trans) = (quat_in(pose.rotation), vec_in(pose.translation));
             let track = match parent {
@@ -297,7 +335,8 @@ impl ChainMailPipeline {
                     &mut self.tracks[at]
                 }
                 None => {
-                    let mut body = ContactBody::new(shape.clone(), c_trans, f64::INFINITY, DMat3::ZERO);
+                    let mut body =
+                        ContactBody::new(shape.clone(), c_trans, f64::INFINITY, DMat3::ZERO);
                     body.shapes.clear();
                     body.rotation = c_rot;
                     body.inv_mass = DVec3::ZERO;
@@ -356,7 +395,7 @@ impl ChainMailPipeline {
             preferred = preferred.min(integrator.preferred_step(sheet));
         }
         let wanted = (dt / preferred).ceil().max(1.0);
-        if !(wanted <= self.params.max_substeps as f64) {
+        if wanted.is_nan() || wanted > self.params.max_substeps as f64 {
             return Err(MailleError::Unstable {
                 time: 0.0,
                 step: self.steps,
@@ -386,7 +425,11 @@ impl ChainMailPipeline {
                 .iter()
                 .map(|t| {
                     let (r, x, _) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
-                    if advanced { (r, x) } else { (t.body.rotation, t.body.translation) }
+                    if advanced {
+                        (r, x)
+                    } else {
+                        (t.body.rotation, t.body.translation)
+                    }
                 })
                 .collect();
             for (k, s) in sheets.sheets_mut().enumerate() {
@@ -396,7 +439,11 @@ impl ChainMailPipeline {
                 {
                     let nodes = s.sheet_mut().network_mut().nodes_mut();
                     for a in &attachments {
-                        let t = self.tracks.iter().position(|t| t.handle == Some(a.body)).expect("tracked above");
+                        let t = self
+                            .tracks
+                            .iter()
+                            .position(|t| t.handle == Some(a.body))
+                            .expect("tracked above");
                         let (r, x) = aims[t];
                         for (&i, local) in a.nodes.iter().zip(&a.local) {
                             let start = nodes.positions()[i as usize];
@@ -421,7 +468,8 @@ impl ChainMailPipeline {
                 let (sheet, integrator) = s.parts();
                 let step = integrator.step(sheet, &mut self.scratch, h)?;
                 report.ruptures += step.ruptures;
-                report.nodes_in_contact = report.nodes_in_contact.max(step.contact.nodes_in_contact);
+                report.nodes_in_contact =
+                    report.nodes_in_contact.max(step.contact.nodes_in_contact);
                 for (b, &ti) in self.scratch.iter().zip(&self.scratch_track) {
                     let t = &mut self.tracks[ti];
                     t.body.linvel = b.linvel;
@@ -434,11 +482,17 @@ impl ChainMailPipeline {
                 let reactions = sheet.support_step_impulses();
                 let mut start = self.attached_start.iter();
                 for a in &attachments {
-                    let at = self.tracks.iter().position(|t| t.handle == Some(a.body)).expect("tracked above");
+                    let at = self
+                        .tracks
+                        .iter()
+                        .position(|t| t.handle == Some(a.body))
+                        .expect("tracked above");
                     let t = &mut self.tracks[at];
                     for &i in &a.nodes {
                         let x = *start.next().expect("one start per attached node");
-                        let Ok(at) = supports.binary_search(&i) else { continue };
+                        let Ok(at) = supports.binary_search(&i) else {
+                            continue;
+                        };
                         let pull = -reactions[at];
                         let torque = (x - t.body.center_of_mass).cross(pull);
                         t.impulse += pull;
@@ -455,7 +509,8 @@ impl ChainMailPipeline {
                 for (t, &(r, x)) in self.tracks.iter_mut().zip(&aims) {
                     if t.holds {
                         // where its attached nodes were aimed
-                        let offset = t.body.rotation.inverse() * (t.body.center_of_mass - t.body.translation);
+                        let offset = t.body.rotation.inverse()
+                            * (t.body.center_of_mass - t.body.translation);
                         t.body.rotation = r;
                         t.body.translation = x;
                         t.body.center_of_mass = x + r * offset;
@@ -472,7 +527,9 @@ impl ChainMailPipeline {
         // 4. Hand rapier the result.
         for t in &self.tracks {
             let Some(handle) = t.handle else { continue };
-            let Some(rb) = bodies.get_mut(handle) else { continue };
+            let Some(rb) = bodies.get_mut(handle) else {
+                continue;
+            };
             if !t.dynamic {
                 continue;
             }
@@ -520,7 +577,11 @@ fn key(handle: ColliderHandle) -> (u32, u32) {
 }
 
 /// The track of rigid body `handle`, with no shape yet.
-fn track_of(handle: RigidBodyHandle, rb: &crate::rapier::prelude::RigidBody, gravity: DVec3) -> Track {
+fn track_of(
+    handle: RigidBodyHandle,
+    rb: &crate::rapier::prelude::RigidBody,
+    gravity: DVec3,
+) -> Track {
     let pose = rb.position();
     let mut body = ContactBody::new(
         Arc::new(crate::contact::Ball { radius: 0.0 }),
@@ -547,7 +608,11 @@ fn track_of(handle: RigidBodyHandle, rb: &crate::rapier::prelude::RigidBody, gra
         start_com: body.center_of_mass,
         start_rotation: body.rotation,
         body,
-        gravity: if dynamic { gravity * real_in(rb.gravity_scale()) } else { DVec3::ZERO },
+        gravity: if dynamic {
+            gravity * real_in(rb.gravity_scale())
+        } else {
+            DVec3::ZERO
+        },
         impulse: DVec3::ZERO,
         angular_impulse: DVec3::ZERO,
         sheets: Vec::new(),

@@ -47,11 +47,17 @@ pub fn check_shape(shape: &dyn Shape) -> Result<()> {
             "it has no inside for the projection to push nodes out of (and parry's location query on it panics); \
              model the ground as a cuboid or an oriented triangle mesh",
         ),
-        ShapeType::Segment | ShapeType::Triangle | ShapeType::Polyline | ShapeType::RoundTriangle => {
-            refuse("shape without volume", "no node is ever inside it, so the sheet would pass through")
-        }
+        ShapeType::Segment
+        | ShapeType::Triangle
+        | ShapeType::Polyline
+        | ShapeType::RoundTriangle => refuse(
+            "shape without volume",
+            "no node is ever inside it, so the sheet would pass through",
+        ),
         ShapeType::TriMesh => {
-            let mesh = shape.as_trimesh().expect("a TriMesh shape type is a TriMesh");
+            let mesh = shape
+                .as_trimesh()
+                .expect("a TriMesh shape type is a TriMesh");
             if mesh.flags().contains(TriMeshFlags::ORIENTED) {
                 Ok(())
             } else {
@@ -62,7 +68,9 @@ pub fn check_shape(shape: &dyn Shape) -> Result<()> {
             }
         }
         ShapeType::Compound => {
-            let compound = shape.as_compound().expect("a Compound shape type is a Compound");
+            let compound = shape
+                .as_compound()
+                .expect("a Compound shape type is a Compound");
             for (_, part) in compound.shapes() {
                 check_shape(part.as_ref())?;
             }

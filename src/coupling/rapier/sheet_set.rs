@@ -91,10 +91,15 @@ impl ChainMailSheet {
     /// Attaches the nodes of `selection` to `body`: from now on they follow
     /// it (their positions in its frame are fixed as they are now) and pull
     /// on it. Errors if the body does not exist or a node is already held.
-    pub fn attach(&mut self, selection: &NodeSelection, body: RigidBodyHandle, bodies: &RigidBodySet) -> Result<()> {
-        let rb = bodies
-            .get(body)
-            .ok_or_else(|| MailleError::Body(format!("rigid body {body:?} is not in the body set")))?;
+    pub fn attach(
+        &mut self,
+        selection: &NodeSelection,
+        body: RigidBodyHandle,
+        bodies: &RigidBodySet,
+    ) -> Result<()> {
+        let rb = bodies.get(body).ok_or_else(|| {
+            MailleError::Body(format!("rigid body {body:?} is not in the body set"))
+        })?;
         let pose = rb.position();
         let (rotation, translation) = (quat_in(pose.rotation), vec_in(pose.translation));
         let inverse = rotation.inverse();
@@ -172,13 +177,21 @@ impl SheetSet {
     /// The sheet of `handle`.
     pub fn get(&self, handle: SheetHandle) -> Option<&ChainMailSheet> {
         let e = self.entries.get(handle.index as usize)?;
-        if e.generation == handle.generation { e.sheet.as_ref() } else { None }
+        if e.generation == handle.generation {
+            e.sheet.as_ref()
+        } else {
+            None
+        }
     }
 
     /// The sheet of `handle`, mutable.
     pub fn get_mut(&mut self, handle: SheetHandle) -> Option<&mut ChainMailSheet> {
         let e = self.entries.get_mut(handle.index as usize)?;
-        if e.generation == handle.generation { e.sheet.as_mut() } else { None }
+        if e.generation == handle.generation {
+            e.sheet.as_mut()
+        } else {
+            None
+        }
     }
 
     /// Number of sheets.
@@ -220,6 +233,7 @@ impl std::ops::Index<SheetHandle> for SheetSet {
 
 impl std::ops::IndexMut<SheetHandle> for SheetSet {
     fn index_mut(&mut self, handle: SheetHandle) -> &mut ChainMailSheet {
-        self.get_mut(handle).expect("a stale or foreign SheetHandle")
+        self.get_mut(handle)
+            .expect("a stale or foreign SheetHandle")
     }
 }

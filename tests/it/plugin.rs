@@ -1,0 +1,394 @@
+//! The rapier plugin: sheets in a rapier scene, hit by rigid bodies of any
+//! shape. The shared-clock result is reproduced; momentum and angular
+//! momentum are conserved; off-centre hits spin; attached nodes follow their
+//! body and pull on it; every shape leaves no node inside; a height field is
+//! refused.
+
+use crate::common::rel;
+use maille::coupling::rapier::{ChainMailPipeline, ChainMailSheet, SheetSet};
+use maille::glam::DVec3;
+use maille::integrators::TimeStep;
+use maille::material::{Material, ModelSwitches};
+use maille::network::{NodeSelection, SquareGrid};
+use maille::rapier::prelude::*;
+use maille::scenario::{Scenario, SupportCase};
+use maille::sheet::Sheet;
+use maille::simulation::Simulation;
+
+/// A rapier world without gravity or speed cap.
+fn world() -> PhysicsWorld {
+    let mut w = PhysicsWorld::new();
+    w.gravity = Vector::ZERO;
+    w.integration_parameters.normalized_max_linear_velocity = Real::MAX;
+    w
+}
+
+fn grid(n: usize, side: f64) -> maille::network::Network {
+    SquareGrid {
+        side,
+        ..SquareGrid::paper().nodes_per_side(n)
+    }
+    .build()
+    .unwrap()
+}
+
+#[test]
+fn plugin_reproduces_the_shared_clock_paper_case() {
+    let scenario = Scenario::paper(SupportCase::Edges, 600.0);
+    let shared = Simulation::new(&scenario).unwrap().run().unwrap().summary;
+
+    let mut network = SquareGrid::paper().build().unwrap();
+    let edges = NodeSelection::edges(&network).unwrap();
+    network.fix(&edges);
+    let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
+    let dt = 0.4 * sheet.critical_time_step();
+    let mut sheets = SheetSet::new();
+    sheets.insert(ChainMailSheet::new(sheet));
+    let mut w = world();
+    w.integration_parameters.dt = dt;
+    let p = &scenario.projectile;
+    let (ball, collider) = w.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(p.initial_center())
+            .linvel(p.initial_velocity()),
+        ColliderBuilder::ball(p.radius).mass(p.mass),
+    );
+    let mut pipeline = ChainMailPipeline::new();
+    pipeline.couple(collider, &w.colliders).unwrap();
+    let mut t = 0.0;
+    while t < 35e-6 {
+        pipeline.step_world(&mut w, &mut sheets).unwrap();
+        t += dt;
+    }
+    let v = w.bodies[ball].linvel().z;
+    assert!(
+        rel(v, shared.final_velocity_m_s) < 1e-3,
+        "plugin {v} m/s, shared clock {} m/s",
+        shared.final_velocity_m_s
+    );
+}
+
+/// Sheet plus one ball: momentum and angular momentum about the origin.
+fn momenta(
+    sheets: &SheetSet,
+    w: &PhysicsWorld,
+    ball: RigidBodyHandle,
+    inertia: f64,
+) -> (DVec3, DVec3) {
+    let (mut p, mut l) = (DVec3::ZERO, DVec3::ZERO);
+    for (_, s) in sheets.iter() {
+        let n = s.sheet().network().nodes();
+        for ((x, v), m) in n.positions().iter().zip(n.velocities()).zip(n.masses()) {
+            p += *m * *v;
+            l += x.cross(*m * *v);
+        }
+    }
+    let rb = &w.bodies[ball];
+    let (m, c, v) = (rb.mass(), rb.center_of_mass(), rb.linvel());
+    p += m * v;
+    l += c.cross(m * v) + inertia * rb.angvel();
+    (p, l)
+}
+
+#[test]
+fn free_floating_scene_conserves_momentum_and_angular_momentum() {
+    // A free sheet, no gravity, hit off-centre and obliquely by a ball with
+    // friction, ten sheet substeps per rapier step.
+    let network = grid(21, 0.02);
+    let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
+    let substep = 0.4 * sheet.critical_time_step();
+    let mut sheets = SheetSet::new();
+    sheets.insert(ChainMailSheet::new(sheet).with_friction(0.3));
+    let mut w = world();
+    w.integration_parameters.dt = 10.0 * substep;
+    let (r, mass) = (3e-3, 4e-3);
+    let (ball, collider) = w.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(3e-3, 2e-3, -r))
+            .linvel(Vector::new(40.0, 0.0, 300.0)),
+        ColliderBuilder::ball(r).mass(mass),
+    );
+    let inertia = 0.4 * mass * r * r;
+    let mut pipeline = ChainMailPipeline::new();
+    pipeline.couple(collider, &w.colliders).unwrap();
+    let (p0, l0) = momenta(&sheets, &w, ball, inertia);
+    let (mut worst_p, mut worst_l): (f64, f64) = (0.0, 0.0);
+    for _ in 0..100 {
+        pipeline.step_world(&mut w, &mut sheets).unwrap();
+        let (p, l) = momenta(&sheets, &w, ball, inertia);
+        worst_p = worst_p.max((p - p0).length() / p0.length());
+        worst_l = worst_l.max((l - l0).length() / l0.length());
+    }
+    // The ball really gave the sheet momentum and spin.
+    let handle = sheets.iter().next().unwrap().0;
+    let sheet_p: DVec3 = {
+        let n = sheets[handle].sheet().network().nodes();
+        n.velocities()
+            .iter()
+            .zip(n.masses())
+            .map(|(v, m)| *m * *v)
+            .sum()
+    };
+    assert!(
+        sheet_p.length() > 0.05 * p0.length(),
+        "the sheet took only {sheet_p}"
+    );
+    assert!(
+        w.bodies[ball].angvel().length() > 1.0,
+        "the ball did not spin: {}",
+        w.bodies[ball].angvel()
+    );
+    assert!(worst_p < 1e-9, "momentum off by {worst_p:e}");
+    assert!(worst_l < 1e-9, "angular momentum off by {worst_l:e}");
+}
+
+#[test]
+fn off_centre_hit_spins_the_right_way() {
+    // A rod along x strikes a sheet that covers only its +x half: the sheet
+    // pushes the +x end back, so the rod turns about +y.
+    let mut network = grid(21, 0.02);
+    for p in network.nodes_mut().positions_mut() {
+        p.x += 0.012;
+    }
+    let edges = NodeSelection::edges(&network).unwrap();
+    network.fix(&edges);
+    let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::elastic()).unwrap();
+    let dt = 0.4 * sheet.critical_time_step();
+    let mut sheets = SheetSet::new();
+    sheets.insert(ChainMailSheet::new(sheet));
+    let mut w = world();
+    w.integration_parameters.dt = 5.0 * dt;
+    let (rod, collider) = w.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(0.0, 0.0, -3.01e-3))
+            .linvel(Vector::new(0.0, 0.0, 50.0)),
+        ColliderBuilder::cuboid(0.015, 3e-3, 3e-3).mass(0.01),
+    );
+    let mut pipeline = ChainMailPipeline::new();
+    pipeline.couple(collider, &w.colliders).unwrap();
+    for _ in 0..40 {
+        pipeline.step_world(&mut w, &mut sheets).unwrap();
+    }
+    let spin = w.bodies[rod].angvel();
+    assert!(spin.y > 10.0, "spin {spin}");
+    assert!(
+        spin.x.abs() < 1e-6 * spin.y && spin.z.abs() < 1e-6 * spin.y,
+        "spin {spin}"
+    );
+    assert!(w.bodies[rod].linvel().z < 50.0, "the rod was not slowed");
+}
+
+#[test]
+fn attached_edge_follows_its_body_and_pulls_it() {
+    // A sheet hangs by its edges on a free frame; the sheet starts moving
+    // as a whole, so its links pull the frame along.
+    let mut network = grid(15, 0.02);
+    let edges = NodeSelection::edges(&network).unwrap();
+    for v in network.nodes_mut().velocities_mut() {
+        *v = DVec3::new(0.0, 0.0, 10.0);
+    }
+    let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::elastic()).unwrap();
+    // One sheet step per rapier step, well inside the stable step.
+    let substep = 0.2 * sheet.critical_time_step();
+    let mut w = world();
+    let frame_mass = 0.02;
+    let frame = w.insert_body(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(0.001, -0.002, 0.0))
+            .additional_mass(frame_mass),
+    );
+    let mut chain_mail = ChainMailSheet::new(sheet);
+    chain_mail.attach(&edges, frame, &w.bodies).unwrap();
+    let mut sheets = SheetSet::new();
+    let handle = sheets.insert(chain_mail);
+    w.integration_parameters.dt = substep;
+    let mut pipeline = ChainMailPipeline::new();
+    let local: Vec<DVec3> = {
+        let pose = *w.bodies[frame].position();
+        let x = sheets[handle].sheet().network().nodes().positions();
+        edges
+            .indices()
+            .iter()
+            .map(|&i| pose.inverse() * x[i as usize])
+            .collect()
+    };
+    let mut worst: f64 = 0.0;
+    let mut moved = 0.0;
+    let mut pull_before = DVec3::ZERO;
+    for _ in 0..300 {
+        let v0 = w.bodies[frame].linvel();
+        let report = pipeline.step_world(&mut w, &mut sheets).unwrap();
+        assert_eq!(report.substeps, 1);
+        let v1 = w.bodies[frame].linvel();
+        // Follows exactly.
+        let pose = *w.bodies[frame].position();
+        let sheet = sheets[handle].sheet();
+        let x = sheet.network().nodes().positions();
+        for (&i, l) in edges.indices().iter().zip(&local) {
+            worst = worst.max((x[i as usize] - pose * *l).length());
+        }
+        // Feels the pull: m·Δv/Δt = the mean of the links' pull on the
+        // attached nodes at the start and the end of the step, as the kicks
+        // of central differences apply it.
+        let pull: DVec3 = edges
+            .indices()
+            .iter()
+            .map(|&i| sheet.link_forces()[i as usize])
+            .sum();
+        let mean = 0.5 * (pull + pull_before);
+        if mean.length() > 1e-6 {
+            let change = frame_mass * (v1 - v0) / substep;
+            assert!(
+                (change - mean).length() < 1e-6 * mean.length(),
+                "m·a = {change}, pull {mean}"
+            );
+        }
+        pull_before = pull;
+        moved = w.bodies[frame].linvel().z;
+    }
+    assert!(
+        worst < 1e-12,
+        "an attached node strayed {worst:e} m from its body"
+    );
+    assert!(moved > 1e-3, "the frame was not pulled: {moved} m/s");
+}
+
+#[test]
+fn every_shape_pushes_nodes_onto_its_surface() {
+    let mesh = {
+        let (v, i) = (
+            vec![
+                Vector::new(-2e-3, -2e-3, -2e-3),
+                Vector::new(2e-3, -2e-3, -2e-3),
+                Vector::new(2e-3, 2e-3, -2e-3),
+                Vector::new(-2e-3, 2e-3, -2e-3),
+                Vector::new(-2e-3, -2e-3, 2e-3),
+                Vector::new(2e-3, -2e-3, 2e-3),
+                Vector::new(2e-3, 2e-3, 2e-3),
+                Vector::new(-2e-3, 2e-3, 2e-3),
+            ],
+            vec![
+                [0, 2, 1],
+                [0, 3, 2],
+                [4, 5, 6],
+                [4, 6, 7],
+                [0, 1, 5],
+                [0, 5, 4],
+                [2, 3, 7],
+                [2, 7, 6],
+                [1, 2, 6],
+                [1, 6, 5],
+                [0, 4, 7],
+                [0, 7, 3],
+            ],
+        );
+        ColliderBuilder::trimesh_with_flags(v, i, TriMeshFlags::ORIENTED).unwrap()
+    };
+    let hull = {
+        let pts: Vec<Vector> = (0..40)
+            .map(|k| {
+                let a = k as Real * 2.399963;
+                let z = 1.0 - 2.0 * (k as Real + 0.5) / 40.0;
+                let r = (1.0 - z * z).sqrt();
+                2.5e-3 * Vector::new(r * a.cos(), r * a.sin(), z)
+            })
+            .collect();
+        ColliderBuilder::convex_hull(&pts).unwrap()
+    };
+    let shapes: Vec<(&str, ColliderBuilder)> = vec![
+        ("ball", ColliderBuilder::ball(2.5e-3)),
+        ("cuboid", ColliderBuilder::cuboid(2e-3, 2e-3, 2e-3)),
+        ("capsule", ColliderBuilder::capsule_x(2e-3, 1.5e-3)),
+        ("cylinder", ColliderBuilder::cylinder(2e-3, 2e-3)),
+        ("cone", ColliderBuilder::cone(2e-3, 2.5e-3)),
+        ("convex polyhedron", hull),
+        ("triangle mesh", mesh),
+        (
+            "compound",
+            ColliderBuilder::compound(vec![
+                (
+                    Pose::from_translation(Vector::new(-1.5e-3, 0.0, 0.0)),
+                    SharedShape::ball(1.5e-3),
+                ),
+                (
+                    Pose::from_translation(Vector::new(1.5e-3, 0.0, 0.0)),
+                    SharedShape::cuboid(1.5e-3, 1.5e-3, 1.5e-3),
+                ),
+            ]),
+        ),
+    ];
+    for (name, builder) in shapes {
+        // Start the body just below the sheet.
+        let builder = {
+            let top = builder.shape.compute_local_aabb().maxs.z;
+            (builder, top)
+        };
+        let (builder, top) = builder;
+        let network = grid(31, 0.012);
+        let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::elastic()).unwrap();
+        let dt = 0.4 * sheet.critical_time_step();
+        let mut sheets = SheetSet::new();
+        let handle = sheets.insert(ChainMailSheet::new(sheet).with_integrator(
+            &maille::integrators::IntegratorSettings::CentralDifference,
+            TimeStep::default(),
+        ));
+        let mut w = world();
+        w.integration_parameters.dt = 4.0 * dt;
+        let (body, collider) = w.insert(
+            RigidBodyBuilder::kinematic_velocity_based()
+                .translation(Vector::new(2e-4, 1e-4, -top - 1e-4))
+                .linvel(Vector::new(0.0, 0.0, 20.0)),
+            builder,
+        );
+        let mut pipeline = ChainMailPipeline::new();
+        pipeline.couple(collider, &w.colliders).unwrap();
+        let mut touched = 0;
+        for _ in 0..650 {
+            let report = pipeline.step_world(&mut w, &mut sheets).unwrap();
+            touched = touched.max(report.nodes_in_contact);
+            let co = &w.colliders[collider];
+            let x = sheets[handle].sheet().network().nodes().positions();
+            for p in x {
+                let proj = co.shape().project_point(co.position(), *p, false);
+                if proj.is_inside {
+                    let depth = (proj.point - *p).length();
+                    assert!(depth < 1e-9, "{name}: a node is {depth:e} m inside");
+                }
+            }
+        }
+        assert!(touched >= 3, "{name}: only {touched} nodes touched");
+        assert!(
+            w.bodies[body].translation().z > 0.0,
+            "{name}: the body did not go through the sheet's plane"
+        );
+    }
+}
+
+#[test]
+fn a_height_field_is_refused_at_insertion() {
+    let mut w = world();
+    let heights = Array2::new(3, 3, vec![0.0; 9]);
+    let (_, collider) = w.insert(
+        RigidBodyBuilder::fixed(),
+        ColliderBuilder::heightfield(heights, Vector::new(1.0, 0.1, 1.0)),
+    );
+    let mut pipeline = ChainMailPipeline::new();
+    let err = pipeline
+        .couple(collider, &w.colliders)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("height field") && err.contains("cannot touch"),
+        "{err}"
+    );
+    assert!(pipeline.coupled().is_empty());
+    // An unoriented mesh is refused too.
+    let tri =
+        ColliderBuilder::trimesh(vec![Vector::X, Vector::Y, Vector::Z], vec![[0, 1, 2]]).unwrap();
+    let (_, collider) = w.insert(RigidBodyBuilder::fixed(), tri);
+    let err = pipeline
+        .couple(collider, &w.colliders)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("ORIENTED"), "{err}");
+}
