@@ -3,6 +3,7 @@
 pub mod accuracy;
 pub mod smooth;
 pub mod stress;
+pub mod substeps;
 
 pub use accuracy::{AccuracyReport, AccuracySettings, run_accuracy};
 pub use smooth::SmoothImpulse;

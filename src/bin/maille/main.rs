@@ -115,6 +115,13 @@ enum Command {
         #[arg(long)]
         smooth_only: bool,
     },
+    /// The rapier plugin's substepping: the paper case at 600 m/s with rapier
+    /// steps of 1, 10, 100 and 1000 sheet steps, against the shared clock.
+    Substeps {
+        /// Output folder.
+        #[arg(long, default_value = "results/substeps")]
+        out: PathBuf,
+    },
     /// Stability of each integrator and the stress set (writes stress.csv,
     /// stability.csv).
     Stress {
@@ -150,6 +157,7 @@ fn main() -> ExitCode {
 fn real_main() -> Result<()> {
     match Cli::parse().command {
         Command::Accuracy { out, smooth_only } => studies::accuracy(&out, smooth_only)?,
+        Command::Substeps { out } => studies::substeps(&out)?,
         Command::Stress {
             out,
             threads,

@@ -267,3 +267,35 @@ pub fn stress(out: &Path, threads: usize, nodes: usize, explicit_only: bool) -> 
     );
     Ok(())
 }
+
+pub fn substeps(out: &Path) -> Result<()> {
+    use maille::coupling::rapier::PoseMode;
+    let study = maille::studies::substeps::substep_study(&[1, 10, 100, 1000], &[PoseMode::Frozen, PoseMode::Advanced], 60e-6)?;
+    println!(
+        "paper case, edges, 600 m/s, to 60 µs; shared clock: final velocity {:.2} m/s, {} links broken\n",
+        study.reference_final_velocity_m_s, study.reference_broken_links
+    );
+    println!(
+        "{:>9} {:>11} {:>9} {:>10} {:>10} {:>10} {:>7} {:>7}",
+        "substeps", "rapier dt", "poses", "v L2 err", "v_end m/s", "v_end err", "broken", "wall s"
+    );
+    for r in &study.rows {
+        println!(
+            "{:>9} {:>11.3e} {:>9} {:>10.2e} {:>10.2} {:>+10.2} {:>7} {:>7.3}",
+            r.substeps,
+            r.rapier_dt_s,
+            match r.mode {
+                PoseMode::Frozen => "frozen",
+                PoseMode::Advanced => "advanced",
+            },
+            r.velocity_l2_error,
+            r.final_velocity_m_s,
+            r.final_velocity_error_m_s,
+            r.broken_links,
+            r.wall_time_s
+        );
+    }
+    maille::output::write_json(&out.join("substeps.json"), &study)?;
+    println!("\nwrote {}", out.join("substeps.json").display());
+    Ok(())
+}
