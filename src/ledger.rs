@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! kinetic (nodes) + kinetic (bodies) + stored elastic + heat
-//!   + released at rupture + dissipated by contact
+//!   + released at rupture + dissipated by contact + dissipated by damping
 //!   = initial energy + work of external loads
 //! ```
 //!
@@ -48,6 +48,8 @@ pub struct EnergyLedger {
     pub released_at_rupture: f64,
     /// Kinetic energy removed by the contact projections, J.
     pub contact_dissipation: f64,
+    /// Energy dissipated by link damping (zero unless damping is on), J.
+    pub damping: f64,
     /// Work done on the system by prescribed nodes and immovable bodies, J.
     pub external_work: f64,
     /// Total energy at the start of the run, J.
@@ -64,6 +66,7 @@ impl EnergyLedger {
             + self.heat
             + self.released_at_rupture
             + self.contact_dissipation
+            + self.damping
     }
 
     /// `total − (initial + external work)`, J.

@@ -47,6 +47,10 @@ pub struct ContactParameters {
     /// Iteration cap per body and step (default: `50`). Reaching it is
     /// reported in [`ContactReport::cap_hits`], and the last iterate is used.
     pub max_iterations: u32,
+    /// Test only the nodes in each body's swept AABB (default: `true`).
+    /// Off, every free node is projected against every body: the same
+    /// result, slower (for measuring what the filter saves).
+    pub aabb_filter: bool,
 }
 
 impl Default for ContactParameters {
@@ -54,6 +58,7 @@ impl Default for ContactParameters {
         Self {
             tolerance: 1e-12,
             max_iterations: 50,
+            aabb_filter: true,
         }
     }
 }
@@ -71,6 +76,18 @@ pub struct ContactReport {
     pub dissipated: f64,
     /// Work done on the nodes by immovable (kinematic or fixed) bodies, J.
     pub external_work: f64,
+}
+
+/// The kick node velocities received since the last integer time, before
+/// the projection: `h·(f/m + g)` on every free node.
+#[derive(Clone, Copy, Debug)]
+pub struct Kick<'a> {
+    /// Its duration, s (zero: no kick).
+    pub h: f64,
+    /// The link force of each node, N.
+    pub force: &'a [DVec3],
+    /// Gravity, m/s².
+    pub gravity: DVec3,
 }
 
 /// Scratch memory of the projection (no allocation per step once warm).
@@ -92,15 +109,14 @@ impl ContactSolver {
     /// treated one after the other (Gauss–Seidel).
     ///
     /// The node velocities are half-step velocities: they were kicked by
-    /// `kick·force/m` (`kick` in s, `force` in N) since the last integer
-    /// time. The energy booked as dissipated refers to the velocities before
-    /// that kick, `J·(v^n + J/2m)` per node (see [`crate::ledger`]), which
-    /// keeps the ledger exact for a node riding on a body.
+    /// `kick` since the last integer time. The energy booked as dissipated
+    /// refers to the velocities before that kick, `J·(v^n + J/2m)` per node
+    /// (see [`crate::ledger`]), which keeps the ledger exact for a node
+    /// riding on a body.
     pub fn solve(
         &mut self,
         nodes: &mut Nodes,
-        force: &[DVec3],
-        kick: f64,
+        kick: Kick<'_>,
         bodies: &mut [ContactBody],
         dt: f64,
         params: &ContactParameters,
@@ -109,7 +125,7 @@ impl ContactSolver {
         self.contacts.clear();
         for body in bodies.iter_mut() {
             body.nodes_in_contact = 0;
-            self.solve_body(nodes, force, kick, body, dt, params, &mut report);
+            self.solve_body(nodes, kick, body, dt, params, &mut report);
         }
         report
     }
@@ -153,8 +169,7 @@ impl ContactSolver {
     fn solve_body(
         &mut self,
         nodes: &mut Nodes,
-        force: &[DVec3],
-        kick: f64,
+        kick: Kick<'_>,
         body: &mut ContactBody,
         dt: f64,
         params: &ContactParameters,
@@ -173,7 +188,11 @@ impl ContactSolver {
         let (r1, t1, _) = body.predicted_pose(v0, w0, dt);
         let (lo_next, hi_next) = body.world_aabb(r1, t1);
         let margin = DVec3::splat(dt * speed_scale + 1e-12 * extent);
-        let (lo, hi) = (lo_now.min(lo_next) - margin, hi_now.max(hi_next) + margin);
+        let (lo, hi) = if params.aabb_filter {
+            (lo_now.min(lo_next) - margin, hi_now.max(hi_next) + margin)
+        } else {
+            (DVec3::splat(f64::NEG_INFINITY), DVec3::splat(f64::INFINITY))
+        };
         self.gather_candidates(nodes, lo, hi, dt);
         if self.candidates.is_empty() {
             return;
@@ -254,7 +273,9 @@ impl ContactSolver {
                 let i = self.candidates[c] as usize;
                 let dv = self.correction[c] / dt;
                 let u = nodes.velocity[i];
-                de_nodes += 0.5 * nodes.mass[i] * (2.0 * u + dv).dot(dv) - kick * dv.dot(force[i]);
+                let m = nodes.mass[i];
+                de_nodes += 0.5 * m * (2.0 * u + dv).dot(dv)
+                    - kick.h * dv.dot(kick.force[i] + m * kick.gravity);
                 nodes.velocity[i] = u + dv;
                 self.contacts.push(i as u32);
                 count += 1;

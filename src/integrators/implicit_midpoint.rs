@@ -336,10 +336,14 @@ impl ImplicitMidpoint {
                 }
                 if !bodies.is_empty() {
                     bodies.clone_from_slice(&self.bodies0);
+                    let kick = crate::contact::Kick {
+                        h: 0.0,
+                        force: &sheet.force,
+                        gravity: DVec3::ZERO,
+                    };
                     attempt.contact = sheet.contact.solve(
                         &mut sheet.network.nodes,
-                        &sheet.force,
-                        0.0,
+                        kick,
                         bodies,
                         dt,
                         &sheet.contact_parameters,
@@ -424,6 +428,13 @@ impl ImplicitMidpoint {
         }
         sheet.totals.support_impulse += dt * reaction;
         sheet.totals.external_work += dt * power;
+        // What link damping did: −Δt·F_d·(v0 + v1)/2.
+        if !sheet.damping_force.is_empty() {
+            let work: f64 = (0..self.dx.len())
+                .map(|i| sheet.damping_force[i].dot(0.5 * (self.v0[i] + self.v1[i])))
+                .sum();
+            sheet.totals.damping_dissipation -= dt * work;
+        }
         // Gravity's work on the free nodes, Σ m·g·Δx.
         if sheet.gravity != DVec3::ZERO {
             let nodes = &sheet.network.nodes;

@@ -32,6 +32,11 @@ pub struct Material {
     /// Initial (reference) temperature θ0 of the sheet, K (default: `300`;
     /// not given by the paper).
     pub initial_temperature: f64,
+    /// Link damping η, Pa·s: a Kelvin–Voigt viscous stress `η·dE/dt` on
+    /// taut links, the dissipated energy booked in the ledger (default: `0`:
+    /// the paper's model has none). A link of damping ratio ζ has
+    /// `η = 2ζ·√(𝔼·m·L0/A0)`.
+    pub link_damping: f64,
 }
 
 impl Default for Material {
@@ -54,6 +59,7 @@ impl Material {
             conductivity: 250.0,
             rupture_plastic_strain: 0.03,
             initial_temperature: 300.0,
+            link_damping: 0.0,
         }
     }
 
@@ -70,6 +76,7 @@ impl Material {
         non_negative("conductivity", self.conductivity)?;
         positive("rupture_plastic_strain", self.rupture_plastic_strain)?;
         positive("initial_temperature", self.initial_temperature)?;
+        non_negative("link_damping", self.link_damping)?;
         if self.thermal_softening > 0.0 && !(self.yield_stress / self.thermal_softening).is_finite()
         {
             return Err(MailleError::InvalidParameter {

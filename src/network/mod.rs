@@ -11,7 +11,7 @@ mod network;
 mod node_selection;
 mod nodes;
 
-pub use grid::SquareGrid;
+pub use grid::{LinkArea, SquareGrid};
 pub use links::Links;
 pub use network::Network;
 pub use node_selection::NodeSelection;

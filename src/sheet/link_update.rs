@@ -215,6 +215,39 @@ impl Sheet {
             let ep_force = old + new_weight * (ep - old);
             load.apply(l, a, b, d, stretch_sq, L::strain(stretch_sq) - ep_force);
         }
+
+        // Link damping (Kelvin–Voigt): S_v = η·dE/dt on the taut links, the
+        // total stress kept ≥ 0 (a link never pushes); only when η > 0.
+        let eta = material.link_damping;
+        if eta > 0.0 && dt > 0.0 {
+            let v = &nodes.velocity[..nn];
+            let damping = &mut self.damping_force;
+            damping.clear();
+            damping.resize(nn, DVec3::ZERO);
+            for l in 0..n {
+                if !intact[l] {
+                    continue;
+                }
+                let [a, b] = ends[l].map(|i| i as usize);
+                let (d, stretch_sq) = load.stretch(l, a, b);
+                let elastic = L::strain(stretch_sq) - plastic[l];
+                if elastic <= 0.0 {
+                    continue;
+                }
+                let c = load.constants[l];
+                // dE/dt: (x_b − x_a)·(v_b − v_a)/L0² for Green–Lagrange, times 1/λ for Hookean
+                let rate = d.dot(v[b] - v[a]) * c.inv_rest_length_sq * L::force_factor(stretch_sq);
+                let stress = youngs * elastic;
+                let viscous = (stress + eta * rate).max(0.0) - stress;
+                let f = (c.area_over_length * viscous * L::force_factor(stretch_sq)) * d;
+                load.force[a] += f;
+                load.force[b] -= f;
+                damping[a] += f;
+                damping[b] -= f;
+            }
+        } else {
+            self.damping_force.clear();
+        }
         load.pass
     }
 

@@ -47,8 +47,10 @@ pub struct SheetTotals {
     pub released_at_rupture: f64,
     /// Kinetic energy removed by the contact projections, J.
     pub contact_dissipation: f64,
-    /// Work done by prescribed nodes and immovable bodies, J.
+    /// Work done by prescribed nodes, immovable bodies and gravity, J.
     pub external_work: f64,
+    /// Energy dissipated by link damping, J.
+    pub damping_dissipation: f64,
     /// Impulse the supports (fixed and prescribed nodes) gave the sheet, N·s.
     pub support_impulse: DVec3,
     /// Largest axial tangent stiffness of any intact link at the last link
@@ -93,6 +95,8 @@ pub struct Sheet {
     pub(crate) support_step_impulse: Vec<DVec3>,
     // Uniform gravity on the free nodes, m/s².
     pub(crate) gravity: DVec3,
+    // The link damping part of `force` (empty with damping off), N.
+    pub(crate) damping_force: Vec<DVec3>,
     pub(crate) totals: SheetTotals,
     pub(crate) ruptures: Vec<RuptureEvent>,
 }
@@ -131,6 +135,7 @@ impl Sheet {
             supports_stale: true,
             support_step_impulse: Vec::new(),
             gravity: DVec3::ZERO,
+            damping_force: Vec::new(),
             totals: SheetTotals::default(),
             ruptures: Vec::new(),
         };
@@ -278,6 +283,7 @@ impl Sheet {
             },
             released_at_rupture: t.released_at_rupture,
             contact_dissipation: t.contact_dissipation,
+            damping: t.damping_dissipation,
             external_work: t.external_work,
             initial,
         }

@@ -31,6 +31,21 @@ impl Sheet {
             &nodes.inv_mass[..n],
             &self.force[..n],
         );
+        // The work of link damping over the kick, −h·F_d·v̄ (v̄ the mean of the
+        // velocities before and after), is what it dissipates.
+        if !self.damping_force.is_empty() {
+            let mut work = 0.0;
+            for i in 0..n {
+                let g = if inv_mass[i] > 0.0 {
+                    self.gravity
+                } else {
+                    DVec3::ZERO
+                };
+                let mean = velocity[i] + (0.5 * h) * (inv_mass[i] * force[i] + g);
+                work += h * self.damping_force[i].dot(mean);
+            }
+            self.totals.damping_dissipation -= work;
+        }
         // A fixed node is an inverse mass of zero: the kick leaves it alone.
         for i in 0..n {
             velocity[i] += (h * inv_mass[i]) * force[i];
@@ -103,10 +118,14 @@ impl Sheet {
         if bodies.is_empty() {
             return ContactReport::default();
         }
+        let kick = crate::contact::Kick {
+            h: 0.5 * dt,
+            force: &self.force,
+            gravity: self.gravity,
+        };
         let report = self.contact.solve(
             &mut self.network.nodes,
-            &self.force,
-            0.5 * dt,
+            kick,
             bodies,
             dt,
             &self.contact_parameters,

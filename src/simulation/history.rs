@@ -37,7 +37,7 @@ impl History {
     pub const CSV_HEADER: &'static str = "time_s,projectile_x_m,projectile_y_m,projectile_z_m,\
 projectile_vx_m_s,projectile_vy_m_s,projectile_vz_m_s,broken_links,max_temperature_k,\
 mean_temperature_k,mean_temperature_contact_k,kinetic_nodes_j,kinetic_bodies_j,elastic_j,heat_j,\
-released_at_rupture_j,contact_dissipation_j,external_work_j,initial_energy_j,balance_error";
+released_at_rupture_j,contact_dissipation_j,damping_j,external_work_j,initial_energy_j,balance_error";
 
     /// Writes the history as CSV (header with units, one row per line).
     pub fn write_csv(&self, mut out: impl std::io::Write) -> std::io::Result<()> {
@@ -46,7 +46,7 @@ released_at_rupture_j,contact_dissipation_j,external_work_j,initial_energy_j,bal
             let (p, v, l) = (r.projectile_position, r.projectile_velocity, &r.ledger);
             writeln!(
                 out,
-                "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+                "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
                 r.time,
                 p.x,
                 p.y,
@@ -64,6 +64,7 @@ released_at_rupture_j,contact_dissipation_j,external_work_j,initial_energy_j,bal
                 l.heat,
                 l.released_at_rupture,
                 l.contact_dissipation,
+                l.damping,
                 l.external_work,
                 l.initial,
                 l.balance_error()

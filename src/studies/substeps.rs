@@ -54,7 +54,12 @@ pub fn substep_study(counts: &[u32], modes: &[PoseMode], t_end: f64) -> Result<S
     scenario.end.stop_on_perforation = false;
     let reference = Simulation::new(&scenario)?.run()?;
     let times: Vec<f64> = reference.history.rows.iter().map(|r| r.time).collect();
-    let speeds: Vec<f64> = reference.history.rows.iter().map(|r| r.projectile_velocity.z).collect();
+    let speeds: Vec<f64> = reference
+        .history
+        .rows
+        .iter()
+        .map(|r| r.projectile_velocity.z)
+        .collect();
     let at = |t: f64| -> f64 {
         let k = times.partition_point(|&x| x < t).clamp(1, times.len() - 1);
         let (t0, t1) = (times[k - 1], times[k]);
@@ -97,7 +102,10 @@ pub fn substep_study(counts: &[u32], modes: &[PoseMode], t_end: f64) -> Result<S
                 den += r * r;
             }
             let v = vec_in(world.bodies[ball].linvel()).z;
-            let broken = sheets.iter().map(|(_, s)| s.sheet().totals().broken_links).sum();
+            let broken = sheets
+                .iter()
+                .map(|(_, s)| s.sheet().totals().broken_links)
+                .sum();
             rows.push(SubstepRow {
                 substeps: n,
                 rapier_dt_s: dt,

@@ -65,3 +65,52 @@ fn ledger_error_falls_with_the_step() {
         "ledger error {coarse:e} at safety 0.8, {fine:e} at 0.4"
     );
 }
+
+#[test]
+fn link_damping_is_booked_in_the_ledger() {
+    use crate::common::{AREA, NODE_MASS, SPACING, chain};
+    use maille::contact::ContactBody;
+    use maille::glam::DVec3;
+    use maille::integrators::{CentralDifference, Integrator};
+    use maille::material::Material;
+    use maille::sheet::Sheet;
+    // A pre-stretched chain between fixed ends, its middle node struck along
+    // the chain, links damped with ratio 0.2: the motion dies out and what it
+    // lost is in the damping column.
+    let mut network = chain(5);
+    network.nodes_mut().fix(0);
+    network.nodes_mut().fix(4);
+    for p in network.nodes_mut().positions_mut() {
+        p.x *= 1.01;
+    }
+    network.nodes_mut().velocities_mut()[2] = DVec3::new(2.0, 0.0, 0.0);
+    let youngs = 70e9;
+    let material = Material {
+        link_damping: 2.0 * 0.2 * (youngs * NODE_MASS * SPACING / AREA).sqrt(),
+        ..Material::aluminium()
+    };
+    let mut sheet = Sheet::new(network, material, ModelSwitches::elastic()).unwrap();
+    let initial = sheet.ledger(0.0, 0.0).total();
+    let dt = 0.2 * sheet.critical_time_step();
+    let mut none: [ContactBody; 0] = [];
+    let mut worst: f64 = 0.0;
+    for _ in 0..4000 {
+        CentralDifference::default()
+            .step(&mut sheet, &mut none, dt)
+            .unwrap();
+        worst = worst.max(sheet.ledger(0.0, initial).balance_error().abs());
+    }
+    let l = sheet.ledger(0.0, initial);
+    let kinetic0 = 0.5 * NODE_MASS * 4.0;
+    assert!(
+        l.kinetic_nodes < 0.01 * kinetic0,
+        "still moving: {:e} J",
+        l.kinetic_nodes
+    );
+    assert!(
+        l.damping > 0.9 * kinetic0,
+        "damping took {:e} of {kinetic0:e} J",
+        l.damping
+    );
+    assert!(worst < 2e-3, "ledger error {worst:e}");
+}

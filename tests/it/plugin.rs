@@ -184,8 +184,10 @@ fn attached_edge_follows_its_body_and_pulls_it() {
     // as a whole, so its links pull the frame along.
     let mut network = grid(15, 0.02);
     let edges = NodeSelection::edges(&network).unwrap();
-    for v in network.nodes_mut().velocities_mut() {
-        *v = DVec3::new(0.0, 0.0, 10.0);
+    for (i, v) in network.nodes_mut().velocities_mut().iter_mut().enumerate() {
+        if !edges.contains(i as u32) {
+            *v = DVec3::new(0.0, 0.0, 10.0);
+        }
     }
     let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::elastic()).unwrap();
     // One sheet step per rapier step, well inside the stable step.
@@ -217,9 +219,20 @@ fn attached_edge_follows_its_body_and_pulls_it() {
     let mut pull_before = DVec3::ZERO;
     for _ in 0..300 {
         let v0 = w.bodies[frame].linvel();
+        let held = |sheets: &SheetSet| -> Vec<DVec3> {
+            let v = sheets[handle].sheet().network().nodes().velocities();
+            edges.indices().iter().map(|&i| v[i as usize]).collect()
+        };
+        let held0 = held(&sheets);
         let report = pipeline.step_world(&mut w, &mut sheets).unwrap();
         assert_eq!(report.substeps, 1);
         let v1 = w.bodies[frame].linvel();
+        // what the frame spent moving the attached nodes with it
+        let carried: DVec3 = held(&sheets)
+            .iter()
+            .zip(&held0)
+            .map(|(v, v0)| crate::common::NODE_MASS * (*v - *v0))
+            .sum();
         // Follows exactly.
         let pose = *w.bodies[frame].position();
         let sheet = sheets[handle].sheet();
@@ -227,9 +240,9 @@ fn attached_edge_follows_its_body_and_pulls_it() {
         for (&i, l) in edges.indices().iter().zip(&local) {
             worst = worst.max((x[i as usize] - pose * *l).length());
         }
-        // Feels the pull: m·Δv/Δt = the mean of the links' pull on the
-        // attached nodes at the start and the end of the step, as the kicks
-        // of central differences apply it.
+        // Feels the pull: (m·Δv + what it gave the attached nodes)/Δt = the
+        // mean of the links' pull on the attached nodes at the start and the
+        // end of the step, as the kicks of central differences apply it.
         let pull: DVec3 = edges
             .indices()
             .iter()
@@ -237,7 +250,7 @@ fn attached_edge_follows_its_body_and_pulls_it() {
             .sum();
         let mean = 0.5 * (pull + pull_before);
         if mean.length() > 1e-6 {
-            let change = frame_mass * (v1 - v0) / substep;
+            let change = (frame_mass * (v1 - v0) + carried) / substep;
             assert!(
                 (change - mean).length() < 1e-6 * mean.length(),
                 "m·a = {change}, pull {mean}"

@@ -270,7 +270,11 @@ pub fn stress(out: &Path, threads: usize, nodes: usize, explicit_only: bool) -> 
 
 pub fn substeps(out: &Path) -> Result<()> {
     use maille::coupling::rapier::PoseMode;
-    let study = maille::studies::substeps::substep_study(&[1, 10, 100, 1000], &[PoseMode::Frozen, PoseMode::Advanced], 60e-6)?;
+    let study = maille::studies::substeps::substep_study(
+        &[1, 10, 100, 1000],
+        &[PoseMode::Frozen, PoseMode::Advanced],
+        60e-6,
+    )?;
     println!(
         "paper case, edges, 600 m/s, to 60 µs; shared clock: final velocity {:.2} m/s, {} links broken\n",
         study.reference_final_velocity_m_s, study.reference_broken_links

@@ -434,21 +434,34 @@ impl ChainMailPipeline {
                 .collect();
             for (k, s) in sheets.sheets_mut().enumerate() {
                 // Attached nodes: velocity that lands them on their body point.
+                // The body gives them that change of momentum, and feels its
+                // opposite.
                 self.attached_start.clear();
                 let attachments = s.attachments.clone();
                 {
                     let nodes = s.sheet_mut().network_mut().nodes_mut();
                     for a in &attachments {
-                        let t = self
+                        let at = self
                             .tracks
                             .iter()
                             .position(|t| t.handle == Some(a.body))
                             .expect("tracked above");
-                        let (r, x) = aims[t];
+                        let (r, x) = aims[at];
+                        let t = &mut self.tracks[at];
                         for (&i, local) in a.nodes.iter().zip(&a.local) {
-                            let start = nodes.positions()[i as usize];
+                            let i = i as usize;
+                            let start = nodes.positions()[i];
                             self.attached_start.push(start);
-                            nodes.velocities_mut()[i as usize] = ((r * *local + x) - start) / h;
+                            let v = ((r * *local + x) - start) / h;
+                            let push = -nodes.masses()[i] * (v - nodes.velocities()[i]);
+                            let torque = (start - t.body.center_of_mass).cross(push);
+                            t.impulse += push;
+                            t.angular_impulse += torque;
+                            if t.dynamic {
+                                t.body.linvel += t.body.inv_mass * push;
+                                t.body.angvel += t.body.inv_inertia * torque;
+                            }
+                            nodes.velocities_mut()[i] = v;
                         }
                     }
                 }
