@@ -4,6 +4,9 @@
 //!
 //! `cargo run --release --example pointed_bullet`
 
+// The casts to `Real` keep the example right for the f32 build too.
+#![allow(clippy::unnecessary_cast)]
+
 use maille::coupling::rapier::{ChainMailPipeline, ChainMailSheet, SheetSet};
 use maille::material::{Material, ModelSwitches};
 use maille::network::{NodeSelection, SquareGrid};
