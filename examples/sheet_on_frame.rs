@@ -4,6 +4,9 @@
 //!
 //! `cargo run --release --example sheet_on_frame`
 
+// The casts to `Real` keep the example right for the f32 build too.
+#![allow(clippy::unnecessary_cast)]
+
 use maille::coupling::rapier::{ChainMailPipeline, ChainMailSheet, SheetSet};
 use maille::material::{Material, ModelSwitches};
 use maille::network::{NodeSelection, SquareGrid};
@@ -71,7 +74,7 @@ fn main() -> Result<(), maille::MailleError> {
             .iter()
             .zip(n.masses())
             .map(|(v, m)| m * v.z)
-            .sum()
+            .sum::<f64>() as Real
     };
     let total =
         m_ball * world.bodies[ball].linvel().z + m_frame * world.bodies[frame].linvel().z + sheet_p;

@@ -10,6 +10,8 @@ mod energy;
 mod implicit;
 mod link_law;
 mod momentum;
+// Written against rapier3d-f64; the f32 build compiles the same library code.
+#[cfg(feature = "rapier-f64")]
 mod plugin;
 mod smith1958;
 mod stability;
