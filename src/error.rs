@@ -12,8 +12,8 @@ pub enum MailleError {
     /// A parameter is outside the range the model accepts.
     #[error("invalid `{name}` = {value}: {allowed}")]
     InvalidParameter {
-        /// The parameter's name, as it appears in the API or on the command line.
-        name: &'static str,
+        /// The parameter's name: its key in a scenario file (`projectiles[0].mass`).
+        name: String,
         /// The value that was given, formatted.
         value: String,
         /// What values are allowed.
@@ -79,6 +79,43 @@ pub enum MailleError {
         quantity: String,
     },
 
+    /// A scenario file (or a file it names) is not a valid scenario.
+    #[error("{}: {}{}", file.display(), at(key, *line, *column), message)]
+    Scenario {
+        /// The file.
+        file: PathBuf,
+        /// The key concerned, as written in the file (`projectiles[0].mass`);
+        /// empty when the file cannot be parsed as TOML at all.
+        key: String,
+        /// 1-based line, where known.
+        line: Option<usize>,
+        /// 1-based column, where known.
+        column: Option<usize>,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+
+    /// Reading a file failed.
+    #[error("cannot read `{path}`: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// The run was stopped before its end (Ctrl-C, or a step limit).
+    #[error("interrupted at t = {time:.6e} s (step {step}): {reason}")]
+    Interrupted {
+        /// Simulated time, s.
+        time: f64,
+        /// Steps taken.
+        step: u64,
+        /// Why.
+        reason: String,
+    },
+
     /// Reading or writing a file failed.
     #[error("cannot write `{path}`: {source}")]
     Io {
@@ -100,16 +137,25 @@ pub enum MailleError {
     },
 }
 
+fn at(key: &str, line: Option<usize>, column: Option<usize>) -> String {
+    let place = match (line, column) {
+        (Some(l), Some(c)) => format!("line {l}, column {c}: "),
+        (Some(l), None) => format!("line {l}: "),
+        _ => String::new(),
+    };
+    if key.is_empty() { place } else { format!("{place}`{key}`: ") }
+}
+
 /// Shorthand for `Result<T, MailleError>`.
 pub type Result<T> = std::result::Result<T, MailleError>;
 
 /// Checks that `value` is finite and strictly positive.
-pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
+pub(crate) fn positive(name: impl Into<String>, value: f64) -> Result<f64> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
         Err(MailleError::InvalidParameter {
-            name,
+            name: name.into(),
             value: format!("{value}"),
             allowed: "a finite number greater than zero",
         })
@@ -117,27 +163,15 @@ pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
 }
 
 /// Checks that `value` is finite and not negative.
-pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<f64> {
+pub(crate) fn non_negative(name: impl Into<String>, value: f64) -> Result<f64> {
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {
         Err(MailleError::InvalidParameter {
-            name,
+            name: name.into(),
             value: format!("{value}"),
             allowed: "a finite number, zero or greater",
         })
     }
 }
 
-/// Checks that `value` is finite.
-pub(crate) fn finite(name: &'static str, value: f64) -> Result<f64> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(MailleError::InvalidParameter {
-            name,
-            value: format!("{value}"),
-            allowed: "a finite number",
-        })
-    }
-}

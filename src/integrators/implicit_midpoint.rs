@@ -69,7 +69,7 @@ impl ImplicitMidpointSettings {
     pub fn validate(&self) -> Result<()> {
         if !(0.5..=1.0).contains(&self.phi) {
             return Err(MailleError::InvalidParameter {
-                name: "phi",
+                name: "phi".into(),
                 value: self.phi.to_string(),
                 allowed: "a number from 0.5 (midpoint rule) to 1 (backward Euler)",
             });
@@ -80,21 +80,21 @@ impl ImplicitMidpointSettings {
         positive("max_step", self.max_step)?;
         if !(self.max_growth >= 1.0 && self.max_growth.is_finite()) {
             return Err(MailleError::InvalidParameter {
-                name: "max_growth",
+                name: "max_growth".into(),
                 value: self.max_growth.to_string(),
                 allowed: "a finite factor of 1 or more",
             });
         }
         if self.target_iterations == 0 || self.target_iterations > self.max_iterations {
             return Err(MailleError::InvalidParameter {
-                name: "target_iterations",
+                name: "target_iterations".into(),
                 value: self.target_iterations.to_string(),
                 allowed: "from 1 to max_iterations",
             });
         }
         if self.max_iterations == 0 || self.max_staggered_passes == 0 {
             return Err(MailleError::InvalidParameter {
-                name: "max_iterations / max_staggered_passes",
+                name: "max_iterations / max_staggered_passes".into(),
                 value: format!("{} / {}", self.max_iterations, self.max_staggered_passes),
                 allowed: "1 or more",
             });

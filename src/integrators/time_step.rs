@@ -34,14 +34,14 @@ impl TimeStep {
         match *self {
             TimeStep::Stable { safety } if !(safety > 0.0 && safety <= 100.0) => {
                 Err(MailleError::InvalidParameter {
-                    name: "dt safety",
+                    name: "stable.safety".into(),
                     value: safety.to_string(),
                     allowed: "a multiple of the critical step in (0, 100] (central differences are unstable above about 1)",
                 })
             }
             TimeStep::Fixed(dt) if !(dt.is_finite() && dt > 0.0) => {
                 Err(MailleError::InvalidParameter {
-                    name: "dt",
+                    name: "fixed".into(),
                     value: dt.to_string(),
                     allowed: "a finite step greater than zero, s",
                 })

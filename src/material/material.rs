@@ -80,7 +80,7 @@ impl Material {
         if self.thermal_softening > 0.0 && !(self.yield_stress / self.thermal_softening).is_finite()
         {
             return Err(MailleError::InvalidParameter {
-                name: "thermal_softening",
+                name: "thermal_softening".into(),
                 value: self.thermal_softening.to_string(),
                 allowed: "a value small enough that σy0/d is finite",
             });

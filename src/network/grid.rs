@@ -93,7 +93,7 @@ impl SquareGrid {
         let n = self.nodes_per_side;
         if !(2..=46_000).contains(&n) {
             return Err(MailleError::InvalidParameter {
-                name: "nodes per side",
+                name: "nodes per side".into(),
                 value: n.to_string(),
                 allowed: "an integer from 2 to 46000",
             });

@@ -30,7 +30,7 @@ impl Network {
             let p = nodes.reference_position[i];
             if !p.is_finite() {
                 return Err(MailleError::InvalidParameter {
-                    name: "node position",
+                    name: "node position".into(),
                     value: format!("{p} (node {i})"),
                     allowed: "finite coordinates, m",
                 });

@@ -123,7 +123,7 @@ impl NodeSelection {
         let d = direction.normalize_or_zero();
         if d == DVec3::ZERO {
             return Err(MailleError::InvalidParameter {
-                name: "axis direction",
+                name: "axis direction".into(),
                 value: format!("{direction}"),
                 allowed: "a non-zero vector",
             });

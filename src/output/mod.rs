@@ -2,6 +2,7 @@
 
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub mod plot;
+pub mod vtk;
 
 use crate::error::{MailleError, Result};
 use serde::Serialize;

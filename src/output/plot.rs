@@ -3,6 +3,7 @@
 
 use crate::error::{MailleError, Result};
 use crate::studies::accuracy::{AccuracyReport, Family, Problem};
+use glam::DVec3;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -128,5 +129,272 @@ pub fn work_precision_png(report: &AccuracyReport, path: &Path) -> Result<()> {
             .map_err(|e| plot_error(path, e))?;
     }
     root.present().map_err(|e| plot_error(path, e))?;
+    Ok(())
+}
+
+/// The colour of a value `s` in [0, 1] on the temperature scale (an
+/// inferno-like map: black, purple, red, orange, pale yellow).
+pub fn heat_colour(s: f64) -> RGBColor {
+    const STOPS: [(f64, [f64; 3]); 6] = [
+        (0.0, [0.0, 0.0, 4.0]),
+        (0.2, [66.0, 10.0, 104.0]),
+        (0.4, [147.0, 38.0, 103.0]),
+        (0.6, [221.0, 81.0, 58.0]),
+        (0.8, [252.0, 165.0, 10.0]),
+        (1.0, [252.0, 255.0, 164.0]),
+    ];
+    let s = if s.is_nan() { 0.0 } else { s.clamp(0.0, 1.0) };
+    let k = STOPS.iter().position(|(t, _)| *t >= s).unwrap_or(STOPS.len() - 1).max(1);
+    let ((t0, c0), (t1, c1)) = (STOPS[k - 1], STOPS[k]);
+    let f = (s - t0) / (t1 - t0);
+    let mix = |i: usize| (c0[i] + f * (c1[i] - c0[i])).round() as u8;
+    RGBColor(mix(0), mix(1), mix(2))
+}
+
+/// A line of a history plot: a label and `(time s, value)` points.
+pub type Curve<'a> = (&'a str, Vec<(f64, f64)>);
+
+fn line_colour(k: usize) -> RGBColor {
+    [RGBColor(0, 90, 181), RGBColor(220, 50, 32), RGBColor(0, 150, 80), RGBColor(120, 60, 160), RGBColor(200, 140, 0)][k % 5]
+}
+
+/// Draws curves against time (µs) on one axis: `y_desc` names the value.
+/// Curves whose label starts with `~` are dashed (their label without it).
+pub fn history_png(path: &Path, title: &str, y_desc: &str, curves: &[Curve<'_>], size: (u32, u32)) -> Result<()> {
+    register_font();
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
+    let (mut t1, mut y0, mut y1) = (0.0_f64, f64::INFINITY, f64::NEG_INFINITY);
+    for (_, pts) in curves {
+        for &(t, y) in pts {
+            t1 = t1.max(t * 1e6);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    if !(y0 < y1) {
+        (y0, y1) = (y0 - 1.0, y0 + 1.0);
+    }
+    let pad = 0.05 * (y1 - y0);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..t1.max(1e-9), (y0 - pad)..(y1 + pad))
+        .map_err(|e| plot_error(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc("time, µs")
+        .y_desc(y_desc)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| plot_error(path, e))?;
+    // A solid curve takes the next colour; a dashed one after it shares it.
+    let mut colour_index: usize = 0;
+    for (label, pts) in curves {
+        let dashed = label.starts_with('~');
+        let colour = line_colour(if dashed { colour_index.saturating_sub(1) } else { colour_index });
+        if !dashed {
+            colour_index += 1;
+        }
+        let pts: Vec<(f64, f64)> = pts.iter().map(|&(t, y)| (t * 1e6, y)).collect();
+        let name = label.trim_start_matches('~').to_string();
+        if dashed {
+            let mut segments = Vec::new();
+            for (k, w) in pts.windows(2).enumerate() {
+                if k % 2 == 0 {
+                    segments.push(PathElement::new(vec![w[0], w[1]], colour.stroke_width(2)));
+                }
+            }
+            chart
+                .draw_series(segments)
+                .map_err(|e| plot_error(path, e))?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y), (x + 14, y), (x + 22, y)], colour.stroke_width(1)));
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts, colour.stroke_width(2)))
+                .map_err(|e| plot_error(path, e))?
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], colour.stroke_width(2)));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| plot_error(path, e))?;
+    root.present().map_err(|e| plot_error(path, e))?;
+    Ok(())
+}
+
+/// How a temperature map looks at the sheet.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MapView {
+    /// From above, on the reference grid: one cell a node, ruptured links
+    /// drawn as cracks between their two cells.
+    Top,
+    /// An oblique 3-D view of the deformed sheet, links coloured by
+    /// temperature, ruptured links left out.
+    Oblique,
+}
+
+/// What a temperature map drew: its scale, and where the hottest node is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapInfo {
+    /// Bottom of the colour scale, K.
+    pub min_k: f64,
+    /// Top of the colour scale, K.
+    pub max_k: f64,
+    /// Pixel (column, row) of the hottest node's cell centre (top view).
+    pub hottest_pixel: (i32, i32),
+}
+
+/// Draws the temperature map of `snapshot` (positions, temperatures, intact
+/// links at one instant) of the sheet `network`, with a colour scale in
+/// kelvin, into a `size` PNG.
+pub fn temperature_map_png(
+    path: &Path,
+    title: &str,
+    network: &crate::network::Network,
+    snapshot: &crate::simulation::SheetSnapshot,
+    view: MapView,
+    size: (u32, u32),
+) -> Result<MapInfo> {
+    register_font();
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
+    let (plot, legend) = root.split_horizontally(size.0 - 110);
+    let t = &snapshot.temperatures;
+    let (min_k, mut max_k) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    if !(max_k > min_k) {
+        max_k = min_k + 1.0;
+    }
+    let scale = |v: f64| (v - min_k) / (max_k - min_k);
+    let hottest = (0..t.len()).max_by(|&a, &b| t[a].total_cmp(&t[b])).unwrap_or(0);
+    let reference = network.nodes().reference_positions();
+    let ends = network.links().ends();
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for p in reference {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    let mut info = MapInfo {
+        min_k,
+        max_k,
+        hottest_pixel: (0, 0),
+    };
+    let caption = format!("{title}, t = {:.2} µs", snapshot.time * 1e6);
+    match view {
+        MapView::Top => {
+            // cell size: the smallest distance between linked nodes
+            let h = ends
+                .iter()
+                .map(|&[a, b]| reference[a as usize].distance(reference[b as usize]))
+                .fold(f64::INFINITY, f64::min)
+                .max(1e-12);
+            let (x0, x1) = (lo.x - 0.5 * h, hi.x + 0.5 * h);
+            let (y0, y1) = (lo.y - 0.5 * h, hi.y + 0.5 * h);
+            let mut chart = ChartBuilder::on(&plot)
+                .caption(caption, ("sans-serif", 20))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(56)
+                .build_cartesian_2d(x0 * 1e3..x1 * 1e3, y0 * 1e3..y1 * 1e3)
+                .map_err(|e| plot_error(path, e))?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc("x, mm")
+                .y_desc("y, mm")
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(|e| plot_error(path, e))?;
+            let half = 0.5 * h * 1e3;
+            chart
+                .draw_series(reference.iter().enumerate().map(|(i, p)| {
+                    let (x, y) = (p.x * 1e3, p.y * 1e3);
+                    Rectangle::new([(x - half, y - half), (x + half, y + half)], heat_colour(scale(t[i])).filled())
+                }))
+                .map_err(|e| plot_error(path, e))?;
+            // Cracks: a short dark stroke across each ruptured link, between
+            // its two cells.
+            let cracks: Vec<PathElement<(f64, f64)>> = ends
+                .iter()
+                .zip(&snapshot.intact)
+                .filter(|(_, ok)| !**ok)
+                .map(|(&[a, b], _)| {
+                    let (pa, pb) = (reference[a as usize] * 1e3, reference[b as usize] * 1e3);
+                    let m = 0.5 * (pa + pb);
+                    let d = (pb - pa).normalize_or_zero();
+                    let n = DVec3::new(-d.y, d.x, 0.0) * half;
+                    PathElement::new(vec![(m.x - n.x, m.y - n.y), (m.x + n.x, m.y + n.y)], RGBColor(0, 200, 255).stroke_width(2))
+                })
+                .collect();
+            chart.draw_series(cracks).map_err(|e| plot_error(path, e))?;
+            let p = reference[hottest];
+            info.hottest_pixel = chart.backend_coord(&(p.x * 1e3, p.y * 1e3));
+        }
+        MapView::Oblique => {
+            let x = &snapshot.positions;
+            let (mut plo, mut phi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for p in x {
+                plo = plo.min(*p);
+                phi = phi.max(*p);
+            }
+            let span = (phi - plo).max_element().max(1e-9) * 1e3;
+            let c = 0.5 * (plo + phi) * 1e3;
+            let r = 0.5 * span;
+            let mut chart = ChartBuilder::on(&plot)
+                .caption(caption, ("sans-serif", 20))
+                .margin(12)
+                .build_cartesian_3d(c.x - r..c.x + r, c.z - r..c.z + r, c.y - r..c.y + r)
+                .map_err(|e| plot_error(path, e))?;
+            chart.with_projection(|mut p| {
+                p.pitch = 0.45;
+                p.yaw = 0.6;
+                p.scale = 0.9;
+                p.into_matrix()
+            });
+            chart
+                .configure_axes()
+                .label_style(("sans-serif", 12))
+                .draw()
+                .map_err(|e| plot_error(path, e))?;
+            chart
+                .draw_series(ends.iter().zip(&snapshot.intact).filter(|(_, ok)| **ok).map(|(&[a, b], _)| {
+                    let (pa, pb) = (x[a as usize] * 1e3, x[b as usize] * 1e3);
+                    let v = 0.5 * (t[a as usize] + t[b as usize]);
+                    PathElement::new(vec![(pa.x, pa.z, pa.y), (pb.x, pb.z, pb.y)], heat_colour(scale(v)).stroke_width(1))
+                }))
+                .map_err(|e| plot_error(path, e))?;
+        }
+    }
+    colour_bar(&legend, min_k, max_k).map_err(|e| plot_error(path, e))?;
+    root.present().map_err(|e| plot_error(path, e))?;
+    Ok(info)
+}
+
+/// The colour scale: a bar with ticks in kelvin.
+fn colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, min_k: f64, max_k: f64) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (w, h) = area.dim_in_pixel();
+    let (top, bottom) = (50i32, h as i32 - 60);
+    let (left, right) = (10i32, 34i32.min(w as i32));
+    for y in top..=bottom {
+        let s = (bottom - y) as f64 / (bottom - top) as f64;
+        area.draw(&PathElement::new(vec![(left, y), (right, y)], heat_colour(s)))?;
+    }
+    area.draw(&Rectangle::new([(left, top), (right, bottom)], BLACK))?;
+    area.draw(&Text::new("K", (left, top - 24), ("sans-serif", 15)))?;
+    for k in 0..=5 {
+        let s = k as f64 / 5.0;
+        let y = bottom - ((bottom - top) as f64 * s).round() as i32;
+        area.draw(&PathElement::new(vec![(right, y), (right + 5, y)], BLACK))?;
+        area.draw(&Text::new(format!("{:.1}", min_k + s * (max_k - min_k)), (right + 8, y - 7), ("sans-serif", 13)))?;
+    }
     Ok(())
 }

@@ -1,6 +1,6 @@
 //! The paper's six impact cases (MODEL.md §6).
 
-use super::{Projectile, Scenario, Supports};
+use super::{Scenario, Supports};
 use serde::{Deserialize, Serialize};
 
 /// The impact speeds of the paper, m/s.
@@ -26,31 +26,43 @@ impl SupportCase {
     }
 }
 
+/// The six shipped scenario files, `scenarios/*.toml`: the only definition
+/// of the paper cases (`maille paper` and [`Scenario::paper`] read them).
+pub const PAPER_FILES: [(&str, &str); 6] = [
+    ("corners-400.toml", include_str!("../../scenarios/corners-400.toml")),
+    ("corners-500.toml", include_str!("../../scenarios/corners-500.toml")),
+    ("corners-600.toml", include_str!("../../scenarios/corners-600.toml")),
+    ("edges-400.toml", include_str!("../../scenarios/edges-400.toml")),
+    ("edges-500.toml", include_str!("../../scenarios/edges-500.toml")),
+    ("edges-600.toml", include_str!("../../scenarios/edges-600.toml")),
+];
+
+fn shipped(file: &str) -> Scenario {
+    let text = PAPER_FILES
+        .iter()
+        .find(|(name, _)| *name == file)
+        .map(|(_, text)| *text)
+        .expect("a shipped scenario file");
+    toml::from_str(text).expect("the shipped scenario files parse")
+}
+
 impl Scenario {
-    /// The paper's case with the given supports and impact speed (m/s); every
-    /// other setting at its default.
+    /// The paper's case with the given supports, at impact speed `speed`
+    /// (m/s): the shipped file of the case (`scenarios/`), its speed set.
     pub fn paper(case: SupportCase, speed: f64) -> Self {
-        let supports = case.supports();
-        Self {
-            name: format!("{}-{}", supports.label(), speed),
-            supports,
-            projectile: Projectile {
-                speed,
-                ..Projectile::default()
-            },
-            ..Scenario::default()
-        }
+        let file = match case {
+            SupportCase::Corners => "corners-600.toml",
+            SupportCase::Edges => "edges-600.toml",
+        };
+        let mut s = shipped(file);
+        s.projectiles[0].speed = speed;
+        s.name = format!("{}-{}", case.supports().label(), speed);
+        s
     }
 }
 
-/// The six cases: corners then edges, each at 400, 500 and 600 m/s.
+/// The six cases, as the shipped files give them: corners then edges, each
+/// at 400, 500 and 600 m/s.
 pub fn paper_cases() -> Vec<Scenario> {
-    [SupportCase::Corners, SupportCase::Edges]
-        .into_iter()
-        .flat_map(|case| {
-            PAPER_SPEEDS
-                .into_iter()
-                .map(move |v| Scenario::paper(case, v))
-        })
-        .collect()
+    PAPER_FILES.iter().map(|(name, _)| shipped(name)).collect()
 }

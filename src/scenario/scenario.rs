@@ -1,46 +1,107 @@
 //! The scenario type.
 
 use crate::contact::ContactParameters;
-use crate::error::{MailleError, Result, finite, positive};
+use crate::error::{MailleError, Result, non_negative, positive};
 use crate::integrators::{IntegratorSettings, TimeStep};
 use crate::material::{Material, ModelSwitches};
 use crate::network::SquareGrid;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 
-/// Which nodes of the sheet are held fixed.
+/// A set of nodes of the sheet held fixed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Supports {
-    /// Nothing is fixed: a free sheet.
-    None,
-    /// The nodes lying exactly on the four edges.
+    /// The nodes lying exactly on the four edges of the sheet's bounding
+    /// rectangle.
     Edges,
     /// The nodes within `radius` (m) of a corner (paper: 2.7 mm).
     Corners {
         /// Selection radius, m.
         radius: f64,
     },
+    /// A named list of node indices.
+    Nodes {
+        /// A name for messages and summaries.
+        name: String,
+        /// The node indices.
+        indices: Vec<u32>,
+    },
 }
 
 impl Supports {
-    /// The short label used in file names and summaries: `none`, `edges`,
-    /// `corners`.
-    pub fn label(&self) -> &'static str {
+    /// The short label used in file names and summaries: `edges`,
+    /// `corners`, or the list's name.
+    pub fn label(&self) -> &str {
         match self {
-            Supports::None => "none",
             Supports::Edges => "edges",
             Supports::Corners { .. } => "corners",
+            Supports::Nodes { name, .. } => name,
         }
     }
 }
 
-/// The rigid spherical projectile of the paper.
+/// The shape of a projectile, in its own frame (a cylinder, capsule or cone
+/// along its local z, which is turned onto the direction of flight).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ProjectileShape {
+    /// A sphere (the paper's).
+    Ball {
+        /// Radius, m.
+        radius: f64,
+    },
+    /// A box.
+    Cuboid {
+        /// Half the side along each local axis, m.
+        half_extents: DVec3,
+    },
+    /// A cylinder along local z: a flat-nosed fragment-simulating
+    /// projectile.
+    Cylinder {
+        /// Radius, m.
+        radius: f64,
+        /// Half its length, m.
+        half_length: f64,
+    },
+    /// A capsule along local z.
+    Capsule {
+        /// Radius, m.
+        radius: f64,
+        /// Half the length of its cylindrical part, m.
+        half_length: f64,
+    },
+    /// A cone along local z, tip forward.
+    Cone {
+        /// Radius of the base, m.
+        radius: f64,
+        /// Half its height, m.
+        half_height: f64,
+    },
+}
+
+impl ProjectileShape {
+    /// The radius of the projectile across its direction of flight, m: the
+    /// contact region of the summaries is the nodes within it of the axis.
+    pub fn radius(&self) -> f64 {
+        match self {
+            ProjectileShape::Ball { radius }
+            | ProjectileShape::Cylinder { radius, .. }
+            | ProjectileShape::Capsule { radius, .. }
+            | ProjectileShape::Cone { radius, .. } => *radius,
+            ProjectileShape::Cuboid { half_extents } => half_extents.x.max(half_extents.y),
+        }
+    }
+}
+
+/// A rigid projectile. By default it starts touching the sheet's plane
+/// `z = 0` at `aim`, coming from the side its direction points away from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Projectile {
-    /// Sphere radius, m (default: `3.35e-3`).
-    pub radius: f64,
+    /// The shape (default: the paper's sphere, radius `3.35e-3` m).
+    pub shape: ProjectileShape,
     /// Mass, kg (default: `4.4e-3`).
     pub mass: f64,
     /// Impact speed, m/s (default: `600`).
@@ -49,20 +110,30 @@ pub struct Projectile {
     /// sheet).
     pub direction: DVec3,
     /// Point of the sheet's plane the projectile's axis goes through, m
-    /// (default: the centre, the origin). The sphere starts touching the
-    /// plane `z = 0` at this point, coming from the side its direction
-    /// points away from.
+    /// (default: the centre, the origin).
     pub aim: DVec3,
+    /// Starting position of the centre of mass, m, instead of touching the
+    /// sheet at `aim` (default: none).
+    pub position: Option<DVec3>,
+    /// Extra rotation of the shape about its centre, as a rotation vector
+    /// (axis × angle), rad, applied after its axis is turned onto the
+    /// direction of flight (default: none).
+    pub orientation: DVec3,
+    /// Angular velocity, rad/s (default: none).
+    pub angular_velocity: DVec3,
 }
 
 impl Default for Projectile {
     fn default() -> Self {
         Self {
-            radius: 3.35e-3,
+            shape: ProjectileShape::Ball { radius: 3.35e-3 },
             mass: 4.4e-3,
             speed: 600.0,
             direction: DVec3::Z,
             aim: DVec3::ZERO,
+            position: None,
+            orientation: DVec3::ZERO,
+            angular_velocity: DVec3::ZERO,
         }
     }
 }
@@ -73,14 +144,15 @@ impl Projectile {
         self.direction.normalize()
     }
 
-    /// Initial centre: touching the sheet's plane at `aim`, m.
-    pub fn initial_center(&self) -> DVec3 {
-        self.aim - self.radius * DVec3::new(0.0, 0.0, self.unit_direction().z.signum())
-    }
-
     /// Initial velocity, m/s.
     pub fn initial_velocity(&self) -> DVec3 {
         self.speed * self.unit_direction()
+    }
+
+    /// Initial rotation: the local z axis onto the direction of flight,
+    /// then `orientation`.
+    pub fn initial_rotation(&self) -> glam::DQuat {
+        glam::DQuat::from_scaled_axis(self.orientation) * glam::DQuat::from_rotation_arc(DVec3::Z, self.unit_direction())
     }
 }
 
@@ -99,6 +171,8 @@ pub struct EndConditions {
     /// Abort when the energy balance error exceeds this fraction of the
     /// initial energy: the run has gone unstable (default: `0.1`).
     pub max_balance_error: f64,
+    /// Stop after this many steps, as if interrupted (default: none).
+    pub max_steps: Option<u64>,
 }
 
 impl Default for EndConditions {
@@ -108,27 +182,49 @@ impl Default for EndConditions {
             stop_on_perforation: true,
             stop_on_rebound: true,
             max_balance_error: 0.1,
+            max_steps: None,
         }
     }
 }
 
+/// What a run writes besides its history and summary.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutputSettings {
+    /// Write the sheet and the projectiles as a ParaView series every this
+    /// many steps (default: `0`, none).
+    pub vtk_every: u64,
+    /// Time of the temperature map, s (default: none, just before the first
+    /// rupture).
+    pub map_time: Option<f64>,
+    /// Draw the PNG pictures (default: `false` for `run`; `paper` draws its
+    /// own).
+    pub pictures: bool,
+}
+
 /// Everything a run needs. The defaults are the paper's edge-supported case
-/// at 600 m/s.
+/// at 600 m/s; a scenario file (TOML) holds the same fields, any of them
+/// left out taking its default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Scenario {
     /// A name, used for output folders (default: `edges-600`).
     pub name: String,
-    /// The sheet (default: the paper's 105 × 105 grid).
+    /// The sheet, a square grid (default: the paper's 105 × 105).
     pub sheet: SquareGrid,
+    /// A general network instead of the grid: a JSON or TOML file of nodes
+    /// (`position`, `mass`) and links (`a`, `b`, `area`), relative to the
+    /// scenario file (default: none).
+    pub network_file: Option<PathBuf>,
     /// The link material (default: the paper's aluminium).
     pub material: Material,
     /// Which parts of the model are computed (default: all).
     pub switches: ModelSwitches,
-    /// The supports (default: fixed edges).
-    pub supports: Supports,
-    /// The projectile (default: the paper's sphere at 600 m/s).
-    pub projectile: Projectile,
+    /// The node sets held fixed (default: the edges; empty: a free sheet).
+    pub supports: Vec<Supports>,
+    /// The projectiles (default: the paper's sphere at 600 m/s). The first
+    /// is *the* projectile of the history and summary.
+    pub projectiles: Vec<Projectile>,
     /// The integrator (default: central differences).
     pub integrator: IntegratorSettings,
     /// The step rule (default: `0.4 ×` the critical step, every step); the
@@ -141,6 +237,8 @@ pub struct Scenario {
     /// Interval between history rows, s (default: `0.5e-6`); a row is also
     /// written on every step with a rupture.
     pub record_interval: f64,
+    /// Extra outputs (default: none).
+    pub output: OutputSettings,
 }
 
 impl Default for Scenario {
@@ -148,63 +246,144 @@ impl Default for Scenario {
         Self {
             name: "edges-600".into(),
             sheet: SquareGrid::paper(),
+            network_file: None,
             material: Material::aluminium(),
             switches: ModelSwitches::default(),
-            supports: Supports::Edges,
-            projectile: Projectile::default(),
+            supports: vec![Supports::Edges],
+            projectiles: vec![Projectile::default()],
             integrator: IntegratorSettings::default(),
             time_step: TimeStep::default(),
             contact: ContactParameters::default(),
             end: EndConditions::default(),
             record_interval: 0.5e-6,
+            output: OutputSettings::default(),
         }
     }
 }
 
+fn finite_vector(name: String, v: DVec3) -> Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(MailleError::InvalidParameter {
+            name,
+            value: format!("{v}"),
+            allowed: "three finite numbers",
+        })
+    }
+}
+
 impl Scenario {
-    /// Checks every parameter that the builders downstream do not check.
+    /// The first projectile: the one the history and summary follow.
+    pub fn projectile(&self) -> &Projectile {
+        &self.projectiles[0]
+    }
+
+    /// The first projectile, mutable.
+    pub fn projectile_mut(&mut self) -> &mut Projectile {
+        &mut self.projectiles[0]
+    }
+
+    /// The supports' label for summaries: the labels joined by `+`, `none`
+    /// for a free sheet.
+    pub fn supports_label(&self) -> String {
+        if self.supports.is_empty() {
+            "none".into()
+        } else {
+            self.supports.iter().map(|s| s.label()).collect::<Vec<_>>().join("+")
+        }
+    }
+
+    /// Checks every parameter that the builders downstream do not check;
+    /// errors name the parameter by its key in a scenario file.
     pub fn validate(&self) -> Result<()> {
-        self.material.validate()?;
-        self.time_step.validate()?;
-        self.integrator.validate()?;
-        let p = &self.projectile;
-        positive("projectile radius", p.radius)?;
-        positive("projectile mass", p.mass)?;
-        positive("impact speed", p.speed)?;
-        for (name, v) in [
-            ("projectile direction", p.direction),
-            ("projectile aim", p.aim),
-        ] {
-            if !v.is_finite() {
+        self.material.validate().map_err(|e| prefix("material.", e))?;
+        self.time_step.validate().map_err(|e| prefix("time_step.", e))?;
+        self.integrator.validate().map_err(|e| prefix("integrator.", e))?;
+        if self.projectiles.is_empty() {
+            return Err(MailleError::InvalidParameter {
+                name: "projectiles".into(),
+                value: "[]".into(),
+                allowed: "at least one projectile",
+            });
+        }
+        for (k, p) in self.projectiles.iter().enumerate() {
+            let key = |f: &str| format!("projectiles[{k}].{f}");
+            match &p.shape {
+                ProjectileShape::Ball { radius } => {
+                    positive(key("shape.radius"), *radius)?;
+                }
+                ProjectileShape::Cuboid { half_extents } => {
+                    for c in half_extents.to_array() {
+                        positive(key("shape.half_extents"), c)?;
+                    }
+                }
+                ProjectileShape::Cylinder { radius, half_length } | ProjectileShape::Capsule { radius, half_length } => {
+                    positive(key("shape.radius"), *radius)?;
+                    positive(key("shape.half_length"), *half_length)?;
+                }
+                ProjectileShape::Cone { radius, half_height } => {
+                    positive(key("shape.radius"), *radius)?;
+                    positive(key("shape.half_height"), *half_height)?;
+                }
+            }
+            positive(key("mass"), p.mass)?;
+            non_negative(key("speed"), p.speed)?;
+            finite_vector(key("direction"), p.direction)?;
+            finite_vector(key("aim"), p.aim)?;
+            finite_vector(key("orientation"), p.orientation)?;
+            finite_vector(key("angular_velocity"), p.angular_velocity)?;
+            if let Some(x) = p.position {
+                finite_vector(key("position"), x)?;
+            }
+            if p.direction.length() == 0.0 || (p.position.is_none() && p.direction.z == 0.0) {
                 return Err(MailleError::InvalidParameter {
-                    name,
-                    value: format!("{v}"),
-                    allowed: "finite coordinates",
+                    name: key("direction"),
+                    value: format!("{}", p.direction),
+                    allowed: "a non-zero vector, with a component normal to the sheet (z) unless `position` is given",
                 });
             }
         }
-        if p.direction.length() == 0.0 || p.direction.z == 0.0 {
+        if self.projectiles[0].speed == 0.0 {
             return Err(MailleError::InvalidParameter {
-                name: "projectile direction",
-                value: format!("{}", p.direction),
-                allowed: "a vector with a non-zero component normal to the sheet (z)",
+                name: "projectiles[0].speed".into(),
+                value: "0".into(),
+                allowed: "a finite number greater than zero (the first projectile is the impact)",
             });
         }
-        if let Supports::Corners { radius } = self.supports {
-            positive("corner radius", radius)?;
+        for (k, s) in self.supports.iter().enumerate() {
+            if let Supports::Corners { radius } = s {
+                positive(format!("supports[{k}].radius"), *radius)?;
+            }
         }
-        positive("t_end", self.end.t_end)?;
-        positive("max_balance_error", self.end.max_balance_error)?;
+        positive("end.t_end", self.end.t_end)?;
+        positive("end.max_balance_error", self.end.max_balance_error)?;
         positive("record_interval", self.record_interval)?;
-        positive("contact tolerance", self.contact.tolerance)?;
+        positive("contact.tolerance", self.contact.tolerance)?;
         if self.contact.max_iterations == 0 {
             return Err(MailleError::InvalidParameter {
-                name: "contact max_iterations",
+                name: "contact.max_iterations".into(),
                 value: "0".into(),
                 allowed: "an integer of 1 or more",
             });
         }
-        finite("t_end", self.end.t_end)?;
+        if let Some(t) = self.output.map_time {
+            non_negative("output.map_time", t)?;
+        }
         Ok(())
+    }
+}
+
+/// Puts `table` in front of the parameter's name of an error.
+fn prefix(table: &str, e: MailleError) -> MailleError {
+    match e {
+        MailleError::InvalidParameter { name, value, allowed } if !name.contains('.') => {
+            MailleError::InvalidParameter {
+                name: format!("{table}{name}"),
+                value,
+                allowed,
+            }
+        }
+        other => other,
     }
 }

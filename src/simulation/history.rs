@@ -43,33 +43,38 @@ released_at_rupture_j,contact_dissipation_j,damping_j,external_work_j,initial_en
     pub fn write_csv(&self, mut out: impl std::io::Write) -> std::io::Result<()> {
         writeln!(out, "{}", Self::CSV_HEADER)?;
         for r in &self.rows {
-            let (p, v, l) = (r.projectile_position, r.projectile_velocity, &r.ledger);
-            writeln!(
-                out,
-                "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
-                r.time,
-                p.x,
-                p.y,
-                p.z,
-                v.x,
-                v.y,
-                v.z,
-                r.broken_links,
-                r.max_temperature,
-                r.mean_temperature,
-                r.mean_temperature_contact,
-                l.kinetic_nodes,
-                l.kinetic_bodies,
-                l.elastic,
-                l.heat,
-                l.released_at_rupture,
-                l.contact_dissipation,
-                l.damping,
-                l.external_work,
-                l.initial,
-                l.balance_error()
-            )?;
+            Self::write_row(&mut out, r)?;
         }
         Ok(())
+    }
+
+    /// Writes one row of the CSV.
+    pub fn write_row(mut out: impl std::io::Write, r: &HistoryRow) -> std::io::Result<()> {
+        let (p, v, l) = (r.projectile_position, r.projectile_velocity, &r.ledger);
+        writeln!(
+            out,
+            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+            r.time,
+            p.x,
+            p.y,
+            p.z,
+            v.x,
+            v.y,
+            v.z,
+            r.broken_links,
+            r.max_temperature,
+            r.mean_temperature,
+            r.mean_temperature_contact,
+            l.kinetic_nodes,
+            l.kinetic_bodies,
+            l.elastic,
+            l.heat,
+            l.released_at_rupture,
+            l.contact_dissipation,
+            l.damping,
+            l.external_work,
+            l.initial,
+            l.balance_error()
+        )
     }
 }

@@ -9,14 +9,13 @@ use crate::coupling::rapier::{RapierCoupling, check_speed_cap};
 use crate::error::{MailleError, Result};
 use crate::integrators::{Integrator, StepReport, TimeStep};
 use crate::network::NodeSelection;
-use crate::rapier::prelude::{
-    ColliderBuilder, ColliderHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
-};
+use crate::rapier::prelude::{ColliderHandle, PhysicsWorld, RigidBodyHandle};
 use crate::scenario::{Scenario, Supports};
 use crate::sheet::{RuptureEvent, Sheet};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// How a run ended.
@@ -67,8 +66,34 @@ pub struct StepRecord {
     pub force_evaluations: u32,
 }
 
+/// Whether a run got to its end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunStatus {
+    /// It ran to an end condition.
+    Complete,
+    /// It was stopped early (Ctrl-C, a step limit); what it wrote is valid
+    /// up to there.
+    Interrupted,
+    /// A step failed (an instability); what it wrote is valid up to there.
+    Failed,
+}
+
+/// The sheet at one instant, for pictures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SheetSnapshot {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Node positions, m.
+    pub positions: Vec<DVec3>,
+    /// Node temperatures, K.
+    pub temperatures: Vec<f64>,
+    /// Link intact flags.
+    pub intact: Vec<bool>,
+}
+
 /// What a finished run gives back.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct RunOutput {
     /// The summary.
     pub summary: Summary,
@@ -76,6 +101,10 @@ pub struct RunOutput {
     pub history: History,
     /// Every step taken.
     pub steps: Vec<StepRecord>,
+    /// The sheet for the temperature map (see [`Simulation::snapshot`]).
+    pub snapshot: Option<SheetSnapshot>,
+    /// The error the run stopped with, if it failed.
+    pub failure: Option<MailleError>,
     /// Every rupture, in order.
     pub ruptures: Vec<RuptureEvent>,
 }
@@ -93,28 +122,31 @@ impl RunOutput {
         let mut w = std::io::BufWriter::new(file);
         self.history.write_csv(&mut w).map_err(io(&csv))?;
         std::io::Write::flush(&mut w).map_err(io(&csv))?;
-        let steps = dir.join("steps.csv");
-        let file = std::fs::File::create(&steps).map_err(io(&steps))?;
-        let mut w = std::io::BufWriter::new(file);
-        (|| -> std::io::Result<()> {
-            use std::io::Write;
-            writeln!(
-                w,
-                "time_s,dt_s,iterations,staggered_passes,rejected,force_evaluations"
-            )?;
-            for s in &self.steps {
-                writeln!(
-                    w,
-                    "{:e},{:e},{},{},{},{}",
-                    s.time, s.dt, s.iterations, s.staggered_passes, s.rejected, s.force_evaluations
-                )?;
-            }
-            w.flush()
-        })()
-        .map_err(io(&steps))?;
+        write_steps(&dir.join("steps.csv"), &self.steps)?;
         let json = dir.join("summary.json");
         crate::output::write_json(&json, &self.summary)
     }
+}
+
+/// Writes `steps.csv`: one row per step (time, step, iterations, passes,
+/// rejections, force evaluations).
+pub fn write_steps(path: &Path, steps: &[StepRecord]) -> Result<()> {
+    use std::io::Write;
+    let err = |source| MailleError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path).map_err(err)?);
+    writeln!(w, "time_s,dt_s,iterations,staggered_passes,rejected,force_evaluations").map_err(err)?;
+    for s in steps {
+        writeln!(
+            w,
+            "{:e},{:e},{},{},{},{}",
+            s.time, s.dt, s.iterations, s.staggered_passes, s.rejected, s.force_evaluations
+        )
+        .map_err(err)?;
+    }
+    w.flush().map_err(err)
 }
 
 /// A sheet, a rapier world holding the projectile, and the bookkeeping of a
@@ -131,6 +163,7 @@ pub struct Simulation {
     integrator: Box<dyn Integrator + Send>,
     world: PhysicsWorld,
     projectile: RigidBodyHandle,
+    projectiles: Vec<RigidBodyHandle>,
     coupled: Vec<ColliderHandle>,
     bodies: Vec<ContactBody>,
     contact_region: NodeSelection,
@@ -146,6 +179,9 @@ pub struct Simulation {
     max_temperature: f64,
     dt_range: (f64, f64),
     step_log: Vec<StepRecord>,
+    snapshot: Option<SheetSnapshot>,
+    status: RunStatus,
+    reason: Option<String>,
     outcome: Option<Outcome>,
     wall: Duration,
 }
@@ -154,19 +190,39 @@ impl Simulation {
     /// Builds the sheet, its supports and the rapier world of `scenario`.
     pub fn new(scenario: &Scenario) -> Result<Self> {
         scenario.validate()?;
-        let mut network = scenario.sheet.build()?;
-        let supports = match scenario.supports {
-            Supports::None => None,
-            Supports::Edges => Some(NodeSelection::edges(&network)?),
-            Supports::Corners { radius } => Some(NodeSelection::corners(&network, radius)?),
+        let mut network = match &scenario.network_file {
+            Some(path) => crate::scenario::load_network(path, &scenario.sheet, scenario.material.initial_temperature)?,
+            None => scenario.sheet.build()?,
         };
-        if let Some(s) = &supports {
-            network.fix(s);
+        let mut fixed: Vec<u32> = Vec::new();
+        for (k, s) in scenario.supports.iter().enumerate() {
+            let selection = match s {
+                Supports::Edges => NodeSelection::edges(&network)?,
+                Supports::Corners { radius } => NodeSelection::corners(&network, *radius)?,
+                Supports::Nodes { name, indices } => {
+                    if let Some(&bad) = indices.iter().find(|&&i| i as usize >= network.nodes().len()) {
+                        return Err(MailleError::InvalidParameter {
+                            name: format!("supports[{k}].indices"),
+                            value: bad.to_string(),
+                            allowed: "indices of nodes of the sheet",
+                        });
+                    }
+                    NodeSelection::from_indices(name.clone(), indices.clone())?
+                }
+            };
+            fixed.extend_from_slice(selection.indices());
         }
-        let p = &scenario.projectile;
+        let supports = if fixed.is_empty() {
+            None
+        } else {
+            let s = NodeSelection::from_indices("supports", fixed)?;
+            network.fix(&s);
+            Some(s)
+        };
+        let p = scenario.projectile();
         let direction = p.unit_direction();
         let contact_region =
-            NodeSelection::within_axis("contact region", &network, p.aim, direction, p.radius)?;
+            NodeSelection::within_axis("contact region", &network, p.aim, direction, p.shape.radius())?;
         let sheet = Sheet::new(network, scenario.material.clone(), scenario.switches)?
             .with_contact_parameters(scenario.contact);
 
@@ -174,10 +230,10 @@ impl Simulation {
             let limit = sheet.critical_time_step();
             if dt > limit {
                 return Err(MailleError::InvalidParameter {
-                    name: "dt",
+                    name: "time_step.fixed".into(),
                     value: format!("{dt:e} s"),
                     allowed: "a step no larger than the critical step of the sheet at rest \
-                              (1/√(k·(1/m)max), printed by `maille check`)",
+                              (`maille check` prints it)",
                 });
             }
         }
@@ -186,16 +242,31 @@ impl Simulation {
         world.gravity = vec_out(DVec3::ZERO);
         world.integration_parameters.normalized_max_linear_velocity =
             crate::rapier::math::Real::MAX;
-        check_speed_cap(&world.integration_parameters, p.speed)?;
-        let (projectile, collider) = world.insert(
-            RigidBodyBuilder::dynamic()
-                .translation(vec_out(p.initial_center()))
-                .linvel(vec_out(p.initial_velocity()))
-                .can_sleep(false),
-            ColliderBuilder::ball(real_out(p.radius)).mass(real_out(p.mass)),
-        );
+        let mut projectiles = Vec::new();
+        let mut coupled = Vec::new();
+        for (k, p) in scenario.projectiles.iter().enumerate() {
+            check_speed_cap(&world.integration_parameters, p.speed)?;
+            let (body, collider) = super::projectile_body(p);
+            let (b, c) = world.insert(body, collider);
+            // No node may start inside a projectile.
+            let co = &world.colliders[c];
+            for (i, x) in sheet.network().nodes().positions().iter().enumerate() {
+                let proj = co.shape().project_point(co.position(), vec_out(*x), false);
+                if proj.is_inside && (vec_in(proj.point) - *x).length() > 1e-12 {
+                    let start = p.position.unwrap_or(p.aim);
+                    return Err(MailleError::InvalidParameter {
+                        name: format!("projectiles[{k}].position"),
+                        value: format!("{start} (node {i} at {x} is inside the projectile)"),
+                        allowed: "a start outside the sheet (leave `position` out to start the projectile touching the sheet at `aim`)",
+                    });
+                }
+            }
+            projectiles.push(b);
+            coupled.push(c);
+        }
+        let projectile = projectiles[0];
 
-        let kinetic_body = real_in(world.bodies[projectile].kinetic_energy());
+        let kinetic_body: f64 = projectiles.iter().map(|&b| real_in(world.bodies[b].kinetic_energy())).sum();
         let initial_energy = sheet.ledger(kinetic_body, 0.0).total();
         let max_temperature = sheet.totals().max_temperature;
         let mut sim = Self {
@@ -203,10 +274,14 @@ impl Simulation {
             sheet,
             integrator: scenario.integrator.build(scenario.time_step),
             step_log: Vec::new(),
+            snapshot: None,
+            status: RunStatus::Complete,
+            reason: None,
             world,
             projectile,
-            coupled: vec![collider],
-            bodies: Vec::with_capacity(1),
+            projectiles,
+            coupled,
+            bodies: Vec::new(),
             contact_region,
             supports,
             direction,
@@ -252,6 +327,24 @@ impl Simulation {
         &self.contact_region
     }
 
+    /// Every step taken so far.
+    pub fn steps(&self) -> &[StepRecord] {
+        &self.step_log
+    }
+
+    /// The projectiles: centre of mass, velocity (m, m/s) and radius across
+    /// the flight (m), the first being *the* projectile.
+    pub fn projectiles(&self) -> Vec<(DVec3, DVec3, f64)> {
+        self.projectiles
+            .iter()
+            .zip(&self.scenario.projectiles)
+            .map(|(&h, p)| {
+                let rb = &self.world.bodies[h];
+                (vec_in(rb.center_of_mass()), vec_in(rb.linvel()), p.shape.radius())
+            })
+            .collect()
+    }
+
     /// The fixed nodes, if any.
     pub fn supports(&self) -> Option<&NodeSelection> {
         self.supports.as_ref()
@@ -275,7 +368,11 @@ impl Simulation {
 
     /// The energy ledger now.
     pub fn ledger(&self) -> crate::ledger::EnergyLedger {
-        let kinetic_body = real_in(self.world.bodies[self.projectile].kinetic_energy());
+        let kinetic_body: f64 = self
+            .projectiles
+            .iter()
+            .map(|&b| real_in(self.world.bodies[b].kinetic_energy()))
+            .sum();
         self.sheet.ledger(kinetic_body, self.initial_energy)
     }
 
@@ -376,19 +473,71 @@ impl Simulation {
     }
 
     /// Steps until an end condition holds, then summarises.
-    pub fn run(mut self) -> Result<RunOutput> {
-        while self.outcome.is_none() {
-            self.step()?;
+    pub fn run(self) -> Result<RunOutput> {
+        let mut out = self.run_until(&AtomicBool::new(false));
+        match out.failure.take() {
+            Some(e) => Err(e),
+            None => Ok(out),
         }
-        Ok(self.finish())
+    }
+
+    /// Steps until an end condition holds, `stop` is raised (Ctrl-C), the
+    /// step limit `end.max_steps` is reached, or a step fails; then
+    /// summarises what there is. The summary's `status` says which
+    /// (`complete`, `interrupted`, `failed`) and `reason` why.
+    pub fn run_until(mut self, stop: &AtomicBool) -> RunOutput {
+        let mut failure = None;
+        while self.outcome.is_none() {
+            if let Some(reason) = self.interruption(stop) {
+                self.interrupt(reason);
+                break;
+            }
+            if let Err(e) = self.step() {
+                failure = Some(e);
+                break;
+            }
+        }
+        if let Some(e) = &failure {
+            self.status = RunStatus::Failed;
+            self.reason = Some(e.to_string());
+            self.record();
+        }
+        let mut out = self.finish();
+        out.failure = failure;
+        out
+    }
+
+    /// Why the run should stop now, if it should: `stop` raised, or the
+    /// step limit reached.
+    pub fn interruption(&self, stop: &AtomicBool) -> Option<String> {
+        if stop.load(Ordering::Relaxed) {
+            return Some("interrupted by the user (Ctrl-C)".into());
+        }
+        match self.scenario.end.max_steps {
+            Some(max) if self.sheet.totals().steps >= max => Some(format!("stopped after {max} steps (end.max_steps)")),
+            _ => None,
+        }
+    }
+
+    /// Ends the run early, for `reason`: the summary says so.
+    pub fn interrupt(&mut self, reason: String) {
+        self.status = RunStatus::Interrupted;
+        self.reason = Some(reason);
+        self.record();
+    }
+
+    /// Marks the run as failed with `error` (its history stays as it is).
+    pub fn fail(&mut self, error: &MailleError) {
+        self.status = RunStatus::Failed;
+        self.reason = Some(error.to_string());
     }
 
     /// The summary of the run so far (complete once [`Self::outcome`] is set).
     pub fn summary(&self) -> Summary {
         let network = self.sheet.network();
         let links = network.links();
-        let radius = self.scenario.projectile.radius;
-        let aim = self.scenario.projectile.aim;
+        let radius = self.scenario.projectile().shape.radius();
+        let aim = self.scenario.projectile().aim;
         let d = self.direction;
         let fixed: Vec<DVec3> = self
             .supports
@@ -410,8 +559,8 @@ impl Simulation {
         let t = self.sheet.totals();
         Summary {
             name: self.scenario.name.clone(),
-            supports: self.scenario.supports.label().to_string(),
-            impact_speed_m_s: self.scenario.projectile.speed,
+            supports: self.scenario.supports_label(),
+            impact_speed_m_s: self.scenario.projectile().speed,
             outcome: self.outcome,
             perforated: self.outcome == Some(Outcome::Perforated),
             final_velocity_m_s: self.projectile_velocity().dot(d),
@@ -436,6 +585,9 @@ impl Simulation {
             dt_min_s: self.dt_range.0,
             dt_max_s: self.dt_range.1,
             contact_cap_hits: t.contact_cap_hits,
+            status: self.status,
+            reason: self.reason.clone(),
+            scenario: Some(self.scenario.clone()),
             force_evaluations: self
                 .step_log
                 .iter()
@@ -461,8 +613,33 @@ impl Simulation {
         RunOutput {
             summary: self.summary(),
             ruptures: self.sheet.ruptures().to_vec(),
+            snapshot: self.snapshot,
             history: self.history,
             steps: self.step_log,
+            failure: None,
+        }
+    }
+
+    /// The state of the sheet for the temperature map: just before the first
+    /// rupture (the last record time without one), or at `output.map_time`.
+    pub fn snapshot(&self) -> Option<&SheetSnapshot> {
+        self.snapshot.as_ref()
+    }
+
+    fn take_snapshot(&mut self) {
+        let t = self.sheet.time();
+        let wanted = match self.scenario.output.map_time {
+            Some(at) => self.snapshot.is_none() && t >= at - 1e-9 * self.scenario.record_interval,
+            None => self.sheet.ruptures().is_empty(),
+        };
+        if wanted {
+            let network = self.sheet.network();
+            self.snapshot = Some(SheetSnapshot {
+                time: t,
+                positions: network.nodes().positions().to_vec(),
+                temperatures: network.nodes().temperatures().to_vec(),
+                intact: network.links().intact().to_vec(),
+            });
         }
     }
 
@@ -484,6 +661,7 @@ impl Simulation {
             self.history.rows.pop();
         }
         self.history.rows.push(row);
+        self.take_snapshot();
     }
 
     /// End conditions checked at each record time: turned back, or gone

@@ -1,6 +1,7 @@
 //! The summary of a run.
 
-use super::Outcome;
+use super::{Outcome, RunStatus};
+use crate::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 
 /// The figures of one run, as written to `summary.json`.
@@ -62,4 +63,12 @@ pub struct Summary {
     pub rejected_steps: u64,
     /// Mean fixed-point iterations per step (1 for central differences).
     pub mean_iterations: f64,
+    /// Whether the run got to its end: `complete`, `interrupted` (Ctrl-C, a
+    /// step limit) or `failed` (an instability). Only a complete run's
+    /// figures are final.
+    pub status: RunStatus,
+    /// Why an interrupted or failed run stopped.
+    pub reason: Option<String>,
+    /// The scenario run, every default filled in.
+    pub scenario: Option<Scenario>,
 }

@@ -363,7 +363,7 @@ pub fn run_accuracy(
 ) -> Result<AccuracyReport> {
     if settings.safeties.is_empty() || settings.tolerances.is_empty() {
         return Err(MailleError::InvalidParameter {
-            name: "accuracy sweep",
+            name: "accuracy sweep".into(),
             value: "empty".into(),
             allowed: "at least one step and one tolerance",
         });

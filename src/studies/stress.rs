@@ -69,30 +69,30 @@ pub fn stress_cases(nodes: usize, sizes: &[usize]) -> Vec<StressCase> {
     let mut cases = Vec::new();
     for speed in [100.0, 200.0, 400.0, 800.0, 1200.0, 2000.0] {
         cases.push(edge_600(&format!("speed {speed} m/s"), nodes, |s| {
-            s.projectile.speed = speed
+            s.projectile_mut().speed = speed
         }));
     }
     for &n in sizes {
         cases.push(edge_600(&format!("sheet {n}x{n}"), n, |_| {}));
     }
     cases.push(edge_600("off-centre (15, 10) mm", nodes, |s| {
-        s.projectile.aim = DVec3::new(15e-3, 10e-3, 0.0)
+        s.projectile_mut().aim = DVec3::new(15e-3, 10e-3, 0.0)
     }));
     for angle in [30.0_f64, 60.0] {
         cases.push(edge_600(&format!("obliquity {angle}°"), nodes, |s| {
             let a = angle.to_radians();
-            s.projectile.direction = DVec3::new(a.sin(), 0.0, a.cos());
+            s.projectile_mut().direction = DVec3::new(a.sin(), 0.0, a.cos());
         }));
     }
     cases.push(edge_600("projectile 10x heavier", nodes, |s| {
-        s.projectile.mass *= 10.0
+        s.projectile_mut().mass *= 10.0
     }));
     cases.push(edge_600("projectile 10x lighter", nodes, |s| {
-        s.projectile.mass /= 10.0
+        s.projectile_mut().mass /= 10.0
     }));
     cases.push(edge_600("corners 2000 m/s", nodes, |s| {
-        s.supports = SupportCase::Corners.supports();
-        s.projectile.speed = 2000.0;
+        s.supports = vec![SupportCase::Corners.supports()];
+        s.projectile_mut().speed = 2000.0;
     }));
     cases
 }

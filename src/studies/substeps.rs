@@ -4,7 +4,7 @@ use crate::coupling::rapier::convert::{real_out, vec_in, vec_out};
 use crate::coupling::rapier::{ChainMailPipeline, ChainMailSheet, PoseMode, SheetSet};
 use crate::error::Result;
 use crate::network::NodeSelection;
-use crate::rapier::prelude::{ColliderBuilder, PhysicsWorld, Real, RigidBodyBuilder};
+use crate::rapier::prelude::{PhysicsWorld, Real};
 use crate::scenario::{Scenario, SupportCase};
 use crate::sheet::Sheet;
 use crate::simulation::Simulation;
@@ -81,13 +81,8 @@ pub fn substep_study(counts: &[u32], modes: &[PoseMode], t_end: f64) -> Result<S
             world.integration_parameters.normalized_max_linear_velocity = Real::MAX;
             let dt = n as f64 * h;
             world.integration_parameters.dt = real_out(dt);
-            let p = &scenario.projectile;
-            let (ball, collider) = world.insert(
-                RigidBodyBuilder::dynamic()
-                    .translation(vec_out(p.initial_center()))
-                    .linvel(vec_out(p.initial_velocity())),
-                ColliderBuilder::ball(real_out(p.radius)).mass(real_out(p.mass)),
-            );
+            let (body, collider) = crate::simulation::projectile_body(scenario.projectile());
+            let (ball, collider) = world.insert(body, collider);
             let mut pipeline = ChainMailPipeline::new();
             pipeline.params.pose_mode = mode;
             pipeline.couple(collider, &world.colliders)?;

@@ -9,7 +9,7 @@ fn no_node_is_left_inside_the_projectile() {
     let mut scenario = Scenario::paper(SupportCase::Edges, 200.0);
     scenario.sheet.nodes_per_side = 61;
     scenario.end.t_end = 20e-6;
-    let r = scenario.projectile.radius;
+    let r = scenario.projectile().shape.radius();
     let mut sim = Simulation::new(&scenario).unwrap();
     let mut touched = 0;
     while sim.outcome().is_none() {

@@ -46,13 +46,8 @@ fn plugin_reproduces_the_shared_clock_paper_case() {
     sheets.insert(ChainMailSheet::new(sheet));
     let mut w = world();
     w.integration_parameters.dt = dt;
-    let p = &scenario.projectile;
-    let (ball, collider) = w.insert(
-        RigidBodyBuilder::dynamic()
-            .translation(p.initial_center())
-            .linvel(p.initial_velocity()),
-        ColliderBuilder::ball(p.radius).mass(p.mass),
-    );
+    let (body, collider) = maille::simulation::projectile_body(scenario.projectile());
+    let (ball, collider) = w.insert(body, collider);
     let mut pipeline = ChainMailPipeline::new();
     pipeline.couple(collider, &w.colliders).unwrap();
     let mut t = 0.0;

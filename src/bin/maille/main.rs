@@ -1,45 +1,55 @@
 //! `maille`: the command-line program. Parses, validates into a scenario,
-//! calls the library, reports.
+//! calls the library, reports. Bad input exits with status 2, an
+//! interrupted run with 130; both after saying why.
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use maille::integrators::{IntegratorSettings, TimeStep};
 use maille::scenario::{Scenario, SupportCase, paper_cases};
-use maille::simulation::{RunOutput, Simulation, Summary, run_batch};
+use maille::simulation::{RunStatus, Simulation, Summary};
+use run::{Finished, RunOptions};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
+mod run;
 mod studies;
 
+/// Raised by Ctrl-C: runs stop at their next step and write what they have.
+static STOP: AtomicBool = AtomicBool::new(false);
+
 #[derive(Parser)]
-#[command(
-    name = "maille",
-    version,
-    about = "Chain-mail armor under impact (Mseis & Zohdi 2011)"
-)]
+#[command(name = "maille", version, about = "Chain-mail armor under impact (Mseis & Zohdi 2011)")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
 }
 
-/// Settings shared by `paper` and `run`.
-#[derive(clap::Args, Clone)]
-struct Common {
-    /// Output folder (default: `results` for `paper`, `results/<supports>-<speed>` for `run`).
+/// Settings that override a scenario's (or the paper's) values.
+#[derive(clap::Args, Clone, Default)]
+struct Overrides {
+    /// Output folder (default: `results` for `paper`, `results/<name>` for `run`).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Nodes per side of the square sheet (paper: 105).
-    #[arg(long, default_value_t = 105)]
-    nodes: usize,
-    /// Step as a fraction of the critical step, in (0, 1].
-    #[arg(long, default_value_t = 0.4)]
-    dt_safety: f64,
-    /// Time limit, s.
-    #[arg(long, default_value_t = 150e-6)]
-    t_end: f64,
-    /// Time integrator.
-    #[arg(long, value_enum, default_value = "central-difference")]
-    integrator: IntegratorArg,
+    #[arg(long)]
+    nodes: Option<usize>,
+    /// Step as a fraction of the critical step, in (0, 1] (default: 0.4).
+    #[arg(long)]
+    dt_safety: Option<f64>,
+    /// Time limit, s (default: 150e-6).
+    #[arg(long)]
+    t_end: Option<f64>,
+    /// Time integrator (default: central-difference).
+    #[arg(long, value_enum)]
+    integrator: Option<IntegratorArg>,
+    /// Write a ParaView series (`vtk/sheet.pvd`, `vtk/projectiles.pvd`)
+    /// every N steps.
+    #[arg(long, value_name = "N")]
+    vtk: Option<u64>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -50,29 +60,33 @@ enum IntegratorArg {
     ImplicitMidpoint,
 }
 
-impl Common {
-    fn check(&self) -> Result<()> {
-        if !(self.dt_safety > 0.0 && self.dt_safety <= 1.0) {
-            anyhow::bail!(
-                "invalid `dt safety` = {}: a fraction of the critical step in (0, 1] \
-                 (larger steps are unstable; `maille stress` measures where)",
-                self.dt_safety
-            );
+impl Overrides {
+    fn apply(&self, mut s: Scenario) -> Result<Scenario> {
+        if let Some(k) = self.dt_safety {
+            if !(k > 0.0 && k <= 1.0) {
+                anyhow::bail!(
+                    "invalid `dt safety` = {k}: a fraction of the critical step in (0, 1] \
+                     (larger steps are unstable; `maille stress` measures where)"
+                );
+            }
+            s.time_step = TimeStep::Stable { safety: k };
         }
-        Ok(())
-    }
-
-    fn apply(&self, mut s: Scenario) -> Scenario {
-        s.sheet.nodes_per_side = self.nodes;
-        s.time_step = TimeStep::Stable {
-            safety: self.dt_safety,
-        };
-        s.end.t_end = self.t_end;
-        s.integrator = match self.integrator {
-            IntegratorArg::CentralDifference => IntegratorSettings::CentralDifference,
-            IntegratorArg::ImplicitMidpoint => IntegratorSettings::implicit_midpoint(),
-        };
-        s
+        if let Some(n) = self.nodes {
+            s.sheet.nodes_per_side = n;
+        }
+        if let Some(t) = self.t_end {
+            s.end.t_end = t;
+        }
+        if let Some(i) = self.integrator {
+            s.integrator = match i {
+                IntegratorArg::CentralDifference => IntegratorSettings::CentralDifference,
+                IntegratorArg::ImplicitMidpoint => IntegratorSettings::implicit_midpoint(),
+            };
+        }
+        if let Some(n) = self.vtk {
+            s.output.vtk_every = n;
+        }
+        Ok(s)
     }
 }
 
@@ -86,24 +100,49 @@ enum SupportsArg {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the paper's six cases (corners and edges at 400, 500, 600 m/s).
+    /// Run the paper's six cases (scenarios/*.toml) and draw their figures.
     Paper {
         #[command(flatten)]
-        common: Common,
+        overrides: Overrides,
         /// Threads running cases side by side (default: the machine's cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Skip the pictures.
+        #[arg(long)]
+        no_pictures: bool,
     },
-    /// Run one case.
+    /// Run one scenario: a file, or the paper's case given by --supports and --speed.
     Run {
-        /// Support case.
-        #[arg(long, value_enum, default_value = "edges")]
-        supports: SupportsArg,
-        /// Impact speed, m/s.
-        #[arg(long, default_value_t = 600.0)]
-        speed: f64,
+        /// A scenario file (TOML); without it, the paper's case.
+        scenario: Option<PathBuf>,
+        /// Support case, without a scenario file.
+        #[arg(long, value_enum, conflicts_with = "scenario")]
+        supports: Option<SupportsArg>,
+        /// Impact speed, m/s, without a scenario file (default: 600).
+        #[arg(long, conflicts_with = "scenario")]
+        speed: Option<f64>,
         #[command(flatten)]
-        common: Common,
+        overrides: Overrides,
+        /// Draw the run's pictures (velocity, temperatures, temperature maps).
+        #[arg(long)]
+        pictures: bool,
+        /// Print the scenario with every default filled in, and stop.
+        #[arg(long)]
+        print_resolved: bool,
+    },
+    /// Check a scenario file without running it; print it with every default filled in.
+    Check {
+        /// The scenario file.
+        scenario: PathBuf,
+    },
+    /// Write a commented starting scenario (the paper's edge case at 600 m/s).
+    Init {
+        /// Where (`-`: standard output).
+        #[arg(default_value = "scenario.toml")]
+        file: PathBuf,
+        /// Overwrite an existing file.
+        #[arg(long)]
+        force: bool,
     },
     /// Work–precision study of every integrator (writes work_precision.csv,
     /// orders.json, work_precision.png).
@@ -144,9 +183,17 @@ fn threads_or_cores(threads: Option<usize>) -> usize {
     threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
+/// What `main` turns into an exit status.
+enum Ended {
+    Done,
+    Interrupted,
+}
+
 fn main() -> ExitCode {
+    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed));
     match real_main() {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(Ended::Done) => ExitCode::SUCCESS,
+        Ok(Ended::Interrupted) => ExitCode::from(130),
         Err(e) => {
             eprintln!("maille: error: {e:#}");
             ExitCode::from(2)
@@ -154,7 +201,16 @@ fn main() -> ExitCode {
     }
 }
 
-fn real_main() -> Result<()> {
+/// A scenario file, read and checked (the network it names included), its
+/// errors naming the file, key and line.
+fn load(path: &Path) -> Result<Scenario> {
+    let scenario = maille::scenario::load(path)?;
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    Simulation::new(&scenario).map_err(|e| maille::scenario::in_file(e, &text, path))?;
+    Ok(scenario)
+}
+
+fn real_main() -> Result<Ended> {
     match Cli::parse().command {
         Command::Accuracy { out, smooth_only } => studies::accuracy(&out, smooth_only)?,
         Command::Substeps { out } => studies::substeps(&out)?,
@@ -164,82 +220,181 @@ fn real_main() -> Result<()> {
             nodes,
             explicit_only,
         } => studies::stress(&out, threads_or_cores(threads), nodes, explicit_only)?,
-        Command::Paper { common, threads } => {
-            common.check()?;
-            let scenarios: Vec<Scenario> =
-                paper_cases().into_iter().map(|s| common.apply(s)).collect();
+        Command::Init { file, force } => {
+            if file.as_os_str() == "-" {
+                print!("{}", maille::scenario::TEMPLATE);
+            } else {
+                if file.exists() && !force {
+                    anyhow::bail!("{} exists: pass --force to overwrite it", file.display());
+                }
+                std::fs::write(&file, maille::scenario::TEMPLATE).with_context(|| format!("writing {}", file.display()))?;
+                println!("wrote {}: edit it, check it with `maille check {0}`, run it with `maille run {0}`", file.display());
+            }
+        }
+        Command::Check { scenario } => {
+            let s = load(&scenario)?;
+            let sim = Simulation::new(&s)?;
+            print!("{}", maille::scenario::to_toml(&s));
+            let sheet = sim.sheet();
+            println!(
+                "\n# {} nodes, {} links, {} fixed, {} in the contact region; critical step {:.3e} s, \
+                 first step {:.3e} s; {} projectile(s)",
+                sheet.network().nodes().len(),
+                sheet.network().links().len(),
+                sim.supports().map_or(0, |s| s.len()),
+                sim.contact_region().len(),
+                sheet.critical_time_step(),
+                s.time_step.step_for(sheet),
+                s.projectiles.len()
+            );
+            eprintln!("{}: ok", scenario.display());
+        }
+        Command::Run {
+            scenario,
+            supports,
+            speed,
+            overrides,
+            pictures,
+            print_resolved,
+        } => {
+            let base = match &scenario {
+                Some(path) => load(path)?,
+                None => {
+                    let case = match supports.unwrap_or(SupportsArg::Edges) {
+                        SupportsArg::Edges => SupportCase::Edges,
+                        SupportsArg::Corners => SupportCase::Corners,
+                    };
+                    Scenario::paper(case, speed.unwrap_or(600.0))
+                }
+            };
+            let mut s = overrides.apply(base)?;
+            s.output.pictures |= pictures;
+            if scenario.is_none() {
+                s.validate()?;
+            }
+            if print_resolved {
+                print!("{}", maille::scenario::to_toml(&s));
+                return Ok(Ended::Done);
+            }
+            let dir = overrides.out.clone().unwrap_or_else(|| Path::new("results").join(&s.name));
+            let options = RunOptions {
+                quiet: overrides.quiet,
+                vtk_every: s.output.vtk_every,
+                pictures: s.output.pictures,
+            };
+            let f = run::run_case(&s, &dir, options, &STOP, run::bar(&s.name))?;
+            print_table(std::slice::from_ref(&f.summary));
+            println!("\nwrote {}", dir.display());
+            return ended(&[f]);
+        }
+        Command::Paper {
+            overrides,
+            threads,
+            no_pictures,
+        } => {
+            let scenarios: Vec<Scenario> = paper_cases()
+                .into_iter()
+                .map(|s| overrides.apply(s))
+                .collect::<Result<_>>()?;
             for s in &scenarios {
                 s.validate().with_context(|| format!("case {}", s.name))?;
             }
-            let results = run_batch(&scenarios, threads_or_cores(threads));
-            let mut summaries = Vec::new();
-            let dir = common
-                .out
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("results"));
-            for (s, r) in scenarios.iter().zip(results) {
-                let out = r.with_context(|| format!("case {}", s.name))?;
-                write_case(&dir.join(&s.name), &out)?;
-                summaries.push(out.summary);
-            }
-            maille::output::write_json(&dir.join("summary.json"), &summaries)?;
-            print_table(&summaries);
-            println!("\nwrote {}", dir.join("summary.json").display());
-        }
-        Command::Run {
-            supports,
-            speed,
-            common,
-        } => {
-            common.check()?;
-            let case = match supports {
-                SupportsArg::Edges => SupportCase::Edges,
-                SupportsArg::Corners => SupportCase::Corners,
+            let dir = overrides.out.clone().unwrap_or_else(|| PathBuf::from("results"));
+            let options = RunOptions {
+                quiet: overrides.quiet,
+                vtk_every: overrides.vtk.unwrap_or(0),
+                pictures: !no_pictures,
             };
-            let scenario = common.apply(Scenario::paper(case, speed));
-            let dir = common
-                .out
-                .clone()
-                .unwrap_or_else(|| Path::new("results").join(&scenario.name));
-            let out = Simulation::new(&scenario)?.run()?;
-            write_case(&dir, &out)?;
-            print_table(std::slice::from_ref(&out.summary));
-            println!("\nwrote {}", dir.display());
+            let finished = run_all(&scenarios, &dir, options, threads_or_cores(threads))?;
+            let summaries: Vec<Summary> = finished.iter().map(|f| f.summary.clone()).collect();
+            maille::output::write_json(&dir.join("summary.json"), &summaries)?;
+            if !no_pictures {
+                for label in ["corners", "edges"] {
+                    let runs: Vec<&Finished> = finished.iter().filter(|f| f.summary.supports == label).collect();
+                    if !runs.is_empty() {
+                        run::paper_pictures(&dir, label, &runs)?;
+                    }
+                }
+            }
+            print_table(&summaries);
+            println!("\nwrote {} (and a folder per case)", dir.join("summary.json").display());
+            return ended(&finished);
         }
     }
-    Ok(())
+    Ok(Ended::Done)
 }
 
-fn write_case(dir: &Path, out: &RunOutput) -> Result<()> {
-    out.write(dir)
-        .with_context(|| format!("writing {}", dir.display()))
+/// Runs the cases on up to `threads` threads, a progress bar each.
+fn run_all(scenarios: &[Scenario], dir: &Path, options: RunOptions, threads: usize) -> Result<Vec<Finished>> {
+    let bars = indicatif::MultiProgress::new();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: std::sync::Mutex<Vec<Option<Result<Finished>>>> =
+        std::sync::Mutex::new((0..scenarios.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..threads.clamp(1, scenarios.len().max(1)) {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(s) = scenarios.get(k) else { break };
+                    let bar = bars.add(run::bar(&s.name));
+                    let r = run::run_case(s, &dir.join(&s.name), options, &STOP, bar);
+                    results.lock().expect("a run panicked")[k] = Some(r);
+                }
+            });
+        }
+    });
+    results
+        .into_inner()
+        .expect("a run panicked")
+        .into_iter()
+        .zip(scenarios)
+        .map(|(r, s)| r.expect("every case ran").with_context(|| format!("case {}", s.name)))
+        .collect()
+}
+
+/// The exit of a set of finished runs: an error if one failed, interrupted
+/// if one was stopped (their files are written either way).
+fn ended(finished: &[Finished]) -> Result<Ended> {
+    if let Some(f) = finished.iter().find(|f| f.error.is_some()) {
+        anyhow::bail!(
+            "case {} stopped: {}; its history and summary (status \"failed\") are in {}",
+            f.summary.name,
+            f.error.as_ref().expect("found above"),
+            f.dir.display()
+        );
+    }
+    if let Some(f) = finished.iter().find(|f| run::incomplete(f)) {
+        eprintln!(
+            "maille: {}: {}; the history and summary so far (status \"{}\") are in {}",
+            f.summary.name,
+            f.summary.reason.as_deref().unwrap_or("stopped"),
+            match f.summary.status {
+                RunStatus::Interrupted => "interrupted",
+                _ => "failed",
+            },
+            f.dir.display()
+        );
+        return Ok(Ended::Interrupted);
+    }
+    Ok(Ended::Done)
 }
 
 fn print_table(rows: &[Summary]) {
     println!(
         "{:<8} {:>6} {:>11} {:>10} {:>10} {:>8} {:>7} {:>7} {:>7} {:>9} {:>6} {:>7}",
-        "supports",
-        "v0",
-        "outcome",
-        "v_end",
-        "t_rupt",
-        "T_max",
-        "broken",
-        "contact",
-        "support",
-        "ledger",
-        "steps",
-        "wall"
+        "supports", "v0", "outcome", "v_end", "t_rupt", "T_max", "broken", "contact", "support", "ledger", "steps", "wall"
     );
     println!(
         "{:<8} {:>6} {:>11} {:>10} {:>10} {:>8} {:>7} {:>7} {:>7} {:>9} {:>6} {:>7}",
         "", "m/s", "", "m/s", "µs", "K", "links", "region", "5 mm", "error", "", "s"
     );
     for s in rows {
-        let outcome = s.outcome.map_or("-", |o| o.label());
-        let rupture = s
-            .first_rupture_time_s
-            .map_or("-".to_string(), |t| format!("{:.2}", t * 1e6));
+        let outcome = match s.status {
+            RunStatus::Complete => s.outcome.map_or("-", |o| o.label()),
+            RunStatus::Interrupted => "interrupted",
+            RunStatus::Failed => "failed",
+        };
+        let rupture = s.first_rupture_time_s.map_or("-".to_string(), |t| format!("{:.2}", t * 1e6));
         println!(
             "{:<8} {:>6.0} {:>11} {:>10.1} {:>10} {:>8.1} {:>7} {:>7} {:>7} {:>9.2e} {:>6} {:>7.3}",
             s.supports,

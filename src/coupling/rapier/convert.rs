@@ -24,6 +24,11 @@ mod imp {
     pub fn quat_in(q: Rotation) -> DQuat {
         q
     }
+    /// The sheet's rotation as rapier's.
+    #[inline(always)]
+    pub fn quat_out(q: DQuat) -> Rotation {
+        q
+    }
     /// rapier's scalar as f64.
     #[inline(always)]
     pub fn real_in(x: Real) -> f64 {
@@ -55,6 +60,11 @@ mod imp {
     #[inline(always)]
     pub fn quat_in(q: Rotation) -> DQuat {
         q.as_dquat()
+    }
+    /// The sheet's rotation as rapier's.
+    #[inline(always)]
+    pub fn quat_out(q: DQuat) -> Rotation {
+        q.as_quat()
     }
     /// rapier's scalar as f64.
     #[inline(always)]

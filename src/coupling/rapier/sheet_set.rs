@@ -108,7 +108,7 @@ impl ChainMailSheet {
         for &i in selection.indices() {
             if nodes.fixed()[i as usize] {
                 return Err(MailleError::InvalidParameter {
-                    name: "attachment",
+                    name: "attachment".into(),
                     value: format!("node {i} of selection `{}`", selection.name()),
                     allowed: "nodes that are not already fixed or attached",
                 });

@@ -1,0 +1,243 @@
+//! One run, written as it goes: the history streamed and flushed row by
+//! row, a progress bar, the ParaView series, and — however the run ends —
+//! a summary that says how it ended.
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use maille::output::plot::{MapView, history_png, temperature_map_png};
+use maille::output::vtk::VtkSeries;
+use maille::scenario::Scenario;
+use maille::simulation::{History, HistoryRow, RunStatus, SheetSnapshot, Simulation, Summary, write_steps};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+/// How a run is shown and what it writes besides history and summary.
+#[derive(Clone, Copy, Debug)]
+pub struct RunOptions {
+    /// No progress bar.
+    pub quiet: bool,
+    /// Write the ParaView series every this many steps (0: none).
+    pub vtk_every: u64,
+    /// Draw the run's pictures.
+    pub pictures: bool,
+}
+
+/// What a run left: its summary, history and map snapshot, and the sheet's
+/// network (for pictures drawn later).
+pub struct Finished {
+    pub summary: Summary,
+    pub history: Vec<HistoryRow>,
+    pub snapshot: Option<SheetSnapshot>,
+    pub network: maille::network::Network,
+    pub dir: PathBuf,
+    /// The error it stopped with, if it failed.
+    pub error: Option<maille::MailleError>,
+}
+
+/// A progress bar that appears only once a run has lasted a second, only on
+/// a terminal, and never under `--quiet`.
+pub struct Progress {
+    bar: ProgressBar,
+    start: Instant,
+    shown: bool,
+    quiet: bool,
+    last: Instant,
+}
+
+impl Progress {
+    pub fn new(bar: ProgressBar, quiet: bool) -> Self {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+        Self {
+            bar,
+            start: Instant::now(),
+            shown: false,
+            quiet,
+            last: Instant::now(),
+        }
+    }
+
+    fn update(&mut self, sim: &Simulation) {
+        if self.quiet || self.last.elapsed() < Duration::from_millis(100) {
+            return;
+        }
+        self.last = Instant::now();
+        if !self.shown && self.start.elapsed() > Duration::from_secs(1) {
+            self.shown = true;
+            if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+                self.bar.set_draw_target(ProgressDrawTarget::stderr());
+            }
+        }
+        let t = sim.sheet().time();
+        let t_end = sim.scenario().end.t_end;
+        let steps = sim.sheet().totals().steps;
+        let rate = steps as f64 / self.start.elapsed().as_secs_f64().max(1e-9);
+        self.bar.set_position((1000.0 * t / t_end) as u64);
+        self.bar.set_message(format!(
+            "t = {:6.2}/{:.0} µs  {:6.0} steps/s  {} links broken",
+            t * 1e6,
+            t_end * 1e6,
+            rate,
+            sim.sheet().totals().broken_links
+        ));
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// A bar for one run, labelled `name`.
+pub fn bar(name: &str) -> ProgressBar {
+    let bar = ProgressBar::new(1000);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:>12} [{bar:30}] {msg}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(name.to_string());
+    bar
+}
+
+fn io<T>(r: std::io::Result<T>, path: &Path) -> Result<T> {
+    r.with_context(|| format!("writing {}", path.display()))
+}
+
+/// Runs `scenario` into `dir`. The files are written whatever happens: the
+/// history row by row, then the summary (`status` complete, interrupted or
+/// failed, with the reason). A run that fails returns its error in
+/// [`Finished::error`] after writing them.
+pub fn run_case(scenario: &Scenario, dir: &Path, options: RunOptions, stop: &AtomicBool, progress: ProgressBar) -> Result<Finished> {
+    let mut sim = Simulation::new(scenario)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let csv_path = dir.join("history.csv");
+    let mut csv = std::io::BufWriter::new(io(std::fs::File::create(&csv_path), &csv_path)?);
+    io(writeln!(csv, "{}", History::CSV_HEADER), &csv_path)?;
+    let mut written = 0;
+    let mut vtk = if options.vtk_every > 0 { Some(VtkSeries::new(&dir.join("vtk"))?) } else { None };
+    if let Some(v) = vtk.as_mut() {
+        v.write(sim.sheet(), &sim.projectiles())?;
+    }
+    let mut progress = Progress::new(progress, options.quiet);
+    let mut error = None;
+    loop {
+        if let Some(reason) = sim.interruption(stop) {
+            sim.interrupt(reason);
+            break;
+        }
+        if let Err(e) = sim.step() {
+            sim.fail(&e);
+            error = Some(e);
+            break;
+        }
+        let rows = &sim.history().rows;
+        if rows.len() > written {
+            for r in &rows[written..] {
+                io(History::write_row(&mut csv, r), &csv_path)?;
+            }
+            written = rows.len();
+            io(csv.flush(), &csv_path)?;
+        }
+        if let Some(v) = vtk.as_mut()
+            && sim.sheet().totals().steps % options.vtk_every == 0
+        {
+            v.write(sim.sheet(), &sim.projectiles())?;
+        }
+        progress.update(&sim);
+        if sim.outcome().is_some() {
+            break;
+        }
+    }
+    progress.finish();
+    for r in &sim.history().rows[written..] {
+        io(History::write_row(&mut csv, r), &csv_path)?;
+    }
+    io(csv.flush(), &csv_path)?;
+    if let Some(v) = vtk.as_mut() {
+        v.write(sim.sheet(), &sim.projectiles())?;
+    }
+    write_steps(&dir.join("steps.csv"), sim.steps())?;
+    let summary = sim.summary();
+    maille::output::write_json(&dir.join("summary.json"), &summary)?;
+    let finished = Finished {
+        summary,
+        history: sim.history().rows.clone(),
+        snapshot: sim.snapshot().cloned(),
+        network: sim.sheet().network().clone(),
+        dir: dir.to_path_buf(),
+        error,
+    };
+    if options.pictures {
+        case_pictures(&finished)?;
+    }
+    Ok(finished)
+}
+
+/// The pictures of one run: velocity and temperature histories, and the
+/// temperature map from above and in 3-D.
+pub fn case_pictures(f: &Finished) -> Result<()> {
+    let name = f.summary.name.as_str();
+    let rows = &f.history;
+    history_png(
+        &f.dir.join("velocity.png"),
+        &format!("projectile velocity, {name}"),
+        "velocity along the flight, m/s",
+        &[(name, rows.iter().map(|r| (r.time, r.projectile_velocity.z)).collect())],
+        (800, 500),
+    )?;
+    history_png(
+        &f.dir.join("temperature.png"),
+        &format!("mean temperature, {name}"),
+        "temperature, K",
+        &[
+            ("contact region", rows.iter().map(|r| (r.time, r.mean_temperature_contact)).collect()),
+            ("~whole sheet", rows.iter().map(|r| (r.time, r.mean_temperature)).collect()),
+        ],
+        (800, 500),
+    )?;
+    if let Some(s) = &f.snapshot {
+        temperature_map_png(&f.dir.join("map_top.png"), name, &f.network, s, MapView::Top, (760, 640))?;
+        temperature_map_png(&f.dir.join("map_oblique.png"), name, &f.network, s, MapView::Oblique, (760, 640))?;
+    }
+    Ok(())
+}
+
+/// The paper's figures for a set of runs of one support case: the
+/// projectiles' velocities on one axis (figures 4 and 6, right) and the mean
+/// temperatures of the contact region and of the sheet (figures 5 and 7).
+pub fn paper_pictures(dir: &Path, label: &str, runs: &[&Finished]) -> Result<()> {
+    let names: Vec<String> = runs.iter().map(|f| format!("{:.0} m/s", f.summary.impact_speed_m_s)).collect();
+    let velocity: Vec<(&str, Vec<(f64, f64)>)> = runs
+        .iter()
+        .zip(&names)
+        .map(|(f, n)| (n.as_str(), f.history.iter().map(|r| (r.time, r.projectile_velocity.z)).collect()))
+        .collect();
+    history_png(
+        &dir.join(format!("velocity-{label}.png")),
+        &format!("projectile velocity, fixed {label}"),
+        "velocity along the flight, m/s",
+        &velocity,
+        (800, 500),
+    )?;
+    let contact: Vec<String> = names.iter().map(|n| format!("{n}, contact region")).collect();
+    let sheet: Vec<String> = names.iter().map(|n| format!("~{n}, whole sheet")).collect();
+    let mut temperature = Vec::new();
+    for (k, f) in runs.iter().enumerate() {
+        temperature.push((contact[k].as_str(), f.history.iter().map(|r| (r.time, r.mean_temperature_contact)).collect()));
+        temperature.push((sheet[k].as_str(), f.history.iter().map(|r| (r.time, r.mean_temperature)).collect()));
+    }
+    history_png(
+        &dir.join(format!("temperature-{label}.png")),
+        &format!("mean temperature, fixed {label}"),
+        "temperature, K",
+        &temperature,
+        (800, 500),
+    )?;
+    Ok(())
+}
+
+/// `true` when a finished run did not run to its end.
+pub fn incomplete(f: &Finished) -> bool {
+    f.summary.status != RunStatus::Complete
+}

@@ -1,0 +1,253 @@
+//! Scenario files: TOML in, TOML out, and errors that name the file, the
+//! key, its line and what is allowed.
+
+use super::Scenario;
+use crate::error::{MailleError, Result};
+use crate::network::{Links, Network, Nodes, SquareGrid};
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The commented starting scenario `maille init` writes: the paper's
+/// edge-supported case at 600 m/s, every key at its default.
+pub const TEMPLATE: &str = include_str!("template.toml");
+
+/// Reads and checks a scenario file. Errors name the file, and the key with
+/// its line and column when the file has them.
+pub fn load(path: &Path) -> Result<Scenario> {
+    let text = std::fs::read_to_string(path).map_err(|source| MailleError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse(&text, path)
+}
+
+/// Parses and checks the text of a scenario file named `file` (used in
+/// messages, and to resolve a relative `network_file`).
+pub fn parse(text: &str, file: &Path) -> Result<Scenario> {
+    let mut scenario: Scenario = toml::from_str(text).map_err(|e| {
+        let (line, column) = e.span().map_or((None, None), |s| {
+            let (l, c) = line_column(text, s.start);
+            (Some(l), Some(c))
+        });
+        let key = line.and_then(|l| key_on_line(text, l)).unwrap_or_default();
+        MailleError::Scenario {
+            file: file.to_path_buf(),
+            key,
+            line,
+            column,
+            message: e.message().trim().to_string(),
+        }
+    })?;
+    if let Some(net) = &scenario.network_file
+        && net.is_relative()
+    {
+        let base = file.parent().unwrap_or(Path::new("."));
+        scenario.network_file = Some(base.join(net));
+    }
+    scenario.validate().map_err(|e| in_file(e, text, file))?;
+    Ok(scenario)
+}
+
+/// Places an error about a scenario in its file: a parameter error gets the
+/// key's line and column.
+pub fn in_file(e: MailleError, text: &str, file: &Path) -> MailleError {
+    match e {
+        MailleError::InvalidParameter { name, value, allowed } => {
+            let at = locate(text, &name);
+            MailleError::Scenario {
+                file: file.to_path_buf(),
+                key: name,
+                line: at.map(|a| a.0),
+                column: at.map(|a| a.1),
+                message: format!("{value} is not allowed: {allowed}"),
+            }
+        }
+        MailleError::EmptySelection { name, hint } => {
+            let at = locate(text, "supports");
+            MailleError::Scenario {
+                file: file.to_path_buf(),
+                key: "supports".into(),
+                line: at.map(|a| a.0),
+                column: at.map(|a| a.1),
+                message: format!("the node selection `{name}` picks no node: {hint}"),
+            }
+        }
+        MailleError::EmptyNetwork | MailleError::LinkNodeOutOfRange { .. } | MailleError::DegenerateLink { .. } => {
+            let at = locate(text, "network_file");
+            MailleError::Scenario {
+                file: file.to_path_buf(),
+                key: "network_file".into(),
+                line: at.map(|a| a.0),
+                column: at.map(|a| a.1),
+                message: e.to_string(),
+            }
+        }
+        other => other,
+    }
+}
+
+/// The scenario as TOML, every value written out: reads back to the same
+/// scenario.
+pub fn to_toml(scenario: &Scenario) -> String {
+    toml::to_string_pretty(scenario).expect("a scenario always serialises to TOML")
+}
+
+/// 1-based line and column of byte `offset`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rfind('\n').map_or(before.len(), |i| before.len() - i - 1) + 1;
+    (line, column)
+}
+
+/// The key assigned or the table opened on 1-based `line`.
+fn key_on_line(text: &str, line: usize) -> Option<String> {
+    let l = text.lines().nth(line - 1)?.trim();
+    if l.starts_with('[') {
+        return Some(l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    }
+    let key = l.split('=').next()?.trim();
+    (!key.is_empty()).then(|| key.to_string())
+}
+
+/// Where the key `path` (`projectiles[0].shape.radius`, `end.t_end`) is
+/// written in `text`: its 1-based line, and the column of its value. Keys
+/// inside inline tables (`shape = { kind = "ball", radius = 0.003 }`) are
+/// found on their line.
+pub fn locate(text: &str, path: &str) -> Option<(usize, usize)> {
+    let segments: Vec<(&str, usize)> = path
+        .split('.')
+        .map(|p| match p.find('[') {
+            Some(i) => (&p[..i], p[i + 1..p.len() - 1].parse().unwrap_or(0)),
+            None => (p, 0),
+        })
+        .collect();
+    let (leaf, _) = *segments.last()?;
+    let table: Vec<&str> = segments[..segments.len() - 1].iter().map(|s| s.0).collect();
+    let element = segments.first().map_or(0, |s| s.1);
+    let mut header: Vec<String> = Vec::new();
+    // How many `[[name]]` headers of the root table have been seen.
+    let mut root_elements = 0usize;
+    for (n, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if line.starts_with('[') {
+            let array = line.starts_with("[[");
+            header = line
+                .trim_matches(|c| c == '[' || c == ']')
+                .split('.')
+                .map(|s| s.trim().to_string())
+                .collect();
+            if array && header.len() == 1 && table.first() == Some(&header[0].as_str()) {
+                root_elements += 1;
+            }
+            // The key may be a table itself (`time_step.stable`).
+            let full: Vec<&str> = table.iter().copied().chain([leaf]).collect();
+            if header.iter().map(String::as_str).eq(full.iter().copied()) && root_elements.max(1) == element + 1 {
+                return Some((n + 1, 1));
+            }
+            continue;
+        }
+        // Lines of the right table (or of a parent, for an inline table).
+        let depth = header.len();
+        let in_table = depth <= table.len()
+            && header.iter().map(String::as_str).eq(table[..depth].iter().copied())
+            && (table.is_empty() || root_elements.max(1) == element + 1);
+        if !in_table || (depth == 0 && !table.is_empty()) {
+            continue;
+        }
+        let bytes = line.as_bytes();
+        for (at, _) in line.match_indices(leaf) {
+            let starts = at == 0 || !(bytes[at - 1].is_ascii_alphanumeric() || bytes[at - 1] == b'_');
+            let rest = &line[at + leaf.len()..];
+            if starts && rest.trim_start().starts_with('=') {
+                let offset = raw.find(line).unwrap_or(0);
+                let eq = rest.find('=').unwrap_or(0);
+                let value = rest[eq + 1..].len() - rest[eq + 1..].trim_start().len();
+                return Some((n + 1, offset + at + leaf.len() + eq + 1 + value + 1));
+            }
+        }
+    }
+    None
+}
+
+/// A general network in a file: nodes and links.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetworkFile {
+    /// The nodes.
+    pub nodes: Vec<NodeEntry>,
+    /// The links.
+    pub links: Vec<LinkEntry>,
+}
+
+/// A node of a [`NetworkFile`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeEntry {
+    /// Reference position, m.
+    pub position: DVec3,
+    /// Lumped mass, kg (default: the grid's node mass).
+    #[serde(default)]
+    pub mass: Option<f64>,
+}
+
+/// A link of a [`NetworkFile`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkEntry {
+    /// First node.
+    pub a: u32,
+    /// Second node.
+    pub b: u32,
+    /// Reference cross-section, m² (default: the grid's link area).
+    #[serde(default)]
+    pub area: Option<f64>,
+}
+
+/// Reads a network file (`.json`, else TOML); masses and areas left out
+/// take the grid's, temperatures `temperature` (K).
+pub fn load_network(path: &Path, grid: &SquareGrid, temperature: f64) -> Result<Network> {
+    let text = std::fs::read_to_string(path).map_err(|source| MailleError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let file: NetworkFile = if path.extension().is_some_and(|e| e == "json") {
+        serde_json::from_str(&text).map_err(|e| MailleError::Scenario {
+            file: path.to_path_buf(),
+            key: String::new(),
+            line: Some(e.line()),
+            column: Some(e.column()),
+            message: e.to_string(),
+        })?
+    } else {
+        toml::from_str(&text).map_err(|e| {
+            let (line, column) = e.span().map_or((None, None), |s| {
+                let (l, c) = line_column(&text, s.start);
+                (Some(l), Some(c))
+            });
+            MailleError::Scenario {
+                file: path.to_path_buf(),
+                key: line.and_then(|l| key_on_line(&text, l)).unwrap_or_default(),
+                line,
+                column,
+                message: e.message().trim().to_string(),
+            }
+        })?
+    };
+    let mut nodes = Nodes::default();
+    for n in &file.nodes {
+        nodes.push(n.position, n.mass.unwrap_or(grid.node_mass), temperature);
+    }
+    let mut links = Links::default();
+    for l in &file.links {
+        links.push(l.a, l.b, l.area.unwrap_or_else(|| grid.area()));
+    }
+    Network::new(nodes, links).map_err(|e| MailleError::Scenario {
+        file: path.to_path_buf(),
+        key: "links".into(),
+        line: None,
+        column: None,
+        message: e.to_string(),
+    })
+}
