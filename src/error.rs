@@ -96,7 +96,7 @@ pub enum MailleError {
     },
 
     /// Reading a file failed.
-    #[error("cannot read `{path}`: {source}")]
+    #[error("cannot read `{path}`")]
     Read {
         /// The file.
         path: PathBuf,
@@ -143,7 +143,11 @@ fn at(key: &str, line: Option<usize>, column: Option<usize>) -> String {
         (Some(l), None) => format!("line {l}: "),
         _ => String::new(),
     };
-    if key.is_empty() { place } else { format!("{place}`{key}`: ") }
+    if key.is_empty() {
+        place
+    } else {
+        format!("{place}`{key}`: ")
+    }
 }
 
 /// Shorthand for `Result<T, MailleError>`.
@@ -174,4 +178,3 @@ pub(crate) fn non_negative(name: impl Into<String>, value: f64) -> Result<f64> {
         })
     }
 }
-

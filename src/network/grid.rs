@@ -31,6 +31,7 @@ pub enum LinkArea {
 /// `j` along y) has index `i + n·j`; its coordinates are `(i − (n−1)/2)·h`
 /// and `(j − (n−1)/2)·h`, so the sheet is mirror-symmetric bit for bit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 #[must_use]
 pub struct SquareGrid {
     /// Nodes along each side, `n ≥ 2` (default: `105`).
@@ -87,25 +88,34 @@ impl SquareGrid {
         }
     }
 
-    /// Builds the network. Errors on fewer than 2 nodes per side, or a
-    /// non-positive length, thickness, mass, density, area or temperature.
-    pub fn build(&self) -> Result<Network> {
+    /// Checks the parameters: at least 2 nodes per side, and a positive
+    /// finite length, thickness, mass, density, area and temperature. Errors
+    /// name the field (`node_mass`).
+    pub fn validate(&self) -> Result<()> {
         let n = self.nodes_per_side;
         if !(2..=46_000).contains(&n) {
             return Err(MailleError::InvalidParameter {
-                name: "nodes per side".into(),
+                name: "nodes_per_side".into(),
                 value: n.to_string(),
                 allowed: "an integer from 2 to 46000",
             });
         }
-        positive("sheet side", self.side)?;
-        positive("sheet thickness", self.thickness)?;
-        positive("node mass", self.node_mass)?;
-        positive("initial temperature", self.temperature)?;
+        positive("side", self.side)?;
+        positive("thickness", self.thickness)?;
+        positive("node_mass", self.node_mass)?;
+        positive("temperature", self.temperature)?;
         if let LinkArea::FromNodeMass { density } = self.link_area {
-            positive("density", density)?;
+            positive("link_area.from_node_mass.density", density)?;
         }
-        let area = positive("link area", self.area())?;
+        positive("link_area", self.area())?;
+        Ok(())
+    }
+
+    /// Builds the network; errors as [`SquareGrid::validate`].
+    pub fn build(&self) -> Result<Network> {
+        self.validate()?;
+        let n = self.nodes_per_side;
+        let area = self.area();
         let h = self.spacing();
         let c = (n as f64 - 1.0) / 2.0;
         let mut nodes = Nodes::default();

@@ -144,7 +144,11 @@ pub fn heat_colour(s: f64) -> RGBColor {
         (1.0, [252.0, 255.0, 164.0]),
     ];
     let s = if s.is_nan() { 0.0 } else { s.clamp(0.0, 1.0) };
-    let k = STOPS.iter().position(|(t, _)| *t >= s).unwrap_or(STOPS.len() - 1).max(1);
+    let k = STOPS
+        .iter()
+        .position(|(t, _)| *t >= s)
+        .unwrap_or(STOPS.len() - 1)
+        .max(1);
     let ((t0, c0), (t1, c1)) = (STOPS[k - 1], STOPS[k]);
     let f = (s - t0) / (t1 - t0);
     let mix = |i: usize| (c0[i] + f * (c1[i] - c0[i])).round() as u8;
@@ -155,12 +159,24 @@ pub fn heat_colour(s: f64) -> RGBColor {
 pub type Curve<'a> = (&'a str, Vec<(f64, f64)>);
 
 fn line_colour(k: usize) -> RGBColor {
-    [RGBColor(0, 90, 181), RGBColor(220, 50, 32), RGBColor(0, 150, 80), RGBColor(120, 60, 160), RGBColor(200, 140, 0)][k % 5]
+    [
+        RGBColor(0, 90, 181),
+        RGBColor(220, 50, 32),
+        RGBColor(0, 150, 80),
+        RGBColor(120, 60, 160),
+        RGBColor(200, 140, 0),
+    ][k % 5]
 }
 
 /// Draws curves against time (µs) on one axis: `y_desc` names the value.
 /// Curves whose label starts with `~` are dashed (their label without it).
-pub fn history_png(path: &Path, title: &str, y_desc: &str, curves: &[Curve<'_>], size: (u32, u32)) -> Result<()> {
+pub fn history_png(
+    path: &Path,
+    title: &str,
+    y_desc: &str,
+    curves: &[Curve<'_>],
+    size: (u32, u32),
+) -> Result<()> {
     register_font();
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
@@ -172,7 +188,9 @@ pub fn history_png(path: &Path, title: &str, y_desc: &str, curves: &[Curve<'_>],
             y1 = y1.max(y);
         }
     }
-    if !(y0 < y1) {
+    if !(y0.is_finite() && y1.is_finite()) {
+        (y0, y1) = (0.0, 1.0);
+    } else if y1 <= y0 {
         (y0, y1) = (y0 - 1.0, y0 + 1.0);
     }
     let pad = 0.05 * (y1 - y0);
@@ -194,7 +212,11 @@ pub fn history_png(path: &Path, title: &str, y_desc: &str, curves: &[Curve<'_>],
     let mut colour_index: usize = 0;
     for (label, pts) in curves {
         let dashed = label.starts_with('~');
-        let colour = line_colour(if dashed { colour_index.saturating_sub(1) } else { colour_index });
+        let colour = line_colour(if dashed {
+            colour_index.saturating_sub(1)
+        } else {
+            colour_index
+        });
         if !dashed {
             colour_index += 1;
         }
@@ -211,13 +233,20 @@ pub fn history_png(path: &Path, title: &str, y_desc: &str, curves: &[Curve<'_>],
                 .draw_series(segments)
                 .map_err(|e| plot_error(path, e))?
                 .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y), (x + 14, y), (x + 22, y)], colour.stroke_width(1)));
+                .legend(move |(x, y)| {
+                    PathElement::new(
+                        vec![(x, y), (x + 8, y), (x + 14, y), (x + 22, y)],
+                        colour.stroke_width(1),
+                    )
+                });
         } else {
             chart
                 .draw_series(LineSeries::new(pts, colour.stroke_width(2)))
                 .map_err(|e| plot_error(path, e))?
                 .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], colour.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 22, y)], colour.stroke_width(2))
+                });
         }
     }
     chart
@@ -270,12 +299,18 @@ pub fn temperature_map_png(
     root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
     let (plot, legend) = root.split_horizontally(size.0 - 110);
     let t = &snapshot.temperatures;
-    let (min_k, mut max_k) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-    if !(max_k > min_k) {
+    let (min_k, mut max_k) = t
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    if max_k.partial_cmp(&min_k) != Some(std::cmp::Ordering::Greater) {
         max_k = min_k + 1.0;
     }
     let scale = |v: f64| (v - min_k) / (max_k - min_k);
-    let hottest = (0..t.len()).max_by(|&a, &b| t[a].total_cmp(&t[b])).unwrap_or(0);
+    let hottest = (0..t.len())
+        .max_by(|&a, &b| t[a].total_cmp(&t[b]))
+        .unwrap_or(0);
     let reference = network.nodes().reference_positions();
     let ends = network.links().ends();
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
@@ -318,7 +353,10 @@ pub fn temperature_map_png(
             chart
                 .draw_series(reference.iter().enumerate().map(|(i, p)| {
                     let (x, y) = (p.x * 1e3, p.y * 1e3);
-                    Rectangle::new([(x - half, y - half), (x + half, y + half)], heat_colour(scale(t[i])).filled())
+                    Rectangle::new(
+                        [(x - half, y - half), (x + half, y + half)],
+                        heat_colour(scale(t[i])).filled(),
+                    )
                 }))
                 .map_err(|e| plot_error(path, e))?;
             // Cracks: a short dark stroke across each ruptured link, between
@@ -332,7 +370,10 @@ pub fn temperature_map_png(
                     let m = 0.5 * (pa + pb);
                     let d = (pb - pa).normalize_or_zero();
                     let n = DVec3::new(-d.y, d.x, 0.0) * half;
-                    PathElement::new(vec![(m.x - n.x, m.y - n.y), (m.x + n.x, m.y + n.y)], RGBColor(0, 200, 255).stroke_width(2))
+                    PathElement::new(
+                        vec![(m.x - n.x, m.y - n.y), (m.x + n.x, m.y + n.y)],
+                        RGBColor(0, 200, 255).stroke_width(2),
+                    )
                 })
                 .collect();
             chart.draw_series(cracks).map_err(|e| plot_error(path, e))?;
@@ -366,11 +407,19 @@ pub fn temperature_map_png(
                 .draw()
                 .map_err(|e| plot_error(path, e))?;
             chart
-                .draw_series(ends.iter().zip(&snapshot.intact).filter(|(_, ok)| **ok).map(|(&[a, b], _)| {
-                    let (pa, pb) = (x[a as usize] * 1e3, x[b as usize] * 1e3);
-                    let v = 0.5 * (t[a as usize] + t[b as usize]);
-                    PathElement::new(vec![(pa.x, pa.z, pa.y), (pb.x, pb.z, pb.y)], heat_colour(scale(v)).stroke_width(1))
-                }))
+                .draw_series(
+                    ends.iter()
+                        .zip(&snapshot.intact)
+                        .filter(|(_, ok)| **ok)
+                        .map(|(&[a, b], _)| {
+                            let (pa, pb) = (x[a as usize] * 1e3, x[b as usize] * 1e3);
+                            let v = 0.5 * (t[a as usize] + t[b as usize]);
+                            PathElement::new(
+                                vec![(pa.x, pa.z, pa.y), (pb.x, pb.z, pb.y)],
+                                heat_colour(scale(v)).stroke_width(1),
+                            )
+                        }),
+                )
                 .map_err(|e| plot_error(path, e))?;
         }
     }
@@ -380,13 +429,20 @@ pub fn temperature_map_png(
 }
 
 /// The colour scale: a bar with ticks in kelvin.
-fn colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, min_k: f64, max_k: f64) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    min_k: f64,
+    max_k: f64,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (w, h) = area.dim_in_pixel();
     let (top, bottom) = (50i32, h as i32 - 60);
     let (left, right) = (10i32, 34i32.min(w as i32));
     for y in top..=bottom {
         let s = (bottom - y) as f64 / (bottom - top) as f64;
-        area.draw(&PathElement::new(vec![(left, y), (right, y)], heat_colour(s)))?;
+        area.draw(&PathElement::new(
+            vec![(left, y), (right, y)],
+            heat_colour(s),
+        ))?;
     }
     area.draw(&Rectangle::new([(left, top), (right, bottom)], BLACK))?;
     area.draw(&Text::new("K", (left, top - 24), ("sans-serif", 15)))?;
@@ -394,7 +450,11 @@ fn colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>
         let s = k as f64 / 5.0;
         let y = bottom - ((bottom - top) as f64 * s).round() as i32;
         area.draw(&PathElement::new(vec![(right, y), (right + 5, y)], BLACK))?;
-        area.draw(&Text::new(format!("{:.1}", min_k + s * (max_k - min_k)), (right + 8, y - 7), ("sans-serif", 13)))?;
+        area.draw(&Text::new(
+            format!("{:.1}", min_k + s * (max_k - min_k)),
+            (right + 8, y - 7),
+            ("sans-serif", 13),
+        ))?;
     }
     Ok(())
 }

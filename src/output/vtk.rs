@@ -2,6 +2,7 @@
 //! (`.vtp` files and a `.pvd` collection for each).
 
 use crate::error::{MailleError, Result};
+use crate::material::{GreenLagrange, Hookean, LinkLaw, LinkLawKind};
 use crate::sheet::Sheet;
 use glam::DVec3;
 use std::io::Write;
@@ -40,7 +41,8 @@ fn flat(points: &[DVec3]) -> Vec<f64> {
 }
 
 fn export(vtk: Vtk, path: &Path) -> Result<()> {
-    vtk.export(path).map_err(|e| vtk_error(path, format!("{e:?}")))
+    vtk.export(path)
+        .map_err(|e| vtk_error(path, format!("{e:?}")))
 }
 
 impl VtkSeries {
@@ -57,8 +59,9 @@ impl VtkSeries {
         })
     }
 
-    /// Writes the sheet now: nodes as points (temperature, velocity), links
-    /// as lines (plastic strain, Cauchy stress, intact flag); and the
+    /// Writes the sheet now: nodes as points (`temperature` K, `velocity`
+    /// m/s), links as lines (`strain` at the last link update,
+    /// `plastic_strain`, Cauchy `stress` Pa, `intact` 0/1); and the
     /// projectiles as points (velocity, radius) at their centres; then the
     /// collections.
     pub fn write(&mut self, sheet: &Sheet, projectiles: &[(DVec3, DVec3, f64)]) -> Result<()> {
@@ -100,7 +103,10 @@ impl VtkSeries {
     /// Rewrites the two `.pvd` collections (so that they are complete after
     /// every write, even if the run stops).
     fn write_collections(&self) -> Result<()> {
-        for (name, entries) in [("sheet.pvd", &self.sheet), ("projectiles.pvd", &self.projectiles)] {
+        for (name, entries) in [
+            ("sheet.pvd", &self.sheet),
+            ("projectiles.pvd", &self.projectiles),
+        ] {
             let path = self.dir.join(name);
             let mut text = String::from(
                 "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
@@ -116,7 +122,8 @@ impl VtkSeries {
                 path: path.clone(),
                 source,
             })?;
-            f.write_all(text.as_bytes()).map_err(|source| MailleError::Io { path, source })?;
+            f.write_all(text.as_bytes())
+                .map_err(|source| MailleError::Io { path, source })?;
         }
         Ok(())
     }
@@ -142,23 +149,44 @@ fn vtk_of(piece: PolyDataPiece) -> Vtk {
     }
 }
 
+/// The Cauchy stress of each link at the current positions, Pa, by the
+/// material's law (zero for a ruptured or slack link).
+fn cauchy_stresses<L: LinkLaw>(sheet: &Sheet) -> Vec<f64> {
+    let links = sheet.network().links();
+    let x = sheet.network().nodes().positions();
+    let youngs = sheet.material().youngs_modulus;
+    links
+        .ends()
+        .iter()
+        .enumerate()
+        .map(|(l, &[a, b])| {
+            let stretch_sq =
+                x[b as usize].distance_squared(x[a as usize]) / links.rest_lengths()[l].powi(2);
+            let s = youngs * (L::strain(stretch_sq) - links.plastic_strains()[l]).max(0.0);
+            if links.intact()[l] {
+                L::cauchy_factor_sq(stretch_sq).sqrt() * s
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
 /// The sheet as PolyData.
 fn sheet_polydata(sheet: &Sheet) -> Vtk {
     let network = sheet.network();
     let nodes = network.nodes();
     let links = network.links();
-    let youngs = sheet.material().youngs_modulus;
     let x = nodes.positions();
-    let mut connectivity = Vec::with_capacity(2 * links.len());
-    let mut stress = Vec::with_capacity(links.len());
-    for (l, &[a, b]) in links.ends().iter().enumerate() {
-        connectivity.push(a as u64);
-        connectivity.push(b as u64);
-        let stretch = x[b as usize].distance(x[a as usize]) / links.rest_lengths()[l];
-        let strain = 0.5 * (stretch * stretch - 1.0);
-        let s = youngs * (strain - links.plastic_strains()[l]).max(0.0);
-        stress.push(if links.intact()[l] { stretch * s } else { 0.0 });
-    }
+    let connectivity: Vec<u64> = links
+        .ends()
+        .iter()
+        .flat_map(|&[a, b]| [a as u64, b as u64])
+        .collect();
+    let stress = match sheet.material().law {
+        LinkLawKind::GreenLagrange => cauchy_stresses::<GreenLagrange>(sheet),
+        LinkLawKind::Hookean => cauchy_stresses::<Hookean>(sheet),
+    };
     let piece = PolyDataPiece {
         points: IOBuffer::F64(flat(x)),
         verts: None,
@@ -174,6 +202,7 @@ fn sheet_polydata(sheet: &Sheet) -> Vtk {
                 Attribute::vectors("velocity").with_data(flat(nodes.velocities())),
             ],
             cell: vec![
+                Attribute::scalars("strain", 1).with_data(links.strains().to_vec()),
                 Attribute::scalars("plastic_strain", 1).with_data(links.plastic_strains().to_vec()),
                 Attribute::scalars("stress", 1).with_data(stress),
                 Attribute::scalars("intact", 1)

@@ -53,7 +53,11 @@ pub fn parse(text: &str, file: &Path) -> Result<Scenario> {
 /// key's line and column.
 pub fn in_file(e: MailleError, text: &str, file: &Path) -> MailleError {
     match e {
-        MailleError::InvalidParameter { name, value, allowed } => {
+        MailleError::InvalidParameter {
+            name,
+            value,
+            allowed,
+        } => {
             let at = locate(text, &name);
             MailleError::Scenario {
                 file: file.to_path_buf(),
@@ -73,7 +77,9 @@ pub fn in_file(e: MailleError, text: &str, file: &Path) -> MailleError {
                 message: format!("the node selection `{name}` picks no node: {hint}"),
             }
         }
-        MailleError::EmptyNetwork | MailleError::LinkNodeOutOfRange { .. } | MailleError::DegenerateLink { .. } => {
+        MailleError::EmptyNetwork
+        | MailleError::LinkNodeOutOfRange { .. }
+        | MailleError::DegenerateLink { .. } => {
             let at = locate(text, "network_file");
             MailleError::Scenario {
                 file: file.to_path_buf(),
@@ -97,7 +103,10 @@ pub fn to_toml(scenario: &Scenario) -> String {
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;
-    let column = before.rfind('\n').map_or(before.len(), |i| before.len() - i - 1) + 1;
+    let column = before
+        .rfind('\n')
+        .map_or(before.len(), |i| before.len() - i - 1)
+        + 1;
     (line, column)
 }
 
@@ -114,8 +123,16 @@ fn key_on_line(text: &str, line: usize) -> Option<String> {
 /// Where the key `path` (`projectiles[0].shape.radius`, `end.t_end`) is
 /// written in `text`: its 1-based line, and the column of its value. Keys
 /// inside inline tables (`shape = { kind = "ball", radius = 0.003 }`) are
-/// found on their line.
+/// found on their line; a key not written out gives the place of the
+/// nearest enclosing key that is (`time_step = { fixed = 1e-5 }`).
 pub fn locate(text: &str, path: &str) -> Option<(usize, usize)> {
+    locate_exact(text, path).or_else(|| {
+        let parent = &path[..path.rfind('.')?];
+        locate(text, parent)
+    })
+}
+
+fn locate_exact(text: &str, path: &str) -> Option<(usize, usize)> {
     let segments: Vec<(&str, usize)> = path
         .split('.')
         .map(|p| match p.find('[') {
@@ -143,7 +160,9 @@ pub fn locate(text: &str, path: &str) -> Option<(usize, usize)> {
             }
             // The key may be a table itself (`time_step.stable`).
             let full: Vec<&str> = table.iter().copied().chain([leaf]).collect();
-            if header.iter().map(String::as_str).eq(full.iter().copied()) && root_elements.max(1) == element + 1 {
+            if header.iter().map(String::as_str).eq(full.iter().copied())
+                && root_elements.max(1) == element + 1
+            {
                 return Some((n + 1, 1));
             }
             continue;
@@ -151,14 +170,18 @@ pub fn locate(text: &str, path: &str) -> Option<(usize, usize)> {
         // Lines of the right table (or of a parent, for an inline table).
         let depth = header.len();
         let in_table = depth <= table.len()
-            && header.iter().map(String::as_str).eq(table[..depth].iter().copied())
+            && header
+                .iter()
+                .map(String::as_str)
+                .eq(table[..depth].iter().copied())
             && (table.is_empty() || root_elements.max(1) == element + 1);
         if !in_table || (depth == 0 && !table.is_empty()) {
             continue;
         }
         let bytes = line.as_bytes();
         for (at, _) in line.match_indices(leaf) {
-            let starts = at == 0 || !(bytes[at - 1].is_ascii_alphanumeric() || bytes[at - 1] == b'_');
+            let starts =
+                at == 0 || !(bytes[at - 1].is_ascii_alphanumeric() || bytes[at - 1] == b'_');
             let rest = &line[at + leaf.len()..];
             if starts && rest.trim_start().starts_with('=') {
                 let offset = raw.find(line).unwrap_or(0);

@@ -29,12 +29,30 @@ impl SupportCase {
 /// The six shipped scenario files, `scenarios/*.toml`: the only definition
 /// of the paper cases (`maille paper` and [`Scenario::paper`] read them).
 pub const PAPER_FILES: [(&str, &str); 6] = [
-    ("corners-400.toml", include_str!("../../scenarios/corners-400.toml")),
-    ("corners-500.toml", include_str!("../../scenarios/corners-500.toml")),
-    ("corners-600.toml", include_str!("../../scenarios/corners-600.toml")),
-    ("edges-400.toml", include_str!("../../scenarios/edges-400.toml")),
-    ("edges-500.toml", include_str!("../../scenarios/edges-500.toml")),
-    ("edges-600.toml", include_str!("../../scenarios/edges-600.toml")),
+    (
+        "corners-400.toml",
+        include_str!("../../scenarios/corners-400.toml"),
+    ),
+    (
+        "corners-500.toml",
+        include_str!("../../scenarios/corners-500.toml"),
+    ),
+    (
+        "corners-600.toml",
+        include_str!("../../scenarios/corners-600.toml"),
+    ),
+    (
+        "edges-400.toml",
+        include_str!("../../scenarios/edges-400.toml"),
+    ),
+    (
+        "edges-500.toml",
+        include_str!("../../scenarios/edges-500.toml"),
+    ),
+    (
+        "edges-600.toml",
+        include_str!("../../scenarios/edges-600.toml"),
+    ),
 ];
 
 fn shipped(file: &str) -> Scenario {

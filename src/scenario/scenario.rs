@@ -152,7 +152,8 @@ impl Projectile {
     /// Initial rotation: the local z axis onto the direction of flight,
     /// then `orientation`.
     pub fn initial_rotation(&self) -> glam::DQuat {
-        glam::DQuat::from_scaled_axis(self.orientation) * glam::DQuat::from_rotation_arc(DVec3::Z, self.unit_direction())
+        glam::DQuat::from_scaled_axis(self.orientation)
+            * glam::DQuat::from_rotation_arc(DVec3::Z, self.unit_direction())
     }
 }
 
@@ -290,16 +291,29 @@ impl Scenario {
         if self.supports.is_empty() {
             "none".into()
         } else {
-            self.supports.iter().map(|s| s.label()).collect::<Vec<_>>().join("+")
+            self.supports
+                .iter()
+                .map(|s| s.label())
+                .collect::<Vec<_>>()
+                .join("+")
         }
     }
 
     /// Checks every parameter that the builders downstream do not check;
     /// errors name the parameter by its key in a scenario file.
     pub fn validate(&self) -> Result<()> {
-        self.material.validate().map_err(|e| prefix("material.", e))?;
-        self.time_step.validate().map_err(|e| prefix("time_step.", e))?;
-        self.integrator.validate().map_err(|e| prefix("integrator.", e))?;
+        if self.network_file.is_none() {
+            self.sheet.validate().map_err(|e| prefix("sheet.", e))?;
+        }
+        self.material
+            .validate()
+            .map_err(|e| prefix("material.", e))?;
+        self.time_step
+            .validate()
+            .map_err(|e| prefix("time_step.", e))?;
+        self.integrator
+            .validate()
+            .map_err(|e| prefix("integrator.", e))?;
         if self.projectiles.is_empty() {
             return Err(MailleError::InvalidParameter {
                 name: "projectiles".into(),
@@ -318,11 +332,21 @@ impl Scenario {
                         positive(key("shape.half_extents"), c)?;
                     }
                 }
-                ProjectileShape::Cylinder { radius, half_length } | ProjectileShape::Capsule { radius, half_length } => {
+                ProjectileShape::Cylinder {
+                    radius,
+                    half_length,
+                }
+                | ProjectileShape::Capsule {
+                    radius,
+                    half_length,
+                } => {
                     positive(key("shape.radius"), *radius)?;
                     positive(key("shape.half_length"), *half_length)?;
                 }
-                ProjectileShape::Cone { radius, half_height } => {
+                ProjectileShape::Cone {
+                    radius,
+                    half_height,
+                } => {
                     positive(key("shape.radius"), *radius)?;
                     positive(key("shape.half_height"), *half_height)?;
                 }
@@ -377,13 +401,15 @@ impl Scenario {
 /// Puts `table` in front of the parameter's name of an error.
 fn prefix(table: &str, e: MailleError) -> MailleError {
     match e {
-        MailleError::InvalidParameter { name, value, allowed } if !name.contains('.') => {
-            MailleError::InvalidParameter {
-                name: format!("{table}{name}"),
-                value,
-                allowed,
-            }
-        }
+        MailleError::InvalidParameter {
+            name,
+            value,
+            allowed,
+        } => MailleError::InvalidParameter {
+            name: format!("{table}{name}"),
+            value,
+            allowed,
+        },
         other => other,
     }
 }

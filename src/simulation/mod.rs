@@ -9,7 +9,9 @@ mod simulation;
 mod summary;
 
 pub use batch::run_batch;
-pub use projectiles::{initial_pose, projectile_body, projectile_shape};
 pub use history::{History, HistoryRow};
-pub use simulation::{Outcome, RunOutput, RunStatus, SheetSnapshot, Simulation, StepRecord, write_steps};
+pub use projectiles::{initial_pose, projectile_body, projectile_shape};
+pub use simulation::{
+    Outcome, RunOutput, RunStatus, SheetSnapshot, Simulation, StepRecord, write_steps,
+};
 pub use summary::Summary;

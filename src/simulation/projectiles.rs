@@ -14,20 +14,36 @@ pub fn projectile_shape(p: &Projectile) -> SharedShape {
         ProjectileShape::Cuboid { half_extents } => {
             SharedShape::cuboid(r(half_extents.x), r(half_extents.y), r(half_extents.z))
         }
-        ProjectileShape::Cylinder { radius, half_length } => {
+        ProjectileShape::Cylinder {
+            radius,
+            half_length,
+        } => {
             // parry's cylinder lies along y: turn it onto z.
-            SharedShape::compound(vec![(y_to_z(), SharedShape::cylinder(r(half_length), r(radius)))])
+            SharedShape::compound(vec![(
+                y_to_z(),
+                SharedShape::cylinder(r(half_length), r(radius)),
+            )])
         }
-        ProjectileShape::Capsule { radius, half_length } => SharedShape::capsule_z(r(half_length), r(radius)),
-        ProjectileShape::Cone { radius, half_height } => {
-            SharedShape::compound(vec![(y_to_z(), SharedShape::cone(r(half_height), r(radius)))])
-        }
+        ProjectileShape::Capsule {
+            radius,
+            half_length,
+        } => SharedShape::capsule_z(r(half_length), r(radius)),
+        ProjectileShape::Cone {
+            radius,
+            half_height,
+        } => SharedShape::compound(vec![(
+            y_to_z(),
+            SharedShape::cone(r(half_height), r(radius)),
+        )]),
     }
 }
 
 fn y_to_z() -> Pose {
     let q = DQuat::from_rotation_arc(DVec3::Y, DVec3::Z);
-    Pose::from_parts(vec_out(DVec3::ZERO), crate::coupling::rapier::convert::quat_out(q))
+    Pose::from_parts(
+        vec_out(DVec3::ZERO),
+        crate::coupling::rapier::convert::quat_out(q),
+    )
 }
 
 /// The projectile's starting centre and rotation: `position` if given, else
@@ -38,10 +54,17 @@ pub fn initial_pose(p: &Projectile) -> (DVec3, DQuat) {
         return (x, rotation);
     }
     let shape = projectile_shape(p);
-    let pose = Pose::from_parts(vec_out(DVec3::ZERO), crate::coupling::rapier::convert::quat_out(rotation));
+    let pose = Pose::from_parts(
+        vec_out(DVec3::ZERO),
+        crate::coupling::rapier::convert::quat_out(rotation),
+    );
     let aabb = shape.compute_aabb(&pose);
     let (lo, hi) = (vec_in(aabb.mins), vec_in(aabb.maxs));
-    let z = if p.unit_direction().z >= 0.0 { -hi.z } else { -lo.z };
+    let z = if p.unit_direction().z >= 0.0 {
+        -hi.z
+    } else {
+        -lo.z
+    };
     (p.aim + DVec3::new(0.0, 0.0, z), rotation)
 }
 
@@ -49,7 +72,10 @@ pub fn initial_pose(p: &Projectile) -> (DVec3, DQuat) {
 pub fn projectile_body(p: &Projectile) -> (RigidBodyBuilder, ColliderBuilder) {
     let (x, q) = initial_pose(p);
     let body = RigidBodyBuilder::dynamic()
-        .pose(Pose::from_parts(vec_out(x), crate::coupling::rapier::convert::quat_out(q)))
+        .pose(Pose::from_parts(
+            vec_out(x),
+            crate::coupling::rapier::convert::quat_out(q),
+        ))
         .linvel(vec_out(p.initial_velocity()))
         .angvel(vec_out(p.angular_velocity))
         .can_sleep(false);

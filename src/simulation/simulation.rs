@@ -137,7 +137,11 @@ pub fn write_steps(path: &Path, steps: &[StepRecord]) -> Result<()> {
         source,
     };
     let mut w = std::io::BufWriter::new(std::fs::File::create(path).map_err(err)?);
-    writeln!(w, "time_s,dt_s,iterations,staggered_passes,rejected,force_evaluations").map_err(err)?;
+    writeln!(
+        w,
+        "time_s,dt_s,iterations,staggered_passes,rejected,force_evaluations"
+    )
+    .map_err(err)?;
     for s in steps {
         writeln!(
             w,
@@ -191,7 +195,11 @@ impl Simulation {
     pub fn new(scenario: &Scenario) -> Result<Self> {
         scenario.validate()?;
         let mut network = match &scenario.network_file {
-            Some(path) => crate::scenario::load_network(path, &scenario.sheet, scenario.material.initial_temperature)?,
+            Some(path) => crate::scenario::load_network(
+                path,
+                &scenario.sheet,
+                scenario.material.initial_temperature,
+            )?,
             None => scenario.sheet.build()?,
         };
         let mut fixed: Vec<u32> = Vec::new();
@@ -200,7 +208,10 @@ impl Simulation {
                 Supports::Edges => NodeSelection::edges(&network)?,
                 Supports::Corners { radius } => NodeSelection::corners(&network, *radius)?,
                 Supports::Nodes { name, indices } => {
-                    if let Some(&bad) = indices.iter().find(|&&i| i as usize >= network.nodes().len()) {
+                    if let Some(&bad) = indices
+                        .iter()
+                        .find(|&&i| i as usize >= network.nodes().len())
+                    {
                         return Err(MailleError::InvalidParameter {
                             name: format!("supports[{k}].indices"),
                             value: bad.to_string(),
@@ -221,8 +232,13 @@ impl Simulation {
         };
         let p = scenario.projectile();
         let direction = p.unit_direction();
-        let contact_region =
-            NodeSelection::within_axis("contact region", &network, p.aim, direction, p.shape.radius())?;
+        let contact_region = NodeSelection::within_axis(
+            "contact region",
+            &network,
+            p.aim,
+            direction,
+            p.shape.radius(),
+        )?;
         let sheet = Sheet::new(network, scenario.material.clone(), scenario.switches)?
             .with_contact_parameters(scenario.contact);
 
@@ -266,7 +282,10 @@ impl Simulation {
         }
         let projectile = projectiles[0];
 
-        let kinetic_body: f64 = projectiles.iter().map(|&b| real_in(world.bodies[b].kinetic_energy())).sum();
+        let kinetic_body: f64 = projectiles
+            .iter()
+            .map(|&b| real_in(world.bodies[b].kinetic_energy()))
+            .sum();
         let initial_energy = sheet.ledger(kinetic_body, 0.0).total();
         let max_temperature = sheet.totals().max_temperature;
         let mut sim = Self {
@@ -340,7 +359,11 @@ impl Simulation {
             .zip(&self.scenario.projectiles)
             .map(|(&h, p)| {
                 let rb = &self.world.bodies[h];
-                (vec_in(rb.center_of_mass()), vec_in(rb.linvel()), p.shape.radius())
+                (
+                    vec_in(rb.center_of_mass()),
+                    vec_in(rb.linvel()),
+                    p.shape.radius(),
+                )
             })
             .collect()
     }
@@ -514,7 +537,9 @@ impl Simulation {
             return Some("interrupted by the user (Ctrl-C)".into());
         }
         match self.scenario.end.max_steps {
-            Some(max) if self.sheet.totals().steps >= max => Some(format!("stopped after {max} steps (end.max_steps)")),
+            Some(max) if self.sheet.totals().steps >= max => {
+                Some(format!("stopped after {max} steps (end.max_steps)"))
+            }
             _ => None,
         }
     }

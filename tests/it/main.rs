@@ -7,6 +7,7 @@ mod cli;
 mod common;
 mod contact;
 mod energy;
+mod files;
 mod implicit;
 mod link_law;
 mod momentum;

@@ -19,7 +19,11 @@ mod studies;
 static STOP: AtomicBool = AtomicBool::new(false);
 
 #[derive(Parser)]
-#[command(name = "maille", version, about = "Chain-mail armor under impact (Mseis & Zohdi 2011)")]
+#[command(
+    name = "maille",
+    version,
+    about = "Chain-mail armor under impact (Mseis & Zohdi 2011)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -227,8 +231,12 @@ fn real_main() -> Result<Ended> {
                 if file.exists() && !force {
                     anyhow::bail!("{} exists: pass --force to overwrite it", file.display());
                 }
-                std::fs::write(&file, maille::scenario::TEMPLATE).with_context(|| format!("writing {}", file.display()))?;
-                println!("wrote {}: edit it, check it with `maille check {0}`, run it with `maille run {0}`", file.display());
+                std::fs::write(&file, maille::scenario::TEMPLATE)
+                    .with_context(|| format!("writing {}", file.display()))?;
+                println!(
+                    "wrote {}: edit it, check it with `maille check {0}`, run it with `maille run {0}`",
+                    file.display()
+                );
             }
         }
         Command::Check { scenario } => {
@@ -269,14 +277,15 @@ fn real_main() -> Result<Ended> {
             };
             let mut s = overrides.apply(base)?;
             s.output.pictures |= pictures;
-            if scenario.is_none() {
-                s.validate()?;
-            }
+            s.validate()?;
             if print_resolved {
                 print!("{}", maille::scenario::to_toml(&s));
                 return Ok(Ended::Done);
             }
-            let dir = overrides.out.clone().unwrap_or_else(|| Path::new("results").join(&s.name));
+            let dir = overrides
+                .out
+                .clone()
+                .unwrap_or_else(|| Path::new("results").join(&s.name));
             let options = RunOptions {
                 quiet: overrides.quiet,
                 vtk_every: s.output.vtk_every,
@@ -299,7 +308,10 @@ fn real_main() -> Result<Ended> {
             for s in &scenarios {
                 s.validate().with_context(|| format!("case {}", s.name))?;
             }
-            let dir = overrides.out.clone().unwrap_or_else(|| PathBuf::from("results"));
+            let dir = overrides
+                .out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("results"));
             let options = RunOptions {
                 quiet: overrides.quiet,
                 vtk_every: overrides.vtk.unwrap_or(0),
@@ -310,14 +322,20 @@ fn real_main() -> Result<Ended> {
             maille::output::write_json(&dir.join("summary.json"), &summaries)?;
             if !no_pictures {
                 for label in ["corners", "edges"] {
-                    let runs: Vec<&Finished> = finished.iter().filter(|f| f.summary.supports == label).collect();
+                    let runs: Vec<&Finished> = finished
+                        .iter()
+                        .filter(|f| f.summary.supports == label)
+                        .collect();
                     if !runs.is_empty() {
                         run::paper_pictures(&dir, label, &runs)?;
                     }
                 }
             }
             print_table(&summaries);
-            println!("\nwrote {} (and a folder per case)", dir.join("summary.json").display());
+            println!(
+                "\nwrote {} (and a folder per case)",
+                dir.join("summary.json").display()
+            );
             return ended(&finished);
         }
     }
@@ -325,7 +343,12 @@ fn real_main() -> Result<Ended> {
 }
 
 /// Runs the cases on up to `threads` threads, a progress bar each.
-fn run_all(scenarios: &[Scenario], dir: &Path, options: RunOptions, threads: usize) -> Result<Vec<Finished>> {
+fn run_all(
+    scenarios: &[Scenario],
+    dir: &Path,
+    options: RunOptions,
+    threads: usize,
+) -> Result<Vec<Finished>> {
     let bars = indicatif::MultiProgress::new();
     let next = std::sync::atomic::AtomicUsize::new(0);
     let results: std::sync::Mutex<Vec<Option<Result<Finished>>>> =
@@ -348,7 +371,10 @@ fn run_all(scenarios: &[Scenario], dir: &Path, options: RunOptions, threads: usi
         .expect("a run panicked")
         .into_iter()
         .zip(scenarios)
-        .map(|(r, s)| r.expect("every case ran").with_context(|| format!("case {}", s.name)))
+        .map(|(r, s)| {
+            r.expect("every case ran")
+                .with_context(|| format!("case {}", s.name))
+        })
         .collect()
 }
 
@@ -382,7 +408,18 @@ fn ended(finished: &[Finished]) -> Result<Ended> {
 fn print_table(rows: &[Summary]) {
     println!(
         "{:<8} {:>6} {:>11} {:>10} {:>10} {:>8} {:>7} {:>7} {:>7} {:>9} {:>6} {:>7}",
-        "supports", "v0", "outcome", "v_end", "t_rupt", "T_max", "broken", "contact", "support", "ledger", "steps", "wall"
+        "supports",
+        "v0",
+        "outcome",
+        "v_end",
+        "t_rupt",
+        "T_max",
+        "broken",
+        "contact",
+        "support",
+        "ledger",
+        "steps",
+        "wall"
     );
     println!(
         "{:<8} {:>6} {:>11} {:>10} {:>10} {:>8} {:>7} {:>7} {:>7} {:>9} {:>6} {:>7}",
@@ -394,7 +431,9 @@ fn print_table(rows: &[Summary]) {
             RunStatus::Interrupted => "interrupted",
             RunStatus::Failed => "failed",
         };
-        let rupture = s.first_rupture_time_s.map_or("-".to_string(), |t| format!("{:.2}", t * 1e6));
+        let rupture = s
+            .first_rupture_time_s
+            .map_or("-".to_string(), |t| format!("{:.2}", t * 1e6));
         println!(
             "{:<8} {:>6.0} {:>11} {:>10.1} {:>10} {:>8.1} {:>7} {:>7} {:>7} {:>9.2e} {:>6} {:>7.3}",
             s.supports,

@@ -7,7 +7,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use maille::output::plot::{MapView, history_png, temperature_map_png};
 use maille::output::vtk::VtkSeries;
 use maille::scenario::Scenario;
-use maille::simulation::{History, HistoryRow, RunStatus, SheetSnapshot, Simulation, Summary, write_steps};
+use maille::simulation::{
+    History, HistoryRow, RunStatus, SheetSnapshot, Simulation, Summary, write_steps,
+};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -108,14 +110,24 @@ fn io<T>(r: std::io::Result<T>, path: &Path) -> Result<T> {
 /// history row by row, then the summary (`status` complete, interrupted or
 /// failed, with the reason). A run that fails returns its error in
 /// [`Finished::error`] after writing them.
-pub fn run_case(scenario: &Scenario, dir: &Path, options: RunOptions, stop: &AtomicBool, progress: ProgressBar) -> Result<Finished> {
+pub fn run_case(
+    scenario: &Scenario,
+    dir: &Path,
+    options: RunOptions,
+    stop: &AtomicBool,
+    progress: ProgressBar,
+) -> Result<Finished> {
     let mut sim = Simulation::new(scenario)?;
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let csv_path = dir.join("history.csv");
     let mut csv = std::io::BufWriter::new(io(std::fs::File::create(&csv_path), &csv_path)?);
     io(writeln!(csv, "{}", History::CSV_HEADER), &csv_path)?;
     let mut written = 0;
-    let mut vtk = if options.vtk_every > 0 { Some(VtkSeries::new(&dir.join("vtk"))?) } else { None };
+    let mut vtk = if options.vtk_every > 0 {
+        Some(VtkSeries::new(&dir.join("vtk"))?)
+    } else {
+        None
+    };
     if let Some(v) = vtk.as_mut() {
         v.write(sim.sheet(), &sim.projectiles())?;
     }
@@ -183,7 +195,12 @@ pub fn case_pictures(f: &Finished) -> Result<()> {
         &f.dir.join("velocity.png"),
         &format!("projectile velocity, {name}"),
         "velocity along the flight, m/s",
-        &[(name, rows.iter().map(|r| (r.time, r.projectile_velocity.z)).collect())],
+        &[(
+            name,
+            rows.iter()
+                .map(|r| (r.time, r.projectile_velocity.z))
+                .collect(),
+        )],
         (800, 500),
     )?;
     history_png(
@@ -191,14 +208,36 @@ pub fn case_pictures(f: &Finished) -> Result<()> {
         &format!("mean temperature, {name}"),
         "temperature, K",
         &[
-            ("contact region", rows.iter().map(|r| (r.time, r.mean_temperature_contact)).collect()),
-            ("~whole sheet", rows.iter().map(|r| (r.time, r.mean_temperature)).collect()),
+            (
+                "contact region",
+                rows.iter()
+                    .map(|r| (r.time, r.mean_temperature_contact))
+                    .collect(),
+            ),
+            (
+                "~whole sheet",
+                rows.iter().map(|r| (r.time, r.mean_temperature)).collect(),
+            ),
         ],
         (800, 500),
     )?;
     if let Some(s) = &f.snapshot {
-        temperature_map_png(&f.dir.join("map_top.png"), name, &f.network, s, MapView::Top, (760, 640))?;
-        temperature_map_png(&f.dir.join("map_oblique.png"), name, &f.network, s, MapView::Oblique, (760, 640))?;
+        temperature_map_png(
+            &f.dir.join("map_top.png"),
+            name,
+            &f.network,
+            s,
+            MapView::Top,
+            (760, 640),
+        )?;
+        temperature_map_png(
+            &f.dir.join("map_oblique.png"),
+            name,
+            &f.network,
+            s,
+            MapView::Oblique,
+            (760, 640),
+        )?;
     }
     Ok(())
 }
@@ -207,11 +246,22 @@ pub fn case_pictures(f: &Finished) -> Result<()> {
 /// projectiles' velocities on one axis (figures 4 and 6, right) and the mean
 /// temperatures of the contact region and of the sheet (figures 5 and 7).
 pub fn paper_pictures(dir: &Path, label: &str, runs: &[&Finished]) -> Result<()> {
-    let names: Vec<String> = runs.iter().map(|f| format!("{:.0} m/s", f.summary.impact_speed_m_s)).collect();
+    let names: Vec<String> = runs
+        .iter()
+        .map(|f| format!("{:.0} m/s", f.summary.impact_speed_m_s))
+        .collect();
     let velocity: Vec<(&str, Vec<(f64, f64)>)> = runs
         .iter()
         .zip(&names)
-        .map(|(f, n)| (n.as_str(), f.history.iter().map(|r| (r.time, r.projectile_velocity.z)).collect()))
+        .map(|(f, n)| {
+            (
+                n.as_str(),
+                f.history
+                    .iter()
+                    .map(|r| (r.time, r.projectile_velocity.z))
+                    .collect(),
+            )
+        })
         .collect();
     history_png(
         &dir.join(format!("velocity-{label}.png")),
@@ -220,12 +270,27 @@ pub fn paper_pictures(dir: &Path, label: &str, runs: &[&Finished]) -> Result<()>
         &velocity,
         (800, 500),
     )?;
-    let contact: Vec<String> = names.iter().map(|n| format!("{n}, contact region")).collect();
+    let contact: Vec<String> = names
+        .iter()
+        .map(|n| format!("{n}, contact region"))
+        .collect();
     let sheet: Vec<String> = names.iter().map(|n| format!("~{n}, whole sheet")).collect();
     let mut temperature = Vec::new();
     for (k, f) in runs.iter().enumerate() {
-        temperature.push((contact[k].as_str(), f.history.iter().map(|r| (r.time, r.mean_temperature_contact)).collect()));
-        temperature.push((sheet[k].as_str(), f.history.iter().map(|r| (r.time, r.mean_temperature)).collect()));
+        temperature.push((
+            contact[k].as_str(),
+            f.history
+                .iter()
+                .map(|r| (r.time, r.mean_temperature_contact))
+                .collect(),
+        ));
+        temperature.push((
+            sheet[k].as_str(),
+            f.history
+                .iter()
+                .map(|r| (r.time, r.mean_temperature))
+                .collect(),
+        ));
     }
     history_png(
         &dir.join(format!("temperature-{label}.png")),
