@@ -237,6 +237,27 @@ fn shipped_scenarios_and_the_template_read_back_to_themselves() {
             .unwrap_or_else(|e| panic!("{name} written out: {e}"));
         assert_eq!(s, again, "{name} does not survive a round trip");
     }
+    // `--print-resolved` writes what `check` resolved, and it reads back.
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/corners-400.toml");
+    let out = maille()
+        .arg("run")
+        .arg(&file)
+        .args(["--nodes", "31", "--print-resolved"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed = parse(
+        &String::from_utf8(out.stdout).unwrap(),
+        Path::new("printed.toml"),
+    )
+    .unwrap();
+    let mut expected = maille::scenario::load(&file).unwrap();
+    expected.sheet.nodes_per_side = 31;
+    assert_eq!(printed, expected);
     // The template is the defaults, and the defaults are the paper's edge
     // case at 600 m/s.
     let template = parse(TEMPLATE, Path::new("template.toml")).unwrap();
