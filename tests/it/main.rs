@@ -14,6 +14,9 @@ mod momentum;
 // Written against rapier3d-f64; the f32 build compiles the same library code.
 #[cfg(feature = "rapier-f64")]
 mod plugin;
+// The stored reference is the f64 build's.
+#[cfg(feature = "rapier-f64")]
+mod reference;
 mod smith1958;
 mod stability;
 mod supports;
