@@ -19,8 +19,9 @@ struct Reference {
     first_rupture_time_s: Option<f64>,
     max_temperature_k: f64,
     steps: u64,
-    /// Broken links, sorted.
-    broken: Vec<u32>,
+    /// Broken links as their end nodes `[a, b]`, `a < b`, sorted: the same
+    /// whatever order the links are stored in.
+    broken: Vec<[u32; 2]>,
 }
 
 fn run_all() -> Vec<Reference> {
@@ -31,7 +32,16 @@ fn run_all() -> Vec<Reference> {
             .map(|s| {
                 scope.spawn(move || {
                     let run = Simulation::new(s).unwrap().run().unwrap();
-                    let mut broken: Vec<u32> = run.ruptures.iter().map(|r| r.link).collect();
+                    let network = s.sheet.build().unwrap();
+                    let ends = network.links().ends();
+                    let mut broken: Vec<[u32; 2]> = run
+                        .ruptures
+                        .iter()
+                        .map(|r| {
+                            let [a, b] = ends[r.link as usize];
+                            [a.min(b), a.max(b)]
+                        })
+                        .collect();
                     broken.sort_unstable();
                     Reference {
                         name: s.name.clone(),
