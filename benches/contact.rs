@@ -70,7 +70,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn time(shape: &SharedShape, at: DVec3, filter: bool) -> (f64, u32) {
     let mut network = SquareGrid::paper().build().unwrap();
     let n = network.nodes().len();
-    let force = vec![DVec3::ZERO; n];
+    let force = maille::network::Vec3s::zeros(n);
     let nodes = network.nodes_mut();
     let v0 = nodes.velocities().to_vec();
     let mut body = ContactBody::new(
@@ -107,7 +107,7 @@ fn time(shape: &SharedShape, at: DVec3, filter: bool) -> (f64, u32) {
             // Put the projected nodes back, so that every substep meets the
             // same penetration.
             for &i in solver.contacts() {
-                nodes.velocities_mut()[i as usize] = v0[i as usize];
+                nodes.velocities_mut().set(i as usize, v0[i as usize]);
             }
             black_box(&bodies);
         }

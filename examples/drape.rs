@@ -32,8 +32,8 @@ fn main() -> Result<(), maille::MailleError> {
         ..Material::aluminium()
     };
     let mut network = grid.build()?;
-    for p in network.nodes_mut().positions_mut() {
-        p.z += 0.15; // 15 cm above the box
+    for c in network.nodes_mut().positions_mut().components_mut()[2].iter_mut() {
+        *c += 0.15; // 15 cm above the box
     }
     let sheet = Sheet::new(network, material, ModelSwitches::elastic())?;
     let mut sheets = SheetSet::new();
@@ -95,7 +95,7 @@ fn main() -> Result<(), maille::MailleError> {
     }
     let s = sheets[handle].sheet();
     let l = s.ledger(0.0, 0.0);
-    let centre = s.network().nodes().positions()[10 + 21 * 10];
+    let centre = s.network().nodes().position(10 + 21 * 10);
     println!(
         "\nafter 3 s the sheet rests on the box (centre at z = {:.4} m, the box top at 0); kinetic energy {:.1e} J; \
          damping dissipated {:.3} J, contact {:.3} J, stored {:.3} J, gravity did {:.3} J: the ledger closes to {:.1} %",

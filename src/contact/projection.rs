@@ -33,7 +33,7 @@
 //! inside.
 
 use super::ContactBody;
-use crate::network::Nodes;
+use crate::network::{Nodes, Vec3s};
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
@@ -85,7 +85,7 @@ pub struct Kick<'a> {
     /// Its duration, s (zero: no kick).
     pub h: f64,
     /// The link force of each node, N.
-    pub force: &'a [DVec3],
+    pub force: &'a Vec3s,
     /// Gravity, m/s².
     pub gravity: DVec3,
 }
@@ -140,18 +140,17 @@ impl ContactSolver {
         self.candidates.clear();
         self.predicted.clear();
         let n = nodes.len();
-        let (x, v, inv_mass) = (
-            &nodes.position[..n],
-            &nodes.velocity[..n],
-            &nodes.inv_mass[..n],
-        );
+        let [x, y, z] = nodes.position.components();
+        let [vx, vy, vz] = nodes.velocity.components();
+        let (x, y, z, vx, vy, vz) = (&x[..n], &y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
+        let inv_mass = &nodes.inv_mass[..n];
         for i in 0..n {
             // One axis at a time: most nodes are out on the first.
-            let px = x[i].x + dt * v[i].x;
+            let px = x[i] + dt * vx[i];
             if px < lo.x || px > hi.x {
                 continue;
             }
-            let xs = x[i] + dt * v[i];
+            let xs = DVec3::new(px, y[i] + dt * vy[i], z[i] + dt * vz[i]);
             if xs.y < lo.y || xs.y > hi.y || xs.z < lo.z || xs.z > hi.z || inv_mass[i] == 0.0 {
                 continue;
             }
@@ -228,7 +227,7 @@ impl ContactSolver {
                         if mu > 0.0 {
                             corr += dt
                                 * friction_change(
-                                    nodes.velocity[i] + corr / dt,
+                                    nodes.velocity.get(i) + corr / dt,
                                     q,
                                     corr / dt,
                                     vk,
@@ -244,7 +243,7 @@ impl ContactSolver {
                 if inside {
                     let j = nodes.mass[i] / dt * corr;
                     j_lin += j;
-                    j_ang += (nodes.position[i] - com0).cross(j);
+                    j_ang += (nodes.position.get(i) - com0).cross(j);
                 }
                 changed |= inside != self.inside[c];
                 self.inside[c] = inside;
@@ -272,11 +271,11 @@ impl ContactSolver {
             if self.inside[c] {
                 let i = self.candidates[c] as usize;
                 let dv = self.correction[c] / dt;
-                let u = nodes.velocity[i];
+                let u = nodes.velocity.get(i);
                 let m = nodes.mass[i];
                 de_nodes += 0.5 * m * (2.0 * u + dv).dot(dv)
-                    - kick.h * dv.dot(kick.force[i] + m * kick.gravity);
-                nodes.velocity[i] = u + dv;
+                    - kick.h * dv.dot(kick.force.get(i) + m * kick.gravity);
+                nodes.velocity.set(i, u + dv);
                 self.contacts.push(i as u32);
                 count += 1;
             }

@@ -236,8 +236,10 @@ impl ImplicitMidpoint {
 
     fn save_start(&mut self, sheet: &Sheet, bodies: &[ContactBody]) {
         let nodes = &sheet.network.nodes;
-        self.x0.clone_from(&nodes.position);
-        self.v0.clone_from(&nodes.velocity);
+        self.x0.clear();
+        self.x0.extend(nodes.position.iter());
+        self.v0.clear();
+        self.v0.extend(nodes.velocity.iter());
         self.theta0.clone_from(&nodes.temperature);
         self.bodies0.clear();
         self.bodies0.extend_from_slice(bodies);
@@ -245,8 +247,10 @@ impl ImplicitMidpoint {
 
     fn restore_start(&self, sheet: &mut Sheet, bodies: &mut [ContactBody]) {
         let nodes = &mut sheet.network.nodes;
-        nodes.position.clone_from(&self.x0);
-        nodes.velocity.clone_from(&self.v0);
+        for (i, (&x, &v)) in self.x0.iter().zip(&self.v0).enumerate() {
+            nodes.position.set(i, x);
+            nodes.velocity.set(i, v);
+        }
         nodes.temperature.clone_from(&self.theta0);
         bodies.clone_from_slice(&self.bodies0);
     }
@@ -265,7 +269,9 @@ impl ImplicitMidpoint {
         let nodes = &sheet.network.nodes;
         self.dx.clear();
         self.dx.extend(
-            (0..n).map(|i| dt * self.v0[i] + (0.5 * dt * dt * nodes.inv_mass[i]) * sheet.force[i]),
+            (0..n).map(|i| {
+                dt * self.v0[i] + (0.5 * dt * dt * nodes.inv_mass[i]) * sheet.force.get(i)
+            }),
         );
         self.v1.clone_from(&self.v0);
         self.theta1.clear();
@@ -305,14 +311,9 @@ impl ImplicitMidpoint {
             let mut k = 0;
             while k < s.max_iterations {
                 k += 1;
-                for (x, (x0, dx)) in sheet
-                    .network
-                    .nodes
-                    .position
-                    .iter_mut()
-                    .zip(self.x0.iter().zip(&self.dx))
-                {
-                    *x = *x0 + phi * *dx;
+                let position = &mut sheet.network.nodes.position;
+                for (i, (&x0, &dx)) in self.x0.iter().zip(&self.dx).enumerate() {
+                    position.set(i, x0 + phi * dx);
                 }
                 attempt.pass = sheet.evaluate_links(dt, FlowStrain::AtPositions { phi }, max_theta);
                 attempt.evaluations += 1;
@@ -328,11 +329,11 @@ impl ImplicitMidpoint {
                     } else {
                         DVec3::ZERO
                     };
-                    let v1 = self.v0[i] + (dt * nodes.inv_mass[i]) * sheet.force[i] + dt * g;
+                    let v1 = self.v0[i] + (dt * nodes.inv_mass[i]) * sheet.force.get(i) + dt * g;
                     // the average velocity over the step, Δx/Δt
-                    nodes.velocity[i] = (1.0 - phi) * self.v0[i] + phi * v1;
+                    nodes.velocity.set(i, (1.0 - phi) * self.v0[i] + phi * v1);
                     self.v1[i] = v1;
-                    nodes.position[i] = self.x0[i];
+                    nodes.position.set(i, self.x0[i]);
                 }
                 if !bodies.is_empty() {
                     bodies.clone_from_slice(&self.bodies0);
@@ -351,7 +352,7 @@ impl ImplicitMidpoint {
                 }
                 let nodes = &sheet.network.nodes;
                 for i in 0..n {
-                    let dx = dt * nodes.velocity[i];
+                    let dx = dt * nodes.velocity.get(i);
                     change = change.max((dx - self.dx[i]).abs().max_element());
                     moved = moved.max(dx.abs().max_element());
                     self.dx[i] = dx;
@@ -359,7 +360,7 @@ impl ImplicitMidpoint {
                 for &i in sheet.contact.contacts() {
                     let i = i as usize;
                     // The projection's velocity change, as in central differences.
-                    let dv = nodes.velocity[i] - ((1.0 - phi) * self.v0[i] + phi * self.v1[i]);
+                    let dv = nodes.velocity.get(i) - ((1.0 - phi) * self.v0[i] + phi * self.v1[i]);
                     self.v1[i] += dv;
                 }
                 let residual = if moved > 0.0 { change / moved } else { 0.0 };
@@ -422,9 +423,10 @@ impl ImplicitMidpoint {
         let (mut reaction, mut power) = (DVec3::ZERO, 0.0);
         for (k, &i) in sheet.supports.iter().enumerate() {
             let i = i as usize;
-            reaction -= sheet.force[i];
-            power -= sheet.force[i].dot(self.v0[i]);
-            sheet.support_step_impulse[k] = -dt * sheet.force[i];
+            let f = sheet.force.get(i);
+            reaction -= f;
+            power -= f.dot(self.v0[i]);
+            sheet.support_step_impulse[k] = -dt * f;
         }
         sheet.totals.support_impulse += dt * reaction;
         sheet.totals.external_work += dt * power;
@@ -453,7 +455,7 @@ impl ImplicitMidpoint {
                 let kinetic = 0.5
                     * nodes.mass[i]
                     * (self.v1[i].length_squared() - self.v0[i].length_squared());
-                beyond += kinetic - sheet.force[i].dot(self.dx[i]);
+                beyond += kinetic - sheet.force.get(i).dot(self.dx[i]);
             }
             let bodies_kinetic: f64 = bodies
                 .iter()
@@ -476,10 +478,10 @@ impl ImplicitMidpoint {
                 .map(|(t1, t0)| (t1 - t0) / dt),
         );
         let nodes = &mut sheet.network.nodes;
-        for (x, (x0, dx)) in nodes.position.iter_mut().zip(self.x0.iter().zip(&self.dx)) {
-            *x = *x0 + *dx;
+        for (i, ((&x0, &dx), &v1)) in self.x0.iter().zip(&self.dx).zip(&self.v1).enumerate() {
+            nodes.position.set(i, x0 + dx);
+            nodes.velocity.set(i, v1);
         }
-        nodes.velocity.clone_from(&self.v1);
         nodes.temperature.clone_from(&self.theta1);
         let max_theta = self
             .theta1

@@ -10,9 +10,11 @@ mod links;
 mod network;
 mod node_selection;
 mod nodes;
+mod vec3s;
 
 pub use grid::{LinkArea, SquareGrid};
 pub use links::Links;
 pub use network::Network;
 pub use node_selection::NodeSelection;
 pub use nodes::Nodes;
+pub use vec3s::Vec3s;

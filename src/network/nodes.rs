@@ -1,5 +1,6 @@
 //! Node arrays (struct of arrays).
 
+use super::Vec3s;
 use glam::DVec3;
 
 /// The lumped masses at the pin-joints, one entry per node in each array.
@@ -9,9 +10,9 @@ use glam::DVec3;
 /// for its heat capacity and kinetic energy.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Nodes {
-    pub(crate) position: Vec<DVec3>,
+    pub(crate) position: Vec3s,
     pub(crate) reference_position: Vec<DVec3>,
-    pub(crate) velocity: Vec<DVec3>,
+    pub(crate) velocity: Vec3s,
     pub(crate) mass: Vec<f64>,
     pub(crate) inv_mass: Vec<f64>,
     pub(crate) temperature: Vec<f64>,
@@ -44,14 +45,20 @@ impl Nodes {
     }
 
     /// Current positions, m.
-    pub fn positions(&self) -> &[DVec3] {
+    pub fn positions(&self) -> &Vec3s {
         &self.position
+    }
+
+    /// Current position of node `i`, m.
+    #[inline]
+    pub fn position(&self, i: usize) -> DVec3 {
+        self.position.get(i)
     }
 
     /// Mutable current positions, m: set an initial deformation here before
     /// building a [`crate::sheet::Sheet`] (the reference positions, and so
     /// the links' reference lengths, stay as built).
-    pub fn positions_mut(&mut self) -> &mut [DVec3] {
+    pub fn positions_mut(&mut self) -> &mut Vec3s {
         &mut self.position
     }
 
@@ -61,13 +68,19 @@ impl Nodes {
     }
 
     /// Current velocities, m/s.
-    pub fn velocities(&self) -> &[DVec3] {
+    pub fn velocities(&self) -> &Vec3s {
         &self.velocity
+    }
+
+    /// Current velocity of node `i`, m/s.
+    #[inline]
+    pub fn velocity(&self, i: usize) -> DVec3 {
+        self.velocity.get(i)
     }
 
     /// Mutable velocities, m/s: set initial or prescribed velocities here.
     /// A fixed node keeps the velocity it is given (prescribed motion).
-    pub fn velocities_mut(&mut self) -> &mut [DVec3] {
+    pub fn velocities_mut(&mut self) -> &mut Vec3s {
         &mut self.velocity
     }
 
@@ -100,7 +113,7 @@ impl Nodes {
     pub fn fix(&mut self, i: usize) {
         self.fixed[i] = true;
         self.inv_mass[i] = 0.0;
-        self.velocity[i] = DVec3::ZERO;
+        self.velocity.set(i, DVec3::ZERO);
     }
 
     /// Holds node `i` at the prescribed constant `velocity` (m/s): it moves
@@ -109,6 +122,6 @@ impl Nodes {
     pub fn prescribe_velocity(&mut self, i: usize, velocity: DVec3) {
         self.fixed[i] = true;
         self.inv_mass[i] = 0.0;
-        self.velocity[i] = velocity;
+        self.velocity.set(i, velocity);
     }
 }

@@ -36,8 +36,8 @@ fn vtk_error(path: &Path, e: impl std::fmt::Display) -> MailleError {
 }
 
 /// `[(x, y, z), …]` as one flat buffer.
-fn flat(points: &[DVec3]) -> Vec<f64> {
-    points.iter().flat_map(|p| p.to_array()).collect()
+fn flat(points: impl IntoIterator<Item = DVec3>) -> Vec<f64> {
+    points.into_iter().flat_map(|p| p.to_array()).collect()
 }
 
 fn export(vtk: Vtk, path: &Path) -> Result<()> {
@@ -79,7 +79,7 @@ impl VtkSeries {
         let radii: Vec<f64> = projectiles.iter().map(|p| p.2).collect();
         let n = projectiles.len() as u64;
         let piece = PolyDataPiece {
-            points: IOBuffer::F64(flat(&centres)),
+            points: IOBuffer::F64(flat(centres)),
             verts: Some(VertexNumbers::XML {
                 connectivity: (0..n).collect(),
                 offsets: (1..=n).collect(),
@@ -89,7 +89,7 @@ impl VtkSeries {
             strips: None,
             data: Attributes {
                 point: vec![
-                    Attribute::vectors("velocity").with_data(flat(&velocities)),
+                    Attribute::vectors("velocity").with_data(flat(velocities)),
                     Attribute::scalars("radius", 1).with_data(radii),
                 ],
                 cell: Vec::new(),
@@ -160,8 +160,8 @@ fn cauchy_stresses<L: LinkLaw>(sheet: &Sheet) -> Vec<f64> {
         .iter()
         .enumerate()
         .map(|(l, &[a, b])| {
-            let stretch_sq =
-                x[b as usize].distance_squared(x[a as usize]) / links.rest_lengths()[l].powi(2);
+            let stretch_sq = x.get(b as usize).distance_squared(x.get(a as usize))
+                / links.rest_lengths()[l].powi(2);
             let s = youngs * (L::strain(stretch_sq) - links.plastic_strains()[l]).max(0.0);
             if links.intact()[l] {
                 L::cauchy_factor_sq(stretch_sq).sqrt() * s
@@ -188,7 +188,7 @@ fn sheet_polydata(sheet: &Sheet) -> Vtk {
         LinkLawKind::Hookean => cauchy_stresses::<Hookean>(sheet),
     };
     let piece = PolyDataPiece {
-        points: IOBuffer::F64(flat(x)),
+        points: IOBuffer::F64(flat(x.iter())),
         verts: None,
         lines: Some(VertexNumbers::XML {
             connectivity,
@@ -199,7 +199,7 @@ fn sheet_polydata(sheet: &Sheet) -> Vtk {
         data: Attributes {
             point: vec![
                 Attribute::scalars("temperature", 1).with_data(nodes.temperatures().to_vec()),
-                Attribute::vectors("velocity").with_data(flat(nodes.velocities())),
+                Attribute::vectors("velocity").with_data(flat(nodes.velocities().iter())),
             ],
             cell: vec![
                 Attribute::scalars("strain", 1).with_data(links.strains().to_vec()),

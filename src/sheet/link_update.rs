@@ -6,6 +6,7 @@ use crate::material::flow_rule::{mseis_zohdi2011_update, yield_stress};
 use crate::material::heat::{conducted_heat, plastic_heat};
 use crate::material::link_law::stored_energy_density;
 use crate::material::{GreenLagrange, Hookean, LinkLaw, LinkLawKind};
+use crate::network::Vec3s;
 use glam::DVec3;
 
 /// Where the flow rule takes the strain of a step.
@@ -114,10 +115,10 @@ impl Sheet {
         let deferred = &mut self.deferred;
         deferred.clear();
         let mut load = LinkLoad::<L> {
-            x: &nodes.position[..nn],
+            x: &nodes.position,
             theta: &nodes.temperature[..nn],
             constants: &self.link_constants[..n],
-            force: &mut self.force[..nn],
+            force: &mut self.force,
             heat: &mut self.heat[..nn],
             youngs,
             // k·Δt, zero with conduction off.
@@ -220,7 +221,7 @@ impl Sheet {
         // total stress kept ≥ 0 (a link never pushes); only when η > 0.
         let eta = material.link_damping;
         if eta > 0.0 && dt > 0.0 {
-            let v = &nodes.velocity[..nn];
+            let v = &nodes.velocity;
             let damping = &mut self.damping_force;
             damping.clear();
             damping.resize(nn, DVec3::ZERO);
@@ -236,12 +237,13 @@ impl Sheet {
                 }
                 let c = load.constants[l];
                 // dE/dt: (x_b − x_a)·(v_b − v_a)/L0² for Green–Lagrange, times 1/λ for Hookean
-                let rate = d.dot(v[b] - v[a]) * c.inv_rest_length_sq * L::force_factor(stretch_sq);
+                let rate =
+                    d.dot(v.get(b) - v.get(a)) * c.inv_rest_length_sq * L::force_factor(stretch_sq);
                 let stress = youngs * elastic;
                 let viscous = (stress + eta * rate).max(0.0) - stress;
                 let f = (c.area_over_length * viscous * L::force_factor(stretch_sq)) * d;
-                load.force[a] += f;
-                load.force[b] -= f;
+                load.force.add(a, f);
+                load.force.add(b, -f);
                 damping[a] += f;
                 damping[b] -= f;
             }
@@ -296,10 +298,10 @@ pub(crate) struct Deferred {
 /// The arrays the link update reads and writes to load links whose plastic
 /// strain is settled, and the totals it accumulates.
 struct LinkLoad<'a, L> {
-    x: &'a [DVec3],
+    x: &'a Vec3s,
     theta: &'a [f64],
     constants: &'a [LinkConstants],
-    force: &'a mut [DVec3],
+    force: &'a mut Vec3s,
     heat: &'a mut [f64],
     youngs: f64,
     /// `k·Δt`, or zero with conduction off, J/(m·K).
@@ -312,7 +314,7 @@ impl<L: LinkLaw> LinkLoad<'_, L> {
     /// `x_b − x_a` and `λ² = |x_b − x_a|²/L0²` of link `l`.
     #[inline(always)]
     fn stretch(&self, l: usize, a: usize, b: usize) -> (DVec3, f64) {
-        let d = self.x[b] - self.x[a];
+        let d = self.x.get(b) - self.x.get(a);
         (d, d.length_squared() * self.constants[l].inv_rest_length_sq)
     }
 
@@ -332,8 +334,8 @@ impl<L: LinkLaw> LinkLoad<'_, L> {
         let elastic_strain = elastic_strain.max(0.0);
         let stress = self.youngs * elastic_strain;
         let f = (c.area_over_length * stress * L::force_factor(stretch_sq)) * d;
-        self.force[a] += f;
-        self.force[b] -= f;
+        self.force.add(a, f);
+        self.force.add(b, -f);
         self.pass.elastic_energy += c.volume * (0.5 * stress * elastic_strain);
         // Slack links count with their taut stiffness: they may be taut next step.
         let k = c.area_over_length * L::tangent(self.youngs, stretch_sq.max(1.0), stress);

@@ -5,7 +5,7 @@ use crate::contact::{ContactParameters, ContactSolver};
 use crate::error::Result;
 use crate::ledger::EnergyLedger;
 use crate::material::{Material, ModelSwitches};
-use crate::network::Network;
+use crate::network::{Network, Vec3s};
 use glam::DVec3;
 
 /// What the link update needs of a link's reference geometry.
@@ -82,7 +82,7 @@ pub struct Sheet {
     // Per-link constants, derived once, together: the hot loop reads them all.
     pub(crate) link_constants: Vec<LinkConstants>,
     // Per-node accumulators of the last link update.
-    pub(crate) force: Vec<DVec3>,
+    pub(crate) force: Vec3s,
     pub(crate) heat: Vec<f64>,
     // Links set aside for the flow rule by the last link evaluation.
     pub(crate) deferred: Vec<Deferred>,
@@ -127,7 +127,7 @@ impl Sheet {
             switches,
             contact_parameters: ContactParameters::default(),
             link_constants,
-            force: vec![DVec3::ZERO; n],
+            force: Vec3s::zeros(n),
             heat: vec![0.0; n],
             deferred: Vec::with_capacity(n_links),
             contact: ContactSolver::default(),
@@ -224,7 +224,7 @@ impl Sheet {
     }
 
     /// Net force on each node from its links at the last link update, N.
-    pub fn link_forces(&self) -> &[DVec3] {
+    pub fn link_forces(&self) -> &Vec3s {
         &self.force
     }
 
@@ -253,7 +253,7 @@ impl Sheet {
     /// Total momentum of the nodes `Σ m·v`, kg·m/s.
     pub fn momentum(&self) -> DVec3 {
         let n = &self.network.nodes;
-        n.velocity.iter().zip(&n.mass).map(|(v, m)| *m * *v).sum()
+        n.velocity.iter().zip(&n.mass).map(|(v, m)| *m * v).sum()
     }
 
     /// Mean temperature of the nodes, K.

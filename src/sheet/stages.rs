@@ -26,35 +26,38 @@ impl Sheet {
         }
         let nodes = &mut self.network.nodes;
         let n = nodes.position.len();
-        let (velocity, inv_mass, force) = (
-            &mut nodes.velocity[..n],
-            &nodes.inv_mass[..n],
-            &self.force[..n],
-        );
+        let (velocity, inv_mass, force) = (&mut nodes.velocity, &nodes.inv_mass[..n], &self.force);
         // The work of link damping over the kick, −h·F_d·v̄ (v̄ the mean of the
         // velocities before and after), is what it dissipates.
         if !self.damping_force.is_empty() {
             let mut work = 0.0;
-            for i in 0..n {
-                let g = if inv_mass[i] > 0.0 {
+            for (i, &inv_mass_i) in inv_mass.iter().enumerate() {
+                let g = if inv_mass_i > 0.0 {
                     self.gravity
                 } else {
                     DVec3::ZERO
                 };
-                let mean = velocity[i] + (0.5 * h) * (inv_mass[i] * force[i] + g);
+                let mean = velocity.get(i) + (0.5 * h) * (inv_mass_i * force.get(i) + g);
                 work += h * self.damping_force[i].dot(mean);
             }
             self.totals.damping_dissipation -= work;
         }
         // A fixed node is an inverse mass of zero: the kick leaves it alone.
-        for i in 0..n {
-            velocity[i] += (h * inv_mass[i]) * force[i];
+        {
+            let [vx, vy, vz] = velocity.components_mut();
+            let [fx, fy, fz] = force.components();
+            for (v, f) in [(vx, fx), (vy, fy), (vz, fz)] {
+                let (v, f) = (&mut v[..n], &f[..n]);
+                for i in 0..n {
+                    v[i] += (h * inv_mass[i]) * f[i];
+                }
+            }
         }
         let gravity = self.gravity;
         if gravity != DVec3::ZERO {
-            for i in 0..n {
-                if inv_mass[i] > 0.0 {
-                    velocity[i] += h * gravity;
+            for (i, &inv_mass_i) in inv_mass.iter().enumerate() {
+                if inv_mass_i > 0.0 {
+                    velocity.add(i, h * gravity);
                 }
             }
         }
@@ -62,9 +65,10 @@ impl Sheet {
         let mut power = 0.0;
         for (k, &i) in self.supports.iter().enumerate() {
             let i = i as usize;
-            reaction -= force[i];
-            power -= force[i].dot(velocity[i]);
-            self.support_step_impulse[k] -= h * force[i];
+            let f = force.get(i);
+            reaction -= f;
+            power -= f.dot(velocity.get(i));
+            self.support_step_impulse[k] -= h * f;
         }
         let t = &mut self.totals;
         t.support_impulse += h * reaction;
@@ -77,14 +81,14 @@ impl Sheet {
             let mut max_theta = f64::NEG_INFINITY;
             for i in 0..n {
                 // the acceleration of the kick, gravity included
-                let a = inv_mass[i] * force[i]
+                let a = inv_mass[i] * force.get(i)
                     + if inv_mass[i] > 0.0 {
                         gravity
                     } else {
                         DVec3::ZERO
                     };
                 kinetic +=
-                    0.5 * mass[i] * (velocity[i].length_squared() - h * h * a.length_squared());
+                    0.5 * mass[i] * (velocity.get(i).length_squared() - h * h * a.length_squared());
                 heat += mass[i] * (temperature[i] - theta0);
                 if temperature[i] > max_theta {
                     max_theta = temperature[i];
@@ -143,8 +147,14 @@ impl Sheet {
     /// prescribed ones move at their given velocity).
     pub(crate) fn drift(&mut self, dt: f64) {
         let nodes = &mut self.network.nodes;
-        for (x, v) in nodes.position.iter_mut().zip(&nodes.velocity) {
-            *x += dt * *v;
+        let n = nodes.len();
+        let [x, y, z] = nodes.position.components_mut();
+        let [vx, vy, vz] = nodes.velocity.components();
+        for (x, v) in [(x, vx), (y, vy), (z, vz)] {
+            let (x, v) = (&mut x[..n], &v[..n]);
+            for i in 0..n {
+                x[i] += dt * v[i];
+            }
         }
         // Gravity's work on the free nodes over the step, Σ m·g·Δx.
         let g = self.gravity;
@@ -152,7 +162,7 @@ impl Sheet {
             let mut work = 0.0;
             for i in 0..nodes.len() {
                 if nodes.inv_mass[i] > 0.0 {
-                    work += nodes.mass[i] * g.dot(nodes.velocity[i]);
+                    work += nodes.mass[i] * g.dot(nodes.velocity.get(i));
                 }
             }
             self.totals.external_work += dt * work;

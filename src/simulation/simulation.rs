@@ -267,8 +267,8 @@ impl Simulation {
             // No node may start inside a projectile.
             let co = &world.colliders[c];
             for (i, x) in sheet.network().nodes().positions().iter().enumerate() {
-                let proj = co.shape().project_point(co.position(), vec_out(*x), false);
-                if proj.is_inside && (vec_in(proj.point) - *x).length() > 1e-12 {
+                let proj = co.shape().project_point(co.position(), vec_out(x), false);
+                if proj.is_inside && (vec_in(proj.point) - x).length() > 1e-12 {
                     let start = p.position.unwrap_or(p.aim);
                     return Err(MailleError::InvalidParameter {
                         name: format!("projectiles[{k}].position"),
@@ -722,7 +722,7 @@ impl Simulation {
         let x = self.sheet.network().nodes().positions();
         let front = (0..x.len())
             .filter(|&i| self.supported[i])
-            .map(|i| x[i].dot(d))
+            .map(|i| x.get(i).dot(d))
             .fold(f64::NEG_INFINITY, f64::max);
         if rear > front {
             self.outcome = Some(if self.supported_fraction() >= 0.5 {

@@ -270,7 +270,7 @@ fn trace_smooth(
     let initial = sheet.ledger(0.0, 0.0).total();
     let interval = problem.record_interval;
     let mut trace = Trace {
-        probe: vec![sheet.network().nodes().velocities()[probe_node].z],
+        probe: vec![sheet.network().nodes().velocity(probe_node).z],
         ..Trace::default()
     };
     let start = Instant::now();
@@ -286,7 +286,7 @@ fn trace_smooth(
         if sheet.time() >= next - 1e-9 * interval {
             trace
                 .probe
-                .push(sheet.network().nodes().velocities()[probe_node].z);
+                .push(sheet.network().nodes().velocity(probe_node).z);
             next += interval;
         }
     }

@@ -54,22 +54,20 @@ impl SmoothImpulse {
         let edges = NodeSelection::edges(&network)?;
         let stretch = (1.0 + 2.0 * self.pretension).sqrt();
         let nodes = network.nodes_mut();
-        for p in nodes.positions_mut() {
-            p.x *= stretch;
-            p.y *= stretch;
+        let [x, y, _] = nodes.positions_mut().components_mut();
+        for (x, y) in x.iter_mut().zip(y.iter_mut()) {
+            *x *= stretch;
+            *y *= stretch;
         }
-        for (p, v) in nodes
-            .reference_positions()
-            .to_vec()
-            .iter()
-            .zip(nodes.velocities_mut())
-        {
+        let reference = nodes.reference_positions().to_vec();
+        for (i, p) in reference.iter().enumerate() {
             let r2 = (p.x * p.x + p.y * p.y) * stretch * stretch;
-            *v = DVec3::new(
+            let v = DVec3::new(
                 0.0,
                 0.0,
                 self.peak_speed * (-r2 / (self.width * self.width)).exp(),
             );
+            nodes.velocities_mut().set(i, v);
         }
         network.fix(&edges);
         Sheet::new(network, Material::aluminium(), ModelSwitches::elastic())

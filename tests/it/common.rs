@@ -33,7 +33,9 @@ pub fn held_link(stretch: f64, switches: ModelSwitches, material: Material) -> S
     let nodes = network.nodes_mut();
     nodes.fix(0);
     nodes.fix(1);
-    nodes.positions_mut()[1] = DVec3::new(stretch * SPACING, 0.0, 0.0);
+    nodes
+        .positions_mut()
+        .set(1, DVec3::new(stretch * SPACING, 0.0, 0.0));
     Sheet::new(network, material, switches).unwrap()
 }
 

@@ -15,7 +15,7 @@ fn no_node_is_left_inside_the_projectile() {
     while sim.outcome().is_none() {
         sim.step().unwrap();
         let c = sim.projectile_position();
-        let x = sim.sheet().network().nodes().positions();
+        let x = sim.sheet().network().nodes().positions().to_vec();
         let deepest = x
             .iter()
             .map(|p| p.distance(c))

@@ -80,10 +80,13 @@ fn link_damping_is_booked_in_the_ledger() {
     let mut network = chain(5);
     network.nodes_mut().fix(0);
     network.nodes_mut().fix(4);
-    for p in network.nodes_mut().positions_mut() {
-        p.x *= 1.01;
+    for c in network.nodes_mut().positions_mut().components_mut()[0].iter_mut() {
+        *c *= 1.01;
     }
-    network.nodes_mut().velocities_mut()[2] = DVec3::new(2.0, 0.0, 0.0);
+    network
+        .nodes_mut()
+        .velocities_mut()
+        .set(2, DVec3::new(2.0, 0.0, 0.0));
     let youngs = 70e9;
     let material = Material {
         link_damping: 2.0 * 0.2 * (youngs * NODE_MASS * SPACING / AREA).sqrt(),

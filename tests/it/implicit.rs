@@ -33,10 +33,13 @@ fn midpoint_rule_conserves_a_linear_springs_energy() {
     let mut network = chain(3);
     network.nodes_mut().fix(0);
     network.nodes_mut().fix(2);
-    for p in network.nodes_mut().positions_mut() {
-        p.x *= 1.01;
+    for c in network.nodes_mut().positions_mut().components_mut()[0].iter_mut() {
+        *c *= 1.01;
     }
-    network.nodes_mut().velocities_mut()[1] = DVec3::new(2.0, 0.0, 0.0);
+    network
+        .nodes_mut()
+        .velocities_mut()
+        .set(1, DVec3::new(2.0, 0.0, 0.0));
     let material = Material {
         law: LinkLawKind::Hookean,
         ..Material::aluminium()
@@ -50,7 +53,7 @@ fn midpoint_rule_conserves_a_linear_springs_energy() {
     for _ in 0..2000 {
         im.step(&mut sheet, &mut [], dt).unwrap();
         worst = worst.max(rel(sheet.ledger(0.0, 0.0).total(), e0));
-        let x = sheet.network().nodes().positions();
+        let x = sheet.network().nodes().positions().to_vec();
         lowest = lowest.min(x[1].x - x[0].x).min(x[2].x - x[1].x);
     }
     assert!(lowest > SPACING, "a link went slack");
@@ -77,7 +80,7 @@ fn smooth_history(integrator: &mut dyn Integrator, safety: f64) -> Vec<f64> {
                 .step(&mut sheet, &mut [], interval / per_row)
                 .unwrap();
         }
-        out.push(sheet.network().nodes().velocities()[probe].z);
+        out.push(sheet.network().nodes().velocity(probe).z);
     }
     out
 }

@@ -107,8 +107,8 @@ fn plastic_heat_equals_plastic_work() {
 fn a_compressed_link_carries_exactly_nothing() {
     for stretch in [0.5, 0.9, 0.999_999] {
         let sheet = held_link(stretch, ModelSwitches::default(), Material::aluminium());
-        assert_eq!(sheet.link_forces()[0], DVec3::ZERO);
-        assert_eq!(sheet.link_forces()[1], DVec3::ZERO);
+        assert_eq!(sheet.link_forces().get(0), DVec3::ZERO);
+        assert_eq!(sheet.link_forces().get(1), DVec3::ZERO);
         assert_eq!(sheet.totals().elastic_energy, 0.0);
     }
 }
@@ -119,7 +119,7 @@ fn a_stretched_link_pulls_with_a0_lambda_s() {
     let sheet = held_link(stretch, ModelSwitches::default(), Material::aluminium());
     let strain = 0.5 * (stretch * stretch - 1.0);
     let expected = AREA * stretch * 70e9 * strain;
-    let f = sheet.link_forces();
+    let f = sheet.link_forces().to_vec();
     assert!(rel(f[0].x, expected) < 1e-12, "{} vs {expected}", f[0].x);
     assert_eq!(f[1], -f[0]);
     assert_eq!((f[0].y, f[0].z), (0.0, 0.0));
@@ -150,17 +150,21 @@ fn a_ruptured_link_never_carries_force_again() {
     let t_before = sheet.network().nodes().temperatures().to_vec();
     // (velocity of node 1, m/s; until its x passes this many L0)
     for (speed, until) in [(50.0, 3.0), (-80.0, 0.5), (80.0, 2.0)] {
-        sheet.network_mut().nodes_mut().velocities_mut()[1] = DVec3::new(speed, 0.0, 0.0);
+        sheet
+            .network_mut()
+            .nodes_mut()
+            .velocities_mut()
+            .set(1, DVec3::new(speed, 0.0, 0.0));
         let mut steps = 0;
         loop {
-            let x = sheet.network().nodes().positions()[1].x / SPACING;
+            let x = sheet.network().nodes().position(1).x / SPACING;
             if (speed > 0.0 && x > until) || (speed < 0.0 && x < until) {
                 break;
             }
             step(&mut sheet, dt);
             steps += 1;
-            assert_eq!(sheet.link_forces()[0], DVec3::ZERO);
-            assert_eq!(sheet.link_forces()[1], DVec3::ZERO);
+            assert_eq!(sheet.link_forces().get(0), DVec3::ZERO);
+            assert_eq!(sheet.link_forces().get(1), DVec3::ZERO);
             assert_eq!(sheet.totals().elastic_energy, 0.0);
         }
         assert!(steps > 100);

@@ -73,9 +73,14 @@ fn momenta(
     let (mut p, mut l) = (DVec3::ZERO, DVec3::ZERO);
     for (_, s) in sheets.iter() {
         let n = s.sheet().network().nodes();
-        for ((x, v), m) in n.positions().iter().zip(n.velocities()).zip(n.masses()) {
-            p += *m * *v;
-            l += x.cross(*m * *v);
+        for ((x, v), m) in n
+            .positions()
+            .iter()
+            .zip(n.velocities().iter())
+            .zip(n.masses())
+        {
+            p += *m * v;
+            l += x.cross(*m * v);
         }
     }
     let rb = &w.bodies[ball];
@@ -121,7 +126,7 @@ fn free_floating_scene_conserves_momentum_and_angular_momentum() {
         n.velocities()
             .iter()
             .zip(n.masses())
-            .map(|(v, m)| *m * *v)
+            .map(|(v, m)| *m * v)
             .sum()
     };
     assert!(
@@ -142,8 +147,8 @@ fn off_centre_hit_spins_the_right_way() {
     // A rod along x strikes a sheet that covers only its +x half: the sheet
     // pushes the +x end back, so the rod turns about +y.
     let mut network = grid(21, 0.02);
-    for p in network.nodes_mut().positions_mut() {
-        p.x += 0.012;
+    for c in network.nodes_mut().positions_mut().components_mut()[0].iter_mut() {
+        *c += 0.012;
     }
     let edges = NodeSelection::edges(&network).unwrap();
     network.fix(&edges);
@@ -179,9 +184,12 @@ fn attached_edge_follows_its_body_and_pulls_it() {
     // as a whole, so its links pull the frame along.
     let mut network = grid(15, 0.02);
     let edges = NodeSelection::edges(&network).unwrap();
-    for (i, v) in network.nodes_mut().velocities_mut().iter_mut().enumerate() {
+    for i in 0..network.nodes().len() {
         if !edges.contains(i as u32) {
-            *v = DVec3::new(0.0, 0.0, 10.0);
+            network
+                .nodes_mut()
+                .velocities_mut()
+                .set(i, DVec3::new(0.0, 0.0, 10.0));
         }
     }
     let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::elastic()).unwrap();
@@ -202,7 +210,12 @@ fn attached_edge_follows_its_body_and_pulls_it() {
     let mut pipeline = ChainMailPipeline::new();
     let local: Vec<DVec3> = {
         let pose = *w.bodies[frame].position();
-        let x = sheets[handle].sheet().network().nodes().positions();
+        let x = sheets[handle]
+            .sheet()
+            .network()
+            .nodes()
+            .positions()
+            .to_vec();
         edges
             .indices()
             .iter()
@@ -215,7 +228,12 @@ fn attached_edge_follows_its_body_and_pulls_it() {
     for _ in 0..300 {
         let v0 = w.bodies[frame].linvel();
         let held = |sheets: &SheetSet| -> Vec<DVec3> {
-            let v = sheets[handle].sheet().network().nodes().velocities();
+            let v = sheets[handle]
+                .sheet()
+                .network()
+                .nodes()
+                .velocities()
+                .to_vec();
             edges.indices().iter().map(|&i| v[i as usize]).collect()
         };
         let held0 = held(&sheets);
@@ -231,7 +249,7 @@ fn attached_edge_follows_its_body_and_pulls_it() {
         // Follows exactly.
         let pose = *w.bodies[frame].position();
         let sheet = sheets[handle].sheet();
-        let x = sheet.network().nodes().positions();
+        let x = sheet.network().nodes().positions().to_vec();
         for (&i, l) in edges.indices().iter().zip(&local) {
             worst = worst.max((x[i as usize] - pose * *l).length());
         }
@@ -241,7 +259,7 @@ fn attached_edge_follows_its_body_and_pulls_it() {
         let pull: DVec3 = edges
             .indices()
             .iter()
-            .map(|&i| sheet.link_forces()[i as usize])
+            .map(|&i| sheet.link_forces().get(i as usize))
             .sum();
         let mean = 0.5 * (pull + pull_before);
         if mean.length() > 1e-6 {
@@ -355,11 +373,16 @@ fn every_shape_pushes_nodes_onto_its_surface() {
             let report = pipeline.step_world(&mut w, &mut sheets).unwrap();
             touched = touched.max(report.nodes_in_contact);
             let co = &w.colliders[collider];
-            let x = sheets[handle].sheet().network().nodes().positions();
+            let x = sheets[handle]
+                .sheet()
+                .network()
+                .nodes()
+                .positions()
+                .to_vec();
             for p in x {
-                let proj = co.shape().project_point(co.position(), *p, false);
+                let proj = co.shape().project_point(co.position(), p, false);
                 if proj.is_inside {
-                    let depth = (proj.point - *p).length();
+                    let depth = (proj.point - p).length();
                     assert!(depth < 1e-9, "{name}: a node is {depth:e} m inside");
                 }
             }

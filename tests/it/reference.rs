@@ -67,11 +67,13 @@ fn paper_cases_match_the_stored_reference() {
         std::fs::write(&path, serde_json::to_string_pretty(&now).unwrap() + "\n").unwrap();
         return;
     }
-    let stored: Vec<Reference> = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let stored: Vec<Reference> =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     assert_eq!(stored.len(), 6);
     for (want, got) in stored.iter().zip(&now) {
         assert_eq!(want.name, got.name);
-        let rel = (got.final_velocity_m_s - want.final_velocity_m_s).abs() / want.final_velocity_m_s.abs();
+        let rel = (got.final_velocity_m_s - want.final_velocity_m_s).abs()
+            / want.final_velocity_m_s.abs();
         assert!(
             rel <= 1e-9,
             "{}: final velocity {} against {} (relative {rel:.1e})",
@@ -81,8 +83,18 @@ fn paper_cases_match_the_stored_reference() {
         );
         assert_eq!(want.broken, got.broken, "{}: broken links", want.name);
         assert_eq!(want.steps, got.steps, "{}: steps", want.name);
-        assert_eq!(want.first_rupture_time_s, got.first_rupture_time_s, "{}: first rupture", want.name);
+        assert_eq!(
+            want.first_rupture_time_s, got.first_rupture_time_s,
+            "{}: first rupture",
+            want.name
+        );
         let dt = (got.max_temperature_k - want.max_temperature_k).abs();
-        assert!(dt <= 1e-6 * want.max_temperature_k, "{}: T_max {} against {}", want.name, got.max_temperature_k, want.max_temperature_k);
+        assert!(
+            dt <= 1e-6 * want.max_temperature_k,
+            "{}: T_max {} against {}",
+            want.name,
+            got.max_temperature_k,
+            want.max_temperature_k
+        );
     }
 }

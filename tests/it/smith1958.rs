@@ -75,7 +75,7 @@ fn transverse_impact_matches_the_jump_conditions() {
             .unwrap();
     }
     let t = sheet.time();
-    let x = sheet.network().nodes().positions();
+    let x = sheet.network().nodes().positions().to_vec();
     let reference = sheet.network().nodes().reference_positions();
 
     // Behind the kink: a straight segment of slope dy/dX = −V/U.
@@ -118,5 +118,5 @@ fn transverse_impact_matches_the_jump_conditions() {
     // Ahead of the tensile front the chain is still at rest.
     let ahead = (1.05 * jump.front_speed * t / SPACING) as usize;
     assert!(ahead < n - 1);
-    assert_eq!(sheet.network().nodes().velocities()[ahead], DVec3::ZERO);
+    assert_eq!(sheet.network().nodes().velocity(ahead), DVec3::ZERO);
 }

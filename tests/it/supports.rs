@@ -81,10 +81,10 @@ fn fixed_nodes_never_move() {
         for &i in fixed.indices() {
             let i = i as usize;
             assert!(nodes.fixed()[i]);
-            assert_eq!(nodes.positions()[i], nodes.reference_positions()[i]);
+            assert_eq!(nodes.position(i), nodes.reference_positions()[i]);
         }
         // ... while the sheet itself did move.
         let centre = (41 * 41) / 2;
-        assert!(nodes.positions()[centre].z > 1e-3);
+        assert!(nodes.position(centre).z > 1e-3);
     }
 }

@@ -41,11 +41,15 @@ fn tensile_pulse_travels_at_the_lattice_speed() {
         } else {
             0.0
         };
-        sheet.network_mut().nodes_mut().velocities_mut()[0] = DVec3::new(v, 0.0, 0.0);
+        sheet
+            .network_mut()
+            .nodes_mut()
+            .velocities_mut()
+            .set(0, DVec3::new(v, 0.0, 0.0));
         CentralDifference::default()
             .step(&mut sheet, &mut none, dt)
             .unwrap();
-        let vel = sheet.network().nodes().velocities();
+        let vel = sheet.network().nodes().velocities().to_vec();
         times.push(sheet.time());
         s1.push(vel[k1].length());
         s2.push(vel[k2].length());

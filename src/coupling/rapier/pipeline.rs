@@ -217,9 +217,9 @@ impl ChainMailPipeline {
             let nodes = s.sheet().network().nodes();
             let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
             let mut speed: f64 = 0.0;
-            for (x, v) in nodes.positions().iter().zip(nodes.velocities()) {
-                lo = lo.min(*x);
-                hi = hi.max(*x);
+            for (x, v) in nodes.positions().iter().zip(nodes.velocities().iter()) {
+                lo = lo.min(x);
+                hi = hi.max(x);
                 speed = speed.max(v.length());
             }
             let reach = DVec3::splat(speed * dt + 0.5 * gravity.length() * dt * dt);
@@ -450,10 +450,10 @@ impl ChainMailPipeline {
                         let t = &mut self.tracks[at];
                         for (&i, local) in a.nodes.iter().zip(&a.local) {
                             let i = i as usize;
-                            let start = nodes.positions()[i];
+                            let start = nodes.position(i);
                             self.attached_start.push(start);
                             let v = ((r * *local + x) - start) / h;
-                            let push = -nodes.masses()[i] * (v - nodes.velocities()[i]);
+                            let push = -nodes.masses()[i] * (v - nodes.velocity(i));
                             let torque = (start - t.body.center_of_mass).cross(push);
                             t.impulse += push;
                             t.angular_impulse += torque;
@@ -461,7 +461,7 @@ impl ChainMailPipeline {
                                 t.body.linvel += t.body.inv_mass * push;
                                 t.body.angvel += t.body.inv_inertia * torque;
                             }
-                            nodes.velocities_mut()[i] = v;
+                            nodes.velocities_mut().set(i, v);
                         }
                     }
                 }

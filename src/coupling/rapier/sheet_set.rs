@@ -113,8 +113,8 @@ impl ChainMailSheet {
                     allowed: "nodes that are not already fixed or attached",
                 });
             }
-            local.push(inverse * (nodes.positions()[i as usize] - translation));
-            let v = nodes.velocities()[i as usize];
+            local.push(inverse * (nodes.position(i as usize) - translation));
+            let v = nodes.velocity(i as usize);
             nodes.prescribe_velocity(i as usize, v);
         }
         self.attachments.push(Attachment {
