@@ -40,6 +40,7 @@ pub mod network;
 pub mod output;
 pub mod scenario;
 pub mod sheet;
+pub mod simd;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub mod simulation;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]

@@ -53,31 +53,49 @@ impl Integrator for CentralDifference {
         bodies: &mut [ContactBody],
         dt: f64,
     ) -> Result<StepReport> {
-        let broken_before = sheet.totals.broken_links;
-        sheet.begin_step();
-        sheet.kick::<false>(0.5 * dt);
-        let contact = sheet.project_contacts(bodies, dt);
-        sheet.drift(dt);
-        sheet.update_links(dt);
-        sheet.update_temperatures();
-        sheet.kick::<true>(0.5 * dt);
-        sheet.advance_clock(dt);
-        if let Some(quantity) = sheet.non_finite_quantity() {
-            return Err(MailleError::Unstable {
-                time: sheet.totals.time,
-                step: sheet.totals.steps,
-                dt,
-                quantity,
-            });
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::vector_path() == crate::simd::VectorPath::Avx2 {
+            // SAFETY: the CPU has AVX2 and FMA (checked by `vector_path`).
+            return unsafe { step_avx2(sheet, bodies, dt) };
         }
-        Ok(StepReport {
-            dt,
-            force_evaluations: 1,
-            ruptures: (sheet.totals.broken_links - broken_before) as u32,
-            iterations: 1,
-            staggered_passes: 1,
-            rejected: 0,
-            contact,
-        })
+        step_body(sheet, bodies, dt)
     }
+}
+
+/// The step compiled for AVX2 and FMA: the same code, four lanes a register.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn step_avx2(sheet: &mut Sheet, bodies: &mut [ContactBody], dt: f64) -> Result<StepReport> {
+    step_body(sheet, bodies, dt)
+}
+
+/// One step (stages 1–7 above).
+#[inline(always)]
+fn step_body(sheet: &mut Sheet, bodies: &mut [ContactBody], dt: f64) -> Result<StepReport> {
+    let broken_before = sheet.totals.broken_links;
+    sheet.begin_step();
+    sheet.kick::<false>(0.5 * dt);
+    let contact = sheet.project_contacts(bodies, dt);
+    sheet.drift(dt);
+    sheet.update_links(dt);
+    sheet.update_temperatures();
+    sheet.kick::<true>(0.5 * dt);
+    sheet.advance_clock(dt);
+    if let Some(quantity) = sheet.non_finite_quantity() {
+        return Err(MailleError::Unstable {
+            time: sheet.totals.time,
+            step: sheet.totals.steps,
+            dt,
+            quantity,
+        });
+    }
+    Ok(StepReport {
+        dt,
+        force_evaluations: 1,
+        ruptures: (sheet.totals.broken_links - broken_before) as u32,
+        iterations: 1,
+        staggered_passes: 1,
+        rejected: 0,
+        contact,
+    })
 }

@@ -127,14 +127,16 @@ impl SquareGrid {
         }
         let mut links = Links::default();
         let id = |i: usize, j: usize| (i + n * j) as u32;
+        // Along x row by row, then along y: two runs of consecutive nodes
+        // per row, which the link pass streams through.
         for j in 0..n {
+            for i in 0..n - 1 {
+                links.push(id(i, j), id(i + 1, j), area);
+            }
+        }
+        for j in 0..n - 1 {
             for i in 0..n {
-                if i + 1 < n {
-                    links.push(id(i, j), id(i + 1, j), area);
-                }
-                if j + 1 < n {
-                    links.push(id(i, j), id(i, j + 1), area);
-                }
+                links.push(id(i, j), id(i, j + 1), area);
             }
         }
         Network::new(nodes, links)

@@ -1,12 +1,12 @@
 //! The link update: every intact link's strain, flow, heat, rupture and
 //! force, evaluated at the current positions and then committed.
 
-use super::{LinkConstants, RuptureEvent, Sheet};
+use super::link_kernel::{Flagged, LaneParameters, LaneSums, SegmentData, evaluate_segment};
+use super::{RuptureEvent, Sheet};
 use crate::material::flow_rule::{mseis_zohdi2011_update, yield_stress};
 use crate::material::heat::{conducted_heat, plastic_heat};
 use crate::material::link_law::stored_energy_density;
 use crate::material::{GreenLagrange, Hookean, LinkLaw, LinkLawKind};
-use crate::network::Vec3s;
 use glam::DVec3;
 
 /// Where the flow rule takes the strain of a step.
@@ -61,10 +61,14 @@ impl Sheet {
     /// `max_temperature` (K) bounds the nodes' temperatures from above. With
     /// `dt = 0` the pass only evaluates forces, stored energy and stiffness.
     ///
-    /// Two loops: the first does every link whose flow-strain stress is below
-    /// the yield stress of the hottest node (most of them: no call, no flow
-    /// rule) and sets the others aside; the second runs the flow rule,
-    /// heating and rupture on those and loads the ones that stay intact.
+    /// Three passes: the *lanes* (`link_kernel.rs`) do every link whose
+    /// flow-strain stress is below the yield stress of the hottest node
+    /// (most of them: no flow rule) and flag the others; the *flow rule*
+    /// runs on the flagged links, heating and rupturing them and loading
+    /// the ones that stay intact; the *gather* adds each link's force and
+    /// conducted heat to its two end nodes, run by run, then the plastic
+    /// heat of the flagged links.
+    #[inline(always)]
     pub(crate) fn evaluate_links(
         &mut self,
         dt: f64,
@@ -79,6 +83,7 @@ impl Sheet {
         }
     }
 
+    #[inline(always)]
     fn evaluate_links_with<L: LinkLaw>(
         &mut self,
         dt: f64,
@@ -87,7 +92,6 @@ impl Sheet {
     ) -> LinkPass {
         let material = &self.material;
         let switches = self.switches;
-        let youngs = material.youngs_modulus;
         let theta0 = material.initial_temperature;
         let thermal = switches.thermal;
         let plasticity = switches.plasticity && dt > 0.0;
@@ -99,85 +103,141 @@ impl Sheet {
             max_temperature.max(theta0),
             theta0,
         );
-        let yield_floor_sq = yield_floor * yield_floor;
-        let (mid_step, new_weight) = match flow {
-            FlowStrain::MidStep => (true, 1.0),
-            FlowStrain::AtPositions { phi } => (false, phi),
-        };
-
-        let nodes = &self.network.nodes;
-        let nn = nodes.position.len();
-        let links = &mut self.network.links;
-        let n = links.ends.len();
-        let ends = &links.ends[..n];
-        let (intact, plastic) = (&links.intact[..n], &links.plastic_strain[..n]);
-        let strain_prev = &mut links.strain[..n];
-        let deferred = &mut self.deferred;
-        deferred.clear();
-        let mut load = LinkLoad::<L> {
-            x: &nodes.position,
-            theta: &nodes.temperature[..nn],
-            constants: &self.link_constants[..n],
-            force: &mut self.force,
-            heat: &mut self.heat[..nn],
-            youngs,
+        let p = LaneParameters {
+            youngs: material.youngs_modulus,
+            yield_floor_sq: yield_floor * yield_floor,
             // k·Δt, zero with conduction off.
-            conductivity: if conduction {
+            conductivity_dt: if conduction {
                 material.conductivity * dt
             } else {
                 0.0
             },
-            pass: LinkPass::default(),
-            law: std::marker::PhantomData,
         };
-        load.force.fill(DVec3::ZERO);
-        if thermal {
-            load.heat.fill(0.0);
-        }
+        let (mid_step, new_weight) = match flow {
+            FlowStrain::MidStep => (true, 1.0),
+            FlowStrain::AtPositions { phi } => (false, phi),
+        };
+        let mut pass = match (mid_step, plasticity, conduction) {
+            (true, true, true) => self.link_lanes::<L, true, true, true>(p),
+            (true, true, false) => self.link_lanes::<L, true, true, false>(p),
+            (true, false, true) => self.link_lanes::<L, true, false, true>(p),
+            (true, false, false) => self.link_lanes::<L, true, false, false>(p),
+            (false, true, true) => self.link_lanes::<L, false, true, true>(p),
+            (false, true, false) => self.link_lanes::<L, false, true, false>(p),
+            (false, false, true) => self.link_lanes::<L, false, false, true>(p),
+            (false, false, false) => self.link_lanes::<L, false, false, false>(p),
+        };
+        self.flow_rule::<L>(&mut pass, dt, mid_step, new_weight, conduction);
+        self.gather(thermal, conduction);
+        self.link_damping::<L>(dt);
+        pass
+    }
 
-        for l in 0..n {
-            if !intact[l] {
-                continue;
-            }
-            let [a, b] = ends[l].map(|i| i as usize);
-            let (d, stretch_sq) = load.stretch(l, a, b);
-            let strain = L::strain(stretch_sq);
-            let flow_strain = if mid_step {
-                let mid = 0.5 * (strain_prev[l] + strain);
-                strain_prev[l] = strain;
-                mid
-            } else {
-                strain
+    /// The lanes over every segment, in order; flagged links become
+    /// [`Deferred`] entries.
+    #[inline(always)]
+    fn link_lanes<L: LinkLaw, const MID: bool, const PLASTIC: bool, const CONDUCT: bool>(
+        &mut self,
+        p: LaneParameters,
+    ) -> LinkPass {
+        let nodes = &self.network.nodes;
+        let links = &mut self.network.links;
+        let [x, y, z] = nodes.position.components();
+        let theta = &nodes.temperature[..];
+        let c = &self.link_constants;
+        let deferred = &mut self.deferred;
+        deferred.clear();
+        let mut pass = LinkPass::default();
+        let [fx, fy, fz] = self.link_force.components_mut();
+        let (mut fx, mut fy, mut fz) = (&mut fx[..], &mut fy[..], &mut fz[..]);
+        let mut heat = &mut self.link_heat[..];
+        let mut strain = &mut links.strain[..];
+        let mut flagged = Vec::new();
+        let mut at = 0usize;
+        for seg in &self.segments {
+            let (l, a, b, len) = (
+                seg.link as usize,
+                seg.a as usize,
+                seg.b as usize,
+                seg.len as usize,
+            );
+            debug_assert_eq!(l, at);
+            // Split the next `len` links off the mutable link arrays.
+            let (s, rest) = std::mem::take(&mut strain).split_at_mut(len);
+            strain = rest;
+            let (f0, rest) = std::mem::take(&mut fx).split_at_mut(len);
+            fx = rest;
+            let (f1, rest) = std::mem::take(&mut fy).split_at_mut(len);
+            fy = rest;
+            let (f2, rest) = std::mem::take(&mut fz).split_at_mut(len);
+            fz = rest;
+            let (q, rest) = std::mem::take(&mut heat).split_at_mut(len);
+            heat = rest;
+            at += len;
+            let data = SegmentData {
+                xa: [&x[a..a + len], &y[a..a + len], &z[a..a + len]],
+                xb: [&x[b..b + len], &y[b..b + len], &z[b..b + len]],
+                theta_a: &theta[a..a + len],
+                theta_b: &theta[b..b + len],
+                inv_rest_length_sq: &c.inv_rest_length_sq[l..l + len],
+                area_over_length: &c.area_over_length[l..l + len],
+                volume: &c.volume[l..l + len],
+                plastic_strain: &links.plastic_strain[l..l + len],
+                strain: s,
+                force: [f0, f1, f2],
+                heat: q,
             };
-            let ep = plastic[l];
-            if plasticity {
-                // σ_f > σy(θ_max): the only links that may flow.
-                let s = youngs * (flow_strain - ep);
-                if s > 0.0
-                    && L::cauchy_factor_sq(L::stretch_sq(flow_strain)) * s * s > yield_floor_sq
-                {
-                    deferred.push(Deferred {
-                        link: l as u32,
-                        flow_strain,
-                        plastic_strain: ep,
-                        ruptured: false,
-                    });
-                    continue;
-                }
+            let mut sums = LaneSums::default();
+            flagged.clear();
+            evaluate_segment::<L, MID, PLASTIC, CONDUCT>(p, data, &mut sums, &mut flagged);
+            let (e, k) = sums.total();
+            pass.elastic_energy += e;
+            pass.max_stiffness = pass.max_stiffness.max(k);
+            for Flagged { k, flow_strain } in flagged.drain(..) {
+                let link = l + k as usize;
+                deferred.push(Deferred {
+                    link: link as u32,
+                    flow_strain,
+                    plastic_strain: links.plastic_strain[link],
+                    heat: 0.0,
+                    ruptured: false,
+                });
             }
-            load.apply(l, a, b, d, stretch_sq, strain - ep);
         }
+        pass
+    }
 
-        for entry in deferred.iter_mut() {
+    /// The flow rule on the flagged links: new plastic strain, plastic heat,
+    /// rupture, and for the links that stay intact force, stored energy,
+    /// stiffness and conduction at the plastic strain the forces see.
+    fn flow_rule<L: LinkLaw>(
+        &mut self,
+        pass: &mut LinkPass,
+        dt: f64,
+        mid_step: bool,
+        new_weight: f64,
+        conduction: bool,
+    ) {
+        if self.deferred.is_empty() {
+            return;
+        }
+        let material = &self.material;
+        let youngs = material.youngs_modulus;
+        let theta0 = material.initial_temperature;
+        let nodes = &self.network.nodes;
+        let links = &self.network.links;
+        let c = &self.link_constants;
+        for entry in self.deferred.iter_mut() {
             let l = entry.link as usize;
-            let [a, b] = ends[l].map(|i| i as usize);
-            let (d, stretch_sq) = load.stretch(l, a, b);
-            let old = plastic[l];
-            let theta = 0.5 * (load.theta[a] + load.theta[b]);
+            let [a, b] = links.ends[l].map(|i| i as usize);
+            let d = nodes.position.get(b) - nodes.position.get(a);
+            let stretch_sq = d.length_squared() * c.inv_rest_length_sq[l];
+            let old = links.plastic_strain[l];
+            let (ta, tb) = (nodes.temperature[a], nodes.temperature[b]);
             let sy = yield_stress(
                 material.yield_stress,
                 material.thermal_softening,
-                theta,
+                0.5 * (ta + tb),
                 theta0,
             );
             let kappa = L::cauchy_factor_sq(L::stretch_sq(entry.flow_strain)).sqrt();
@@ -191,71 +251,133 @@ impl Sheet {
                 dt,
             );
             entry.plastic_strain = ep;
-            let volume = load.constants[l].volume;
+            let volume = c.volume[l];
             let q = plastic_heat(youngs, volume, entry.flow_strain, old, ep);
-            load.pass.plastic_work += q;
-            if thermal {
-                load.heat[a] += 0.5 * q;
-                load.heat[b] += 0.5 * q;
-            }
-            if switches.rupture && ep > material.rupture_plastic_strain {
+            pass.plastic_work += q;
+            entry.heat = q;
+            if self.switches.rupture && ep > material.rupture_plastic_strain {
                 // The energy it held when it broke. Central differences: at
                 // mid-step, where the flow rule found Ep > Ep* (kick 1 has
                 // applied its force for the first half step). Implicit: it
                 // carries no force over the whole step, so all it held at the
                 // start, less the step's plastic heat.
                 entry.ruptured = true;
-                load.pass.released += if mid_step {
+                pass.released += if mid_step {
                     volume * stored_energy_density(youngs, entry.flow_strain, ep)
                 } else {
-                    volume * stored_energy_density(youngs, strain_prev[l], old) - q
+                    volume * stored_energy_density(youngs, links.strain[l], old) - q
                 };
-                load.pass.ruptures += 1;
+                pass.ruptures += 1;
                 continue;
             }
             let ep_force = old + new_weight * (ep - old);
-            load.apply(l, a, b, d, stretch_sq, L::strain(stretch_sq) - ep_force);
-        }
-
-        // Link damping (Kelvin–Voigt): S_v = η·dE/dt on the taut links, the
-        // total stress kept ≥ 0 (a link never pushes); only when η > 0.
-        let eta = material.link_damping;
-        if eta > 0.0 && dt > 0.0 {
-            let v = &nodes.velocity;
-            let damping = &mut self.damping_force;
-            damping.clear();
-            damping.resize(nn, DVec3::ZERO);
-            for l in 0..n {
-                if !intact[l] {
-                    continue;
-                }
-                let [a, b] = ends[l].map(|i| i as usize);
-                let (d, stretch_sq) = load.stretch(l, a, b);
-                let elastic = L::strain(stretch_sq) - plastic[l];
-                if elastic <= 0.0 {
-                    continue;
-                }
-                let c = load.constants[l];
-                // dE/dt: (x_b − x_a)·(v_b − v_a)/L0² for Green–Lagrange, times 1/λ for Hookean
-                let rate =
-                    d.dot(v.get(b) - v.get(a)) * c.inv_rest_length_sq * L::force_factor(stretch_sq);
-                let stress = youngs * elastic;
-                let viscous = (stress + eta * rate).max(0.0) - stress;
-                let f = (c.area_over_length * viscous * L::force_factor(stretch_sq)) * d;
-                load.force.add(a, f);
-                load.force.add(b, -f);
-                damping[a] += f;
-                damping[b] -= f;
+            let elastic = (L::strain(stretch_sq) - ep_force).max(0.0);
+            let stress = youngs * elastic;
+            let aol = c.area_over_length[l];
+            self.link_force
+                .set(l, (aol * stress * L::force_factor(stretch_sq)) * d);
+            pass.elastic_energy += volume * (0.5 * stress * elastic);
+            // Slack links count with their taut stiffness: they may be taut next step.
+            let k = aol * L::tangent(youngs, stretch_sq.max(1.0), stress);
+            pass.max_stiffness = pass.max_stiffness.max(k);
+            if conduction && ta != tb {
+                self.link_heat[l] = conducted_heat(
+                    material.conductivity * dt,
+                    aol,
+                    stretch_sq.sqrt(),
+                    ta,
+                    tb,
+                    1.0,
+                );
             }
-        } else {
-            self.damping_force.clear();
         }
-        load.pass
+    }
+
+    /// **Gather**: each node's force and heat from its links, run by run —
+    /// `f_a += f_l`, `f_b −= f_l`, `Q_a += q_l`, `Q_b −= q_l` — then half the
+    /// plastic heat of each flagged link to each of its ends.
+    #[inline(always)]
+    fn gather(&mut self, thermal: bool, conduction: bool) {
+        let force = &mut self.force;
+        force.fill(DVec3::ZERO);
+        if thermal {
+            self.heat.fill(0.0);
+        }
+        for run in &self.runs {
+            let (l, a, b, len) = (
+                run.link as usize,
+                run.a as usize,
+                run.b as usize,
+                run.len as usize,
+            );
+            for (f, t) in force
+                .components_mut()
+                .into_iter()
+                .zip(self.link_force.components())
+            {
+                add(&mut f[a..a + len], &t[l..l + len]);
+                sub(&mut f[b..b + len], &t[l..l + len]);
+            }
+            if conduction {
+                add(&mut self.heat[a..a + len], &self.link_heat[l..l + len]);
+                sub(&mut self.heat[b..b + len], &self.link_heat[l..l + len]);
+            }
+        }
+        if thermal {
+            let ends = &self.network.links.ends;
+            for entry in &self.deferred {
+                let [a, b] = ends[entry.link as usize].map(|i| i as usize);
+                self.heat[a] += 0.5 * entry.heat;
+                self.heat[b] += 0.5 * entry.heat;
+            }
+        }
+    }
+
+    /// Link damping (Kelvin–Voigt): `S_v = η·dE/dt` on the taut links, the
+    /// total stress kept ≥ 0 (a link never pushes); only when `η > 0`.
+    fn link_damping<L: LinkLaw>(&mut self, dt: f64) {
+        let eta = self.material.link_damping;
+        let damping = &mut self.damping_force;
+        if !(eta > 0.0 && dt > 0.0) {
+            damping.clear();
+            return;
+        }
+        let youngs = self.material.youngs_modulus;
+        let nodes = &self.network.nodes;
+        let links = &self.network.links;
+        let c = &self.link_constants;
+        let (x, v) = (&nodes.position, &nodes.velocity);
+        damping.clear();
+        damping.resize(nodes.len(), DVec3::ZERO);
+        for (l, &[a, b]) in links.ends.iter().enumerate() {
+            if !links.intact[l] {
+                continue;
+            }
+            let (a, b) = (a as usize, b as usize);
+            let d = x.get(b) - x.get(a);
+            let stretch_sq = d.length_squared() * c.inv_rest_length_sq[l];
+            let elastic = L::strain(stretch_sq) - links.plastic_strain[l];
+            if elastic <= 0.0 {
+                continue;
+            }
+            // dE/dt: (x_b − x_a)·(v_b − v_a)/L0² for Green–Lagrange, times 1/λ for Hookean
+            let rate =
+                d.dot(v.get(b) - v.get(a)) * c.inv_rest_length_sq[l] * L::force_factor(stretch_sq);
+            let stress = youngs * elastic;
+            let viscous = (stress + eta * rate).max(0.0) - stress;
+            let f = (c.area_over_length[l] * viscous * L::force_factor(stretch_sq)) * d;
+            self.force.add(a, f);
+            self.force.add(b, -f);
+            damping[a] += f;
+            damping[b] -= f;
+        }
     }
 
     /// Books an evaluation as the step's: the plastic strains and ruptures it
     /// set aside become the links' state (ruptures dated `time`, s), and its
-    /// totals enter the sheet's.
+    /// totals enter the sheet's. A ruptured link's area over length and
+    /// volume become zero: from now on the lanes load, store and conduct
+    /// nothing through it.
     pub(crate) fn commit_links(&mut self, pass: &LinkPass, time: f64) {
         let links = &mut self.network.links;
         for entry in &self.deferred {
@@ -263,6 +385,8 @@ impl Sheet {
             links.plastic_strain[l] = entry.plastic_strain;
             if entry.ruptured {
                 links.intact[l] = false;
+                self.link_constants.area_over_length[l] = 0.0;
+                self.link_constants.volume[l] = 0.0;
                 self.ruptures.push(RuptureEvent {
                     link: entry.link,
                     time,
@@ -279,10 +403,27 @@ impl Sheet {
 
     /// Evaluates and commits the links for central differences: the flow rule
     /// at the mid-step strain, ruptures dated at the end of the step.
+    #[inline(always)]
     pub(crate) fn update_links(&mut self, dt: f64) -> LinkPass {
         let pass = self.evaluate_links(dt, FlowStrain::MidStep, self.totals.max_temperature);
         self.commit_links(&pass, self.totals.time + dt);
         pass
+    }
+}
+
+/// `a += b`, element by element.
+#[inline(always)]
+fn add(a: &mut [f64], b: &[f64]) {
+    for (a, b) in a.iter_mut().zip(b) {
+        *a += b;
+    }
+}
+
+/// `a −= b`, element by element.
+#[inline(always)]
+fn sub(a: &mut [f64], b: &[f64]) {
+    for (a, b) in a.iter_mut().zip(b) {
+        *a -= b;
     }
 }
 
@@ -292,70 +433,33 @@ pub(crate) struct Deferred {
     pub link: u32,
     pub flow_strain: f64,
     pub plastic_strain: f64,
+    /// Plastic heat of the step, J (half to each end).
+    pub heat: f64,
     pub ruptured: bool,
 }
 
-/// The arrays the link update reads and writes to load links whose plastic
-/// strain is settled, and the totals it accumulates.
-struct LinkLoad<'a, L> {
-    x: &'a Vec3s,
-    theta: &'a [f64],
-    constants: &'a [LinkConstants],
-    force: &'a mut Vec3s,
-    heat: &'a mut [f64],
-    youngs: f64,
-    /// `k·Δt`, or zero with conduction off, J/(m·K).
-    conductivity: f64,
-    pass: LinkPass,
-    law: std::marker::PhantomData<L>,
+/// Per-link constants derived from the reference geometry, one array each.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct LinkConstants {
+    /// `1/L0²`, 1/m².
+    pub inv_rest_length_sq: Vec<f64>,
+    /// `A0/L0`, m (zero once ruptured).
+    pub area_over_length: Vec<f64>,
+    /// `V0 = A0·L0`, m³ (zero once ruptured).
+    pub volume: Vec<f64>,
 }
 
-impl<L: LinkLaw> LinkLoad<'_, L> {
-    /// `x_b − x_a` and `λ² = |x_b − x_a|²/L0²` of link `l`.
-    #[inline(always)]
-    fn stretch(&self, l: usize, a: usize, b: usize) -> (DVec3, f64) {
-        let d = self.x.get(b) - self.x.get(a);
-        (d, d.length_squared() * self.constants[l].inv_rest_length_sq)
-    }
-
-    /// Applies the link force to both ends of link `l`, books its stored
-    /// energy and tangent stiffness, and conducts heat along it.
-    #[inline(always)]
-    fn apply(
-        &mut self,
-        l: usize,
-        a: usize,
-        b: usize,
-        d: DVec3,
-        stretch_sq: f64,
-        elastic_strain: f64,
-    ) {
-        let c = self.constants[l];
-        let elastic_strain = elastic_strain.max(0.0);
-        let stress = self.youngs * elastic_strain;
-        let f = (c.area_over_length * stress * L::force_factor(stretch_sq)) * d;
-        self.force.add(a, f);
-        self.force.add(b, -f);
-        self.pass.elastic_energy += c.volume * (0.5 * stress * elastic_strain);
-        // Slack links count with their taut stiffness: they may be taut next step.
-        let k = c.area_over_length * L::tangent(self.youngs, stretch_sq.max(1.0), stress);
-        if k > self.pass.max_stiffness {
-            self.pass.max_stiffness = k;
+impl LinkConstants {
+    /// The constants of `links`; ruptured links get zero area and volume.
+    pub fn new(links: &crate::network::Links) -> Self {
+        let mut c = Self::default();
+        for l in 0..links.len() {
+            let (area, length) = (links.area[l], links.rest_length[l]);
+            let alive = if links.intact[l] { 1.0 } else { 0.0 };
+            c.inv_rest_length_sq.push(1.0 / (length * length));
+            c.area_over_length.push(alive * area / length);
+            c.volume.push(alive * area * length);
         }
-        // Equal end temperatures conduct nothing: most of a cold sheet.
-        // k·A0/ℓ = k·(A0/L0)/λ.
-        let (ta, tb) = (self.theta[a], self.theta[b]);
-        if self.conductivity > 0.0 && ta != tb {
-            let q = conducted_heat(
-                self.conductivity,
-                c.area_over_length,
-                stretch_sq.sqrt(),
-                ta,
-                tb,
-                1.0,
-            );
-            self.heat[a] += q;
-            self.heat[b] -= q;
-        }
+        c
     }
 }

@@ -3,11 +3,11 @@
 //! [`Sheet`] owns the state; the stages (kick, contact, drift, link update,
 //! heat update) are its methods in `stages.rs`, shared by every integrator.
 
+mod link_kernel;
 mod link_update;
 mod sheet;
 mod stages;
 
 pub(crate) use link_update::{FlowStrain, LinkPass};
 
-pub(crate) use sheet::LinkConstants;
 pub use sheet::{RuptureEvent, Sheet, SheetTotals};

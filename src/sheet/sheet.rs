@@ -1,23 +1,13 @@
 //! The sheet: state, constants and totals.
 
-use super::link_update::Deferred;
+use super::link_kernel::{LinkRun, link_runs, segments};
+use super::link_update::{Deferred, LinkConstants};
 use crate::contact::{ContactParameters, ContactSolver};
 use crate::error::Result;
 use crate::ledger::EnergyLedger;
 use crate::material::{Material, ModelSwitches};
 use crate::network::{Network, Vec3s};
 use glam::DVec3;
-
-/// What the link update needs of a link's reference geometry.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct LinkConstants {
-    /// `1/L0²`, 1/m².
-    pub inv_rest_length_sq: f64,
-    /// `A0/L0`, m.
-    pub area_over_length: f64,
-    /// `V0 = A0·L0`, m³.
-    pub volume: f64,
-}
 
 /// A link rupture: which link, and when.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,8 +69,16 @@ pub struct Sheet {
     pub(crate) material: Material,
     pub(crate) switches: ModelSwitches,
     pub(crate) contact_parameters: ContactParameters,
-    // Per-link constants, derived once, together: the hot loop reads them all.
-    pub(crate) link_constants: Vec<LinkConstants>,
+    // Per-link constants, derived once, one array each.
+    pub(crate) link_constants: LinkConstants,
+    // The links in runs of consecutive nodes, and the runs cut into
+    // segments (the link pass's units of work).
+    pub(crate) runs: Vec<LinkRun>,
+    pub(crate) segments: Vec<LinkRun>,
+    // Per-link results of the last link evaluation: the force on end `a`
+    // (N) and the heat conducted into `a` (J).
+    pub(crate) link_force: Vec3s,
+    pub(crate) link_heat: Vec<f64>,
     // Per-node accumulators of the last link update.
     pub(crate) force: Vec3s,
     pub(crate) heat: Vec<f64>,
@@ -110,16 +108,9 @@ impl Sheet {
         material.validate()?;
         let links = &network.links;
         let n_links = links.len();
-        let link_constants = links
-            .area
-            .iter()
-            .zip(&links.rest_length)
-            .map(|(&area, &length)| LinkConstants {
-                inv_rest_length_sq: 1.0 / (length * length),
-                area_over_length: area / length,
-                volume: area * length,
-            })
-            .collect();
+        let link_constants = LinkConstants::new(links);
+        let runs = link_runs(&links.ends);
+        let segments = segments(&runs);
         let n = network.nodes.len();
         let mut sheet = Self {
             network,
@@ -127,6 +118,10 @@ impl Sheet {
             switches,
             contact_parameters: ContactParameters::default(),
             link_constants,
+            runs,
+            segments,
+            link_force: Vec3s::zeros(n_links),
+            link_heat: vec![0.0; n_links],
             force: Vec3s::zeros(n),
             heat: vec![0.0; n],
             deferred: Vec::with_capacity(n_links),

@@ -20,6 +20,7 @@ impl Sheet {
     /// h²|f^n/m|²)`: the quantity the scheme conserves exactly for linear
     /// links, so the ledger's drift shows the scheme's error rather than its
     /// O(Δt²) oscillation (see [`crate::ledger`]).
+    #[inline(always)]
     pub(crate) fn kick<const MEASURE: bool>(&mut self, h: f64) {
         if self.supports_stale {
             self.refresh_supports();
@@ -43,21 +44,25 @@ impl Sheet {
             self.totals.damping_dissipation -= work;
         }
         // A fixed node is an inverse mass of zero: the kick leaves it alone.
-        {
-            let [vx, vy, vz] = velocity.components_mut();
-            let [fx, fy, fz] = force.components();
-            for (v, f) in [(vx, fx), (vy, fy), (vz, fz)] {
-                let (v, f) = (&mut v[..n], &f[..n]);
-                for i in 0..n {
-                    v[i] += (h * inv_mass[i]) * f[i];
-                }
-            }
-        }
         let gravity = self.gravity;
-        if gravity != DVec3::ZERO {
-            for (i, &inv_mass_i) in inv_mass.iter().enumerate() {
-                if inv_mass_i > 0.0 {
-                    velocity.add(i, h * gravity);
+        let [vx, vy, vz] = velocity.components_mut();
+        let [fx, fy, fz] = force.components();
+        let (mut vx, mut vy, mut vz) = (&mut vx[..n], &mut vy[..n], &mut vz[..n]);
+        let (fx, fy, fz) = (&fx[..n], &fy[..n], &fz[..n]);
+        for (v, f, g) in [
+            (&mut vx, fx, gravity.x),
+            (&mut vy, fy, gravity.y),
+            (&mut vz, fz, gravity.z),
+        ] {
+            if g == 0.0 {
+                for ((v, f), im) in v.iter_mut().zip(f).zip(inv_mass) {
+                    *v += (h * im) * f;
+                }
+            } else {
+                // Gravity on the free nodes only.
+                for ((v, f), im) in v.iter_mut().zip(f).zip(inv_mass) {
+                    let free = if *im > 0.0 { 1.0 } else { 0.0 };
+                    *v += (h * im) * f + (free * h) * g;
                 }
             }
         }
@@ -65,9 +70,9 @@ impl Sheet {
         let mut power = 0.0;
         for (k, &i) in self.supports.iter().enumerate() {
             let i = i as usize;
-            let f = force.get(i);
+            let f = DVec3::new(fx[i], fy[i], fz[i]);
             reaction -= f;
-            power -= f.dot(velocity.get(i));
+            power -= f.dot(DVec3::new(vx[i], vy[i], vz[i]));
             self.support_step_impulse[k] -= h * f;
         }
         let t = &mut self.totals;
@@ -77,23 +82,16 @@ impl Sheet {
             let c = self.material.specific_heat;
             let theta0 = self.material.initial_temperature;
             let (mass, temperature) = (&nodes.mass[..n], &nodes.temperature[..n]);
-            let (mut kinetic, mut heat) = (0.0, 0.0);
-            let mut max_theta = f64::NEG_INFINITY;
-            for i in 0..n {
-                // the acceleration of the kick, gravity included
-                let a = inv_mass[i] * force.get(i)
-                    + if inv_mass[i] > 0.0 {
-                        gravity
-                    } else {
-                        DVec3::ZERO
-                    };
-                kinetic +=
-                    0.5 * mass[i] * (velocity.get(i).length_squared() - h * h * a.length_squared());
-                heat += mass[i] * (temperature[i] - theta0);
-                if temperature[i] > max_theta {
-                    max_theta = temperature[i];
-                }
-            }
+            let (kinetic, heat, max_theta) = measure_nodes(
+                [&*vx, &*vy, &*vz],
+                [fx, fy, fz],
+                mass,
+                inv_mass,
+                temperature,
+                h,
+                gravity,
+                theta0,
+            );
             t.kinetic_energy = kinetic;
             t.heat_content = if self.switches.thermal { c * heat } else { 0.0 };
             t.max_temperature = max_theta;
@@ -145,6 +143,7 @@ impl Sheet {
 
     /// **Drift**: `x_i += Δt·v_i` for every node (fixed nodes have `v = 0`,
     /// prescribed ones move at their given velocity).
+    #[inline(always)]
     pub(crate) fn drift(&mut self, dt: f64) {
         let nodes = &mut self.network.nodes;
         let n = nodes.len();
@@ -179,6 +178,7 @@ impl Sheet {
 
     /// **Heat**: `θ_i += Q_i/(m_i·c)`, `Q_i` the heat the link update gave
     /// node `i` (plastic heating and conduction).
+    #[inline(always)]
     pub(crate) fn update_temperatures(&mut self) {
         if !self.switches.thermal {
             return;
@@ -217,4 +217,73 @@ impl Sheet {
             .find(|(_, v)| !v.is_finite())
             .map(|(name, v)| format!("{name} is {v}"))
     }
+}
+
+/// The node totals after a kick of `h` (s): kinetic energy `Σ ½m·(|v|² −
+/// h²|a|²)`, `a = f/m + g` on free nodes (J), `Σ m·(θ − θ0)` (kg·K) and
+/// the highest temperature (K); in lanes, partial sums added in a fixed
+/// order.
+#[inline(always)]
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+fn measure_nodes(
+    v: [&[f64]; 3],
+    f: [&[f64]; 3],
+    mass: &[f64],
+    inv_mass: &[f64],
+    temperature: &[f64],
+    h: f64,
+    g: DVec3,
+    theta0: f64,
+) -> (f64, f64, f64) {
+    const W: usize = 4;
+    let n = mass.len();
+    let (mut ke, mut heat, mut hot) = ([0.0; W], [0.0; W], [f64::NEG_INFINITY; W]);
+    let h2 = h * h;
+    let (vc, vt) = (
+        v.map(|a| a[..n].as_chunks::<W>().0),
+        v.map(|a| a[..n].as_chunks::<W>().1),
+    );
+    let (fc, ft) = (
+        f.map(|a| a[..n].as_chunks::<W>().0),
+        f.map(|a| a[..n].as_chunks::<W>().1),
+    );
+    let (mc, mt) = mass[..n].as_chunks::<W>();
+    let (ic, it) = inv_mass[..n].as_chunks::<W>();
+    let (tc, tt) = temperature[..n].as_chunks::<W>();
+    let chunks = mc.len();
+    for a in vc.iter().chain(&fc).chain([&ic, &tc]) {
+        assert_eq!(a.len(), chunks);
+    }
+    for c in 0..chunks {
+        let (m, im, t) = (mc[c], ic[c], tc[c]);
+        let (vx, vy, vz) = (vc[0][c], vc[1][c], vc[2][c]);
+        let (fx, fy, fz) = (fc[0][c], fc[1][c], fc[2][c]);
+        let (mut a2, mut v2) = ([0.0; W], [0.0; W]);
+        for l in 0..W {
+            let free = if im[l] > 0.0 { 1.0 } else { 0.0 };
+            let ax = im[l] * fx[l] + free * g.x;
+            let ay = im[l] * fy[l] + free * g.y;
+            let az = im[l] * fz[l] + free * g.z;
+            a2[l] = ax * ax + ay * ay + az * az;
+            v2[l] = vx[l] * vx[l] + vy[l] * vy[l] + vz[l] * vz[l];
+        }
+        for l in 0..W {
+            ke[l] += 0.5 * m[l] * (v2[l] - h2 * a2[l]);
+            heat[l] += m[l] * (t[l] - theta0);
+            hot[l] = hot[l].max(t[l]);
+        }
+    }
+    for k in 0..mt.len() {
+        let free = if it[k] > 0.0 { 1.0 } else { 0.0 };
+        let a = DVec3::new(it[k] * ft[0][k], it[k] * ft[1][k], it[k] * ft[2][k]) + free * g;
+        let v = DVec3::new(vt[0][k], vt[1][k], vt[2][k]);
+        ke[0] += 0.5 * mt[k] * (v.length_squared() - h2 * a.length_squared());
+        heat[0] += mt[k] * (tt[k] - theta0);
+        hot[0] = hot[0].max(tt[k]);
+    }
+    (
+        (ke[0] + ke[1]) + (ke[2] + ke[3]),
+        (heat[0] + heat[1]) + (heat[2] + heat[3]),
+        hot.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    )
 }

@@ -37,7 +37,7 @@ fn first_ruptures_keep_the_four_fold_symmetry() {
         })
         .collect();
     assert!(
-        broken.len() >= 4 && broken.len() % 4 == 0,
+        broken.len() >= 4 && broken.len().is_multiple_of(4),
         "{} links broke first",
         broken.len()
     );
