@@ -36,3 +36,23 @@ pub fn vector_path() -> VectorPath {
         VectorPath::Baseline
     })
 }
+
+/// Runs `f` compiled for the vector path of this process: `f` is inlined
+/// into a function built for AVX2 and FMA when the CPU has them. For the
+/// work a thread of the pool takes (the step itself is dispatched once, in
+/// the integrator).
+#[inline(always)]
+pub(crate) fn run<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if vector_path() == VectorPath::Avx2 {
+        // SAFETY: the CPU has AVX2 and FMA (checked by `vector_path`).
+        return unsafe { run_avx2(f) };
+    }
+    f()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_avx2<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}

@@ -240,6 +240,9 @@ pub struct Scenario {
     pub record_interval: f64,
     /// Extra outputs (default: none).
     pub output: OutputSettings,
+    /// Threads the sheet steps on (default: `1`); any count gives the same
+    /// results bit for bit.
+    pub threads: usize,
 }
 
 impl Default for Scenario {
@@ -258,6 +261,7 @@ impl Default for Scenario {
             end: EndConditions::default(),
             record_interval: 0.5e-6,
             output: OutputSettings::default(),
+            threads: 1,
         }
     }
 }
@@ -389,6 +393,13 @@ impl Scenario {
                 name: "contact.max_iterations".into(),
                 value: "0".into(),
                 allowed: "an integer of 1 or more",
+            });
+        }
+        if self.threads == 0 {
+            return Err(MailleError::InvalidParameter {
+                name: "threads".into(),
+                value: "0".into(),
+                allowed: "1 or more threads for the sheet",
             });
         }
         if let Some(t) = self.output.map_time {

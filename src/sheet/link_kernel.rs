@@ -121,6 +121,8 @@ pub(crate) struct Flagged {
     pub k: u32,
     /// The strain the flow rule is evaluated at.
     pub flow_strain: f64,
+    /// The plastic strain before the step.
+    pub plastic_strain: f64,
 }
 
 /// Evaluates a segment: every link whose stress at the flow strain stays
@@ -323,6 +325,7 @@ fn lanes<L: LinkLaw, const MID: bool, const PLASTIC: bool, const CONDUCT: bool, 
                 flagged.push(Flagged {
                     k: k + l as u32,
                     flow_strain: flow[l],
+                    plastic_strain: ep[l],
                 });
             }
         }

@@ -2,12 +2,16 @@
 //! force, evaluated at the current positions and then committed.
 
 use super::link_kernel::{Flagged, LaneParameters, LaneSums, SegmentData, evaluate_segment};
+use super::parallel::{ranges, split_mut};
 use super::{RuptureEvent, Sheet};
 use crate::material::flow_rule::{mseis_zohdi2011_update, yield_stress};
 use crate::material::heat::{conducted_heat, plastic_heat};
 use crate::material::link_law::stored_energy_density;
 use crate::material::{GreenLagrange, Hookean, LinkLaw, LinkLawKind};
+use crate::simd;
 use glam::DVec3;
+use rayon::prelude::*;
+use std::ops::Range;
 
 /// Where the flow rule takes the strain of a step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -133,8 +137,9 @@ impl Sheet {
         pass
     }
 
-    /// The lanes over every segment, in order; flagged links become
-    /// [`Deferred`] entries.
+    /// The lanes over every segment, in order (on the pool, if any, a
+    /// segment a task); flagged links become [`Deferred`] entries, in link
+    /// order.
     #[inline(always)]
     fn link_lanes<L: LinkLaw, const MID: bool, const PLASTIC: bool, const CONDUCT: bool>(
         &mut self,
@@ -145,63 +150,90 @@ impl Sheet {
         let [x, y, z] = nodes.position.components();
         let theta = &nodes.temperature[..];
         let c = &self.link_constants;
+        let plastic = &links.plastic_strain[..];
+        let spans: Vec<Range<usize>> = self
+            .segments
+            .iter()
+            .map(|s| s.link as usize..(s.link + s.len) as usize)
+            .collect();
+        let [fx, fy, fz] = self.link_force.components_mut();
+        let data = self
+            .segments
+            .iter()
+            .zip(split_mut(&mut links.strain, &spans))
+            .zip(split_mut(fx, &spans))
+            .zip(split_mut(fy, &spans))
+            .zip(split_mut(fz, &spans))
+            .zip(split_mut(&mut self.link_heat, &spans))
+            .map(|(((((seg, strain), f0), f1), f2), q)| {
+                let (l, a, b, len) = (
+                    seg.link as usize,
+                    seg.a as usize,
+                    seg.b as usize,
+                    seg.len as usize,
+                );
+                (
+                    l,
+                    SegmentData {
+                        xa: [&x[a..a + len], &y[a..a + len], &z[a..a + len]],
+                        xb: [&x[b..b + len], &y[b..b + len], &z[b..b + len]],
+                        theta_a: &theta[a..a + len],
+                        theta_b: &theta[b..b + len],
+                        inv_rest_length_sq: &c.inv_rest_length_sq[l..l + len],
+                        area_over_length: &c.area_over_length[l..l + len],
+                        volume: &c.volume[l..l + len],
+                        plastic_strain: &plastic[l..l + len],
+                        strain,
+                        force: [f0, f1, f2],
+                        heat: q,
+                    },
+                )
+            });
+        // One segment: its energy, stiffness, and flagged links into `out`.
+        let segment = |(l, data): (usize, SegmentData<'_>), out: &mut Vec<Deferred>| {
+            let mut sums = LaneSums::default();
+            let mut flagged = Vec::new();
+            evaluate_segment::<L, MID, PLASTIC, CONDUCT>(p, data, &mut sums, &mut flagged);
+            out.extend(flagged.into_iter().map(|f: Flagged| Deferred {
+                link: (l + f.k as usize) as u32,
+                flow_strain: f.flow_strain,
+                plastic_strain: f.plastic_strain,
+                heat: 0.0,
+                ruptured: false,
+            }));
+            sums.total()
+        };
         let deferred = &mut self.deferred;
         deferred.clear();
         let mut pass = LinkPass::default();
-        let [fx, fy, fz] = self.link_force.components_mut();
-        let (mut fx, mut fy, mut fz) = (&mut fx[..], &mut fy[..], &mut fz[..]);
-        let mut heat = &mut self.link_heat[..];
-        let mut strain = &mut links.strain[..];
-        let mut flagged = Vec::new();
-        let mut at = 0usize;
-        for seg in &self.segments {
-            let (l, a, b, len) = (
-                seg.link as usize,
-                seg.a as usize,
-                seg.b as usize,
-                seg.len as usize,
-            );
-            debug_assert_eq!(l, at);
-            // Split the next `len` links off the mutable link arrays.
-            let (s, rest) = std::mem::take(&mut strain).split_at_mut(len);
-            strain = rest;
-            let (f0, rest) = std::mem::take(&mut fx).split_at_mut(len);
-            fx = rest;
-            let (f1, rest) = std::mem::take(&mut fy).split_at_mut(len);
-            fy = rest;
-            let (f2, rest) = std::mem::take(&mut fz).split_at_mut(len);
-            fz = rest;
-            let (q, rest) = std::mem::take(&mut heat).split_at_mut(len);
-            heat = rest;
-            at += len;
-            let data = SegmentData {
-                xa: [&x[a..a + len], &y[a..a + len], &z[a..a + len]],
-                xb: [&x[b..b + len], &y[b..b + len], &z[b..b + len]],
-                theta_a: &theta[a..a + len],
-                theta_b: &theta[b..b + len],
-                inv_rest_length_sq: &c.inv_rest_length_sq[l..l + len],
-                area_over_length: &c.area_over_length[l..l + len],
-                volume: &c.volume[l..l + len],
-                plastic_strain: &links.plastic_strain[l..l + len],
-                strain: s,
-                force: [f0, f1, f2],
-                heat: q,
-            };
-            let mut sums = LaneSums::default();
-            flagged.clear();
-            evaluate_segment::<L, MID, PLASTIC, CONDUCT>(p, data, &mut sums, &mut flagged);
-            let (e, k) = sums.total();
-            pass.elastic_energy += e;
-            pass.max_stiffness = pass.max_stiffness.max(k);
-            for Flagged { k, flow_strain } in flagged.drain(..) {
-                let link = l + k as usize;
-                deferred.push(Deferred {
-                    link: link as u32,
-                    flow_strain,
-                    plastic_strain: links.plastic_strain[link],
-                    heat: 0.0,
-                    ruptured: false,
+        match self.parallel.pool() {
+            None => {
+                for d in data {
+                    let (e, k) = segment(d, deferred);
+                    pass.elastic_energy += e;
+                    pass.max_stiffness = pass.max_stiffness.max(k);
+                }
+            }
+            Some(pool) => {
+                let data: Vec<_> = data.collect();
+                let per_task = data.len().div_ceil(4 * pool.current_num_threads()).max(1);
+                let results: Vec<((f64, f64), Vec<Deferred>)> = pool.install(|| {
+                    data.into_par_iter()
+                        .with_min_len(per_task)
+                        .map(|d| {
+                            simd::run(|| {
+                                let mut out = Vec::new();
+                                let sums = segment(d, &mut out);
+                                (sums, out)
+                            })
+                        })
+                        .collect()
                 });
+                for ((e, k), out) in results {
+                    pass.elastic_energy += e;
+                    pass.max_stiffness = pass.max_stiffness.max(k);
+                    deferred.extend(out);
+                }
             }
         }
         pass
@@ -298,29 +330,73 @@ impl Sheet {
     /// plastic heat of each flagged link to each of its ends.
     #[inline(always)]
     fn gather(&mut self, thermal: bool, conduction: bool) {
-        let force = &mut self.force;
-        force.fill(DVec3::ZERO);
-        if thermal {
+        let n = self.force.len();
+        let [fx, fy, fz] = self.force.components_mut();
+        let link_force = self.link_force.components();
+        let (runs, link_heat) = (&self.runs[..], &self.link_heat[..]);
+        if thermal && !conduction {
             self.heat.fill(0.0);
         }
-        for run in &self.runs {
-            let (l, a, b, len) = (
-                run.link as usize,
-                run.a as usize,
-                run.b as usize,
-                run.len as usize,
-            );
-            for (f, t) in force
-                .components_mut()
-                .into_iter()
-                .zip(self.link_force.components())
-            {
-                add(&mut f[a..a + len], &t[l..l + len]);
-                sub(&mut f[b..b + len], &t[l..l + len]);
+        let heat = if conduction {
+            Some(&mut self.heat[..])
+        } else {
+            None
+        };
+        // The nodes `r` of every run, in run order: the same additions in
+        // the same order for a node whichever range it falls in.
+        let range = |r: Range<usize>, f: [&mut [f64]; 3], q: Option<&mut [f64]>| {
+            for f in &f {
+                debug_assert_eq!(f.len(), r.len());
             }
-            if conduction {
-                add(&mut self.heat[a..a + len], &self.link_heat[l..l + len]);
-                sub(&mut self.heat[b..b + len], &self.link_heat[l..l + len]);
+            let [fx, fy, fz] = f;
+            fx.fill(0.0);
+            fy.fill(0.0);
+            fz.fill(0.0);
+            let mut q = q;
+            if let Some(q) = q.as_deref_mut() {
+                q.fill(0.0);
+            }
+            for run in runs {
+                let (l, len) = (run.link as usize, run.len as usize);
+                for (end, sign) in [(run.a as usize, 1.0), (run.b as usize, -1.0)] {
+                    // The links of the run whose end falls in `r`.
+                    let k0 = r.start.saturating_sub(end).min(len);
+                    let k1 = r.end.saturating_sub(end).min(len);
+                    if k0 >= k1 {
+                        continue;
+                    }
+                    let (n0, n1) = (end + k0 - r.start, end + k1 - r.start);
+                    let links = l + k0..l + k1;
+                    for (f, t) in [&mut *fx, &mut *fy, &mut *fz].into_iter().zip(link_force) {
+                        accumulate(&mut f[n0..n1], &t[links.clone()], sign);
+                    }
+                    if let Some(q) = q.as_deref_mut() {
+                        accumulate(&mut q[n0..n1], &link_heat[links], sign);
+                    }
+                }
+            }
+        };
+        match self.parallel.pool() {
+            None => range(0..n, [fx, fy, fz], heat),
+            Some(pool) => {
+                let rs = ranges(n, pool.current_num_threads(), 256);
+                let heats: Vec<Option<&mut [f64]>> = match heat {
+                    Some(h) => split_mut(h, &rs).into_iter().map(Some).collect(),
+                    None => rs.iter().map(|_| None).collect(),
+                };
+                let tasks: Vec<_> = rs
+                    .iter()
+                    .cloned()
+                    .zip(split_mut(fx, &rs))
+                    .zip(split_mut(fy, &rs))
+                    .zip(split_mut(fz, &rs))
+                    .zip(heats)
+                    .collect();
+                pool.install(|| {
+                    tasks.into_par_iter().for_each(|((((r, fx), fy), fz), q)| {
+                        simd::run(|| range(r, [fx, fy, fz], q))
+                    })
+                });
             }
         }
         if thermal {
@@ -411,19 +487,18 @@ impl Sheet {
     }
 }
 
-/// `a += b`, element by element.
+/// `a += sign·b`, element by element (`sign` ±1: an addition or a
+/// subtraction, exactly).
 #[inline(always)]
-fn add(a: &mut [f64], b: &[f64]) {
-    for (a, b) in a.iter_mut().zip(b) {
-        *a += b;
-    }
-}
-
-/// `a −= b`, element by element.
-#[inline(always)]
-fn sub(a: &mut [f64], b: &[f64]) {
-    for (a, b) in a.iter_mut().zip(b) {
-        *a -= b;
+fn accumulate(a: &mut [f64], b: &[f64], sign: f64) {
+    if sign > 0.0 {
+        for (a, b) in a.iter_mut().zip(b) {
+            *a += b;
+        }
+    } else {
+        for (a, b) in a.iter_mut().zip(b) {
+            *a -= b;
+        }
     }
 }
 

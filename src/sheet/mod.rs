@@ -5,6 +5,7 @@
 
 mod link_kernel;
 mod link_update;
+mod parallel;
 mod sheet;
 mod stages;
 

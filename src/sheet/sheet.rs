@@ -2,6 +2,7 @@
 
 use super::link_kernel::{LinkRun, link_runs, segments};
 use super::link_update::{Deferred, LinkConstants};
+use super::parallel::Parallel;
 use crate::contact::{ContactParameters, ContactSolver};
 use crate::error::Result;
 use crate::ledger::EnergyLedger;
@@ -97,6 +98,8 @@ pub struct Sheet {
     pub(crate) damping_force: Vec<DVec3>,
     pub(crate) totals: SheetTotals,
     pub(crate) ruptures: Vec<RuptureEvent>,
+    // The threads this sheet steps on (default: one).
+    pub(crate) parallel: Parallel,
 }
 
 impl Sheet {
@@ -133,6 +136,7 @@ impl Sheet {
             damping_force: Vec::new(),
             totals: SheetTotals::default(),
             ruptures: Vec::new(),
+            parallel: Parallel::default(),
         };
         sheet.totals.broken_links = sheet.network.links.broken_count();
         // Forces, stored energy and stiffness of the initial state.
@@ -147,6 +151,35 @@ impl Sheet {
     pub fn with_gravity(mut self, gravity: DVec3) -> Self {
         self.gravity = gravity;
         self
+    }
+
+    /// Steps the sheet on `threads` threads (default: 1). The answer is the
+    /// same bit for bit for any count: every pass is cut so that each
+    /// thread writes its own entries, and sums are taken over fixed blocks
+    /// added in order. Errors if the threads cannot be started.
+    pub fn with_threads(mut self, threads: usize) -> Result<Self> {
+        self.set_threads(threads)?;
+        Ok(self)
+    }
+
+    /// Sets the number of threads (see [`Sheet::with_threads`]).
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        if threads == 0 {
+            return Err(crate::error::MailleError::InvalidParameter {
+                name: "threads".into(),
+                value: "0".into(),
+                allowed: "1 or more",
+            });
+        }
+        if threads != self.parallel.threads() {
+            self.parallel = Parallel::new(threads)?;
+        }
+        Ok(())
+    }
+
+    /// The number of threads the sheet steps on.
+    pub fn threads(&self) -> usize {
+        self.parallel.threads()
     }
 
     /// The gravity on the free nodes, m/s².

@@ -4,8 +4,12 @@
 //! written above it.
 
 use super::Sheet;
+use super::parallel::{NODE_BLOCK, ranges, split_mut};
 use crate::contact::{ContactBody, ContactReport};
+use crate::simd;
 use glam::DVec3;
+use rayon::prelude::*;
+use std::ops::Range;
 
 impl Sheet {
     /// **Kick**: `v_i += h·f_i/m_i` for every free node, `f_i` the link force
@@ -47,25 +51,33 @@ impl Sheet {
         let gravity = self.gravity;
         let [vx, vy, vz] = velocity.components_mut();
         let [fx, fy, fz] = force.components();
-        let (mut vx, mut vy, mut vz) = (&mut vx[..n], &mut vy[..n], &mut vz[..n]);
-        let (fx, fy, fz) = (&fx[..n], &fy[..n], &fz[..n]);
-        for (v, f, g) in [
-            (&mut vx, fx, gravity.x),
-            (&mut vy, fy, gravity.y),
-            (&mut vz, fz, gravity.z),
-        ] {
-            if g == 0.0 {
-                for ((v, f), im) in v.iter_mut().zip(f).zip(inv_mass) {
-                    *v += (h * im) * f;
-                }
-            } else {
-                // Gravity on the free nodes only.
-                for ((v, f), im) in v.iter_mut().zip(f).zip(inv_mass) {
-                    let free = if *im > 0.0 { 1.0 } else { 0.0 };
-                    *v += (h * im) * f + (free * h) * g;
-                }
+        match self.parallel.pool() {
+            None => kick_range([vx, vy, vz], [fx, fy, fz], inv_mass, h, gravity),
+            Some(pool) => {
+                let rs = ranges(n, pool.current_num_threads(), 256);
+                let tasks: Vec<_> = split_mut(vx, &rs)
+                    .into_iter()
+                    .zip(split_mut(vy, &rs))
+                    .zip(split_mut(vz, &rs))
+                    .zip(&rs)
+                    .collect();
+                pool.install(|| {
+                    tasks.into_par_iter().for_each(|(((vx, vy), vz), r)| {
+                        simd::run(|| {
+                            kick_range(
+                                [vx, vy, vz],
+                                [&fx[r.clone()], &fy[r.clone()], &fz[r.clone()]],
+                                &inv_mass[r.clone()],
+                                h,
+                                gravity,
+                            )
+                        })
+                    })
+                });
             }
         }
+        let [vx, vy, vz] = velocity.components();
+
         let mut reaction = DVec3::ZERO;
         let mut power = 0.0;
         for (k, &i) in self.supports.iter().enumerate() {
@@ -82,16 +94,31 @@ impl Sheet {
             let c = self.material.specific_heat;
             let theta0 = self.material.initial_temperature;
             let (mass, temperature) = (&nodes.mass[..n], &nodes.temperature[..n]);
-            let (kinetic, heat, max_theta) = measure_nodes(
-                [&*vx, &*vy, &*vz],
-                [fx, fy, fz],
-                mass,
-                inv_mass,
-                temperature,
-                h,
-                gravity,
-                theta0,
-            );
+            let block = |r: Range<usize>| {
+                simd::run(|| {
+                    measure_nodes(
+                        [&vx[r.clone()], &vy[r.clone()], &vz[r.clone()]],
+                        [&fx[r.clone()], &fy[r.clone()], &fz[r.clone()]],
+                        &mass[r.clone()],
+                        &inv_mass[r.clone()],
+                        &temperature[r.clone()],
+                        h,
+                        gravity,
+                        theta0,
+                    )
+                })
+            };
+            let blocks = ranges(n, n.div_ceil(NODE_BLOCK), 4);
+            let sums: Vec<(f64, f64, f64)> = match self.parallel.pool() {
+                None => blocks.into_iter().map(block).collect(),
+                Some(pool) => pool.install(|| blocks.into_par_iter().map(block).collect()),
+            };
+            let (mut kinetic, mut heat, mut max_theta) = (0.0, 0.0, f64::NEG_INFINITY);
+            for (k, q, t) in sums {
+                kinetic += k;
+                heat += q;
+                max_theta = max_theta.max(t);
+            }
             t.kinetic_energy = kinetic;
             t.heat_content = if self.switches.thermal { c * heat } else { 0.0 };
             t.max_temperature = max_theta;
@@ -149,10 +176,27 @@ impl Sheet {
         let n = nodes.len();
         let [x, y, z] = nodes.position.components_mut();
         let [vx, vy, vz] = nodes.velocity.components();
-        for (x, v) in [(x, vx), (y, vy), (z, vz)] {
-            let (x, v) = (&mut x[..n], &v[..n]);
-            for i in 0..n {
-                x[i] += dt * v[i];
+        match self.parallel.pool() {
+            None => {
+                for (x, v) in [(x, vx), (y, vy), (z, vz)] {
+                    axpy(x, v, dt);
+                }
+            }
+            Some(pool) => {
+                let rs = ranges(n, pool.current_num_threads(), 256);
+                let mut tasks = Vec::new();
+                for (x, v) in [(x, vx), (y, vy), (z, vz)] {
+                    tasks.extend(
+                        split_mut(x, &rs)
+                            .into_iter()
+                            .zip(rs.iter().map(|r| &v[r.clone()])),
+                    );
+                }
+                pool.install(|| {
+                    tasks
+                        .into_par_iter()
+                        .for_each(|(x, v)| simd::run(|| axpy(x, v, dt)))
+                });
             }
         }
         // Gravity's work on the free nodes over the step, Σ m·g·Δx.
@@ -185,13 +229,27 @@ impl Sheet {
         }
         let c = self.material.specific_heat;
         let nodes = &mut self.network.nodes;
-        for ((theta, &q), &m) in nodes
-            .temperature
-            .iter_mut()
-            .zip(&self.heat)
-            .zip(&nodes.mass)
-        {
-            *theta += q / (m * c);
+        let (heat, mass) = (&self.heat[..], &nodes.mass[..]);
+        let heat_range = |theta: &mut [f64], r: Range<usize>| {
+            for ((theta, &q), &m) in theta.iter_mut().zip(&heat[r.clone()]).zip(&mass[r]) {
+                *theta += q / (m * c);
+            }
+        };
+        let n = nodes.temperature.len();
+        match self.parallel.pool() {
+            None => heat_range(&mut nodes.temperature, 0..n),
+            Some(pool) => {
+                let rs = ranges(n, pool.current_num_threads(), 256);
+                let tasks: Vec<_> = split_mut(&mut nodes.temperature, &rs)
+                    .into_iter()
+                    .zip(rs)
+                    .collect();
+                pool.install(|| {
+                    tasks
+                        .into_par_iter()
+                        .for_each(|(t, r)| simd::run(|| heat_range(t, r)))
+                });
+            }
         }
     }
 
@@ -286,4 +344,32 @@ fn measure_nodes(
         (heat[0] + heat[1]) + (heat[2] + heat[3]),
         hot.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     )
+}
+
+/// `v += (h/m)·f (+ h·g on free nodes)` over a range of nodes.
+#[inline(always)]
+fn kick_range(v: [&mut [f64]; 3], f: [&[f64]; 3], inv_mass: &[f64], h: f64, gravity: DVec3) {
+    let n = inv_mass.len();
+    for ((v, f), g) in v.into_iter().zip(f).zip(gravity.to_array()) {
+        let (v, f) = (&mut v[..n], &f[..n]);
+        if g == 0.0 {
+            for ((v, f), im) in v.iter_mut().zip(f).zip(inv_mass) {
+                *v += (h * im) * f;
+            }
+        } else {
+            // Gravity on the free nodes only.
+            for ((v, f), im) in v.iter_mut().zip(f).zip(inv_mass) {
+                let free = if *im > 0.0 { 1.0 } else { 0.0 };
+                *v += (h * im) * f + (free * h) * g;
+            }
+        }
+    }
+}
+
+/// `x += a·v`.
+#[inline(always)]
+fn axpy(x: &mut [f64], v: &[f64], a: f64) {
+    for (x, v) in x.iter_mut().zip(v) {
+        *x += a * v;
+    }
 }

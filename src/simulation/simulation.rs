@@ -240,7 +240,8 @@ impl Simulation {
             p.shape.radius(),
         )?;
         let sheet = Sheet::new(network, scenario.material.clone(), scenario.switches)?
-            .with_contact_parameters(scenario.contact);
+            .with_contact_parameters(scenario.contact)
+            .with_threads(scenario.threads)?;
 
         if let TimeStep::Fixed(dt) = scenario.time_step {
             let limit = sheet.critical_time_step();

@@ -11,6 +11,7 @@ mod files;
 mod implicit;
 mod link_law;
 mod momentum;
+mod parallel;
 // Written against rapier3d-f64; the f32 build compiles the same library code.
 #[cfg(feature = "rapier-f64")]
 mod plugin;

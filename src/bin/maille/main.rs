@@ -51,6 +51,9 @@ struct Overrides {
     /// every N steps.
     #[arg(long, value_name = "N")]
     vtk: Option<u64>,
+    /// Threads each sheet steps on (default: 1; same results for any count).
+    #[arg(long, value_name = "N")]
+    sheet_threads: Option<usize>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -89,6 +92,9 @@ impl Overrides {
         }
         if let Some(n) = self.vtk {
             s.output.vtk_every = n;
+        }
+        if let Some(n) = self.sheet_threads {
+            s.threads = n;
         }
         Ok(s)
     }

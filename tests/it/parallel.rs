@@ -1,0 +1,80 @@
+//! Threads and vector width change nothing: the paper's edge case at
+//! 600 m/s on one, two and three threads gives the same history bit for
+//! bit, and the AVX2 path the same files as the baseline path.
+
+use maille::scenario::{Scenario, SupportCase};
+use maille::simulation::Simulation;
+
+fn run(threads: usize) -> (Vec<String>, Vec<[u64; 3]>) {
+    let mut s = Scenario::paper(SupportCase::Edges, 600.0);
+    s.threads = threads;
+    let mut sim = Simulation::new(&s).unwrap();
+    assert_eq!(sim.sheet().threads(), threads);
+    while sim.outcome().is_none() {
+        sim.step().unwrap();
+    }
+    let rows = sim
+        .history()
+        .rows
+        .iter()
+        .map(|r| format!("{r:?}"))
+        .collect();
+    let x = sim
+        .sheet()
+        .network()
+        .nodes()
+        .positions()
+        .iter()
+        .map(|p| p.to_array().map(f64::to_bits))
+        .collect();
+    (rows, x)
+}
+
+#[test]
+fn one_two_and_three_threads_give_the_same_run_bit_for_bit() {
+    let (rows1, x1) = run(1);
+    assert!(rows1.len() > 30);
+    for threads in [2, 3] {
+        let (rows, x) = run(threads);
+        assert_eq!(rows.len(), rows1.len(), "{threads} threads");
+        for (a, b) in rows1.iter().zip(&rows) {
+            assert_eq!(a, b, "{threads} threads");
+        }
+        assert!(x == x1, "{threads} threads: final positions differ");
+    }
+}
+
+#[test]
+fn zero_threads_is_an_error() {
+    let mut s = Scenario::paper(SupportCase::Edges, 600.0);
+    s.threads = 0;
+    let e = Simulation::new(&s).err().expect("an error").to_string();
+    assert!(e.contains("threads"), "{e}");
+}
+
+#[test]
+fn the_vector_path_gives_the_files_of_the_baseline_path() {
+    let dir = std::env::temp_dir().join(format!("maille-simd-{}", std::process::id()));
+    let mut histories = Vec::new();
+    for path in ["baseline", "auto"] {
+        let out = dir.join(path);
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_maille"))
+            .args(["run", "--nodes", "41", "--quiet", "--out"])
+            .arg(&out)
+            .env("MAILLE_SIMD", path)
+            .output()
+            .unwrap();
+        assert!(
+            status.status.success(),
+            "{}",
+            String::from_utf8_lossy(&status.stderr)
+        );
+        histories.push(std::fs::read_to_string(out.join("history.csv")).unwrap());
+    }
+    assert!(histories[0].lines().count() > 20);
+    assert!(
+        histories[0] == histories[1],
+        "the AVX2 and baseline histories differ"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
