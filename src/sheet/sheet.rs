@@ -127,7 +127,7 @@ impl Sheet {
             link_heat: vec![0.0; n_links],
             force: Vec3s::zeros(n),
             heat: vec![0.0; n],
-            deferred: Vec::with_capacity(n_links),
+            deferred: Vec::new(),
             contact: ContactSolver::default(),
             supports: Vec::new(),
             supports_stale: true,
@@ -180,6 +180,47 @@ impl Sheet {
     /// The number of threads the sheet steps on.
     pub fn threads(&self) -> usize {
         self.parallel.threads()
+    }
+
+    /// Bytes the sheet's arrays hold, per node and per link: the node state,
+    /// the per-node accumulators, the link state, constants and per-link
+    /// results (the scratch of the contact and flow rule, which scales with the
+    /// nodes in contact and the links yielding, is left out).
+    pub fn bytes_per_node_and_link(&self) -> (usize, usize) {
+        fn size<T>(v: &[T]) -> usize {
+            std::mem::size_of_val(v)
+        }
+        fn size3(v: &Vec3s) -> usize {
+            v.components().iter().map(|c| size(c)).sum()
+        }
+        let nodes = &self.network.nodes;
+        let node_bytes = size3(&nodes.position)
+            + size(&nodes.reference_position)
+            + size3(&nodes.velocity)
+            + size(&nodes.mass)
+            + size(&nodes.inv_mass)
+            + size(&nodes.temperature)
+            + size(&nodes.fixed)
+            + size3(&self.force)
+            + size(&self.heat)
+            + size(&self.damping_force);
+        let links = &self.network.links;
+        let c = &self.link_constants;
+        let link_bytes = size(&links.ends)
+            + size(&links.rest_length)
+            + size(&links.area)
+            + size(&links.plastic_strain)
+            + size(&links.strain)
+            + size(&links.intact)
+            + size(&c.inv_rest_length_sq)
+            + size(&c.area_over_length)
+            + size(&c.volume)
+            + size3(&self.link_force)
+            + size(&self.link_heat);
+        (
+            node_bytes / nodes.len().max(1),
+            link_bytes / links.len().max(1),
+        )
     }
 
     /// The gravity on the free nodes, m/s².

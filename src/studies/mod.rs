@@ -1,6 +1,7 @@
 //! Studies of the solver itself: run time against error, and stability.
 
 pub mod accuracy;
+pub mod bench;
 pub mod smooth;
 pub mod stress;
 pub mod substeps;

@@ -21,5 +21,6 @@ mod reference;
 mod smith1958;
 mod stability;
 mod supports;
+mod switches;
 mod symmetry;
 mod waves;

@@ -164,6 +164,25 @@ enum Command {
         #[arg(long)]
         smooth_only: bool,
     },
+    /// Speed: ns per link-step by model switch, sheet size and threads, the
+    /// whole paper case, rapier's soft body on the same sheet, memory.
+    Bench {
+        /// Print the report as JSON instead of the tables.
+        #[arg(long)]
+        json: bool,
+        /// Sheet sizes of the scaling table, nodes per side.
+        #[arg(long, value_delimiter = ',', default_values_t = [53, 105, 209, 417, 1001])]
+        sizes: Vec<usize>,
+        /// Thread counts of the scaling table and the paper case.
+        #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
+        threads: Vec<usize>,
+        /// Rounds of each table.
+        #[arg(long, default_value_t = 9)]
+        rounds: usize,
+        /// Skip rapier's soft body.
+        #[arg(long)]
+        no_rapier: bool,
+    },
     /// The rapier plugin's substepping: the paper case at 600 m/s with rapier
     /// steps of 1, 10, 100 and 1000 sheet steps, against the shared clock.
     Substeps {
@@ -224,6 +243,35 @@ fn real_main() -> Result<Ended> {
     match Cli::parse().command {
         Command::Accuracy { out, smooth_only } => studies::accuracy(&out, smooth_only)?,
         Command::Substeps { out } => studies::substeps(&out)?,
+        Command::Bench {
+            json,
+            sizes,
+            threads,
+            rounds,
+            no_rapier,
+        } => {
+            if let Some(&n) = sizes.iter().find(|&&n| !(2..=46_000).contains(&n)) {
+                anyhow::bail!("invalid `--sizes` entry {n}: nodes per side from 2 to 46000");
+            }
+            if threads.contains(&0) {
+                anyhow::bail!("invalid `--threads` entry 0: 1 or more");
+            }
+            let settings = maille::studies::bench::BenchSettings {
+                sizes,
+                threads,
+                rounds: rounds.max(1),
+                paper_runs: 5,
+                rapier: !no_rapier,
+            };
+            let report = maille::studies::bench::run_bench(&settings, |what| {
+                eprintln!("maille bench: {what}")
+            })?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", report.table());
+            }
+        }
         Command::Stress {
             out,
             threads,
