@@ -101,6 +101,8 @@ pub struct ContactSolver {
     /// World pose (rotation, its inverse, translation) of each shape of the
     /// body being solved, at the current iterate.
     shape_poses: Vec<(DQuat, DQuat, DVec3)>,
+    /// The sheet's threads, for the candidate scan.
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
 }
 
 impl ContactSolver {
@@ -140,28 +142,45 @@ impl ContactSolver {
         self.candidates.clear();
         self.predicted.clear();
         let n = nodes.len();
-        let [x, y, z] = nodes.position.components();
-        let [vx, vy, vz] = nodes.velocity.components();
-        let (x, y, z, vx, vy, vz) = (&x[..n], &y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
-        let inv_mass = &nodes.inv_mass[..n];
-        for i in 0..n {
-            // One axis at a time: most nodes are out on the first.
-            let px = x[i] + dt * vx[i];
-            if px < lo.x || px > hi.x {
-                continue;
+        let scan =
+            |r: std::ops::Range<usize>, candidates: &mut Vec<u32>, predicted: &mut Vec<DVec3>| {
+                crate::simd::run(|| scan_nodes(nodes, r, lo, hi, dt, candidates, predicted))
+            };
+        match self
+            .pool
+            .as_deref()
+            .filter(|_| n >= crate::sheet::MIN_PARALLEL)
+        {
+            None => scan(0..n, &mut self.candidates, &mut self.predicted),
+            Some(pool) => {
+                use rayon::prelude::*;
+                let parts = crate::sheet::node_ranges(n, pool.current_num_threads());
+                let found: Vec<(Vec<u32>, Vec<DVec3>)> = pool.install(|| {
+                    parts
+                        .into_par_iter()
+                        .map(|r| {
+                            let (mut c, mut p) = (Vec::new(), Vec::new());
+                            scan(r, &mut c, &mut p);
+                            (c, p)
+                        })
+                        .collect()
+                });
+                for (c, p) in found {
+                    self.candidates.extend(c);
+                    self.predicted.extend(p);
+                }
             }
-            let xs = DVec3::new(px, y[i] + dt * vy[i], z[i] + dt * vz[i]);
-            if xs.y < lo.y || xs.y > hi.y || xs.z < lo.z || xs.z > hi.z || inv_mass[i] == 0.0 {
-                continue;
-            }
-            self.candidates.push(i as u32);
-            self.predicted.push(xs);
         }
         let n = self.candidates.len();
         self.correction.clear();
         self.correction.resize(n, DVec3::ZERO);
         self.inside.clear();
         self.inside.resize(n, false);
+    }
+
+    /// Shares the candidate scan of large sheets with `pool` (the sheet's).
+    pub(crate) fn set_pool(&mut self, pool: Option<std::sync::Arc<rayon::ThreadPool>>) {
+        self.pool = pool;
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -333,4 +352,55 @@ fn friction_change(
         return DVec3::ZERO;
     }
     -(t.min(mu * dn) / t) * tangential
+}
+
+/// The free nodes of `r` whose predicted position `x + Δt·v` lies in the
+/// box `lo..hi`, in order, with that position. Four nodes at a time on the
+/// x coordinate first (most nodes are out on it), then one by one.
+#[inline(always)]
+fn scan_nodes(
+    nodes: &Nodes,
+    r: std::ops::Range<usize>,
+    lo: DVec3,
+    hi: DVec3,
+    dt: f64,
+    candidates: &mut Vec<u32>,
+    predicted: &mut Vec<DVec3>,
+) {
+    const W: usize = 4;
+    let [x, y, z] = nodes.position.components();
+    let [vx, vy, vz] = nodes.velocity.components();
+    let inv_mass = &nodes.inv_mass;
+    let start = r.start;
+    let (xc, _) = x[r.clone()].as_chunks::<W>();
+    let (vc, _) = vx[r.clone()].as_chunks::<W>();
+    let full = xc.len().min(vc.len());
+    let mut check = |i: usize| {
+        let px = x[i] + dt * vx[i];
+        if px < lo.x || px > hi.x {
+            return;
+        }
+        let xs = DVec3::new(px, y[i] + dt * vy[i], z[i] + dt * vz[i]);
+        if xs.y < lo.y || xs.y > hi.y || xs.z < lo.z || xs.z > hi.z || inv_mass[i] == 0.0 {
+            return;
+        }
+        candidates.push(i as u32);
+        predicted.push(xs);
+    };
+    for c in 0..full {
+        let (xs, vs) = (xc[c], vc[c]);
+        let mut any = false;
+        for l in 0..W {
+            let px = xs[l] + dt * vs[l];
+            any |= (px >= lo.x) & (px <= hi.x);
+        }
+        if any {
+            for l in 0..W {
+                check(start + c * W + l);
+            }
+        }
+    }
+    for i in start + full * W..r.end {
+        check(i);
+    }
 }

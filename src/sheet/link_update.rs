@@ -206,7 +206,7 @@ impl Sheet {
         let deferred = &mut self.deferred;
         deferred.clear();
         let mut pass = LinkPass::default();
-        match self.parallel.pool() {
+        match self.parallel.pool_for(plastic.len()) {
             None => {
                 for d in data {
                     let (e, k) = segment(d, deferred);
@@ -376,7 +376,7 @@ impl Sheet {
                 }
             }
         };
-        match self.parallel.pool() {
+        match self.parallel.pool_for(n) {
             None => range(0..n, [fx, fy, fz], heat),
             Some(pool) => {
                 let rs = ranges(n, pool.current_num_threads(), 256);

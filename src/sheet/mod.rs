@@ -11,4 +11,5 @@ mod stages;
 
 pub(crate) use link_update::{FlowStrain, LinkPass};
 
+pub(crate) use parallel::{MIN_PARALLEL, node_ranges};
 pub use sheet::{RuptureEvent, Sheet, SheetTotals};

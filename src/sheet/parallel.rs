@@ -15,6 +15,9 @@ use std::sync::Arc;
 /// Nodes per block of the node totals.
 pub(crate) const NODE_BLOCK: usize = 4096;
 
+/// The fewest nodes or links a pass shares among threads.
+pub(crate) const MIN_PARALLEL: usize = 50_000;
+
 /// How many threads a sheet steps on, and their pool.
 #[derive(Clone, Default)]
 pub(crate) struct Parallel {
@@ -52,10 +55,23 @@ impl Parallel {
         self.pool.as_ref().map_or(1, |p| p.current_num_threads())
     }
 
-    /// The pool, when there is more than one thread.
-    pub fn pool(&self) -> Option<&rayon::ThreadPool> {
-        self.pool.as_deref()
+    /// The pool, when there is more than one thread and a pass over `items`
+    /// nodes or links is worth sharing (at least [`MIN_PARALLEL`]): below
+    /// that, handing the work out costs more than it saves. Either way the
+    /// bits are the same.
+    pub fn pool_for(&self, items: usize) -> Option<&rayon::ThreadPool> {
+        self.pool.as_deref().filter(|_| items >= MIN_PARALLEL)
     }
+
+    /// The pool itself, if any.
+    pub fn shared_pool(&self) -> Option<Arc<rayon::ThreadPool>> {
+        self.pool.clone()
+    }
+}
+
+/// `0..n` nodes cut into ranges for `threads` threads.
+pub(crate) fn node_ranges(n: usize, threads: usize) -> Vec<Range<usize>> {
+    ranges(n, threads, 256)
 }
 
 /// `0..n` cut into `parts` ranges of nearly equal length, each (but the

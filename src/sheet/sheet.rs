@@ -173,6 +173,7 @@ impl Sheet {
         }
         if threads != self.parallel.threads() {
             self.parallel = Parallel::new(threads)?;
+            self.contact.set_pool(self.parallel.shared_pool());
         }
         Ok(())
     }

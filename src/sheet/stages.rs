@@ -51,7 +51,7 @@ impl Sheet {
         let gravity = self.gravity;
         let [vx, vy, vz] = velocity.components_mut();
         let [fx, fy, fz] = force.components();
-        match self.parallel.pool() {
+        match self.parallel.pool_for(n) {
             None => kick_range([vx, vy, vz], [fx, fy, fz], inv_mass, h, gravity),
             Some(pool) => {
                 let rs = ranges(n, pool.current_num_threads(), 256);
@@ -109,7 +109,7 @@ impl Sheet {
                 })
             };
             let blocks = ranges(n, n.div_ceil(NODE_BLOCK), 4);
-            let sums: Vec<(f64, f64, f64)> = match self.parallel.pool() {
+            let sums: Vec<(f64, f64, f64)> = match self.parallel.pool_for(n) {
                 None => blocks.into_iter().map(block).collect(),
                 Some(pool) => pool.install(|| blocks.into_par_iter().map(block).collect()),
             };
@@ -176,7 +176,7 @@ impl Sheet {
         let n = nodes.len();
         let [x, y, z] = nodes.position.components_mut();
         let [vx, vy, vz] = nodes.velocity.components();
-        match self.parallel.pool() {
+        match self.parallel.pool_for(n) {
             None => {
                 for (x, v) in [(x, vx), (y, vy), (z, vz)] {
                     axpy(x, v, dt);
@@ -236,7 +236,7 @@ impl Sheet {
             }
         };
         let n = nodes.temperature.len();
-        match self.parallel.pool() {
+        match self.parallel.pool_for(n) {
             None => heat_range(&mut nodes.temperature, 0..n),
             Some(pool) => {
                 let rs = ranges(n, pool.current_num_threads(), 256);

@@ -1,18 +1,24 @@
-//! Threads and vector width change nothing: the paper's edge case at
-//! 600 m/s on one, two and three threads gives the same history bit for
-//! bit, and the AVX2 path the same files as the baseline path.
+//! Threads and vector width change nothing: a sheet large enough to be
+//! shared among threads (229 × 229 nodes, 104 k links) struck at 600 m/s
+//! gives the same history and positions bit for bit on one, two and three
+//! threads, and the AVX2 path the same files as the baseline path.
 
 use maille::scenario::{Scenario, SupportCase};
 use maille::simulation::Simulation;
 
 fn run(threads: usize) -> (Vec<String>, Vec<[u64; 3]>) {
     let mut s = Scenario::paper(SupportCase::Edges, 600.0);
+    s.sheet.nodes_per_side = 229;
     s.threads = threads;
     let mut sim = Simulation::new(&s).unwrap();
     assert_eq!(sim.sheet().threads(), threads);
-    while sim.outcome().is_none() {
+    for _ in 0..400 {
         sim.step().unwrap();
     }
+    assert!(
+        sim.sheet().totals().plastic_work > 0.0,
+        "links have yielded"
+    );
     let rows = sim
         .history()
         .rows
@@ -33,7 +39,7 @@ fn run(threads: usize) -> (Vec<String>, Vec<[u64; 3]>) {
 #[test]
 fn one_two_and_three_threads_give_the_same_run_bit_for_bit() {
     let (rows1, x1) = run(1);
-    assert!(rows1.len() > 30);
+    assert!(rows1.len() > 10);
     for threads in [2, 3] {
         let (rows, x) = run(threads);
         assert_eq!(rows.len(), rows1.len(), "{threads} threads");
