@@ -13,6 +13,7 @@
 //! work a thread takes, each with its own partial sums, added in segment
 //! order — so the totals are the same whatever the number of threads.
 
+use super::link_update::Deferred;
 use crate::material::LinkLaw;
 
 /// Lanes per chunk of the link pass.
@@ -102,6 +103,8 @@ impl LaneSums {
 /// The slices of one segment: node arrays from its first `a` and `b` node,
 /// link arrays from its first link, all `len` long.
 pub(crate) struct SegmentData<'a> {
+    /// Index of the segment's first link.
+    pub link: u32,
     pub xa: [&'a [f64]; 3],
     pub xb: [&'a [f64]; 3],
     pub theta_a: &'a [f64],
@@ -113,16 +116,6 @@ pub(crate) struct SegmentData<'a> {
     pub strain: &'a mut [f64],
     pub force: [&'a mut [f64]; 3],
     pub heat: &'a mut [f64],
-}
-
-/// What the lanes set aside: links that may flow, for the flow rule.
-pub(crate) struct Flagged {
-    /// Index in the segment.
-    pub k: u32,
-    /// The strain the flow rule is evaluated at.
-    pub flow_strain: f64,
-    /// The plastic strain before the step.
-    pub plastic_strain: f64,
 }
 
 /// Evaluates a segment: every link whose stress at the flow strain stays
@@ -145,9 +138,10 @@ pub(crate) fn evaluate_segment<
     p: LaneParameters,
     s: SegmentData<'_>,
     sums: &mut LaneSums,
-    flagged: &mut Vec<Flagged>,
+    flagged: &mut Vec<Deferred>,
 ) {
     let m = s.strain.len();
+    let link0 = s.link;
     let [fx, fy, fz] = s.force;
     // Every array viewed as whole chunks of LANES links plus a tail.
     macro_rules! chunks {
@@ -183,7 +177,14 @@ pub(crate) fn evaluate_segment<
             force: [&mut f0[c], &mut f1[c], &mut f2[c]],
             heat: &mut q[c],
         };
-        lanes::<L, MID, PLASTIC, CONDUCT, LANES>(p, input, out, (c * LANES) as u32, sums, flagged);
+        lanes::<L, MID, PLASTIC, CONDUCT, LANES>(
+            p,
+            input,
+            out,
+            link0 + (c * LANES) as u32,
+            sums,
+            flagged,
+        );
     }
     for k in 0..xa_.len() {
         let input = LaneInput {
@@ -204,7 +205,14 @@ pub(crate) fn evaluate_segment<
             ],
             heat: (&mut q_[k..k + 1]).try_into().expect("one lane"),
         };
-        lanes::<L, MID, PLASTIC, CONDUCT, 1>(p, input, out, (n * LANES + k) as u32, sums, flagged);
+        lanes::<L, MID, PLASTIC, CONDUCT, 1>(
+            p,
+            input,
+            out,
+            link0 + (n * LANES + k) as u32,
+            sums,
+            flagged,
+        );
     }
 }
 
@@ -245,7 +253,7 @@ fn lanes<L: LinkLaw, const MID: bool, const PLASTIC: bool, const CONDUCT: bool, 
     o: LaneOutput<'_, M>,
     k: u32,
     sums: &mut LaneSums,
-    flagged: &mut Vec<Flagged>,
+    flagged: &mut Vec<Deferred>,
 ) {
     let [xa, ya, za] = i.xa;
     let [xb, yb, zb] = i.xb;
@@ -322,10 +330,12 @@ fn lanes<L: LinkLaw, const MID: bool, const PLASTIC: bool, const CONDUCT: bool, 
     if any {
         for l in 0..M {
             if flag[l] {
-                flagged.push(Flagged {
-                    k: k + l as u32,
+                flagged.push(Deferred {
+                    link: k + l as u32,
                     flow_strain: flow[l],
                     plastic_strain: ep[l],
+                    heat: 0.0,
+                    ruptured: false,
                 });
             }
         }

@@ -1,10 +1,11 @@
 //! The link update: every intact link's strain, flow, heat, rupture and
 //! force, evaluated at the current positions and then committed.
 
-use super::link_kernel::{Flagged, LaneParameters, LaneSums, SegmentData, evaluate_segment};
+use super::link_kernel::LANES;
+use super::link_kernel::{LaneParameters, LaneSums, SegmentData, evaluate_segment};
 use super::parallel::{ranges, split_mut};
 use super::{RuptureEvent, Sheet};
-use crate::material::flow_rule::{mseis_zohdi2011_update, yield_stress};
+use crate::material::flow_rule::{mseis_zohdi2011_lanes, mseis_zohdi2011_update, yield_stress};
 use crate::material::heat::{conducted_heat, plastic_heat};
 use crate::material::link_law::stored_energy_density;
 use crate::material::{GreenLagrange, Hookean, LinkLaw, LinkLawKind};
@@ -175,6 +176,7 @@ impl Sheet {
                 (
                     l,
                     SegmentData {
+                        link: l as u32,
                         xa: [&x[a..a + len], &y[a..a + len], &z[a..a + len]],
                         xb: [&x[b..b + len], &y[b..b + len], &z[b..b + len]],
                         theta_a: &theta[a..a + len],
@@ -189,19 +191,8 @@ impl Sheet {
                     },
                 )
             });
-        // One segment: its energy, stiffness, and flagged links into `out`.
-        let segment = |(l, data): (usize, SegmentData<'_>), out: &mut Vec<Deferred>| {
-            let mut sums = LaneSums::default();
-            let mut flagged = Vec::new();
-            evaluate_segment::<L, MID, PLASTIC, CONDUCT>(p, data, &mut sums, &mut flagged);
-            out.extend(flagged.into_iter().map(|f: Flagged| Deferred {
-                link: (l + f.k as usize) as u32,
-                flow_strain: f.flow_strain,
-                plastic_strain: f.plastic_strain,
-                heat: 0.0,
-                ruptured: false,
-            }));
-            sums.total()
+        let segment = |(_, data): (usize, SegmentData<'_>), out: &mut Vec<Deferred>| {
+            segment_pass::<L, MID, PLASTIC, CONDUCT>(p, data, out)
         };
         let deferred = &mut self.deferred;
         deferred.clear();
@@ -242,6 +233,8 @@ impl Sheet {
     /// The flow rule on the flagged links: new plastic strain, plastic heat,
     /// rupture, and for the links that stay intact force, stored energy,
     /// stiffness and conduction at the plastic strain the forces see.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
     fn flow_rule<L: LinkLaw>(
         &mut self,
         pass: &mut LinkPass,
@@ -255,10 +248,17 @@ impl Sheet {
         }
         let material = &self.material;
         let youngs = material.youngs_modulus;
-        let theta0 = material.initial_temperature;
         let nodes = &self.network.nodes;
         let links = &self.network.links;
         let c = &self.link_constants;
+        // The new plastic strains, four links at a time (the exponential
+        // is most of the cost); `entry.plastic_strain` holds the old one
+        // until then.
+        let (chunks, tail) = self.deferred.as_chunks_mut::<LANES>();
+        for chunk in chunks {
+            flow_lanes::<L>(chunk, &links.ends, &nodes.temperature, material, dt);
+        }
+        flow_lanes::<L>(tail, &links.ends, &nodes.temperature, material, dt);
         for entry in self.deferred.iter_mut() {
             let l = entry.link as usize;
             let [a, b] = links.ends[l].map(|i| i as usize);
@@ -266,23 +266,7 @@ impl Sheet {
             let stretch_sq = d.length_squared() * c.inv_rest_length_sq[l];
             let old = links.plastic_strain[l];
             let (ta, tb) = (nodes.temperature[a], nodes.temperature[b]);
-            let sy = yield_stress(
-                material.yield_stress,
-                material.thermal_softening,
-                0.5 * (ta + tb),
-                theta0,
-            );
-            let kappa = L::cauchy_factor_sq(L::stretch_sq(entry.flow_strain)).sqrt();
-            let ep = mseis_zohdi2011_update(
-                youngs,
-                material.flow_rate,
-                sy,
-                entry.flow_strain,
-                kappa,
-                old,
-                dt,
-            );
-            entry.plastic_strain = ep;
+            let ep = entry.plastic_strain;
             let volume = c.volume[l];
             let q = plastic_heat(youngs, volume, entry.flow_strain, old, ep);
             pass.plastic_work += q;
@@ -342,39 +326,8 @@ impl Sheet {
         } else {
             None
         };
-        // The nodes `r` of every run, in run order: the same additions in
-        // the same order for a node whichever range it falls in.
         let range = |r: Range<usize>, f: [&mut [f64]; 3], q: Option<&mut [f64]>| {
-            for f in &f {
-                debug_assert_eq!(f.len(), r.len());
-            }
-            let [fx, fy, fz] = f;
-            fx.fill(0.0);
-            fy.fill(0.0);
-            fz.fill(0.0);
-            let mut q = q;
-            if let Some(q) = q.as_deref_mut() {
-                q.fill(0.0);
-            }
-            for run in runs {
-                let (l, len) = (run.link as usize, run.len as usize);
-                for (end, sign) in [(run.a as usize, 1.0), (run.b as usize, -1.0)] {
-                    // The links of the run whose end falls in `r`.
-                    let k0 = r.start.saturating_sub(end).min(len);
-                    let k1 = r.end.saturating_sub(end).min(len);
-                    if k0 >= k1 {
-                        continue;
-                    }
-                    let (n0, n1) = (end + k0 - r.start, end + k1 - r.start);
-                    let links = l + k0..l + k1;
-                    for (f, t) in [&mut *fx, &mut *fy, &mut *fz].into_iter().zip(link_force) {
-                        accumulate(&mut f[n0..n1], &t[links.clone()], sign);
-                    }
-                    if let Some(q) = q.as_deref_mut() {
-                        accumulate(&mut q[n0..n1], &link_heat[links], sign);
-                    }
-                }
-            }
+            gather_range(runs, link_force, link_heat, r, f, q)
         };
         match self.parallel.pool_for(n) {
             None => range(0..n, [fx, fy, fz], heat),
@@ -484,6 +437,113 @@ impl Sheet {
         let pass = self.evaluate_links(dt, FlowStrain::MidStep, self.totals.max_temperature);
         self.commit_links(&pass, self.totals.time + dt);
         pass
+    }
+}
+
+/// The new plastic strains of up to [`LANES`] flagged links, in lanes
+/// when there are [`LANES`] of them; `entries[k].plastic_strain` goes from
+/// the old value to the new one.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn flow_lanes<L: LinkLaw>(
+    entries: &mut [Deferred],
+    ends: &[[u32; 2]],
+    temperature: &[f64],
+    material: &crate::material::Material,
+    dt: f64,
+) {
+    let youngs = material.youngs_modulus;
+    let theta0 = material.initial_temperature;
+    let mut sy = [1.0; LANES];
+    let mut strain = [0.0; LANES];
+    let mut kappa = [1.0; LANES];
+    let mut old = [0.0; LANES];
+    let m = entries.len();
+    for (k, e) in entries.iter().enumerate() {
+        let [a, b] = ends[e.link as usize].map(|i| i as usize);
+        let theta = 0.5 * (temperature[a] + temperature[b]);
+        sy[k] = yield_stress(
+            material.yield_stress,
+            material.thermal_softening,
+            theta,
+            theta0,
+        );
+        strain[k] = e.flow_strain;
+        kappa[k] = L::cauchy_factor_sq(L::stretch_sq(e.flow_strain)).sqrt();
+        old[k] = e.plastic_strain;
+    }
+    let ep = if m == LANES {
+        mseis_zohdi2011_lanes::<LANES>(youngs, material.flow_rate, sy, strain, kappa, old, dt)
+    } else {
+        let mut ep = [0.0; LANES];
+        for k in 0..m {
+            ep[k] = mseis_zohdi2011_update(
+                youngs,
+                material.flow_rate,
+                sy[k],
+                strain[k],
+                kappa[k],
+                old[k],
+                dt,
+            );
+        }
+        ep
+    };
+    for (e, ep) in entries.iter_mut().zip(ep) {
+        e.plastic_strain = ep;
+    }
+}
+
+/// One segment through the lanes: its energy and stiffness, and its
+/// flagged links, as [`Deferred`] entries, into `out`. A function, not a
+/// closure, so that it is always inlined into the vector path.
+#[inline(always)]
+fn segment_pass<L: LinkLaw, const MID: bool, const PLASTIC: bool, const CONDUCT: bool>(
+    p: LaneParameters,
+    data: SegmentData<'_>,
+    out: &mut Vec<Deferred>,
+) -> (f64, f64) {
+    let mut sums = LaneSums::default();
+    evaluate_segment::<L, MID, PLASTIC, CONDUCT>(p, data, &mut sums, out);
+    sums.total()
+}
+
+/// The gather for the nodes `r`: every run in run order, so that a node
+/// gets the same additions in the same order whichever range it falls in.
+#[inline(always)]
+fn gather_range(
+    runs: &[super::link_kernel::LinkRun],
+    link_force: [&[f64]; 3],
+    link_heat: &[f64],
+    r: Range<usize>,
+    f: [&mut [f64]; 3],
+    mut q: Option<&mut [f64]>,
+) {
+    let [fx, fy, fz] = f;
+    fx.fill(0.0);
+    fy.fill(0.0);
+    fz.fill(0.0);
+    if let Some(q) = q.as_deref_mut() {
+        q.fill(0.0);
+    }
+    for run in runs {
+        let (l, len) = (run.link as usize, run.len as usize);
+        for (end, sign) in [(run.a as usize, 1.0), (run.b as usize, -1.0)] {
+            // The links of the run whose end falls in `r`.
+            let k0 = r.start.saturating_sub(end).min(len);
+            let k1 = r.end.saturating_sub(end).min(len);
+            if k0 >= k1 {
+                continue;
+            }
+            let (n0, n1) = (end + k0 - r.start, end + k1 - r.start);
+            let links = l + k0..l + k1;
+            for (f, t) in [&mut *fx, &mut *fy, &mut *fz].into_iter().zip(link_force) {
+                accumulate(&mut f[n0..n1], &t[links.clone()], sign);
+            }
+            if let Some(q) = q.as_deref_mut() {
+                accumulate(&mut q[n0..n1], &link_heat[links], sign);
+            }
+        }
     }
 }
 
