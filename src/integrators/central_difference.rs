@@ -23,6 +23,9 @@ use crate::sheet::Sheet;
 /// 7 check     every measured total finite
 /// ```
 ///
+/// Stages 1–6 leave out the nodes at rest, which they would not change
+/// (see [`Sheet::awake_nodes`]).
+///
 /// The rigid-body engine then moves the bodies over the same `Δt` with the
 /// velocities stage 2 left them, which is the pose stage 2 predicted.
 #[derive(Clone, Copy, Debug, Default)]

@@ -529,6 +529,8 @@ impl Integrator for ImplicitMidpoint {
         }
         let broken_before = sheet.totals.broken_links;
         sheet.begin_step();
+        // The iteration moves and restores whole arrays: every node is awake.
+        sheet.rest.wake_all();
         self.save_start(sheet, bodies);
         let mut rejected = 0;
         let mut evaluations = 0;

@@ -145,7 +145,6 @@ pub fn exp_nonpositive<const M: usize>(x: [f64; M]) -> [f64; M] {
     out
 }
 
-
 /// The plastic strain rate `dEp/dt` (1/s) of the flow rule at the given
 /// state (arguments as [`mseis_zohdi2011_update`]); zero when `σ ≤ σy`.
 #[inline]

@@ -243,6 +243,10 @@ pub struct Scenario {
     /// Threads the sheet steps on (default: `1`); any count gives the same
     /// results bit for bit.
     pub threads: usize,
+    /// Skip the nodes the disturbance has not reached yet (default:
+    /// `true`); on or off give the same results bit for bit (see
+    /// [`Sheet::awake_nodes`](crate::sheet::Sheet::awake_nodes)).
+    pub rest_skipping: bool,
 }
 
 impl Default for Scenario {
@@ -262,6 +266,7 @@ impl Default for Scenario {
             record_interval: 0.5e-6,
             output: OutputSettings::default(),
             threads: 1,
+            rest_skipping: true,
         }
     }
 }

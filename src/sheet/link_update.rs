@@ -135,7 +135,28 @@ impl Sheet {
         self.flow_rule::<L>(&mut pass, dt, mid_step, new_weight, conduction);
         self.gather(thermal, conduction);
         self.link_damping::<L>(dt);
+        self.links_stale = false;
+        self.wake_loaded();
         pass
+    }
+
+    /// Wakes the resting nodes the link pass gave a force or heat: they lie
+    /// within one link's reach of the awake range.
+    fn wake_loaded(&mut self) {
+        if self.rest.everything_awake() {
+            return;
+        }
+        let (awake, reach) = (self.rest.awake(), self.rest.reach());
+        let (force, heat) = (&self.force, &self.heat);
+        let loaded = |i: &usize| force.get(*i) != DVec3::ZERO || heat[*i] != 0.0;
+        let below = (reach.start..awake.start.max(reach.start)).find(loaded);
+        let above = (awake.end.max(reach.start)..reach.end).rev().find(loaded);
+        if let Some(i) = below {
+            self.rest.wake(i, i);
+        }
+        if let Some(i) = above {
+            self.rest.wake(i, i);
+        }
     }
 
     /// The lanes over every segment, in order (on the pool, if any, a
@@ -152,21 +173,33 @@ impl Sheet {
         let theta = &nodes.temperature[..];
         let c = &self.link_constants;
         let plastic = &links.plastic_strain[..];
-        let spans: Vec<Range<usize>> = self
-            .segments
+        // The segments with an end awake (all of them, unless some nodes
+        // rest: a link between two resting nodes does nothing).
+        let rest = &self.rest;
+        let live: Vec<usize> = (0..self.segments.len())
+            .filter(|&s| {
+                let g = &self.segments[s];
+                rest.touches(g.a as usize, g.b as usize, g.len as usize)
+            })
+            .collect();
+        let spans: Vec<Range<usize>> = live
             .iter()
-            .map(|s| s.link as usize..(s.link + s.len) as usize)
+            .map(|&s| {
+                let g = &self.segments[s];
+                g.link as usize..(g.link + g.len) as usize
+            })
             .collect();
         let [fx, fy, fz] = self.link_force.components_mut();
-        let data = self
-            .segments
+        let segments = &self.segments;
+        let data = live
             .iter()
+            .map(|&s| (s, &segments[s]))
             .zip(split_mut(&mut links.strain, &spans))
             .zip(split_mut(fx, &spans))
             .zip(split_mut(fy, &spans))
             .zip(split_mut(fz, &spans))
             .zip(split_mut(&mut self.link_heat, &spans))
-            .map(|(((((seg, strain), f0), f1), f2), q)| {
+            .map(|((((((s, seg), strain), f0), f1), f2), q)| {
                 let (l, a, b, len) = (
                     seg.link as usize,
                     seg.a as usize,
@@ -174,7 +207,7 @@ impl Sheet {
                     seg.len as usize,
                 );
                 (
-                    l,
+                    s,
                     SegmentData {
                         link: l as u32,
                         xa: [&x[a..a + len], &y[a..a + len], &z[a..a + len]],
@@ -196,37 +229,46 @@ impl Sheet {
         };
         let deferred = &mut self.deferred;
         deferred.clear();
+        let stiffness = &mut self.segment_stiffness;
         let mut pass = LinkPass::default();
-        match self.parallel.pool_for(plastic.len()) {
+        // Shared from about as many links as a node pass has nodes: on a
+        // 209² sheet (87k links, 44k nodes) two threads lost to one.
+        let live_links: usize = spans.iter().map(|r| r.len()).sum();
+        match self.parallel.pool_for(live_links / 2) {
             None => {
                 for d in data {
+                    let s = d.0;
                     let (e, k) = segment(d, deferred);
                     pass.elastic_energy += e;
-                    pass.max_stiffness = pass.max_stiffness.max(k);
+                    stiffness[s] = k;
                 }
             }
             Some(pool) => {
                 let data: Vec<_> = data.collect();
                 let per_task = data.len().div_ceil(4 * pool.current_num_threads()).max(1);
-                let results: Vec<((f64, f64), Vec<Deferred>)> = pool.install(|| {
+                let results: Vec<(usize, (f64, f64), Vec<Deferred>)> = pool.install(|| {
                     data.into_par_iter()
                         .with_min_len(per_task)
                         .map(|d| {
                             simd::run(|| {
+                                let s = d.0;
                                 let mut out = Vec::new();
                                 let sums = segment(d, &mut out);
-                                (sums, out)
+                                (s, sums, out)
                             })
                         })
                         .collect()
                 });
-                for ((e, k), out) in results {
+                for (s, (e, k), out) in results {
                     pass.elastic_energy += e;
-                    pass.max_stiffness = pass.max_stiffness.max(k);
+                    stiffness[s] = k;
                     deferred.extend(out);
                 }
             }
         }
+        // A skipped segment keeps the stiffness of its last evaluation: its
+        // links have not moved since.
+        pass.max_stiffness = stiffness.iter().copied().fold(0.0, f64::max);
         pass
     }
 
@@ -314,20 +356,29 @@ impl Sheet {
     /// plastic heat of each flagged link to each of its ends.
     #[inline(always)]
     fn gather(&mut self, thermal: bool, conduction: bool) {
-        let n = self.force.len();
+        // Only nodes a link from an awake node reaches get anything; the
+        // others keep their zero force and heat.
+        let reach = self.rest.reach();
+        let n = reach.len();
         let [fx, fy, fz] = self.force.components_mut();
+        let (fx, fy, fz) = (
+            &mut fx[reach.clone()],
+            &mut fy[reach.clone()],
+            &mut fz[reach.clone()],
+        );
         let link_force = self.link_force.components();
         let (runs, link_heat) = (&self.runs[..], &self.link_heat[..]);
         if thermal && !conduction {
-            self.heat.fill(0.0);
+            self.heat[reach.clone()].fill(0.0);
         }
         let heat = if conduction {
-            Some(&mut self.heat[..])
+            Some(&mut self.heat[reach.clone()])
         } else {
             None
         };
+        let at = reach.start;
         let range = |r: Range<usize>, f: [&mut [f64]; 3], q: Option<&mut [f64]>| {
-            gather_range(runs, link_force, link_heat, r, f, q)
+            gather_range(runs, link_force, link_heat, r.start + at..r.end + at, f, q)
         };
         match self.parallel.pool_for(n) {
             None => range(0..n, [fx, fy, fz], heat),

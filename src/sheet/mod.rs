@@ -6,6 +6,7 @@
 mod link_kernel;
 mod link_update;
 mod parallel;
+mod rest;
 mod sheet;
 mod stages;
 

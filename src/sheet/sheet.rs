@@ -3,6 +3,7 @@
 use super::link_kernel::{LinkRun, link_runs, segments};
 use super::link_update::{Deferred, LinkConstants};
 use super::parallel::Parallel;
+use super::rest::Rest;
 use crate::contact::{ContactParameters, ContactSolver};
 use crate::error::Result;
 use crate::ledger::EnergyLedger;
@@ -100,6 +101,14 @@ pub struct Sheet {
     pub(crate) ruptures: Vec<RuptureEvent>,
     // The threads this sheet steps on (default: one).
     pub(crate) parallel: Parallel,
+    // The nodes a step updates (the others are exactly at rest).
+    pub(crate) rest: Rest,
+    // Largest axial tangent stiffness of each segment's links at its last
+    // evaluation, N/m (the flagged links' are booked apart).
+    pub(crate) segment_stiffness: Vec<f64>,
+    // The network was lent out mutably since the last link evaluation: the
+    // per-link results may not be those of the current positions.
+    pub(crate) links_stale: bool,
 }
 
 impl Sheet {
@@ -115,6 +124,13 @@ impl Sheet {
         let runs = link_runs(&links.ends);
         let segments = segments(&runs);
         let n = network.nodes.len();
+        let span = links
+            .ends
+            .iter()
+            .map(|&[a, b]| a.abs_diff(b) as usize)
+            .max()
+            .unwrap_or(0);
+        let n_segments = segments.len();
         let mut sheet = Self {
             network,
             material,
@@ -137,12 +153,77 @@ impl Sheet {
             totals: SheetTotals::default(),
             ruptures: Vec::new(),
             parallel: Parallel::default(),
+            rest: Rest::all_awake(n, span),
+            segment_stiffness: vec![0.0; n_segments],
+            links_stale: true,
         };
         sheet.totals.broken_links = sheet.network.links.broken_count();
         // Forces, stored energy and stiffness of the initial state.
         sheet.update_links(0.0);
         sheet.kick::<true>(0.0);
+        sheet.classify_rest();
         Ok(sheet)
+    }
+
+    /// Skips the nodes at rest (default: on): nodes and links the
+    /// disturbance has not reached yet are left out of the step, which
+    /// changes no bit of the result (see [`Self::awake_nodes`]). Off: every
+    /// node and link, every step.
+    #[must_use]
+    pub fn with_rest_skipping(mut self, on: bool) -> Self {
+        self.set_rest_skipping(on);
+        self
+    }
+
+    /// Turns the skipping of resting nodes on or off (see
+    /// [`Self::with_rest_skipping`]). Between steps, at any time: turning it
+    /// on sorts the nodes afresh from the current state (every node stays
+    /// awake if the network was changed since the last step).
+    pub fn set_rest_skipping(&mut self, on: bool) {
+        self.rest.enabled = on;
+        self.classify_rest();
+    }
+
+    /// Whether resting nodes are skipped.
+    pub fn rest_skipping(&self) -> bool {
+        self.rest.enabled
+    }
+
+    /// The nodes the next step updates, as a range of indices: every node
+    /// outside it is exactly at rest (zero velocity, force and heat, the
+    /// initial temperature, its links unloaded) and stays so until a
+    /// neighbour or a body disturbs it. Grows as the disturbance spreads;
+    /// all nodes with skipping off.
+    pub fn awake_nodes(&self) -> std::ops::Range<usize> {
+        self.rest.awake()
+    }
+
+    /// Sorts the nodes into awake and at rest from the current state (the
+    /// link results must be those of the current positions).
+    pub(crate) fn classify_rest(&mut self) {
+        if self.links_stale {
+            self.rest.wake_all();
+            return;
+        }
+        let nodes = &self.network.nodes;
+        let mut loaded = vec![false; nodes.len()];
+        for (l, &[a, b]) in self.network.links.ends.iter().enumerate() {
+            if self.link_force.get(l) != DVec3::ZERO || self.link_heat[l] != 0.0 {
+                loaded[a as usize] = true;
+                loaded[b as usize] = true;
+            }
+        }
+        let theta0 = self.material.initial_temperature;
+        let pulled = self.gravity != DVec3::ZERO;
+        let (force, heat) = (&self.force, &self.heat);
+        self.rest.classify(|i| {
+            pulled
+                || loaded[i]
+                || nodes.velocity.get(i) != DVec3::ZERO
+                || force.get(i) != DVec3::ZERO
+                || heat[i] != 0.0
+                || nodes.temperature[i] != theta0
+        });
     }
 
     /// Sets a uniform gravity on the free nodes, m/s² (default: none). Its
@@ -263,8 +344,13 @@ impl Sheet {
 
     /// The network, mutable: change velocities, temperatures or supports
     /// between steps (the topology and reference geometry are fixed).
+    /// Every node is awake afterwards (see [`Self::awake_nodes`]), until
+    /// [`Self::set_rest_skipping`] sorts them again after a step.
     pub fn network_mut(&mut self) -> &mut Network {
         self.supports_stale = true;
+        // Whatever the caller changes is awake.
+        self.rest.wake_all();
+        self.links_stale = true;
         &mut self.network
     }
 

@@ -31,6 +31,8 @@ impl Sheet {
         }
         let nodes = &mut self.network.nodes;
         let n = nodes.position.len();
+        // The nodes at rest would add exact zeros (see `rest.rs`).
+        let awake = self.rest.awake();
         let (velocity, inv_mass, force) = (&mut nodes.velocity, &nodes.inv_mass[..n], &self.force);
         // The work of link damping over the kick, −h·F_d·v̄ (v̄ the mean of the
         // velocities before and after), is what it dissipates.
@@ -51,29 +53,36 @@ impl Sheet {
         let gravity = self.gravity;
         let [vx, vy, vz] = velocity.components_mut();
         let [fx, fy, fz] = force.components();
-        match self.parallel.pool_for(n) {
-            None => kick_range([vx, vy, vz], [fx, fy, fz], inv_mass, h, gravity),
-            Some(pool) => {
-                let rs = ranges(n, pool.current_num_threads(), 256);
-                let tasks: Vec<_> = split_mut(vx, &rs)
-                    .into_iter()
-                    .zip(split_mut(vy, &rs))
-                    .zip(split_mut(vz, &rs))
-                    .zip(&rs)
-                    .collect();
-                pool.install(|| {
-                    tasks.into_par_iter().for_each(|(((vx, vy), vz), r)| {
-                        simd::run(|| {
-                            kick_range(
-                                [vx, vy, vz],
-                                [&fx[r.clone()], &fy[r.clone()], &fz[r.clone()]],
-                                &inv_mass[r.clone()],
-                                h,
-                                gravity,
-                            )
+        {
+            let a = awake.clone();
+            let (vx, vy, vz) = (&mut vx[a.clone()], &mut vy[a.clone()], &mut vz[a.clone()]);
+            let (fx, fy, fz) = (&fx[a.clone()], &fy[a.clone()], &fz[a.clone()]);
+            let inv_mass = &inv_mass[a];
+            let n = inv_mass.len();
+            match self.parallel.pool_for(n) {
+                None => kick_range([vx, vy, vz], [fx, fy, fz], inv_mass, h, gravity),
+                Some(pool) => {
+                    let rs = ranges(n, pool.current_num_threads(), 256);
+                    let tasks: Vec<_> = split_mut(vx, &rs)
+                        .into_iter()
+                        .zip(split_mut(vy, &rs))
+                        .zip(split_mut(vz, &rs))
+                        .zip(&rs)
+                        .collect();
+                    pool.install(|| {
+                        tasks.into_par_iter().for_each(|(((vx, vy), vz), r)| {
+                            simd::run(|| {
+                                kick_range(
+                                    [vx, vy, vz],
+                                    [&fx[r.clone()], &fy[r.clone()], &fz[r.clone()]],
+                                    &inv_mass[r.clone()],
+                                    h,
+                                    gravity,
+                                )
+                            })
                         })
-                    })
-                });
+                    });
+                }
             }
         }
         let [vx, vy, vz] = velocity.components();
@@ -95,6 +104,8 @@ impl Sheet {
             let theta0 = self.material.initial_temperature;
             let (mass, temperature) = (&nodes.mass[..n], &nodes.temperature[..n]);
             let block = |r: Range<usize>| {
+                let start = r.start.max(awake.start);
+                let r = start..r.end.min(awake.end).max(start);
                 simd::run(|| {
                     measure_nodes(
                         [&vx[r.clone()], &vy[r.clone()], &vz[r.clone()]],
@@ -121,7 +132,11 @@ impl Sheet {
             }
             t.kinetic_energy = kinetic;
             t.heat_content = if self.switches.thermal { c * heat } else { 0.0 };
-            t.max_temperature = max_theta;
+            t.max_temperature = if awake.len() < n {
+                max_theta.max(theta0)
+            } else {
+                max_theta
+            };
         }
     }
 
@@ -165,6 +180,8 @@ impl Sheet {
         if report.cap_hits > 0 {
             self.totals.contact_cap_hits += 1;
         }
+        // The projected nodes move.
+        self.rest.wake_nodes(self.contact.contacts());
         report
     }
 
@@ -173,9 +190,12 @@ impl Sheet {
     #[inline(always)]
     pub(crate) fn drift(&mut self, dt: f64) {
         let nodes = &mut self.network.nodes;
-        let n = nodes.len();
+        let a = self.rest.awake();
+        let n = a.len();
         let [x, y, z] = nodes.position.components_mut();
         let [vx, vy, vz] = nodes.velocity.components();
+        let (x, y, z) = (&mut x[a.clone()], &mut y[a.clone()], &mut z[a.clone()]);
+        let (vx, vy, vz) = (&vx[a.clone()], &vy[a.clone()], &vz[a]);
         match self.parallel.pool_for(n) {
             None => {
                 for (x, v) in [(x, vx), (y, vy), (z, vz)] {
@@ -217,6 +237,10 @@ impl Sheet {
         if self.supports_stale {
             self.refresh_supports();
         }
+        // Gravity pulls every free node: none is at rest.
+        if self.gravity != DVec3::ZERO {
+            self.rest.wake_all();
+        }
         self.support_step_impulse.fill(DVec3::ZERO);
     }
 
@@ -235,14 +259,16 @@ impl Sheet {
                 *theta += q / (m * c);
             }
         };
-        let n = nodes.temperature.len();
+        let a = self.rest.awake();
+        let n = a.len();
+        let temperature = &mut nodes.temperature[a.clone()];
         match self.parallel.pool_for(n) {
-            None => heat_range(&mut nodes.temperature, 0..n),
+            None => heat_range(temperature, a),
             Some(pool) => {
                 let rs = ranges(n, pool.current_num_threads(), 256);
-                let tasks: Vec<_> = split_mut(&mut nodes.temperature, &rs)
+                let tasks: Vec<_> = split_mut(temperature, &rs)
                     .into_iter()
-                    .zip(rs)
+                    .zip(rs.into_iter().map(|r| r.start + a.start..r.end + a.start))
                     .collect();
                 pool.install(|| {
                     tasks

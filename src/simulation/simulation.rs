@@ -241,7 +241,8 @@ impl Simulation {
         )?;
         let sheet = Sheet::new(network, scenario.material.clone(), scenario.switches)?
             .with_contact_parameters(scenario.contact)
-            .with_threads(scenario.threads)?;
+            .with_threads(scenario.threads)?
+            .with_rest_skipping(scenario.rest_skipping);
 
         if let TimeStep::Fixed(dt) = scenario.time_step {
             let limit = sheet.critical_time_step();

@@ -95,6 +95,24 @@ pub struct RapierTiming {
     pub ratio: f64,
 }
 
+/// Skipping the nodes at rest on one case, on against off (the same
+/// answer to the bit either way).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RestTiming {
+    /// What was timed.
+    pub case: String,
+    /// Steps timed.
+    pub steps: u64,
+    /// Median wall time with skipping on, s.
+    pub on_s: f64,
+    /// Median wall time with skipping off, s.
+    pub off_s: f64,
+    /// Median of the per-round ratios off over on.
+    pub speed_up: f64,
+    /// Fraction of the nodes awake at the end, with skipping on.
+    pub awake_at_end: f64,
+}
+
 /// The memory of a large sheet.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MemoryUse {
@@ -121,8 +139,10 @@ pub struct BenchReport {
     /// of the model switched off in turn.
     pub switches: Vec<StepTiming>,
     /// Sheets of each size at the paper's spacing, 100 steps into the same
-    /// impact, on each thread count.
+    /// impact, on each thread count, every node updated (rest skipping off).
     pub scaling: Vec<StepTiming>,
+    /// Skipping the nodes at rest, on against off.
+    pub rest_skipping: Vec<RestTiming>,
     /// The whole paper case.
     pub paper: Vec<PaperTiming>,
     /// rapier's soft body against maille.
@@ -200,6 +220,7 @@ fn impact_state(
     switches: ModelSwitches,
     warm_up: WarmUp,
     threads: usize,
+    rest_skipping: bool,
 ) -> Result<(Sheet, ContactBody, f64)> {
     let h = SquareGrid::paper().spacing();
     let grid = SquareGrid {
@@ -210,7 +231,9 @@ fn impact_state(
     let mut network = grid.build()?;
     let edges = NodeSelection::edges(&network)?;
     network.fix(&edges);
-    let mut sheet = Sheet::new(network, Material::aluminium(), switches)?.with_threads(threads)?;
+    let mut sheet = Sheet::new(network, Material::aluminium(), switches)?
+        .with_threads(threads)?
+        .with_rest_skipping(rest_skipping);
     let (r, mass) = (3.35e-3, 4.4e-3);
     let inv_inertia = DMat3::from_diagonal(DVec3::splat(1.0 / (0.4 * mass * r * r)));
     let mut ball = ContactBody::new(
@@ -385,7 +408,7 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     let memory = match settings.sizes.iter().max() {
         Some(&n) => {
             progress(&format!("memory: one {n} × {n} sheet"));
-            let state = impact_state(n, ModelSwitches::default(), WarmUp::Steps(10), 1)?;
+            let state = impact_state(n, ModelSwitches::default(), WarmUp::Steps(10), 1, true)?;
             let (bytes_per_node, bytes_per_link) = state.0.bytes_per_node_and_link();
             Some(MemoryUse {
                 nodes_per_side: n,
@@ -431,7 +454,7 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     ];
     let mut states = Vec::new();
     for (_, sw) in &variants {
-        states.push(impact_state(105, *sw, WarmUp::Time(10e-6), 1)?);
+        states.push(impact_state(105, *sw, WarmUp::Time(10e-6), 1, true)?);
     }
     let links = states[0].0.network().links().len();
     let mut springs = PlainSprings::new()?;
@@ -467,7 +490,7 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
         progress(&format!("scaling: {n} × {n}"));
         let mut states = Vec::new();
         for &t in &settings.threads {
-            states.push(impact_state(n, full, WarmUp::Steps(100), t)?);
+            states.push(impact_state(n, full, WarmUp::Steps(100), t, false)?);
         }
         let links = states[0].0.network().links().len();
         let steps = batch_steps(&mut states[0], 0.05)?;
@@ -507,6 +530,71 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
             steps,
         });
     }
+
+    // 4. Skipping the nodes at rest: the paper case, and the first steps of
+    // the impact on the largest sheet.
+    progress("rest skipping: the paper case, on and off");
+    let mut rest_skipping = Vec::new();
+    {
+        let (mut on, mut off, mut ratio, mut steps, mut awake) =
+            (Vec::new(), Vec::new(), Vec::new(), 0, 0.0);
+        for _ in 0..settings.paper_runs.max(1) {
+            let mut t = [0.0; 2];
+            for (k, skip) in [true, false].into_iter().enumerate() {
+                let mut s = Scenario::paper(SupportCase::Edges, 600.0);
+                s.rest_skipping = skip;
+                let start = Instant::now();
+                let mut sim = Simulation::new(&s)?;
+                while sim.outcome().is_none() {
+                    sim.step()?;
+                }
+                t[k] = start.elapsed().as_secs_f64();
+                steps = sim.sheet().totals().steps;
+                if skip {
+                    awake = sim.sheet().awake_nodes().len() as f64
+                        / sim.sheet().network().nodes().len() as f64;
+                }
+            }
+            on.push(t[0]);
+            off.push(t[1]);
+            ratio.push(t[1] / t[0]);
+        }
+        rest_skipping.push(RestTiming {
+            case: "the paper case, edges, 600 m/s (105 × 105)".into(),
+            steps,
+            on_s: median(on),
+            off_s: median(off),
+            speed_up: median(ratio),
+            awake_at_end: awake,
+        });
+    }
+    if let Some(&n) = settings.sizes.iter().max() {
+        progress(&format!("rest skipping: the first 50 steps on {n} × {n}"));
+        let steps = 50;
+        let (mut on, mut off, mut ratio, mut awake) = (Vec::new(), Vec::new(), Vec::new(), 0.0);
+        for _ in 0..rounds.min(3) {
+            let mut t = [0.0; 2];
+            for (k, skip) in [true, false].into_iter().enumerate() {
+                let mut state = impact_state(n, full, WarmUp::Steps(0), 1, skip)?;
+                t[k] = time_steps(&mut state, steps)? * steps as f64;
+                if skip {
+                    awake =
+                        state.0.awake_nodes().len() as f64 / state.0.network().nodes().len() as f64;
+                }
+            }
+            on.push(t[0]);
+            off.push(t[1]);
+            ratio.push(t[1] / t[0]);
+        }
+        rest_skipping.push(RestTiming {
+            case: format!("the first {steps} steps of the impact on {n} × {n}"),
+            steps: steps as u64,
+            on_s: median(on),
+            off_s: median(off),
+            speed_up: median(ratio),
+            awake_at_end: awake,
+        });
+    }
     let _ = std::fs::remove_dir_all(&dir);
 
     // 4. rapier's soft body on the paper sheet.
@@ -524,6 +612,7 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
         vector_path,
         switches,
         scaling,
+        rest_skipping,
         paper,
         rapier,
         memory,
@@ -546,7 +635,7 @@ pub fn peak_resident() -> Option<u64> {
 fn rapier_soft_body(n: usize, rounds: usize) -> Result<RapierTiming> {
     use crate::coupling::rapier::convert::vec_out;
     use crate::rapier::prelude::*;
-    let mut maille = impact_state(n, ModelSwitches::default(), WarmUp::Steps(20), 1)?;
+    let mut maille = impact_state(n, ModelSwitches::default(), WarmUp::Steps(20), 1, false)?;
     let dt = maille.2;
     let h = SquareGrid::paper().spacing();
     let grid = SquareGrid {
@@ -628,7 +717,7 @@ impl BenchReport {
         }
         let _ = writeln!(
             s,
-            "\nsheets at the paper's spacing, 100 steps into the same impact (full model)"
+            "\nsheets at the paper's spacing, 100 steps into the same impact (full model, every node updated)"
         );
         let _ = writeln!(
             s,
@@ -657,6 +746,29 @@ impl BenchReport {
                 "  {} thread(s): {:.3} s, {} steps",
                 p.threads, p.wall_s, p.steps
             );
+        }
+        if !self.rest_skipping.is_empty() {
+            let _ = writeln!(
+                s,
+                "\nnodes at rest skipped, against every node updated (same results to the bit)"
+            );
+            let _ = writeln!(
+                s,
+                "{:<46} {:>6} {:>9} {:>9} {:>9} {:>7}",
+                "", "steps", "on, s", "off, s", "speed-up", "awake"
+            );
+            for r in &self.rest_skipping {
+                let _ = writeln!(
+                    s,
+                    "{:<46} {:>6} {:>9.3} {:>9.3} {:>9.2} {:>6.0}%",
+                    r.case,
+                    r.steps,
+                    r.on_s,
+                    r.off_s,
+                    r.speed_up,
+                    100.0 * r.awake_at_end
+                );
+            }
         }
         if let Some(r) = &self.rapier {
             let _ = writeln!(

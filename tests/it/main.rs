@@ -18,6 +18,7 @@ mod plugin;
 // The stored reference is the f64 build's.
 #[cfg(feature = "rapier-f64")]
 mod reference;
+mod rest;
 mod smith1958;
 mod stability;
 mod supports;

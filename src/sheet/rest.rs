@@ -1,0 +1,148 @@
+//! Nodes at rest: the part of the sheet a disturbance has not reached yet.
+//!
+//! An explicit step moves information one link at a time, so after an
+//! impact most of a large sheet is still exactly as it started for many
+//! steps. A node is *at rest* when
+//!
+//! ```text
+//! v_i = 0,  f_i = 0,  Q_i = 0,  θ_i = θ0,  and every link at i carries no force and no heat
+//! ```
+//!
+//! A step changes nothing at such a node, or in a link between two of them
+//! (same positions, same strain, stress zero, no flow, no conduction), and
+//! adds exact zeros to every total — so those nodes and links can be left
+//! out of the step without changing a single bit of the result.
+//!
+//! The nodes that are not at rest are kept as one range of node indices,
+//! `awake`, with both ends multiples of [`ALIGN`] (so the node totals'
+//! lanes see every node in the same lane as a full pass would). The range
+//! only grows: a node wakes when contact moves it, or when a link from an
+//! awake node gives it a force or heat (such a node lies within `span`
+//! indices of the range, `span` the largest `|b − a|` of any link). Every
+//! link with an end in the range is evaluated; a link with no end in it
+//! joins two resting nodes and is skipped. On the square grid the range is
+//! a band of rows that widens by about a row a step on each side of the
+//! impact.
+
+use std::ops::Range;
+
+/// Alignment of the awake range: the lanes of the node totals.
+pub(crate) const ALIGN: usize = 4;
+
+/// Which nodes a step updates.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct Rest {
+    /// Skip the resting nodes (default: on). Off: every node, every step.
+    pub enabled: bool,
+    /// Nodes not (known to be) at rest.
+    awake: Range<usize>,
+    /// Nodes in the sheet.
+    nodes: usize,
+    /// Largest `|b − a|` over the links.
+    span: usize,
+}
+
+impl Rest {
+    /// Every one of `nodes` nodes awake, for links reaching `span` indices.
+    pub fn all_awake(nodes: usize, span: usize) -> Self {
+        Self {
+            enabled: true,
+            awake: 0..nodes,
+            nodes,
+            span,
+        }
+    }
+
+    /// The awake nodes.
+    #[inline(always)]
+    pub fn awake(&self) -> Range<usize> {
+        self.awake.clone()
+    }
+
+    /// Whether every node is awake.
+    #[inline(always)]
+    pub fn everything_awake(&self) -> bool {
+        self.awake.start == 0 && self.awake.end == self.nodes
+    }
+
+    /// The nodes a link with an awake end can reach: the awake range
+    /// widened by `span` on each side.
+    #[inline(always)]
+    pub fn reach(&self) -> Range<usize> {
+        if self.awake.is_empty() {
+            return 0..0;
+        }
+        self.awake.start.saturating_sub(self.span)..(self.awake.end + self.span).min(self.nodes)
+    }
+
+    /// Whether a link segment with ends `a..a+len` and `b..b+len` has an end
+    /// in the awake range.
+    #[inline(always)]
+    pub fn touches(&self, a: usize, b: usize, len: usize) -> bool {
+        let hit = |s: usize| s < self.awake.end && self.awake.start < s + len;
+        hit(a) || hit(b)
+    }
+
+    /// Wakes every node.
+    pub fn wake_all(&mut self) {
+        self.awake = 0..self.nodes;
+    }
+
+    /// Wakes the nodes `lo..=hi` (and the range between them and the awake
+    /// range).
+    pub fn wake(&mut self, lo: usize, hi: usize) {
+        let lo = lo / ALIGN * ALIGN;
+        let hi = ((hi + 1).div_ceil(ALIGN) * ALIGN).min(self.nodes);
+        self.awake = if self.awake.is_empty() {
+            lo..hi
+        } else {
+            self.awake.start.min(lo)..self.awake.end.max(hi)
+        };
+    }
+
+    /// Wakes the listed nodes.
+    pub fn wake_nodes(&mut self, nodes: &[u32]) {
+        if let (Some(&lo), Some(&hi)) = (nodes.iter().min(), nodes.iter().max()) {
+            self.wake(lo as usize, hi as usize);
+        }
+    }
+
+    /// Sets the awake range to the nodes `disturbed` says are not at rest
+    /// (nothing, if none is); with skipping off, to every node.
+    pub fn classify(&mut self, disturbed: impl Fn(usize) -> bool) {
+        if !self.enabled {
+            self.wake_all();
+            return;
+        }
+        let first = (0..self.nodes).find(|&i| disturbed(i));
+        self.awake = 0..0;
+        if let Some(lo) = first {
+            let hi = (lo..self.nodes).rev().find(|&i| disturbed(i)).unwrap_or(lo);
+            self.wake(lo, hi);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_awake_range_is_aligned_grows_and_reaches_one_span() {
+        let mut r = Rest::all_awake(103, 10);
+        r.classify(|i| i == 41 || i == 50);
+        assert_eq!(r.awake(), 40..52);
+        assert_eq!(r.reach(), 30..62);
+        r.wake(101, 101);
+        assert_eq!(r.awake(), 40..103);
+        assert!(r.touches(35, 45, 5));
+        assert!(!r.touches(0, 10, 20));
+        r.classify(|_| false);
+        assert_eq!(r.awake(), 0..0);
+        assert_eq!(r.reach(), 0..0);
+        assert!(!r.touches(0, 1, 103));
+        r.enabled = false;
+        r.classify(|_| false);
+        assert!(r.everything_awake());
+    }
+}
