@@ -31,11 +31,16 @@ pub(crate) struct LinkRun {
     pub len: u32,
 }
 
-/// The links of `ends` grouped into maximal runs, in link order.
-pub(crate) fn link_runs(ends: &[[u32; 2]]) -> Vec<LinkRun> {
+/// The links of `ends` for which `keep` holds grouped into maximal runs, in
+/// link order.
+pub(crate) fn link_runs(ends: &[[u32; 2]], keep: impl Fn(usize) -> bool) -> Vec<LinkRun> {
     let mut runs: Vec<LinkRun> = Vec::new();
     for (l, &[a, b]) in ends.iter().enumerate() {
+        if !keep(l) {
+            continue;
+        }
         if let Some(r) = runs.last_mut()
+            && r.link + r.len == l as u32
             && r.a + r.len == a
             && r.b + r.len == b
             && a.max(b) >= r.a.max(r.b) + r.len

@@ -457,7 +457,7 @@ impl Sheet {
     /// set aside become the links' state (ruptures dated `time`, s), and its
     /// totals enter the sheet's. A ruptured link's area over length and
     /// volume become zero: from now on the lanes load, store and conduct
-    /// nothing through it.
+    /// nothing through it, until a compaction drops it from them.
     pub(crate) fn commit_links(&mut self, pass: &LinkPass, time: f64) {
         let links = &mut self.network.links;
         for entry in &self.deferred {
@@ -479,6 +479,14 @@ impl Sheet {
         t.released_at_rupture += pass.released;
         t.max_tangent_stiffness = pass.max_stiffness;
         t.broken_links += pass.ruptures;
+        self.ruptured_in_lanes += pass.ruptures;
+        if self.compaction
+            && pass.ruptures > 0
+            && self.rest.everything_awake()
+            && 32 * self.ruptured_in_lanes >= self.links_in_lanes
+        {
+            self.compact_links();
+        }
     }
 
     /// Evaluates and commits the links for central differences: the flow rule

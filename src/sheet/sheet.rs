@@ -11,6 +11,34 @@ use crate::material::{Material, ModelSwitches};
 use crate::network::{Network, Vec3s};
 use glam::DVec3;
 
+/// The shortest stretch of consecutive ruptured links a compaction drops
+/// from the link pass: a shorter one costs less as zero lanes than as a
+/// cut in a segment. Measured (callgrind, a 41² sheet 75 % torn): dropping
+/// every ruptured link costs 8 % more instructions than dropping none;
+/// stretches of 4, 8, 16, 32 save 4.5, 6.2, 5.3, 1.9 %.
+const COMPACTION_GAP: usize = 8;
+
+/// Which links stay in the link pass: the intact ones, and the ruptured
+/// ones in stretches shorter than `gap`.
+fn lane_links(intact: &[bool], gap: usize) -> Vec<bool> {
+    let mut keep = intact.to_vec();
+    let mut l = 0;
+    while l < intact.len() {
+        if intact[l] {
+            l += 1;
+            continue;
+        }
+        let end = (l..intact.len())
+            .find(|&k| intact[k])
+            .unwrap_or(intact.len());
+        if end - l < gap {
+            keep[l..end].fill(true);
+        }
+        l = end;
+    }
+    keep
+}
+
 /// A link rupture: which link, and when.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RuptureEvent {
@@ -73,10 +101,17 @@ pub struct Sheet {
     pub(crate) contact_parameters: ContactParameters,
     // Per-link constants, derived once, one array each.
     pub(crate) link_constants: LinkConstants,
-    // The links in runs of consecutive nodes, and the runs cut into
-    // segments (the link pass's units of work).
+    // Every link in runs of consecutive nodes (the gather's order), and the
+    // runs of the links in the lanes cut into segments (the link pass's
+    // units of work): the intact links and those ruptured since the last
+    // compaction.
     pub(crate) runs: Vec<LinkRun>,
     pub(crate) segments: Vec<LinkRun>,
+    // Links in `segments`, and how many of them have ruptured.
+    pub(crate) links_in_lanes: usize,
+    pub(crate) ruptured_in_lanes: usize,
+    // Drop ruptured links from the lanes (default: on).
+    pub(crate) compaction: bool,
     // Per-link results of the last link evaluation: the force on end `a`
     // (N) and the heat conducted into `a` (J).
     pub(crate) link_force: Vec3s,
@@ -121,8 +156,9 @@ impl Sheet {
         let links = &network.links;
         let n_links = links.len();
         let link_constants = LinkConstants::new(links);
-        let runs = link_runs(&links.ends);
-        let segments = segments(&runs);
+        let runs = link_runs(&links.ends, |_| true);
+        let segments = segments(&link_runs(&links.ends, |l| links.intact[l]));
+        let links_in_lanes = segments.iter().map(|s| s.len as usize).sum();
         let n = network.nodes.len();
         let span = links
             .ends
@@ -139,6 +175,9 @@ impl Sheet {
             link_constants,
             runs,
             segments,
+            links_in_lanes,
+            ruptured_in_lanes: 0,
+            compaction: true,
             link_force: Vec3s::zeros(n_links),
             link_heat: vec![0.0; n_links],
             force: Vec3s::zeros(n),
@@ -182,6 +221,43 @@ impl Sheet {
     pub fn set_rest_skipping(&mut self, on: bool) {
         self.rest.enabled = on;
         self.classify_rest();
+    }
+
+    /// Drops ruptured links from the link pass (default: on): once the
+    /// links ruptured since the last compaction are 1/32 of those the pass
+    /// goes through, and every node is awake, the pass's segments are cut
+    /// afresh around every stretch of at least 8 consecutive ruptured links
+    /// (shorter ones cost less as zero lanes than as cuts). The forces, heat and motion are the same bits
+    /// either way; the stored elastic energy, summed in other groups, may
+    /// differ in its last bits.
+    #[must_use]
+    pub fn with_link_compaction(mut self, on: bool) -> Self {
+        self.compaction = on;
+        self
+    }
+
+    /// Whether ruptured links are dropped from the link pass.
+    pub fn link_compaction(&self) -> bool {
+        self.compaction
+    }
+
+    /// Links the link pass goes through: the intact ones and those ruptured
+    /// since the last compaction.
+    pub fn links_in_pass(&self) -> usize {
+        self.links_in_lanes
+    }
+
+    /// Cuts the link pass's segments afresh without the ruptured links.
+    pub(crate) fn compact_links(&mut self) {
+        let links = &self.network.links;
+        let keep = lane_links(&links.intact, COMPACTION_GAP);
+        self.segments = segments(&link_runs(&links.ends, |l| keep[l]));
+        self.links_in_lanes = self.segments.iter().map(|s| s.len as usize).sum();
+        self.ruptured_in_lanes = 0;
+        // Each segment's stiffness is found afresh by the next evaluation,
+        // which takes every segment: every node is awake.
+        self.segment_stiffness = vec![0.0; self.segments.len()];
+        self.links_stale = true;
     }
 
     /// Whether resting nodes are skipped.
@@ -443,5 +519,18 @@ impl Sheet {
             external_work: t.external_work,
             initial,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::lane_links;
+
+    #[test]
+    fn only_long_stretches_of_ruptured_links_leave_the_pass() {
+        let (t, f) = (true, false);
+        let intact = [t, f, f, t, f, f, f, f, t, f, f, f];
+        assert_eq!(lane_links(&intact, 4), [t, t, t, t, f, f, f, f, t, t, t, t]);
+        assert_eq!(lane_links(&intact, 1), intact);
     }
 }

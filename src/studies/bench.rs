@@ -143,6 +143,10 @@ pub struct BenchReport {
     pub scaling: Vec<StepTiming>,
     /// Skipping the nodes at rest, on against off.
     pub rest_skipping: Vec<RestTiming>,
+    /// A torn sheet (41 × 41 at the paper's spacing, a tenth of its rupture
+    /// strain, 400 steps into the impact) with the ruptured links dropped
+    /// from the link pass, then kept in it; ratios against the first row.
+    pub compaction: Vec<StepTiming>,
     /// The whole paper case.
     pub paper: Vec<PaperTiming>,
     /// rapier's soft body against maille.
@@ -222,6 +226,27 @@ fn impact_state(
     threads: usize,
     rest_skipping: bool,
 ) -> Result<(Sheet, ContactBody, f64)> {
+    impact_state_of(
+        n,
+        Material::aluminium(),
+        switches,
+        warm_up,
+        threads,
+        rest_skipping,
+        true,
+    )
+}
+
+/// [`impact_state`] of any material, compaction on or off.
+fn impact_state_of(
+    n: usize,
+    material: Material,
+    switches: ModelSwitches,
+    warm_up: WarmUp,
+    threads: usize,
+    rest_skipping: bool,
+    compaction: bool,
+) -> Result<(Sheet, ContactBody, f64)> {
     let h = SquareGrid::paper().spacing();
     let grid = SquareGrid {
         nodes_per_side: n,
@@ -231,9 +256,10 @@ fn impact_state(
     let mut network = grid.build()?;
     let edges = NodeSelection::edges(&network)?;
     network.fix(&edges);
-    let mut sheet = Sheet::new(network, Material::aluminium(), switches)?
+    let mut sheet = Sheet::new(network, material, switches)?
         .with_threads(threads)?
-        .with_rest_skipping(rest_skipping);
+        .with_rest_skipping(rest_skipping)
+        .with_link_compaction(compaction);
     let (r, mass) = (3.35e-3, 4.4e-3);
     let inv_inertia = DMat3::from_diagonal(DVec3::splat(1.0 / (0.4 * mass * r * r)));
     let mut ball = ContactBody::new(
@@ -484,6 +510,55 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     names.push(("  contact box filter off".to_string(), 105, links, 1));
     let switches = rows(&names, &seconds, |_| 0);
 
+    // Compaction, on a sheet that tears: a 41 × 41 sheet at the paper's
+    // spacing with a tenth of its rupture strain, 400 steps into the impact
+    // (about a third of the links broken), ruptured links dropped from the
+    // pass or kept in it.
+    progress("compaction: a torn sheet");
+    let torn = Material {
+        rupture_plastic_strain: 0.1 * Material::aluminium().rupture_plastic_strain,
+        ..Material::aluminium()
+    };
+    let mut states = Vec::new();
+    for compaction in [true, false] {
+        states.push(impact_state_of(
+            41,
+            torn.clone(),
+            full,
+            WarmUp::Steps(400),
+            1,
+            true,
+            compaction,
+        )?);
+    }
+    let broken = states[0].0.totals().broken_links;
+    let links = states[0].0.network().links().len();
+    let mut seconds = vec![Vec::new(); 2];
+    for _ in 0..rounds {
+        for (k, state) in states.iter().enumerate() {
+            let mut s = state.clone();
+            seconds[k].push(time_steps(&mut s, batch)?);
+        }
+    }
+    let compaction = rows(
+        &[
+            (
+                format!("torn ({broken} of {links} links broken), compacted"),
+                41,
+                links,
+                1,
+            ),
+            (
+                "  ruptured links kept in the pass".to_string(),
+                41,
+                links,
+                1,
+            ),
+        ],
+        &seconds,
+        |_| 0,
+    );
+
     // 2. Scaling.
     let mut scaling = Vec::new();
     for &n in &settings.sizes {
@@ -613,6 +688,7 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
         switches,
         scaling,
         rest_skipping,
+        compaction,
         paper,
         rapier,
         memory,
@@ -746,6 +822,19 @@ impl BenchReport {
                 "  {} thread(s): {:.3} s, {} steps",
                 p.threads, p.wall_s, p.steps
             );
+        }
+        if !self.compaction.is_empty() {
+            let _ = writeln!(
+                s,
+                "\nruptured links dropped from the link pass: 41 × 41 at a tenth of the rupture strain, 400 steps in"
+            );
+            for r in &self.compaction {
+                let _ = writeln!(
+                    s,
+                    "{:<46} {:>10.2} {:>10.1} {:>9.2}",
+                    r.case, r.ns_per_link_step, r.us_per_step, r.ratio
+                );
+            }
         }
         if !self.rest_skipping.is_empty() {
             let _ = writeln!(

@@ -5,6 +5,7 @@
 
 mod cli;
 mod common;
+mod compaction;
 mod contact;
 mod energy;
 mod files;
