@@ -1,7 +1,8 @@
 //! The speed of a step: `cargo bench --bench step` prints the tables of
 //! `maille bench` (ns per link-step by model switch, sheet size and thread
-//! count; the whole paper case; rapier's soft body on the same sheet;
-//! memory; what the machine gives two threads).
+//! count; the whole paper case; compaction and rest skipping on and off;
+//! rapier's soft body on the same sheet; memory; what the machine gives two
+//! threads).
 //!
 //! A plain harness rather than criterion: every table runs its variants
 //! batch after batch, round by round, and reports medians and the medians

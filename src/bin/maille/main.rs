@@ -165,7 +165,8 @@ enum Command {
         smooth_only: bool,
     },
     /// Speed: ns per link-step by model switch, sheet size and threads, the
-    /// whole paper case, rapier's soft body on the same sheet, memory.
+    /// whole paper case, compaction and rest skipping on and off, rapier's
+    /// soft body on the same sheet, memory.
     Bench {
         /// Print the report as JSON instead of the tables.
         #[arg(long)]
