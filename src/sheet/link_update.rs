@@ -244,24 +244,41 @@ impl Sheet {
                 }
             }
             Some(pool) => {
-                let data: Vec<_> = data.collect();
-                let per_task = data.len().div_ceil(4 * pool.current_num_threads()).max(1);
-                let results: Vec<(usize, (f64, f64), Vec<Deferred>)> = pool.install(|| {
-                    data.into_par_iter()
-                        .with_min_len(per_task)
-                        .map(|d| {
+                // Tasks of consecutive segments holding about the same number
+                // of links (a grid's rows are far shorter than its segments
+                // of y-links).
+                let per_task = live_links.div_ceil(4 * pool.current_num_threads()).max(1);
+                let mut tasks = vec![Vec::new()];
+                let mut count = 0;
+                for d in data {
+                    count += d.1.strain.len();
+                    tasks.last_mut().expect("one task").push(d);
+                    if count >= per_task {
+                        tasks.push(Vec::new());
+                        count = 0;
+                    }
+                }
+                type TaskResult = (Vec<(usize, (f64, f64))>, Vec<Deferred>);
+                let results: Vec<TaskResult> = pool.install(|| {
+                    tasks
+                        .into_par_iter()
+                        .map(|task| {
                             simd::run(|| {
-                                let s = d.0;
                                 let mut out = Vec::new();
-                                let sums = segment(d, &mut out);
-                                (s, sums, out)
+                                let sums = task
+                                    .into_iter()
+                                    .map(|d| (d.0, segment(d, &mut out)))
+                                    .collect();
+                                (sums, out)
                             })
                         })
                         .collect()
                 });
-                for (s, (e, k), out) in results {
-                    pass.elastic_energy += e;
-                    stiffness[s] = k;
+                for (sums, out) in results {
+                    for (s, (e, k)) in sums {
+                        pass.elastic_energy += e;
+                        stiffness[s] = k;
+                    }
                     deferred.extend(out);
                 }
             }
