@@ -430,6 +430,13 @@ impl Sheet {
         &mut self.network
     }
 
+    /// Sets the velocity of node `i` (m/s) between steps and wakes it: a
+    /// prescribed node following a body. Panics if `i` is not a node.
+    pub(crate) fn set_node_velocity(&mut self, i: usize, v: DVec3) {
+        self.network.nodes.velocity.set(i, v);
+        self.rest.wake(i, i);
+    }
+
     /// The material.
     pub fn material(&self) -> &Material {
         &self.material

@@ -82,3 +82,74 @@ fn skipping_resting_nodes_changes_no_bit_off_centre_on_two_threads() {
     let (_, fewest) = both(&s, 120);
     assert!(fewest < 0.2, "awake fraction {fewest}");
 }
+
+/// A 121² sheet at the paper's spacing, edges fixed, struck at its centre at
+/// 600 m/s: `steps` steps, `switch_on` (if any) turning rest skipping on
+/// after that many steps of running with it off. Positions and velocities to
+/// the bit, and the awake count just after the switch.
+fn library_run(steps: usize, switch_on: Option<usize>) -> (Vec<[u64; 6]>, usize) {
+    use glam::{DMat3, DVec3};
+    use maille::contact::{Ball, ContactBody};
+    use maille::integrators::{CentralDifference, Integrator};
+    use maille::material::{Material, ModelSwitches};
+    use maille::network::{NodeSelection, SquareGrid};
+    use maille::sheet::Sheet;
+    let h = SquareGrid::paper().spacing();
+    let grid = SquareGrid {
+        nodes_per_side: 121,
+        side: 120.0 * h,
+        ..SquareGrid::paper()
+    };
+    let mut network = grid.build().unwrap();
+    network.fix(&NodeSelection::edges(&network).unwrap());
+    let mut sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default())
+        .unwrap()
+        .with_rest_skipping(false);
+    let (r, mass) = (3.35e-3, 4.4e-3);
+    let mut ball = ContactBody::new(
+        std::sync::Arc::new(Ball { radius: r }),
+        DVec3::new(0.0, 0.0, -r),
+        mass,
+        DMat3::from_diagonal(DVec3::splat(1.0 / (0.4 * mass * r * r))),
+    )
+    .with_linvel(DVec3::new(0.0, 0.0, 600.0));
+    let dt = 0.4 * sheet.critical_time_step();
+    let mut cd = CentralDifference::default();
+    let mut awake = sheet.network().nodes().len();
+    for k in 0..steps {
+        if Some(k) == switch_on {
+            sheet.set_rest_skipping(true);
+            awake = sheet.awake_nodes().len();
+        }
+        cd.step(&mut sheet, std::slice::from_mut(&mut ball), dt)
+            .unwrap();
+        ball.integrate(dt);
+    }
+    let nodes = sheet.network().nodes();
+    let state = nodes
+        .positions()
+        .iter()
+        .zip(nodes.velocities().iter())
+        .map(|(x, v)| {
+            let [a, b, c] = x.to_array().map(f64::to_bits);
+            let [d, e, f] = v.to_array().map(f64::to_bits);
+            [a, b, c, d, e, f]
+        })
+        .collect();
+    (state, awake)
+}
+
+#[test]
+fn turning_rest_skipping_on_mid_run_sorts_the_nodes_afresh_and_changes_no_bit() {
+    let (full, _) = library_run(120, None);
+    let (switched, awake) = library_run(120, Some(20));
+    let n = 121 * 121;
+    assert!(
+        awake < n / 2,
+        "after 20 steps most of the sheet still rests: {awake} of {n} awake"
+    );
+    assert!(
+        switched == full,
+        "switching rest skipping on changed the run"
+    );
+}

@@ -439,7 +439,9 @@ impl ChainMailPipeline {
                 self.attached_start.clear();
                 let attachments = s.attachments.clone();
                 {
-                    let nodes = s.sheet_mut().network_mut().nodes_mut();
+                    // Only the attached nodes change: the rest of the sheet
+                    // keeps its resting nodes asleep.
+                    let sheet = s.sheet_mut();
                     for a in &attachments {
                         let at = self
                             .tracks
@@ -450,6 +452,7 @@ impl ChainMailPipeline {
                         let t = &mut self.tracks[at];
                         for (&i, local) in a.nodes.iter().zip(&a.local) {
                             let i = i as usize;
+                            let nodes = sheet.network().nodes();
                             let start = nodes.position(i);
                             self.attached_start.push(start);
                             let v = ((r * *local + x) - start) / h;
@@ -461,7 +464,7 @@ impl ChainMailPipeline {
                                 t.body.linvel += t.body.inv_mass * push;
                                 t.body.angvel += t.body.inv_inertia * torque;
                             }
-                            nodes.velocities_mut().set(i, v);
+                            sheet.set_node_velocity(i, v);
                         }
                     }
                 }
