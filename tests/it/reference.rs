@@ -9,7 +9,8 @@
 //! Measured: swapping the order of the two additions of one link's force
 //! in the gather (nothing else) moves their final velocity by 3e-5 and
 //! their broken-link count by one; storing the links in another order, by
-//! up to 1.7e-4 and two links. They are held to what a correct solver can
+//! up to 1.7e-4 and two links; the speed work as a whole, by 2.1e-4 and two
+//! links (corners at 600 m/s), while the edge cases moved by 1e-13. They are held to what a correct solver can
 //! promise: the same first rupture time, final velocity within 1e-3, the
 //! broken links the same but for at most four, steps within five.
 //!
