@@ -174,31 +174,29 @@ impl Sheet {
         let c = &self.link_constants;
         let plastic = &links.plastic_strain[..];
         // The segments with an end awake (all of them, unless some nodes
-        // rest: a link between two resting nodes does nothing).
+        // rest: a link between two resting nodes does nothing), and their
+        // links, in reused lists.
         let rest = &self.rest;
-        let live: Vec<usize> = (0..self.segments.len())
-            .filter(|&s| {
-                let g = &self.segments[s];
-                rest.touches(g.a as usize, g.b as usize, g.len as usize)
-            })
-            .collect();
-        let spans: Vec<Range<usize>> = live
-            .iter()
-            .map(|&s| {
-                let g = &self.segments[s];
-                g.link as usize..(g.link + g.len) as usize
-            })
-            .collect();
+        let (live, spans) = (&mut self.live_segments, &mut self.live_spans);
+        live.clear();
+        spans.clear();
+        for (s, g) in self.segments.iter().enumerate() {
+            if rest.touches(g.a as usize, g.b as usize, g.len as usize) {
+                live.push(s);
+                spans.push(g.link as usize..(g.link + g.len) as usize);
+            }
+        }
+        let (live, spans) = (&live[..], &spans[..]);
         let [fx, fy, fz] = self.link_force.components_mut();
         let segments = &self.segments;
         let data = live
             .iter()
             .map(|&s| (s, &segments[s]))
-            .zip(split_mut(&mut links.strain, &spans))
-            .zip(split_mut(fx, &spans))
-            .zip(split_mut(fy, &spans))
-            .zip(split_mut(fz, &spans))
-            .zip(split_mut(&mut self.link_heat, &spans))
+            .zip(split_mut(&mut links.strain, spans))
+            .zip(split_mut(fx, spans))
+            .zip(split_mut(fy, spans))
+            .zip(split_mut(fz, spans))
+            .zip(split_mut(&mut self.link_heat, spans))
             .map(|((((((s, seg), strain), f0), f1), f2), q)| {
                 let (l, a, b, len) = (
                     seg.link as usize,
@@ -500,7 +498,7 @@ impl Sheet {
         if self.compaction
             && pass.ruptures > 0
             && self.rest.everything_awake()
-            && 32 * self.ruptured_in_lanes >= self.links_in_lanes
+            && 32 * self.ruptured_in_lanes >= self.links_in_pass()
         {
             self.compact_links();
         }

@@ -13,9 +13,10 @@ use glam::DVec3;
 
 /// The shortest stretch of consecutive ruptured links a compaction drops
 /// from the link pass: a shorter one costs less as zero lanes than as a
-/// cut in a segment. Measured (callgrind, a 41² sheet 75 % torn): dropping
-/// every ruptured link costs 8 % more instructions than dropping none;
-/// stretches of 4, 8, 16, 32 save 4.5, 6.2, 5.3, 1.9 %.
+/// cut in a segment. Measured with `examples/torn_sheet.rs` under callgrind
+/// (a 41² sheet 75 % torn), against no compaction: stretches of 1 (every
+/// ruptured link dropped) cost 6.9 % more instructions; 4, 8, 16, 32 save
+/// 5.3, 6.8, 5.6, 2.0 %.
 const COMPACTION_GAP: usize = 8;
 
 /// Which links stay in the link pass: the intact ones, and the ruptured
@@ -107,9 +108,12 @@ pub struct Sheet {
     // compaction.
     pub(crate) runs: Vec<LinkRun>,
     pub(crate) segments: Vec<LinkRun>,
-    // Links in `segments`, and how many of them have ruptured.
-    pub(crate) links_in_lanes: usize,
+    // How many links in `segments` ruptured since the last compaction.
     pub(crate) ruptured_in_lanes: usize,
+    // The segments with an end awake and their link ranges, this step's
+    // (kept to reuse their storage).
+    pub(crate) live_segments: Vec<usize>,
+    pub(crate) live_spans: Vec<std::ops::Range<usize>>,
     // Drop ruptured links from the lanes (default: on).
     pub(crate) compaction: bool,
     // Per-link results of the last link evaluation: the force on end `a`
@@ -158,7 +162,6 @@ impl Sheet {
         let link_constants = LinkConstants::new(links);
         let runs = link_runs(&links.ends, |_| true);
         let segments = segments(&link_runs(&links.ends, |l| links.intact[l]));
-        let links_in_lanes = segments.iter().map(|s| s.len as usize).sum();
         let n = network.nodes.len();
         let span = links
             .ends
@@ -175,8 +178,9 @@ impl Sheet {
             link_constants,
             runs,
             segments,
-            links_in_lanes,
             ruptured_in_lanes: 0,
+            live_segments: Vec::new(),
+            live_spans: Vec::new(),
             compaction: true,
             link_force: Vec3s::zeros(n_links),
             link_heat: vec![0.0; n_links],
@@ -244,7 +248,7 @@ impl Sheet {
     /// Links the link pass goes through: the intact ones and those ruptured
     /// since the last compaction.
     pub fn links_in_pass(&self) -> usize {
-        self.links_in_lanes
+        self.segments.iter().map(|s| s.len as usize).sum()
     }
 
     /// Cuts the link pass's segments afresh without the ruptured links.
@@ -252,7 +256,6 @@ impl Sheet {
         let links = &self.network.links;
         let keep = lane_links(&links.intact, COMPACTION_GAP);
         self.segments = segments(&link_runs(&links.ends, |l| keep[l]));
-        self.links_in_lanes = self.segments.iter().map(|s| s.len as usize).sum();
         self.ruptured_in_lanes = 0;
         // Each segment's stiffness is found afresh by the next evaluation,
         // which takes every segment: every node is awake.

@@ -7,17 +7,14 @@
 //! side on a shared, noisy machine (each ratio is the median of the
 //! per-round ratios).
 
-use crate::contact::{Ball, ContactBody};
+use super::impact::{GridImpact, ImpactState};
 use crate::error::Result;
-use crate::integrators::{CentralDifference, Integrator};
-use crate::material::{Material, ModelSwitches};
-use crate::network::{NodeSelection, SquareGrid};
+use crate::material::ModelSwitches;
+use crate::network::SquareGrid;
 use crate::scenario::{Scenario, SupportCase};
-use crate::sheet::Sheet;
 use crate::simulation::Simulation;
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
 use std::time::Instant;
 
 /// What to measure.
@@ -217,87 +214,10 @@ fn machine_scaling(rounds: usize) -> MachineScaling {
     }
 }
 
-/// A sheet of `n × n` nodes at the paper's spacing, edges fixed, struck at
-/// its centre by the paper's sphere at 600 m/s, after `warm_up` steps.
-fn impact_state(
-    n: usize,
-    switches: ModelSwitches,
-    warm_up: WarmUp,
-    threads: usize,
-    rest_skipping: bool,
-) -> Result<(Sheet, ContactBody, f64)> {
-    impact_state_of(
-        n,
-        Material::aluminium(),
-        switches,
-        warm_up,
-        threads,
-        rest_skipping,
-        true,
-    )
-}
-
-/// [`impact_state`] of any material, compaction on or off.
-fn impact_state_of(
-    n: usize,
-    material: Material,
-    switches: ModelSwitches,
-    warm_up: WarmUp,
-    threads: usize,
-    rest_skipping: bool,
-    compaction: bool,
-) -> Result<(Sheet, ContactBody, f64)> {
-    let h = SquareGrid::paper().spacing();
-    let grid = SquareGrid {
-        nodes_per_side: n,
-        side: h * (n as f64 - 1.0),
-        ..SquareGrid::paper()
-    };
-    let mut network = grid.build()?;
-    let edges = NodeSelection::edges(&network)?;
-    network.fix(&edges);
-    let mut sheet = Sheet::new(network, material, switches)?
-        .with_threads(threads)?
-        .with_rest_skipping(rest_skipping)
-        .with_link_compaction(compaction);
-    let (r, mass) = (3.35e-3, 4.4e-3);
-    let inv_inertia = DMat3::from_diagonal(DVec3::splat(1.0 / (0.4 * mass * r * r)));
-    let mut ball = ContactBody::new(
-        Arc::new(Ball { radius: r }),
-        DVec3::new(0.0, 0.0, -r),
-        mass,
-        inv_inertia,
-    )
-    .with_linvel(DVec3::new(0.0, 0.0, 600.0));
-    let dt = 0.4 * sheet.critical_time_step();
-    let mut cd = CentralDifference::default();
-    let mut steps = 0;
-    while match warm_up {
-        WarmUp::Time(t) => sheet.time() < t,
-        WarmUp::Steps(k) => steps < k,
-    } {
-        cd.step(&mut sheet, std::slice::from_mut(&mut ball), dt)?;
-        ball.integrate(dt);
-        steps += 1;
-    }
-    Ok((sheet, ball, dt))
-}
-
-#[derive(Clone, Copy)]
-enum WarmUp {
-    Time(f64),
-    Steps(usize),
-}
-
 /// Seconds per step of `steps` steps from the state (which moves on).
-fn time_steps(state: &mut (Sheet, ContactBody, f64), steps: usize) -> Result<f64> {
-    let (sheet, ball, dt) = state;
-    let mut cd = CentralDifference::default();
+fn time_steps(state: &mut ImpactState, steps: usize) -> Result<f64> {
     let start = Instant::now();
-    for _ in 0..steps {
-        cd.step(sheet, std::slice::from_mut(ball), *dt)?;
-        ball.integrate(*dt);
-    }
+    state.steps(steps)?;
     Ok(start.elapsed().as_secs_f64() / steps as f64)
 }
 
@@ -415,7 +335,7 @@ fn rows(
 }
 
 /// Steps per batch so that a batch lasts about `target` seconds.
-fn batch_steps(state: &mut (Sheet, ContactBody, f64), target: f64) -> Result<usize> {
+fn batch_steps(state: &mut ImpactState, target: f64) -> Result<usize> {
     let t = time_steps(state, 2)?;
     Ok(((target / t.max(1e-9)) as usize).clamp(2, 200))
 }
@@ -434,8 +354,9 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     let memory = match settings.sizes.iter().max() {
         Some(&n) => {
             progress(&format!("memory: one {n} × {n} sheet"));
-            let state = impact_state(n, ModelSwitches::default(), WarmUp::Steps(10), 1, true)?;
-            let (bytes_per_node, bytes_per_link) = state.0.bytes_per_node_and_link();
+            let mut state = GridImpact::new(n).start()?;
+            state.steps(10)?;
+            let (bytes_per_node, bytes_per_link) = state.sheet.bytes_per_node_and_link();
             Some(MemoryUse {
                 nodes_per_side: n,
                 bytes_per_node,
@@ -480,9 +401,15 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     ];
     let mut states = Vec::new();
     for (_, sw) in &variants {
-        states.push(impact_state(105, *sw, WarmUp::Time(10e-6), 1, true)?);
+        let mut state = GridImpact {
+            switches: *sw,
+            ..GridImpact::new(105)
+        }
+        .start()?;
+        state.run_to(10e-6)?;
+        states.push(state);
     }
-    let links = states[0].0.network().links().len();
+    let links = states[0].sheet.network().links().len();
     let mut springs = PlainSprings::new()?;
     let batch = 20;
     let mut seconds = vec![Vec::new(); variants.len() + 2];
@@ -496,9 +423,9 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
         let mut s = states[0].clone();
         let params = crate::contact::ContactParameters {
             aabb_filter: false,
-            ..*s.0.contact_parameters()
+            ..*s.sheet.contact_parameters()
         };
-        s.0 = s.0.with_contact_parameters(params);
+        s.sheet = s.sheet.with_contact_parameters(params);
         seconds[variants.len() + 1].push(time_steps(&mut s, batch)?);
     }
     let mut names = vec![("plain linear springs (floor)".to_string(), 105, links, 1)];
@@ -515,24 +442,18 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     // (about a third of the links broken), ruptured links dropped from the
     // pass or kept in it.
     progress("compaction: a torn sheet");
-    let torn = Material {
-        rupture_plastic_strain: 0.1 * Material::aluminium().rupture_plastic_strain,
-        ..Material::aluminium()
-    };
     let mut states = Vec::new();
     for compaction in [true, false] {
-        states.push(impact_state_of(
-            41,
-            torn.clone(),
-            full,
-            WarmUp::Steps(400),
-            1,
-            true,
+        let mut state = GridImpact {
             compaction,
-        )?);
+            ..GridImpact::torn(41)
+        }
+        .start()?;
+        state.steps(400)?;
+        states.push(state);
     }
-    let broken = states[0].0.totals().broken_links;
-    let links = states[0].0.network().links().len();
+    let broken = states[0].sheet.totals().broken_links;
+    let links = states[0].sheet.network().links().len();
     let mut seconds = vec![Vec::new(); 2];
     for _ in 0..rounds {
         for (k, state) in states.iter().enumerate() {
@@ -565,9 +486,16 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
         progress(&format!("scaling: {n} × {n}"));
         let mut states = Vec::new();
         for &t in &settings.threads {
-            states.push(impact_state(n, full, WarmUp::Steps(100), t, false)?);
+            let mut state = GridImpact {
+                threads: t,
+                rest_skipping: false,
+                ..GridImpact::new(n)
+            }
+            .start()?;
+            state.steps(100)?;
+            states.push(state);
         }
-        let links = states[0].0.network().links().len();
+        let links = states[0].sheet.network().links().len();
         let steps = batch_steps(&mut states[0], 0.05)?;
         let rounds = if n >= 417 { rounds.min(5) } else { rounds };
         let mut seconds = vec![Vec::new(); states.len()];
@@ -605,74 +533,45 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
             steps,
         });
     }
+    let _ = std::fs::remove_dir_all(&dir);
 
     // 4. Skipping the nodes at rest: the paper case, and the first steps of
     // the impact on the largest sheet.
     progress("rest skipping: the paper case, on and off");
-    let mut rest_skipping = Vec::new();
-    {
-        let (mut on, mut off, mut ratio, mut steps, mut awake) =
-            (Vec::new(), Vec::new(), Vec::new(), 0, 0.0);
-        for _ in 0..settings.paper_runs.max(1) {
-            let mut t = [0.0; 2];
-            for (k, skip) in [true, false].into_iter().enumerate() {
-                let mut s = Scenario::paper(SupportCase::Edges, 600.0);
-                s.rest_skipping = skip;
-                let start = Instant::now();
-                let mut sim = Simulation::new(&s)?;
-                while sim.outcome().is_none() {
-                    sim.step()?;
-                }
-                t[k] = start.elapsed().as_secs_f64();
-                steps = sim.sheet().totals().steps;
-                if skip {
-                    awake = sim.sheet().awake_nodes().len() as f64
-                        / sim.sheet().network().nodes().len() as f64;
-                }
+    let mut rest_skipping = vec![rest_timing(
+        "the paper case, edges, 600 m/s (105 × 105)".into(),
+        settings.paper_runs.max(1),
+        |skip| {
+            let mut s = Scenario::paper(SupportCase::Edges, 600.0);
+            s.rest_skipping = skip;
+            let start = Instant::now();
+            let mut sim = Simulation::new(&s)?;
+            while sim.outcome().is_none() {
+                sim.step()?;
             }
-            on.push(t[0]);
-            off.push(t[1]);
-            ratio.push(t[1] / t[0]);
-        }
-        rest_skipping.push(RestTiming {
-            case: "the paper case, edges, 600 m/s (105 × 105)".into(),
-            steps,
-            on_s: median(on),
-            off_s: median(off),
-            speed_up: median(ratio),
-            awake_at_end: awake,
-        });
-    }
+            let t = start.elapsed().as_secs_f64();
+            Ok((t, sim.sheet().totals().steps, awake_fraction(sim.sheet())))
+        },
+    )?];
     if let Some(&n) = settings.sizes.iter().max() {
         progress(&format!("rest skipping: the first 50 steps on {n} × {n}"));
         let steps = 50;
-        let (mut on, mut off, mut ratio, mut awake) = (Vec::new(), Vec::new(), Vec::new(), 0.0);
-        for _ in 0..rounds.min(3) {
-            let mut t = [0.0; 2];
-            for (k, skip) in [true, false].into_iter().enumerate() {
-                let mut state = impact_state(n, full, WarmUp::Steps(0), 1, skip)?;
-                t[k] = time_steps(&mut state, steps)? * steps as f64;
-                if skip {
-                    awake =
-                        state.0.awake_nodes().len() as f64 / state.0.network().nodes().len() as f64;
+        rest_skipping.push(rest_timing(
+            format!("the first {steps} steps of the impact on {n} × {n}"),
+            rounds.min(3),
+            |skip| {
+                let mut state = GridImpact {
+                    rest_skipping: skip,
+                    ..GridImpact::new(n)
                 }
-            }
-            on.push(t[0]);
-            off.push(t[1]);
-            ratio.push(t[1] / t[0]);
-        }
-        rest_skipping.push(RestTiming {
-            case: format!("the first {steps} steps of the impact on {n} × {n}"),
-            steps: steps as u64,
-            on_s: median(on),
-            off_s: median(off),
-            speed_up: median(ratio),
-            awake_at_end: awake,
-        });
+                .start()?;
+                let t = time_steps(&mut state, steps)? * steps as f64;
+                Ok((t, steps as u64, awake_fraction(&state.sheet)))
+            },
+        )?);
     }
-    let _ = std::fs::remove_dir_all(&dir);
 
-    // 4. rapier's soft body on the paper sheet.
+    // 5. rapier's soft body on the paper sheet.
     let rapier = if settings.rapier {
         progress("rapier's soft body on the paper sheet");
         Some(rapier_soft_body(105, rounds.min(5))?)
@@ -695,6 +594,51 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     })
 }
 
+/// `rows` as lines of case, ns per link-step, µs per step and ratio.
+fn step_rows(s: &mut String, rows: &[StepTiming]) {
+    use std::fmt::Write;
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{:<46} {:>10.2} {:>10.1} {:>9.2}",
+            r.case, r.ns_per_link_step, r.us_per_step, r.ratio
+        );
+    }
+}
+
+/// A [`RestTiming`] from `rounds` rounds of `run(true)` (rest skipping on)
+/// then `run(false)`, each giving its seconds, steps and the fraction of the
+/// nodes awake at its end.
+fn rest_timing(
+    case: String,
+    rounds: usize,
+    mut run: impl FnMut(bool) -> Result<(f64, u64, f64)>,
+) -> Result<RestTiming> {
+    let (mut on, mut off, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut steps, mut awake_at_end) = (0, 0.0);
+    for _ in 0..rounds {
+        let (t_on, s, awake) = run(true)?;
+        let (t_off, _, _) = run(false)?;
+        on.push(t_on);
+        off.push(t_off);
+        ratio.push(t_off / t_on);
+        (steps, awake_at_end) = (s, awake);
+    }
+    Ok(RestTiming {
+        case,
+        steps,
+        on_s: median(on),
+        off_s: median(off),
+        speed_up: median(ratio),
+        awake_at_end,
+    })
+}
+
+/// The fraction of a sheet's nodes the next step updates.
+fn awake_fraction(sheet: &crate::sheet::Sheet) -> f64 {
+    sheet.awake_nodes().len() as f64 / sheet.network().nodes().len() as f64
+}
+
 /// The peak resident memory of this process, bytes (Linux `VmHWM`).
 pub fn peak_resident() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -711,16 +655,17 @@ pub fn peak_resident() -> Option<u64> {
 fn rapier_soft_body(n: usize, rounds: usize) -> Result<RapierTiming> {
     use crate::coupling::rapier::convert::vec_out;
     use crate::rapier::prelude::*;
-    let mut maille = impact_state(n, ModelSwitches::default(), WarmUp::Steps(20), 1, false)?;
-    let dt = maille.2;
+    let mut maille = GridImpact {
+        rest_skipping: false,
+        ..GridImpact::new(n)
+    }
+    .start()?;
+    maille.steps(20)?;
+    let dt = maille.dt;
     let h = SquareGrid::paper().spacing();
-    let grid = SquareGrid {
-        nodes_per_side: n,
-        side: h * (n as f64 - 1.0),
-        ..SquareGrid::paper()
-    };
+    let grid = GridImpact::new(n).grid();
     let network = grid.build()?;
-    let edges = NodeSelection::edges(&network)?;
+    let edges = crate::network::NodeSelection::edges(&network)?;
     let positions: Vec<_> = network.nodes().positions().iter().map(vec_out).collect();
     let mut world = PhysicsWorld::new();
     world.gravity = vec_out(DVec3::ZERO);
@@ -784,13 +729,7 @@ impl BenchReport {
             "{:<46} {:>10} {:>10} {:>9}",
             "", "ns/link", "µs/step", "× floor"
         );
-        for r in &self.switches {
-            let _ = writeln!(
-                s,
-                "{:<46} {:>10.2} {:>10.1} {:>9.2}",
-                r.case, r.ns_per_link_step, r.us_per_step, r.ratio
-            );
-        }
+        step_rows(&mut s, &self.switches);
         let _ = writeln!(
             s,
             "\nsheets at the paper's spacing, 100 steps into the same impact (full model, every node updated)"
@@ -828,13 +767,7 @@ impl BenchReport {
                 s,
                 "\nruptured links dropped from the link pass: 41 × 41 at a tenth of the rupture strain, 400 steps in"
             );
-            for r in &self.compaction {
-                let _ = writeln!(
-                    s,
-                    "{:<46} {:>10.2} {:>10.1} {:>9.2}",
-                    r.case, r.ns_per_link_step, r.us_per_step, r.ratio
-                );
-            }
+            step_rows(&mut s, &self.compaction);
         }
         if !self.rest_skipping.is_empty() {
             let _ = writeln!(

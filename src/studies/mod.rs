@@ -2,9 +2,11 @@
 
 pub mod accuracy;
 pub mod bench;
+pub mod impact;
 pub mod smooth;
 pub mod stress;
 pub mod substeps;
 
 pub use accuracy::{AccuracyReport, AccuracySettings, run_accuracy};
+pub use impact::{GridImpact, ImpactState};
 pub use smooth::SmoothImpulse;

@@ -48,3 +48,23 @@ pub fn lattice_speed() -> f64 {
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
+
+/// Every history row of a run, as text (to the last bit of every column).
+pub fn history_rows(sim: &maille::simulation::Simulation) -> Vec<String> {
+    sim.history()
+        .rows
+        .iter()
+        .map(|r| format!("{r:?}"))
+        .collect()
+}
+
+/// Every node's position, to the bit.
+pub fn position_bits(sheet: &Sheet) -> Vec<[u64; 3]> {
+    sheet
+        .network()
+        .nodes()
+        .positions()
+        .iter()
+        .map(|p| p.to_array().map(f64::to_bits))
+        .collect()
+}

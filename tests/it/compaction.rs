@@ -1,13 +1,8 @@
 //! Dropping ruptured links from the link pass changes no force, heat or
 //! motion: a sheet that tears badly runs the same with and without it.
 
-use glam::{DMat3, DVec3};
-use maille::contact::{Ball, ContactBody};
-use maille::integrators::{CentralDifference, Integrator};
-use maille::material::{Material, ModelSwitches};
-use maille::network::{NodeSelection, SquareGrid};
-use maille::sheet::Sheet;
-use std::sync::Arc;
+use glam::DVec3;
+use maille::studies::GridImpact;
 
 struct Torn {
     positions: Vec<[u64; 3]>,
@@ -22,48 +17,27 @@ struct Torn {
 /// A 41 × 41 sheet, edges fixed, whose links rupture at a tenth of the
 /// paper's plastic strain, struck at 600 m/s for 400 steps.
 fn tear(compaction: bool) -> Torn {
-    let h = SquareGrid::paper().spacing();
-    let grid = SquareGrid {
-        nodes_per_side: 41,
-        side: 40.0 * h,
-        ..SquareGrid::paper()
-    };
-    let mut network = grid.build().unwrap();
-    network.fix(&NodeSelection::edges(&network).unwrap());
-    let material = Material {
-        rupture_plastic_strain: 0.003,
-        ..Material::aluminium()
-    };
-    let mut sheet = Sheet::new(network, material, ModelSwitches::default())
-        .unwrap()
-        .with_link_compaction(compaction);
-    let (r, mass) = (3.35e-3, 4.4e-3);
-    let mut ball = ContactBody::new(
-        Arc::new(Ball { radius: r }),
-        DVec3::new(0.0, 0.0, -r),
-        mass,
-        DMat3::from_diagonal(DVec3::splat(1.0 / (0.4 * mass * r * r))),
-    )
-    .with_linvel(DVec3::new(0.0, 0.0, 600.0));
-    let dt = 0.4 * sheet.critical_time_step();
-    let mut cd = CentralDifference::default();
+    let mut run = GridImpact {
+        compaction,
+        ..GridImpact::torn(41)
+    }
+    .start()
+    .unwrap();
     let mut elastic = Vec::new();
     for _ in 0..400 {
-        cd.step(&mut sheet, std::slice::from_mut(&mut ball), dt)
-            .unwrap();
-        ball.integrate(dt);
-        elastic.push(sheet.totals().elastic_energy);
+        run.step().unwrap();
+        elastic.push(run.sheet.totals().elastic_energy);
     }
     let bits = |v: DVec3| v.to_array().map(f64::to_bits);
-    let nodes = sheet.network().nodes();
+    let nodes = run.sheet.network().nodes();
     Torn {
         positions: nodes.positions().iter().map(bits).collect(),
         velocities: nodes.velocities().iter().map(bits).collect(),
         temperatures: nodes.temperatures().iter().map(|t| t.to_bits()).collect(),
-        ball: bits(ball.linvel),
-        broken: sheet.ruptures().iter().map(|e| e.link).collect(),
+        ball: bits(run.ball.linvel),
+        broken: run.sheet.ruptures().iter().map(|e| e.link).collect(),
         elastic,
-        in_pass: sheet.links_in_pass(),
+        in_pass: run.sheet.links_in_pass(),
     }
 }
 

@@ -3,6 +3,7 @@
 //! gives the same history and positions bit for bit on one, two and three
 //! threads, and the AVX2 path the same files as the baseline path.
 
+use crate::common::{history_rows, position_bits};
 use maille::scenario::{Scenario, SupportCase};
 use maille::simulation::Simulation;
 
@@ -19,21 +20,7 @@ fn run(threads: usize) -> (Vec<String>, Vec<[u64; 3]>) {
         sim.sheet().totals().plastic_work > 0.0,
         "links have yielded"
     );
-    let rows = sim
-        .history()
-        .rows
-        .iter()
-        .map(|r| format!("{r:?}"))
-        .collect();
-    let x = sim
-        .sheet()
-        .network()
-        .nodes()
-        .positions()
-        .iter()
-        .map(|p| p.to_array().map(f64::to_bits))
-        .collect();
-    (rows, x)
+    (history_rows(&sim), position_bits(sim.sheet()))
 }
 
 #[test]

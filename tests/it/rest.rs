@@ -1,8 +1,10 @@
 //! Leaving out the nodes at rest changes nothing: runs with and without it
 //! agree bit for bit, while the skipped part of the sheet is large early on.
 
+use crate::common::history_rows;
 use maille::scenario::{Projectile, Scenario, SupportCase};
 use maille::simulation::Simulation;
+use maille::studies::GridImpact;
 
 /// History rows (every column), final positions and temperatures to the
 /// bit, broken links, and the smallest fraction of nodes awake in the first
@@ -20,12 +22,7 @@ fn run(s: &Scenario, steps: usize) -> (Run, f64) {
         sim.step().unwrap();
         fewest = fewest.min(sim.sheet().awake_nodes().len() as f64 / n);
     }
-    let rows = sim
-        .history()
-        .rows
-        .iter()
-        .map(|r| format!("{r:?}"))
-        .collect();
+    let rows = history_rows(&sim);
     let nodes = sim.sheet().network().nodes();
     let state = nodes
         .positions()
@@ -88,44 +85,21 @@ fn skipping_resting_nodes_changes_no_bit_off_centre_on_two_threads() {
 /// after that many steps of running with it off. Positions and velocities to
 /// the bit, and the awake count just after the switch.
 fn library_run(steps: usize, switch_on: Option<usize>) -> (Vec<[u64; 6]>, usize) {
-    use glam::{DMat3, DVec3};
-    use maille::contact::{Ball, ContactBody};
-    use maille::integrators::{CentralDifference, Integrator};
-    use maille::material::{Material, ModelSwitches};
-    use maille::network::{NodeSelection, SquareGrid};
-    use maille::sheet::Sheet;
-    let h = SquareGrid::paper().spacing();
-    let grid = SquareGrid {
-        nodes_per_side: 121,
-        side: 120.0 * h,
-        ..SquareGrid::paper()
-    };
-    let mut network = grid.build().unwrap();
-    network.fix(&NodeSelection::edges(&network).unwrap());
-    let mut sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default())
-        .unwrap()
-        .with_rest_skipping(false);
-    let (r, mass) = (3.35e-3, 4.4e-3);
-    let mut ball = ContactBody::new(
-        std::sync::Arc::new(Ball { radius: r }),
-        DVec3::new(0.0, 0.0, -r),
-        mass,
-        DMat3::from_diagonal(DVec3::splat(1.0 / (0.4 * mass * r * r))),
-    )
-    .with_linvel(DVec3::new(0.0, 0.0, 600.0));
-    let dt = 0.4 * sheet.critical_time_step();
-    let mut cd = CentralDifference::default();
-    let mut awake = sheet.network().nodes().len();
+    let mut run = GridImpact {
+        rest_skipping: false,
+        ..GridImpact::new(121)
+    }
+    .start()
+    .unwrap();
+    let mut awake = run.sheet.network().nodes().len();
     for k in 0..steps {
         if Some(k) == switch_on {
-            sheet.set_rest_skipping(true);
-            awake = sheet.awake_nodes().len();
+            run.sheet.set_rest_skipping(true);
+            awake = run.sheet.awake_nodes().len();
         }
-        cd.step(&mut sheet, std::slice::from_mut(&mut ball), dt)
-            .unwrap();
-        ball.integrate(dt);
+        run.step().unwrap();
     }
-    let nodes = sheet.network().nodes();
+    let nodes = run.sheet.network().nodes();
     let state = nodes
         .positions()
         .iter()

@@ -2,6 +2,7 @@
 //! the model, turned off where the physics it skips is inert, gives the
 //! same run bit for bit as the full path; so does the contact's box filter.
 
+use crate::common::position_bits;
 use maille::material::ModelSwitches;
 use maille::scenario::{Scenario, SupportCase};
 use maille::simulation::Simulation;
@@ -22,15 +23,11 @@ fn run(s: &Scenario) -> (Vec<String>, Vec<[u64; 3]>, usize) {
         .iter()
         .map(|r| format!("{:?}", r.projectile_velocity))
         .collect();
-    let x = sim
-        .sheet()
-        .network()
-        .nodes()
-        .positions()
-        .iter()
-        .map(|p| p.to_array().map(f64::to_bits))
-        .collect();
-    (rows, x, sim.sheet().totals().broken_links)
+    (
+        rows,
+        position_bits(sim.sheet()),
+        sim.sheet().totals().broken_links,
+    )
 }
 
 fn base() -> Scenario {

@@ -376,7 +376,7 @@ impl ChainMailPipeline {
                         a.body
                     )));
                 };
-                let at = match self.tracks.iter().position(|t| t.handle == Some(a.body)) {
+                let at = match track_index(&self.tracks, a.body) {
                     Some(at) => at,
                     None => {
                         self.tracks.push(track_of(a.body, rb, gravity));
@@ -443,11 +443,7 @@ impl ChainMailPipeline {
                     // keeps its resting nodes asleep.
                     let sheet = s.sheet_mut();
                     for a in &attachments {
-                        let at = self
-                            .tracks
-                            .iter()
-                            .position(|t| t.handle == Some(a.body))
-                            .expect("tracked above");
+                        let at = track_index(&self.tracks, a.body).expect("tracked above");
                         let (r, x) = aims[at];
                         let t = &mut self.tracks[at];
                         for (&i, local) in a.nodes.iter().zip(&a.local) {
@@ -498,11 +494,7 @@ impl ChainMailPipeline {
                 let reactions = sheet.support_step_impulses();
                 let mut start = self.attached_start.iter();
                 for a in &attachments {
-                    let at = self
-                        .tracks
-                        .iter()
-                        .position(|t| t.handle == Some(a.body))
-                        .expect("tracked above");
+                    let at = track_index(&self.tracks, a.body).expect("tracked above");
                     let t = &mut self.tracks[at];
                     for &i in &a.nodes {
                         let x = *start.next().expect("one start per attached node");
@@ -590,6 +582,11 @@ impl ChainMailPipeline {
 /// A collider handle as a sortable key.
 fn key(handle: ColliderHandle) -> (u32, u32) {
     handle.into_raw_parts()
+}
+
+/// Which of `tracks` follows `body`.
+fn track_index(tracks: &[Track], body: RigidBodyHandle) -> Option<usize> {
+    tracks.iter().position(|t| t.handle == Some(body))
 }
 
 /// The track of rigid body `handle`, with no shape yet.
