@@ -1,14 +1,18 @@
 //! Contact cost: nanoseconds per node per substep of the projection, for a
 //! body of each shape pressed into the centre of the 105 × 105 paper sheet
-//! and for the same body 1 m away, with and without the AABB filter.
+//! and for the same body 1 m away, with and without the AABB filter
+//! ([`Sheet::project_nodes`]: the box test of every node and the projection
+//! of those inside).
 //!
 //! `cargo bench --bench contact` — medians of repeated batches, one thread.
 
-use maille::contact::{BodyShape, ContactBody, ContactParameters, ContactSolver, Kick};
+use maille::contact::{BodyShape, ContactBody, ContactParameters};
 use maille::coupling::rapier::ParryShape;
 use maille::glam::{DMat3, DQuat, DVec3};
+use maille::material::{Material, ModelSwitches};
 use maille::network::SquareGrid;
 use maille::rapier::prelude::{Pose, SharedShape, TriMeshFlags, Vector};
+use maille::sheet::Sheet;
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Instant;
@@ -68,11 +72,15 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// ns per node per substep of the projection against `shape` placed at `at`.
 fn time(shape: &SharedShape, at: DVec3, filter: bool) -> (f64, u32) {
-    let mut network = SquareGrid::paper().build().unwrap();
+    let network = SquareGrid::paper().build().unwrap();
     let n = network.nodes().len();
-    let force = maille::network::Vec3s::zeros(n);
-    let nodes = network.nodes_mut();
-    let v0 = nodes.velocities().to_vec();
+    let params = ContactParameters {
+        aabb_filter: filter,
+        ..ContactParameters::default()
+    };
+    let mut sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default())
+        .unwrap()
+        .with_contact_parameters(params);
     let mut body = ContactBody::new(
         Arc::new(ParryShape(shape.clone())),
         at,
@@ -85,11 +93,6 @@ fn time(shape: &SharedShape, at: DVec3, filter: bool) -> (f64, u32) {
         rotation: DQuat::from_rotation_y(0.3),
         translation: DVec3::ZERO,
     }];
-    let params = ContactParameters {
-        aabb_filter: filter,
-        ..ContactParameters::default()
-    };
-    let mut solver = ContactSolver::default();
     let dt = 5e-8;
     let mut samples = Vec::new();
     let mut touched = 0;
@@ -97,18 +100,15 @@ fn time(shape: &SharedShape, at: DVec3, filter: bool) -> (f64, u32) {
         let start = Instant::now();
         for _ in 0..BATCH {
             let mut bodies = [body.clone()];
-            let kick = Kick {
-                h: 0.0,
-                force: &force,
-                gravity: DVec3::ZERO,
-            };
-            let report = solver.solve(nodes, kick, &mut bodies, dt, &params);
+            let report = sheet.project_nodes(&mut bodies, dt);
             touched = report.nodes_in_contact;
-            // Put the projected nodes back, so that every substep meets the
-            // same penetration.
-            for &i in solver.contacts() {
-                nodes.velocities_mut().set(i as usize, v0[i as usize]);
-            }
+            // Nodes at rest again, so that every substep meets the same
+            // penetration.
+            sheet
+                .network_mut()
+                .nodes_mut()
+                .velocities_mut()
+                .fill(DVec3::ZERO);
             black_box(&bodies);
         }
         samples.push(start.elapsed().as_secs_f64() / (BATCH * n) as f64 * 1e9);

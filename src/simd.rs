@@ -1,12 +1,12 @@
 //! Which instruction set the hot passes run on.
 //!
-//! The step's passes are written lane by lane over coordinate arrays (see
-//! `sheet/link_kernel.rs`) and compiled twice: for the x86-64 baseline
-//! (SSE2, two lanes per register) and for x86-64-v3 (AVX2 and FMA, four),
-//! chosen once at run time. Both give the same results bit for bit: the
-//! arithmetic is the same IEEE operations in the same order (Rust never
-//! fuses a multiply and an add on its own), only the register width
-//! differs.
+//! The step's passes are written lane by lane over arrays of
+//! [`crate::sheet::LANES`] values (see `sheet/link_pass.rs`) and compiled
+//! three times: for the x86-64 baseline (SSE2, two lanes a register), for
+//! x86-64-v3 (AVX2 and FMA, four) and for AVX-512 (eight), chosen once at run
+//! time. All give the same results bit for bit: the arithmetic is the same
+//! IEEE operations in the same order on the same lanes (Rust never fuses a
+//! multiply and an add on its own), only the register width differs.
 
 use std::sync::OnceLock;
 
@@ -17,42 +17,92 @@ pub enum VectorPath {
     Baseline,
     /// AVX2 and FMA (x86-64-v3).
     Avx2,
+    /// AVX-512 (F, DQ, VL) with AVX2 and FMA.
+    Avx512,
 }
 
-/// The instruction set the hot passes use in this process: AVX2 where the
-/// CPU has it, unless the environment variable `MAILLE_SIMD` is `baseline`
-/// (read once, at the first step).
+impl VectorPath {
+    /// The name, as `MAILLE_SIMD` takes it: `baseline`, `avx2`, `avx512`.
+    pub fn name(self) -> &'static str {
+        match self {
+            VectorPath::Baseline => "baseline",
+            VectorPath::Avx2 => "avx2",
+            VectorPath::Avx512 => "avx512",
+        }
+    }
+}
+
+/// The instruction set the hot passes use in this process: the widest the
+/// CPU has, unless the environment variable `MAILLE_SIMD` asks for a
+/// narrower one (`baseline` or `avx2`; read once, at the first step). A
+/// request the CPU cannot honour falls back to the widest it has.
 pub fn vector_path() -> VectorPath {
     static PATH: OnceLock<VectorPath> = OnceLock::new();
     *PATH.get_or_init(|| {
-        if std::env::var("MAILLE_SIMD").is_ok_and(|v| v == "baseline") {
-            return VectorPath::Baseline;
+        let best = best_path();
+        match std::env::var("MAILLE_SIMD").as_deref() {
+            Ok("baseline") => VectorPath::Baseline,
+            Ok("avx2") if best != VectorPath::Baseline => VectorPath::Avx2,
+            _ => best,
         }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            return VectorPath::Avx2;
-        }
-        VectorPath::Baseline
     })
 }
 
-/// Runs `f` compiled for the vector path of this process: `f` is inlined
-/// into a function built for AVX2 and FMA when the CPU has them. For the
-/// work a thread of the pool takes (the step itself is dispatched once, in
-/// the integrator).
-#[inline(always)]
-pub(crate) fn run<R>(f: impl FnOnce() -> R) -> R {
+fn best_path() -> VectorPath {
     #[cfg(target_arch = "x86_64")]
-    if vector_path() == VectorPath::Avx2 {
-        // SAFETY: the CPU has AVX2 and FMA (checked by `vector_path`).
-        return unsafe { run_avx2(f) };
+    {
+        use std::arch::is_x86_feature_detected as has;
+        let avx2 = has!("avx2") && has!("fma");
+        if avx2 && has!("avx512f") && has!("avx512dq") && has!("avx512vl") {
+            return VectorPath::Avx512;
+        }
+        if avx2 {
+            return VectorPath::Avx2;
+        }
     }
-    f()
+    VectorPath::Baseline
+}
+
+/// A phase of a step: the share of thread `member`. Implement
+/// [`Phase::run`] with `#[inline(always)]`, so that it is compiled into each
+/// vector path's copy of [`run`].
+pub(crate) trait Phase: Sync {
+    /// Does the share of thread `member`.
+    fn run(&self, member: usize);
+}
+
+/// Runs `phase`'s share of thread `member`, compiled for the vector path
+/// of this process: the phase is inlined into a function built for the
+/// path's instruction set. Every phase of a step goes through here once
+/// per thread.
+#[inline]
+pub(crate) fn run<P: Phase>(phase: &P, member: usize) {
+    #[cfg(target_arch = "x86_64")]
+    match vector_path() {
+        // SAFETY: the CPU has these features (checked by `vector_path`).
+        VectorPath::Avx512 => return unsafe { run_avx512(phase, member) },
+        // SAFETY: as above.
+        VectorPath::Avx2 => return unsafe { run_avx2(phase, member) },
+        VectorPath::Baseline => {}
+    }
+    run_baseline(phase, member)
+}
+
+#[inline(never)]
+fn run_baseline<P: Phase>(phase: &P, member: usize) {
+    phase.run(member)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_avx2<R>(f: impl FnOnce() -> R) -> R {
-    f()
+#[inline(never)]
+unsafe fn run_avx2<P: Phase>(phase: &P, member: usize) {
+    phase.run(member)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f,avx512dq,avx512vl")]
+#[inline(never)]
+unsafe fn run_avx512<P: Phase>(phase: &P, member: usize) {
+    phase.run(member)
 }

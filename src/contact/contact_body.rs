@@ -177,6 +177,21 @@ impl ContactBody {
         (lo, hi)
     }
 
+    /// The box the body sweeps over a step `dt` (s) at its current
+    /// velocities, widened by one more step of motion on every side (m): it
+    /// holds the body's predicted pose for any velocity change up to 100 %
+    /// during the contact iteration. Only nodes predicted inside it are
+    /// projected.
+    pub fn swept_box(&self, dt: f64) -> (DVec3, DVec3) {
+        let (lo_now, hi_now) = self.world_aabb(self.rotation, self.translation);
+        let extent = 0.5 * (hi_now - lo_now).length();
+        let speed = self.linvel.length() + self.angvel.length() * extent;
+        let (r1, t1, _) = self.predicted_pose(self.linvel, self.angvel, dt);
+        let (lo_next, hi_next) = self.world_aabb(r1, t1);
+        let margin = DVec3::splat(dt * speed + 1e-12 * extent);
+        (lo_now.min(lo_next) - margin, hi_now.max(hi_next) + margin)
+    }
+
     /// Kinetic energy `½·m·|v|² + ½·ωᵀ·I·ω`, J, of a dynamic body (the
     /// immovable parts count zero).
     pub fn kinetic_energy(&self) -> f64 {

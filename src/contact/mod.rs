@@ -15,4 +15,5 @@ mod projection;
 pub use ball::Ball;
 pub use contact_body::{BodyShape, ContactBody};
 pub use contact_shape::{ContactShape, SurfacePoint};
-pub use projection::{ContactParameters, ContactReport, ContactSolver, Kick};
+pub(crate) use projection::ContactSolver;
+pub use projection::{ContactParameters, ContactReport};

@@ -33,7 +33,7 @@
 //! inside.
 
 use super::ContactBody;
-use crate::network::{Nodes, Vec3s};
+use crate::sheet::Candidate;
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
@@ -78,116 +78,59 @@ pub struct ContactReport {
     pub external_work: f64,
 }
 
-/// The kick node velocities received since the last integer time, before
-/// the projection: `h·(f/m + g)` on every free node.
-#[derive(Clone, Copy, Debug)]
-pub struct Kick<'a> {
-    /// Its duration, s (zero: no kick).
-    pub h: f64,
-    /// The link force of each node, N.
-    pub force: &'a Vec3s,
-    /// Gravity, m/s².
-    pub gravity: DVec3,
-}
-
 /// Scratch memory of the projection (no allocation per step once warm).
 #[derive(Clone, Debug, Default)]
-pub struct ContactSolver {
-    candidates: Vec<u32>,
-    predicted: Vec<DVec3>,
+pub(crate) struct ContactSolver {
+    /// The candidates in the body being solved's box.
+    near: Vec<u32>,
     correction: Vec<DVec3>,
     inside: Vec<bool>,
-    contacts: Vec<u32>,
+    /// The candidates projected, body after body.
+    hits: Vec<u32>,
     /// World pose (rotation, its inverse, translation) of each shape of the
     /// body being solved, at the current iterate.
     shape_poses: Vec<(DQuat, DQuat, DVec3)>,
-    /// The sheet's threads, for the candidate scan.
-    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
 }
 
 impl ContactSolver {
-    /// Projects the nodes out of every body over the step `dt` (s), updating
-    /// node velocities and the bodies' velocities and impulses. Bodies are
-    /// treated one after the other (Gauss–Seidel).
+    /// Projects the candidate nodes out of every body over the step `dt`
+    /// (s), updating their predicted positions and velocities and the
+    /// bodies' velocities and impulses. Bodies are treated one after the
+    /// other (Gauss–Seidel): a node one body projected is where that body
+    /// left it for the next.
     ///
-    /// The node velocities are half-step velocities: they were kicked by
-    /// `kick` since the last integer time. The energy booked as dissipated
-    /// refers to the velocities before that kick, `J·(v^n + J/2m)` per node
-    /// (see [`crate::ledger`]), which keeps the ledger exact for a node
-    /// riding on a body.
+    /// The candidates' velocities are half-step velocities: they were
+    /// kicked by `candidate.kick` since the last integer time. The energy
+    /// booked as dissipated refers to the velocities before that kick,
+    /// `J·(v^n + J/2m)` per node (see [`crate::ledger`]), which keeps the
+    /// ledger exact for a node riding on a body.
     pub fn solve(
         &mut self,
-        nodes: &mut Nodes,
-        kick: Kick<'_>,
+        candidates: &mut [Candidate],
         bodies: &mut [ContactBody],
         dt: f64,
         params: &ContactParameters,
     ) -> ContactReport {
         let mut report = ContactReport::default();
-        self.contacts.clear();
+        self.hits.clear();
         for body in bodies.iter_mut() {
             body.nodes_in_contact = 0;
-            self.solve_body(nodes, kick, body, dt, params, &mut report);
+            self.solve_body(candidates, body, dt, params, &mut report);
         }
         report
     }
 
-    /// The nodes the last [`Self::solve`] projected (a node touching two
-    /// bodies appears twice).
-    pub fn contacts(&self) -> &[u32] {
-        &self.contacts
-    }
-
-    fn gather_candidates(&mut self, nodes: &Nodes, lo: DVec3, hi: DVec3, dt: f64) {
-        self.candidates.clear();
-        self.predicted.clear();
-        let n = nodes.len();
-        let scan =
-            |r: std::ops::Range<usize>, candidates: &mut Vec<u32>, predicted: &mut Vec<DVec3>| {
-                crate::simd::run(|| scan_nodes(nodes, r, lo, hi, dt, candidates, predicted))
-            };
-        match self
-            .pool
-            .as_deref()
-            .filter(|_| n >= crate::sheet::MIN_PARALLEL)
-        {
-            None => scan(0..n, &mut self.candidates, &mut self.predicted),
-            Some(pool) => {
-                use rayon::prelude::*;
-                let parts = crate::sheet::node_ranges(n, pool.current_num_threads());
-                let found: Vec<(Vec<u32>, Vec<DVec3>)> = pool.install(|| {
-                    parts
-                        .into_par_iter()
-                        .map(|r| {
-                            let (mut c, mut p) = (Vec::new(), Vec::new());
-                            scan(r, &mut c, &mut p);
-                            (c, p)
-                        })
-                        .collect()
-                });
-                for (c, p) in found {
-                    self.candidates.extend(c);
-                    self.predicted.extend(p);
-                }
-            }
-        }
-        let n = self.candidates.len();
-        self.correction.clear();
-        self.correction.resize(n, DVec3::ZERO);
-        self.inside.clear();
-        self.inside.resize(n, false);
-    }
-
-    /// Shares the candidate scan of large sheets with `pool` (the sheet's).
-    pub(crate) fn set_pool(&mut self, pool: Option<std::sync::Arc<rayon::ThreadPool>>) {
-        self.pool = pool;
+    /// The candidates (indices into the list given to [`Self::solve`]) the
+    /// last solve projected, in order (a node touching two bodies appears
+    /// twice).
+    pub fn hits(&self) -> &[u32] {
+        &self.hits
     }
 
     #[allow(clippy::too_many_arguments)]
     fn solve_body(
         &mut self,
-        nodes: &mut Nodes,
-        kick: Kick<'_>,
+        candidates: &mut [Candidate],
         body: &mut ContactBody,
         dt: f64,
         params: &ContactParameters,
@@ -200,21 +143,25 @@ impl ContactSolver {
         let (lo_now, hi_now) = body.world_aabb(body.rotation, body.translation);
         let extent = 0.5 * (hi_now - lo_now).length();
         let speed_scale = v0.length() + w0.length() * extent;
-        // The AABB swept over the step at the current velocities, expanded by
-        // one more step of motion: it holds the predicted body for any velocity
-        // change up to 100 % during the iteration.
-        let (r1, t1, _) = body.predicted_pose(v0, w0, dt);
-        let (lo_next, hi_next) = body.world_aabb(r1, t1);
-        let margin = DVec3::splat(dt * speed_scale + 1e-12 * extent);
         let (lo, hi) = if params.aabb_filter {
-            (lo_now.min(lo_next) - margin, hi_now.max(hi_next) + margin)
+            body.swept_box(dt)
         } else {
             (DVec3::splat(f64::NEG_INFINITY), DVec3::splat(f64::INFINITY))
         };
-        self.gather_candidates(nodes, lo, hi, dt);
-        if self.candidates.is_empty() {
+        self.near.clear();
+        for (k, c) in candidates.iter().enumerate() {
+            if c.predicted.cmpge(lo).all() && c.predicted.cmple(hi).all() {
+                self.near.push(k as u32);
+            }
+        }
+        if self.near.is_empty() {
             return;
         }
+        let n = self.near.len();
+        self.correction.clear();
+        self.correction.resize(n, DVec3::ZERO);
+        self.inside.clear();
+        self.inside.resize(n, false);
 
         let (com0, mu) = (body.center_of_mass, body.friction);
         let (mut vk, mut wk) = (v0, w0);
@@ -233,20 +180,20 @@ impl ContactSolver {
             let mut changed = false;
             j_lin = DVec3::ZERO;
             j_ang = DVec3::ZERO;
-            for c in 0..self.candidates.len() {
-                let i = self.candidates[c] as usize;
-                let xs = self.predicted[c];
+            for (c, &k) in self.near.iter().enumerate() {
+                let cand = &candidates[k as usize];
+                let xs = cand.predicted;
                 let mut corr = DVec3::ZERO;
                 let mut inside = false;
-                for (k, &(r, r_inv, t)) in poses.iter().enumerate() {
-                    let proj = body.shapes[k].shape.project_local_point(r_inv * (xs - t));
+                for (s, &(r, r_inv, t)) in poses.iter().enumerate() {
+                    let proj = body.shapes[s].shape.project_local_point(r_inv * (xs - t));
                     if proj.is_inside {
                         let q = r * proj.point + t;
                         corr = q - xs;
                         if mu > 0.0 {
                             corr += dt
                                 * friction_change(
-                                    nodes.velocity.get(i) + corr / dt,
+                                    cand.velocity + corr / dt,
                                     q,
                                     corr / dt,
                                     vk,
@@ -260,9 +207,9 @@ impl ContactSolver {
                     }
                 }
                 if inside {
-                    let j = nodes.mass[i] / dt * corr;
+                    let j = cand.mass / dt * corr;
                     j_lin += j;
-                    j_ang += (nodes.position.get(i) - com0).cross(j);
+                    j_ang += (cand.start - com0).cross(j);
                 }
                 changed |= inside != self.inside[c];
                 self.inside[c] = inside;
@@ -286,16 +233,15 @@ impl ContactSolver {
         // Apply: nodes onto the surface, the body takes the opposite impulse.
         let mut de_nodes = 0.0;
         let mut count = 0;
-        for c in 0..self.candidates.len() {
+        for (c, &k) in self.near.iter().enumerate() {
             if self.inside[c] {
-                let i = self.candidates[c] as usize;
+                let cand = &mut candidates[k as usize];
                 let dv = self.correction[c] / dt;
-                let u = nodes.velocity.get(i);
-                let m = nodes.mass[i];
-                de_nodes += 0.5 * m * (2.0 * u + dv).dot(dv)
-                    - kick.h * dv.dot(kick.force.get(i) + m * kick.gravity);
-                nodes.velocity.set(i, u + dv);
-                self.contacts.push(i as u32);
+                let (u, m) = (cand.velocity, cand.mass);
+                de_nodes += 0.5 * m * (2.0 * u + dv).dot(dv) - m * dv.dot(cand.kick);
+                cand.velocity = u + dv;
+                cand.predicted += self.correction[c];
+                self.hits.push(k);
                 count += 1;
             }
         }
@@ -352,55 +298,4 @@ fn friction_change(
         return DVec3::ZERO;
     }
     -(t.min(mu * dn) / t) * tangential
-}
-
-/// The free nodes of `r` whose predicted position `x + Δt·v` lies in the
-/// box `lo..hi`, in order, with that position. Four nodes at a time on the
-/// x coordinate first (most nodes are out on it), then one by one.
-#[inline(always)]
-fn scan_nodes(
-    nodes: &Nodes,
-    r: std::ops::Range<usize>,
-    lo: DVec3,
-    hi: DVec3,
-    dt: f64,
-    candidates: &mut Vec<u32>,
-    predicted: &mut Vec<DVec3>,
-) {
-    const W: usize = 4;
-    let [x, y, z] = nodes.position.components();
-    let [vx, vy, vz] = nodes.velocity.components();
-    let inv_mass = &nodes.inv_mass;
-    let start = r.start;
-    let (xc, _) = x[r.clone()].as_chunks::<W>();
-    let (vc, _) = vx[r.clone()].as_chunks::<W>();
-    let full = xc.len().min(vc.len());
-    let mut check = |i: usize| {
-        let px = x[i] + dt * vx[i];
-        if px < lo.x || px > hi.x {
-            return;
-        }
-        let xs = DVec3::new(px, y[i] + dt * vy[i], z[i] + dt * vz[i]);
-        if xs.y < lo.y || xs.y > hi.y || xs.z < lo.z || xs.z > hi.z || inv_mass[i] == 0.0 {
-            return;
-        }
-        candidates.push(i as u32);
-        predicted.push(xs);
-    };
-    for c in 0..full {
-        let (xs, vs) = (xc[c], vc[c]);
-        let mut any = false;
-        for l in 0..W {
-            let px = xs[l] + dt * vs[l];
-            any |= (px >= lo.x) & (px <= hi.x);
-        }
-        if any {
-            for l in 0..W {
-                check(start + c * W + l);
-            }
-        }
-    }
-    for i in start + full * W..r.end {
-        check(i);
-    }
 }

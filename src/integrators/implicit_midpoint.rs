@@ -5,7 +5,7 @@
 use super::{Integrator, StepReport, TimeStep};
 use crate::contact::{ContactBody, ContactReport};
 use crate::error::{MailleError, Result, positive};
-use crate::sheet::{FlowStrain, LinkPass, Sheet};
+use crate::sheet::{ExternalTerms, LinkPass, Sheet};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
@@ -235,23 +235,24 @@ impl ImplicitMidpoint {
     }
 
     fn save_start(&mut self, sheet: &Sheet, bodies: &[ContactBody]) {
-        let nodes = &sheet.network.nodes;
+        let nodes = sheet.network().nodes();
         self.x0.clear();
         self.x0.extend(nodes.position.iter());
         self.v0.clear();
         self.v0.extend(nodes.velocity.iter());
-        self.theta0.clone_from(&nodes.temperature);
+        self.theta0.clear();
+        self.theta0.extend_from_slice(nodes.temperatures());
         self.bodies0.clear();
         self.bodies0.extend_from_slice(bodies);
     }
 
     fn restore_start(&self, sheet: &mut Sheet, bodies: &mut [ContactBody]) {
-        let nodes = &mut sheet.network.nodes;
+        let nodes = sheet.nodes_mut();
         for (i, (&x, &v)) in self.x0.iter().zip(&self.v0).enumerate() {
             nodes.position.set(i, x);
             nodes.velocity.set(i, v);
         }
-        nodes.temperature.clone_from(&self.theta0);
+        nodes.temperature.copy_from_slice(&self.theta0);
         bodies.clone_from_slice(&self.bodies0);
     }
 
@@ -262,16 +263,15 @@ impl ImplicitMidpoint {
         let s = self.settings.clone();
         let phi = s.phi;
         let n = self.x0.len();
-        let c = sheet.material.specific_heat;
-        let thermal = sheet.switches.thermal;
+        let c = sheet.material().specific_heat;
+        let thermal = sheet.switches().thermal;
         // Predictors: a Taylor step with the forces at the start (the last
         // step measured them), and the last step's heating rate.
-        let nodes = &sheet.network.nodes;
+        let nodes = sheet.network().nodes();
+        let force = sheet.link_forces();
         self.dx.clear();
         self.dx.extend(
-            (0..n).map(|i| {
-                dt * self.v0[i] + (0.5 * dt * dt * nodes.inv_mass[i]) * sheet.force.get(i)
-            }),
+            (0..n).map(|i| dt * self.v0[i] + (0.5 * dt * dt * nodes.inv_mass[i]) * force.get(i)),
         );
         self.v1.clone_from(&self.v0);
         self.theta1.clear();
@@ -296,40 +296,37 @@ impl ImplicitMidpoint {
         for pass_no in 1..=s.max_staggered_passes {
             attempt.passes = pass_no;
             // The thermal field, frozen for this mechanical pass.
-            let mut max_theta = f64::NEG_INFINITY;
             for (t, (t0, t1)) in sheet
-                .network
-                .nodes
+                .nodes_mut()
                 .temperature
                 .iter_mut()
                 .zip(self.theta0.iter().zip(&self.theta1))
             {
                 *t = (1.0 - phi) * t0 + phi * t1;
-                max_theta = max_theta.max(*t);
             }
             let mut mechanical_converged = false;
             let mut k = 0;
             while k < s.max_iterations {
                 k += 1;
-                let position = &mut sheet.network.nodes.position;
+                let position = &mut sheet.nodes_mut().position;
                 for (i, (&x0, &dx)) in self.x0.iter().zip(&self.dx).enumerate() {
                     position.set(i, x0 + phi * dx);
                 }
-                attempt.pass = sheet.evaluate_links(dt, FlowStrain::AtPositions { phi }, max_theta);
+                attempt.pass = sheet.trial_links(dt, phi);
                 attempt.evaluations += 1;
                 // The mechanical update: new end velocities and positions, into
                 // the sheet's velocity array (as the average velocity over the
                 // step, which is what the projection predicts with).
-                let nodes = &mut sheet.network.nodes;
                 let (mut moved, mut change) = (0.0_f64, 0.0_f64);
-                let gravity = sheet.gravity;
+                let gravity = sheet.gravity();
+                let (nodes, force) = sheet.nodes_mut_with_forces();
                 for i in 0..n {
                     let g = if nodes.inv_mass[i] > 0.0 {
                         gravity
                     } else {
                         DVec3::ZERO
                     };
-                    let v1 = self.v0[i] + (dt * nodes.inv_mass[i]) * sheet.force.get(i) + dt * g;
+                    let v1 = self.v0[i] + (dt * nodes.inv_mass[i]) * force.get(i) + dt * g;
                     // the average velocity over the step, Δx/Δt
                     nodes.velocity.set(i, (1.0 - phi) * self.v0[i] + phi * v1);
                     self.v1[i] = v1;
@@ -337,31 +334,22 @@ impl ImplicitMidpoint {
                 }
                 if !bodies.is_empty() {
                     bodies.clone_from_slice(&self.bodies0);
-                    let kick = crate::contact::Kick {
-                        h: 0.0,
-                        force: &sheet.force,
-                        gravity: DVec3::ZERO,
-                    };
-                    attempt.contact = sheet.contact.solve(
-                        &mut sheet.network.nodes,
-                        kick,
-                        bodies,
-                        dt,
-                        &sheet.contact_parameters,
-                    );
+                    attempt.contact = sheet.project_nodes(bodies, dt);
                 }
-                let nodes = &sheet.network.nodes;
+                let nodes = sheet.network().nodes();
                 for i in 0..n {
                     let dx = dt * nodes.velocity.get(i);
                     change = change.max((dx - self.dx[i]).abs().max_element());
                     moved = moved.max(dx.abs().max_element());
                     self.dx[i] = dx;
                 }
-                for &i in sheet.contact.contacts() {
-                    let i = i as usize;
-                    // The projection's velocity change, as in central differences.
-                    let dv = nodes.velocity.get(i) - ((1.0 - phi) * self.v0[i] + phi * self.v1[i]);
-                    self.v1[i] += dv;
+                if !bodies.is_empty() {
+                    for i in sheet.contact_nodes() {
+                        // The projection's velocity change, as in central differences.
+                        let dv =
+                            nodes.velocity.get(i) - ((1.0 - phi) * self.v0[i] + phi * self.v1[i]);
+                        self.v1[i] += dv;
+                    }
                 }
                 let residual = if moved > 0.0 { change / moved } else { 0.0 };
                 if k == 1 && pass_no == 1 {
@@ -389,10 +377,11 @@ impl ImplicitMidpoint {
                 return attempt;
             }
             // The thermal update with the new positions and stresses.
-            let nodes = &sheet.network.nodes;
+            let nodes = sheet.network().nodes();
+            let heat = sheet.link_heat();
             let (mut change, mut heated) = (0.0_f64, 0.0_f64);
             for i in 0..n {
-                let t1 = self.theta0[i] + sheet.heat[i] / (nodes.mass[i] * c);
+                let t1 = self.theta0[i] + heat[i] / (nodes.mass[i] * c);
                 change = change.max((t1 - self.theta1[i]).abs());
                 heated = heated.max((t1 - self.theta0[i]).abs());
                 self.theta1[i] = t1;
@@ -415,47 +404,41 @@ impl ImplicitMidpoint {
         dt: f64,
         attempt: &Attempt,
     ) -> u32 {
-        let time = sheet.totals.time + dt;
+        let time = sheet.time() + dt;
+        let mut terms = ExternalTerms::default();
         // Supports: fixed and prescribed nodes keep v0; they take −f(xφ).
-        if sheet.supports_stale {
-            sheet.refresh_supports();
+        let supports = sheet.supports().to_vec();
+        let force = sheet.link_forces();
+        let nodes = sheet.network().nodes();
+        for &i in &supports {
+            let f = force.get(i as usize);
+            terms.support_impulse -= dt * f;
+            terms.support_work -= dt * f.dot(self.v0[i as usize]);
         }
-        let (mut reaction, mut power) = (DVec3::ZERO, 0.0);
-        for (k, &i) in sheet.supports.iter().enumerate() {
-            let i = i as usize;
-            let f = sheet.force.get(i);
-            reaction -= f;
-            power -= f.dot(self.v0[i]);
-            sheet.support_step_impulse[k] = -dt * f;
-        }
-        sheet.totals.support_impulse += dt * reaction;
-        sheet.totals.external_work += dt * power;
         // What link damping did: −Δt·F_d·(v0 + v1)/2.
-        if !sheet.damping_force.is_empty() {
+        let damping = sheet.damping_forces();
+        if !damping.is_empty() {
             let work: f64 = (0..self.dx.len())
-                .map(|i| sheet.damping_force[i].dot(0.5 * (self.v0[i] + self.v1[i])))
+                .map(|i| damping[i].dot(0.5 * (self.v0[i] + self.v1[i])))
                 .sum();
-            sheet.totals.damping_dissipation -= dt * work;
+            terms.damping_dissipation = -dt * work;
         }
         // Gravity's work on the free nodes, Σ m·g·Δx.
-        if sheet.gravity != DVec3::ZERO {
-            let nodes = &sheet.network.nodes;
-            let work: f64 = (0..self.dx.len())
+        let gravity = sheet.gravity();
+        if gravity != DVec3::ZERO {
+            terms.gravity_work = (0..self.dx.len())
                 .filter(|&i| nodes.inv_mass[i] > 0.0)
-                .map(|i| nodes.mass[i] * sheet.gravity.dot(self.dx[i]))
+                .map(|i| nodes.mass[i] * gravity.dot(self.dx[i]))
                 .sum();
-            sheet.totals.external_work += work;
         }
         // Contact: what it did beyond the link forces' work.
         if !bodies.is_empty() {
-            let nodes = &sheet.network.nodes;
             let mut beyond = 0.0;
-            for &i in sheet.contact.contacts() {
-                let i = i as usize;
+            for i in sheet.contact_nodes() {
                 let kinetic = 0.5
                     * nodes.mass[i]
                     * (self.v1[i].length_squared() - self.v0[i].length_squared());
-                beyond += kinetic - sheet.force.get(i).dot(self.dx[i]);
+                beyond += kinetic - force.get(i).dot(self.dx[i]);
             }
             let bodies_kinetic: f64 = bodies
                 .iter()
@@ -463,13 +446,10 @@ impl ImplicitMidpoint {
                 .map(|(b, b0)| b.kinetic_energy() - b0.kinetic_energy())
                 .sum();
             let report = attempt.contact;
-            sheet.totals.contact_dissipation += report.external_work - beyond - bodies_kinetic;
-            sheet.totals.external_work += report.external_work;
-            sheet.totals.nodes_in_contact = report.nodes_in_contact;
-            if report.cap_hits > 0 {
-                sheet.totals.contact_cap_hits += 1;
-            }
+            terms.contact_dissipation = report.external_work - beyond - bodies_kinetic;
+            terms.contact_work = report.external_work;
         }
+        sheet.book_step(terms, attempt.contact, dt, &supports);
         self.heating_rate.clear();
         self.heating_rate.extend(
             self.theta1
@@ -477,22 +457,15 @@ impl ImplicitMidpoint {
                 .zip(&self.theta0)
                 .map(|(t1, t0)| (t1 - t0) / dt),
         );
-        let nodes = &mut sheet.network.nodes;
+        let nodes = sheet.nodes_mut();
         for (i, ((&x0, &dx), &v1)) in self.x0.iter().zip(&self.dx).zip(&self.v1).enumerate() {
             nodes.position.set(i, x0 + dx);
             nodes.velocity.set(i, v1);
         }
-        nodes.temperature.clone_from(&self.theta1);
-        let max_theta = self
-            .theta1
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        sheet.commit_links(&attempt.pass, time);
+        nodes.temperature.copy_from_slice(&self.theta1);
+        sheet.commit_trial(&attempt.pass, time);
         // The state at t_n+1: stored energy and stiffness, then the nodes.
-        let measure = sheet.evaluate_links(0.0, FlowStrain::MidStep, max_theta);
-        sheet.commit_links(&measure, time);
-        sheet.kick::<true>(0.0);
+        sheet.measure_state();
         sheet.advance_clock(dt);
         1
     }
@@ -527,10 +500,10 @@ impl Integrator for ImplicitMidpoint {
         if self.settings.adaptive {
             dt = dt.min(dt_cap);
         }
-        let broken_before = sheet.totals.broken_links;
+        let broken_before = sheet.totals().broken_links;
         sheet.begin_step();
         // The iteration moves and restores whole arrays: every node is awake.
-        sheet.rest.wake_all();
+        sheet.nodes_mut();
         self.save_start(sheet, bodies);
         let mut rejected = 0;
         let mut evaluations = 0;
@@ -542,8 +515,8 @@ impl Integrator for ImplicitMidpoint {
                 evaluations += self.commit(sheet, bodies, dt, &attempt);
                 if let Some(quantity) = sheet.non_finite_quantity() {
                     return Err(MailleError::Unstable {
-                        time: sheet.totals.time,
-                        step: sheet.totals.steps,
+                        time: sheet.time(),
+                        step: sheet.totals().steps,
                         dt,
                         quantity,
                     });
@@ -555,7 +528,7 @@ impl Integrator for ImplicitMidpoint {
                 return Ok(StepReport {
                     dt,
                     force_evaluations: evaluations,
-                    ruptures: (sheet.totals.broken_links - broken_before) as u32,
+                    ruptures: (sheet.totals().broken_links - broken_before) as u32,
                     iterations: attempt.iterations,
                     staggered_passes: attempt.passes,
                     rejected,
@@ -566,8 +539,8 @@ impl Integrator for ImplicitMidpoint {
             let cut = dt * factor.clamp(0.1, 0.8);
             if !self.settings.adaptive || cut < dt_min {
                 return Err(MailleError::Unstable {
-                    time: sheet.totals.time,
-                    step: sheet.totals.steps,
+                    time: sheet.time(),
+                    step: sheet.totals().steps,
                     dt,
                     quantity: format!(
                         "the fixed-point iteration on the {} did not converge in {} \

@@ -26,10 +26,40 @@
 
 /// Yield stress at temperature `theta` (K): `σy0 + d·(1 − θ/θ0)`, Pa,
 /// floored at 1 Pa so that a runaway temperature cannot divide by zero (the
-/// run's instability check reports such a temperature first).
+/// run's instability check reports such a temperature first). Evaluated as
+/// [`Softening`] does.
 #[inline(always)]
 pub fn yield_stress(initial_yield: f64, softening: f64, theta: f64, theta0: f64) -> f64 {
-    (initial_yield + softening * (1.0 - theta / theta0)).max(1.0)
+    Softening::new(initial_yield, softening, theta0).yield_stress(theta)
+}
+
+/// The thermal softening of the yield stress, `σy(θ) = σy0 + d·(1 − θ/θ0)`,
+/// written as `(σy0 + d) − (d/θ0)·θ` so that a link pass evaluates it
+/// with a multiply and a subtract (no division per link).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Softening {
+    /// `σy0 + d`, Pa: the line's value at θ = 0.
+    pub at_zero: f64,
+    /// `d/θ0`, Pa/K.
+    pub slope: f64,
+}
+
+impl Softening {
+    /// The softening of a material with initial yield stress `σy0` (Pa),
+    /// softening modulus `d` (Pa) and initial temperature `θ0` (K).
+    #[inline(always)]
+    pub fn new(initial_yield: f64, softening: f64, theta0: f64) -> Self {
+        Self {
+            at_zero: initial_yield + softening,
+            slope: softening / theta0,
+        }
+    }
+
+    /// `σy(θ)`, Pa, floored at 1 Pa.
+    #[inline(always)]
+    pub fn yield_stress(&self, theta: f64) -> f64 {
+        (self.at_zero - self.slope * theta).max(1.0)
+    }
 }
 
 /// The plastic strain after a step `dt` (s) of the flow rule at frozen
@@ -47,44 +77,93 @@ pub fn mseis_zohdi2011_update(
     plastic_strain: f64,
     dt: f64,
 ) -> f64 {
-    mseis_zohdi2011_lanes(
+    let stress = youngs_modulus * (strain - plastic_strain);
+    let flows = stress > 0.0 && cauchy_factor * stress > yield_stress;
+    let ep = plastic_strain_after(
         youngs_modulus,
-        flow_rate,
+        flow_rate * dt,
         [yield_stress],
         [strain],
         [cauchy_factor],
         [plastic_strain],
-        dt,
-    )[0]
+    )[0];
+    if flows { ep } else { plastic_strain }
 }
 
-/// [`mseis_zohdi2011_update`] for `M` links at once, written lane by lane
-/// so that it compiles to vector instructions (the exponential included,
-/// see [`exp_nonpositive`]). The scalar function is this with `M = 1`.
+/// The exact update of the flow rule for `M` links at once, written lane
+/// by lane so that it compiles to vector instructions (the exponential
+/// included): with `x = r·Δt` (`flow_rate_dt = a·Δt`),
+///
+/// ```text
+/// Ep_new = Ep + (Ep∞ − Ep)·(1 − e^{−x}),   r = a·κ·𝔼/σy,   Ep∞ = E − σy/(κ·𝔼)
+/// ```
+///
+/// the increment form, accurate to the last bits of the increment however
+/// small `x` is (see [`one_minus_exp_neg`]). The caller decides which lanes
+/// flow (`σ > σy`); for the others the result is meaningless.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-pub fn mseis_zohdi2011_lanes<const M: usize>(
+pub fn plastic_strain_after<const M: usize>(
     youngs_modulus: f64,
-    flow_rate: f64,
+    flow_rate_dt: f64,
     yield_stress: [f64; M],
     strain: [f64; M],
     cauchy_factor: [f64; M],
     plastic_strain: [f64; M],
-    dt: f64,
 ) -> [f64; M] {
-    let (mut arg, mut saturation, mut flows) = ([0.0; M], [0.0; M], [false; M]);
+    let (mut x, mut gap) = ([0.0; M], [0.0; M]);
     for l in 0..M {
-        let stress = youngs_modulus * (strain[l] - plastic_strain[l]);
-        flows[l] = (stress > 0.0) & (cauchy_factor[l] * stress > yield_stress[l]);
-        let rate = flow_rate * cauchy_factor[l] * youngs_modulus / yield_stress[l];
-        saturation[l] = strain[l] - yield_stress[l] / (cauchy_factor[l] * youngs_modulus);
-        arg[l] = -rate * dt;
+        let stiffness = cauchy_factor[l] * youngs_modulus;
+        x[l] = flow_rate_dt * stiffness / yield_stress[l];
+        gap[l] = (strain[l] - plastic_strain[l]) - yield_stress[l] / stiffness;
     }
-    let decay = exp_nonpositive(arg);
+    let g = one_minus_exp_neg(x);
     let mut out = [0.0; M];
     for l in 0..M {
-        let ep = saturation[l] + (plastic_strain[l] - saturation[l]) * decay[l];
-        out[l] = if flows[l] { ep } else { plastic_strain[l] };
+        out[l] = plastic_strain[l] + gap[l] * g[l];
+    }
+    out
+}
+
+/// `1 − e^{−x}` for `x ≥ 0`, lane by lane, within a few ulp of the value
+/// (relative): the flow rule's share of the way to saturation.
+///
+/// ```text
+/// x ≤ 1/64:  x·(1 − x/2·(1 − x/3·(… (1 − x/7))))     (truncation < x·6·10⁻¹⁸)
+/// x > 1/64:  1 − exp(−x)                              (see [`exp_nonpositive`])
+/// ```
+///
+/// The series alone runs when every lane is small, as in every step of the
+/// paper's cases (`x ≈ 10⁻³`); each lane's value depends on its own `x`
+/// only.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+pub fn one_minus_exp_neg<const M: usize>(x: [f64; M]) -> [f64; M] {
+    const SMALL: f64 = 1.0 / 64.0;
+    let mut series = [0.0; M];
+    let mut all_small = true;
+    for l in 0..M {
+        let xl = x[l];
+        let mut p = 1.0 - xl * (1.0 / 7.0);
+        p = 1.0 - xl * (1.0 / 6.0) * p;
+        p = 1.0 - xl * (1.0 / 5.0) * p;
+        p = 1.0 - xl * (1.0 / 4.0) * p;
+        p = 1.0 - xl * (1.0 / 3.0) * p;
+        p = 1.0 - xl * 0.5 * p;
+        series[l] = xl * p;
+        all_small &= xl <= SMALL;
+    }
+    if all_small {
+        return series;
+    }
+    let mut neg = [0.0; M];
+    for l in 0..M {
+        neg[l] = -x[l];
+    }
+    let e = exp_nonpositive(neg);
+    let mut out = [0.0; M];
+    for l in 0..M {
+        out[l] = if x[l] <= SMALL { series[l] } else { 1.0 - e[l] };
     }
     out
 }
@@ -166,7 +245,25 @@ pub fn plastic_strain_rate(
 
 #[cfg(test)]
 mod tests {
-    use super::exp_nonpositive;
+    use super::{exp_nonpositive, one_minus_exp_neg};
+
+    #[test]
+    fn one_minus_exp_neg_is_accurate_from_tiny_to_large_arguments() {
+        let mut worst: f64 = 0.0;
+        for k in 0..100_000 {
+            // 1e-12 to 50, log-spaced, across the switch at 1/64
+            let x = 1e-12 * (50e12_f64).powf(k as f64 / 100_000.0);
+            let exact = -f64::exp_m1(-x);
+            let got = one_minus_exp_neg([x])[0];
+            worst = worst.max(((got - exact) / exact).abs());
+        }
+        assert!(worst < 1e-14, "relative error {worst:e}");
+        // a lane's value does not depend on its neighbours
+        let mixed = one_minus_exp_neg([1e-3, 10.0, 1e-6, 0.5]);
+        assert_eq!(mixed[0], one_minus_exp_neg([1e-3])[0]);
+        assert_eq!(mixed[2], one_minus_exp_neg([1e-6])[0]);
+        assert_eq!(one_minus_exp_neg([0.0])[0], 0.0);
+    }
 
     #[test]
     fn exp_nonpositive_is_within_two_ulp_of_libm() {

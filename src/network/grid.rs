@@ -127,16 +127,17 @@ impl SquareGrid {
         }
         let mut links = Links::default();
         let id = |i: usize, j: usize| (i + n * j) as u32;
-        // Along x row by row, then along y: two runs of consecutive nodes
-        // per row, which the link pass streams through.
+        // Row by row: the row's links along x, then those from it to the
+        // next row along y — two runs of consecutive nodes per row, in
+        // increasing node order, which the link pass streams through.
         for j in 0..n {
             for i in 0..n - 1 {
                 links.push(id(i, j), id(i + 1, j), area);
             }
-        }
-        for j in 0..n - 1 {
-            for i in 0..n {
-                links.push(id(i, j), id(i, j + 1), area);
+            if j + 1 < n {
+                for i in 0..n {
+                    links.push(id(i, j), id(i, j + 1), area);
+                }
             }
         }
         Network::new(nodes, links)

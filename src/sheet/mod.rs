@@ -1,16 +1,27 @@
 //! A chain-mail sheet: the network, its material, and the stages of a step.
 //!
-//! [`Sheet`] owns the state; the stages (kick, contact, drift, link update,
-//! heat update) are its methods in `stages.rs`, shared by every integrator.
+//! [`Sheet`] is three parts: its state (`state.rs`: nodes, links,
+//! accumulators, supports, totals), its link schedule (`schedule.rs`: the
+//! links in segments, and how a step is shared among threads) and its
+//! execution (`execution.rs`: the threads of `team.rs`, the awake range of
+//! `rest.rs`, the vector path). The stages of a step (`stages.rs`) are
+//! passes of the kernels in `link_pass.rs` and `node_pass.rs`, shared by
+//! every integrator.
 
-mod link_kernel;
-mod link_update;
-mod parallel;
+mod execution;
+mod link_pass;
+mod node_pass;
+mod parts;
 mod rest;
+mod schedule;
 mod sheet;
 mod stages;
+mod state;
+mod team;
 
-pub(crate) use link_update::{FlowStrain, LinkPass};
-
-pub(crate) use parallel::{MIN_PARALLEL, node_ranges};
-pub use sheet::{RuptureEvent, Sheet, SheetTotals};
+pub use link_pass::LANES;
+pub(crate) use node_pass::Candidate;
+pub use sheet::Sheet;
+pub(crate) use stages::LinkPass;
+pub(crate) use state::ExternalTerms;
+pub use state::{RuptureEvent, SheetTotals};

@@ -14,7 +14,7 @@
 //! out of the step without changing a single bit of the result.
 //!
 //! The nodes that are not at rest are kept as one range of node indices,
-//! `awake`, with both ends multiples of [`ALIGN`] (so the node totals'
+//! `awake`, with both ends multiples of [`ALIGN`] (so the node sums'
 //! lanes see every node in the same lane as a full pass would). The range
 //! only grows: a node wakes when contact moves it, or when a link from an
 //! awake node gives it a force or heat (such a node lies within `span`
@@ -27,7 +27,7 @@
 use std::ops::Range;
 
 /// Alignment of the awake range: the lanes of the node totals.
-pub(crate) const ALIGN: usize = 4;
+pub(crate) const ALIGN: usize = super::link_pass::LANES;
 
 /// Which nodes a step updates.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -59,12 +59,6 @@ impl Rest {
         self.awake.clone()
     }
 
-    /// Whether every node is awake.
-    #[inline(always)]
-    pub fn everything_awake(&self) -> bool {
-        self.awake.start == 0 && self.awake.end == self.nodes
-    }
-
     /// The nodes a link with an awake end can reach: the awake range
     /// widened by `span` on each side.
     #[inline(always)]
@@ -73,14 +67,6 @@ impl Rest {
             return 0..0;
         }
         self.awake.start.saturating_sub(self.span)..(self.awake.end + self.span).min(self.nodes)
-    }
-
-    /// Whether a link segment with ends `a..a+len` and `b..b+len` has an end
-    /// in the awake range.
-    #[inline(always)]
-    pub fn touches(&self, a: usize, b: usize, len: usize) -> bool {
-        let hit = |s: usize| s < self.awake.end && self.awake.start < s + len;
-        hit(a) || hit(b)
     }
 
     /// Wakes every node.
@@ -98,13 +84,6 @@ impl Rest {
         } else {
             self.awake.start.min(lo)..self.awake.end.max(hi)
         };
-    }
-
-    /// Wakes the listed nodes.
-    pub fn wake_nodes(&mut self, nodes: &[u32]) {
-        if let (Some(&lo), Some(&hi)) = (nodes.iter().min(), nodes.iter().max()) {
-            self.wake(lo as usize, hi as usize);
-        }
     }
 
     /// Sets the awake range to the nodes `disturbed` says are not at rest
@@ -130,19 +109,17 @@ mod tests {
     #[test]
     fn the_awake_range_is_aligned_grows_and_reaches_one_span() {
         let mut r = Rest::all_awake(103, 10);
+        assert_eq!(ALIGN, 8);
         r.classify(|i| i == 41 || i == 50);
-        assert_eq!(r.awake(), 40..52);
-        assert_eq!(r.reach(), 30..62);
+        assert_eq!(r.awake(), 40..56);
+        assert_eq!(r.reach(), 30..66);
         r.wake(101, 101);
         assert_eq!(r.awake(), 40..103);
-        assert!(r.touches(35, 45, 5));
-        assert!(!r.touches(0, 10, 20));
         r.classify(|_| false);
         assert_eq!(r.awake(), 0..0);
         assert_eq!(r.reach(), 0..0);
-        assert!(!r.touches(0, 1, 103));
         r.enabled = false;
         r.classify(|_| false);
-        assert!(r.everything_awake());
+        assert_eq!(r.awake(), 0..103);
     }
 }

@@ -1,299 +1,739 @@
-//! The stages of a step, shared by every integrator.
+//! The stages of a step, shared by every integrator. Each stage is one
+//! phase of the [`super::execution::Execution`] (the threads each take
+//! their strip) followed by the totals it feeds, added in one order:
 //!
-//! Each stage is one pass over flat arrays; the equation it discretises is
-//! written above it.
+//! ```text
+//! kick–drift   v += ½Δt·f/m, x += Δt·v, accumulators cleared, contact candidates listed
+//! contact      the projection of the candidates out of every body      (one thread)
+//! links        every link's strain, flow, heat, rupture, force, stiffness (link_pass.rs)
+//! heat–kick    θ += Q/(m·c), v += ½Δt·f/m, measuring the node totals
+//! ```
 
 use super::Sheet;
-use super::parallel::{NODE_BLOCK, ranges, split_mut};
+use super::execution::Workspace;
+use super::link_pass::{
+    LinkParameters, SegmentLinks, SegmentNodes, SegmentSums, SegmentTrial, evaluate_segment,
+    scatter,
+};
+use super::node_pass::{
+    Candidate, HeatKickNodes, KickDriftNodes, KickSums, MeasureSums, NODE_BLOCK, Probe, heat_kick,
+    kick_drift,
+};
+use super::parts::Parts;
+use super::state::ExternalTerms;
 use crate::contact::{ContactBody, ContactReport};
-use crate::simd;
+use crate::material::flow_rule::Softening;
+use crate::material::{GreenLagrange, Hookean, LinkLaw, LinkLawKind};
+use crate::simd::Phase;
 use glam::DVec3;
-use rayon::prelude::*;
 use std::ops::Range;
 
+/// The totals of one link pass.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct LinkPass {
+    /// Stored energy of the links at the evaluated positions, J.
+    pub elastic_energy: f64,
+    /// Plastic work of the step, J.
+    pub plastic_work: f64,
+    /// Stored energy of the links that rupture in the step, J.
+    pub released: f64,
+    /// Largest axial tangent stiffness, N/m.
+    pub max_stiffness: f64,
+    /// Links that rupture in the step.
+    pub ruptures: usize,
+}
+
+/// The blocks of `nodes` (node indices), as a range of block indices.
+fn blocks_of(nodes: &Range<usize>) -> Range<usize> {
+    if nodes.is_empty() {
+        return 0..0;
+    }
+    nodes.start / NODE_BLOCK..nodes.end.div_ceil(NODE_BLOCK)
+}
+
+/// Sets `r` of each array to zero.
+#[inline(always)]
+fn clear(arrays: &mut [&mut [f64]; 4], r: Range<usize>) {
+    for a in arrays.iter_mut() {
+        a[r.clone()].fill(0.0);
+    }
+}
+
+/// `a ∩ b`.
+fn intersect(a: &Range<usize>, b: &Range<usize>) -> Range<usize> {
+    let start = a.start.max(b.start);
+    start..a.end.min(b.end).max(start)
+}
+
 impl Sheet {
-    /// **Kick**: `v_i += h·f_i/m_i` for every free node, `f_i` the link force
-    /// of the last link update. Fixed and prescribed nodes keep their
-    /// velocity; their supports supply `R_i = −f_i`, whose impulse `h·R_i`
-    /// and work `h·R_i·v_i` are booked.
-    ///
-    /// With `MEASURE`, the same pass measures the node totals after the kick:
-    /// the kinetic energy, heat content `Σ m·c·(θ − θ0)`, the highest
-    /// temperature and the largest free inverse mass. The kinetic energy is
-    /// central differences' own, `Σ ½m·v^{n−½}·v^{n+½} = Σ ½m·(|v^n|² −
-    /// h²|f^n/m|²)`: the quantity the scheme conserves exactly for linear
-    /// links, so the ledger's drift shows the scheme's error rather than its
-    /// O(Δt²) oscillation (see [`crate::ledger`]).
-    #[inline(always)]
-    pub(crate) fn kick<const MEASURE: bool>(&mut self, h: f64) {
-        if self.supports_stale {
-            self.refresh_supports();
+    /// Starts a step: the supports listed afresh if they changed, every
+    /// node awake under gravity, the per-support impulses cleared.
+    pub(crate) fn begin_step(&mut self) {
+        self.state.refresh_supports();
+        // Gravity pulls every free node: none is at rest.
+        if self.state.gravity != DVec3::ZERO {
+            self.execution.rest.wake_all();
         }
-        let nodes = &mut self.network.nodes;
-        let n = nodes.position.len();
-        // The nodes at rest would add exact zeros (see `rest.rs`).
-        let awake = self.rest.awake();
-        let (velocity, inv_mass, force) = (&mut nodes.velocity, &nodes.inv_mass[..n], &self.force);
-        // The work of link damping over the kick, −h·F_d·v̄ (v̄ the mean of the
-        // velocities before and after), is what it dissipates.
-        if !self.damping_force.is_empty() {
-            let mut work = 0.0;
-            for (i, &inv_mass_i) in inv_mass.iter().enumerate() {
-                let g = if inv_mass_i > 0.0 {
-                    self.gravity
+        self.state.supports.step_impulse.fill(DVec3::ZERO);
+    }
+
+    /// Brings the execution's plan up to date with the awake range.
+    fn make_plan(&mut self) {
+        let nodes = self.state.network.nodes.len();
+        let links = self.state.network.links.len();
+        self.execution.plan(nodes, links, &self.schedule.segments);
+    }
+
+    /// **Kick–drift**: `v += h·(f/m + g)` on the free nodes, then
+    /// `x += Δt·v` (a fixed node keeps its velocity; its support supplies
+    /// `−f`, whose impulse and work are booked), the accumulators cleared
+    /// for the link pass; the nodes that land in a body's swept box are
+    /// the contact's candidates.
+    pub(crate) fn kick_drift(&mut self, h: f64, dt: f64, bodies: &[ContactBody]) {
+        self.state.refresh_supports();
+        self.book_damping_kick(h);
+        self.state.track_support_kick(h);
+        let probe = if bodies.is_empty() {
+            None
+        } else {
+            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            for b in bodies {
+                let (l, u) = if self.contact_parameters.aabb_filter {
+                    b.swept_box(dt)
                 } else {
-                    DVec3::ZERO
+                    (DVec3::splat(f64::NEG_INFINITY), DVec3::splat(f64::INFINITY))
                 };
-                let mean = velocity.get(i) + (0.5 * h) * (inv_mass_i * force.get(i) + g);
-                work += h * self.damping_force[i].dot(mean);
+                lo = lo.min(l);
+                hi = hi.max(u);
             }
-            self.totals.damping_dissipation -= work;
+            Some(Probe { lo, hi })
+        };
+        self.make_plan();
+        let awake = self.execution.rest.awake();
+        self.candidates.clear();
+        if let Some(p) = probe {
+            self.resting_candidates(p, 0..awake.start);
         }
-        // A fixed node is an inverse mass of zero: the kick leaves it alone.
-        let gravity = self.gravity;
-        let [vx, vy, vz] = velocity.components_mut();
-        let [fx, fy, fz] = force.components();
         {
-            let a = awake.clone();
-            let (vx, vy, vz) = (&mut vx[a.clone()], &mut vy[a.clone()], &mut vz[a.clone()]);
-            let (fx, fy, fz) = (&fx[a.clone()], &fy[a.clone()], &fz[a.clone()]);
-            let inv_mass = &inv_mass[a];
-            let n = inv_mass.len();
-            match self.parallel.pool_for(n) {
-                None => kick_range([vx, vy, vz], [fx, fy, fz], inv_mass, h, gravity),
-                Some(pool) => {
-                    let rs = ranges(n, pool.current_num_threads(), 256);
-                    let tasks: Vec<_> = split_mut(vx, &rs)
-                        .into_iter()
-                        .zip(split_mut(vy, &rs))
-                        .zip(split_mut(vz, &rs))
-                        .zip(&rs)
-                        .collect();
-                    pool.install(|| {
-                        tasks.into_par_iter().for_each(|(((vx, vy), vz), r)| {
-                            simd::run(|| {
-                                kick_range(
-                                    [vx, vy, vz],
-                                    [&fx[r.clone()], &fy[r.clone()], &fz[r.clone()]],
-                                    &inv_mass[r.clone()],
-                                    h,
-                                    gravity,
-                                )
-                            })
-                        })
+            let gravity = self.state.gravity;
+            let plan = &self.execution.plan;
+            let members = plan.members;
+            let nodes = &mut self.state.network.nodes;
+            let [x, y, z] = nodes.position.components_mut();
+            let [vx, vy, vz] = nodes.velocity.components_mut();
+            let cuts = &plan.node_cuts[..];
+            let parts = |s| Parts::new(s, cuts);
+            let (x, y, z) = (parts(x), parts(y), parts(z));
+            let (vx, vy, vz) = (parts(vx), parts(vy), parts(vz));
+            let phase = KickDriftPhase {
+                plan,
+                awake: awake.clone(),
+                h,
+                dt,
+                gravity,
+                probe,
+                position: [x, y, z],
+                velocity: [vx, vy, vz],
+                force: self.state.force.components(),
+                mass: &nodes.mass,
+                mass_classes: &self.state.mass_classes,
+                inv_mass: &nodes.inv_mass,
+                sums: Parts::new(&mut self.execution.kick_sums[..], &plan.block_cuts),
+                work: Parts::new(
+                    &mut self.execution.workspaces[..members],
+                    &self.execution.member_cuts[..=members],
+                ),
+            };
+            self.execution.runner.run(members, &phase);
+        }
+        for w in &self.execution.workspaces[..self.execution.plan.members] {
+            self.candidates.extend_from_slice(&w.candidates);
+        }
+        if let Some(p) = probe {
+            let n = self.state.network.nodes.len();
+            self.resting_candidates(p, awake.end..n);
+        }
+        let mut k = KickSums::default();
+        for s in &self.execution.kick_sums[blocks_of(&awake)] {
+            k.reaction += s.reaction;
+            k.support_power += s.support_power;
+            k.gravity_power += s.gravity_power;
+        }
+        self.state.book(ExternalTerms {
+            support_impulse: h * k.reaction,
+            support_work: h * k.support_power,
+            gravity_work: dt * k.gravity_power,
+            ..ExternalTerms::default()
+        });
+    }
+
+    /// The resting free nodes of `nodes` (outside the awake range) inside
+    /// `probe`, as candidates: they are where they were when last sorted,
+    /// so a block whose box misses the probe is skipped whole.
+    fn resting_candidates(&mut self, probe: Probe, nodes: Range<usize>) {
+        let boxes = &self.execution.block_boxes;
+        let n = &self.state.network.nodes;
+        for b in blocks_of(&nodes) {
+            if let Some(&(lo, hi)) = boxes.get(b)
+                && (hi.cmplt(probe.lo).any() || lo.cmpgt(probe.hi).any())
+            {
+                continue;
+            }
+            for i in intersect(&nodes, &(b * NODE_BLOCK..(b + 1) * NODE_BLOCK)) {
+                let x = n.position.get(i);
+                if n.inv_mass[i] > 0.0 && x.cmpge(probe.lo).all() && x.cmple(probe.hi).all() {
+                    self.candidates.push(Candidate {
+                        node: i as u32,
+                        start: x,
+                        predicted: x,
+                        velocity: n.velocity.get(i),
+                        mass: n.mass[i],
+                        kick: DVec3::ZERO,
                     });
                 }
             }
         }
-        let [vx, vy, vz] = velocity.components();
-
-        let mut reaction = DVec3::ZERO;
-        let mut power = 0.0;
-        for (k, &i) in self.supports.iter().enumerate() {
-            let i = i as usize;
-            let f = DVec3::new(fx[i], fy[i], fz[i]);
-            reaction -= f;
-            power -= f.dot(DVec3::new(vx[i], vy[i], vz[i]));
-            self.support_step_impulse[k] -= h * f;
-        }
-        let t = &mut self.totals;
-        t.support_impulse += h * reaction;
-        t.external_work += h * power;
-        if MEASURE {
-            let c = self.material.specific_heat;
-            let theta0 = self.material.initial_temperature;
-            let (mass, temperature) = (&nodes.mass[..n], &nodes.temperature[..n]);
-            let block = |r: Range<usize>| {
-                let start = r.start.max(awake.start);
-                let r = start..r.end.min(awake.end).max(start);
-                simd::run(|| {
-                    measure_nodes(
-                        [&vx[r.clone()], &vy[r.clone()], &vz[r.clone()]],
-                        [&fx[r.clone()], &fy[r.clone()], &fz[r.clone()]],
-                        &mass[r.clone()],
-                        &inv_mass[r.clone()],
-                        &temperature[r.clone()],
-                        h,
-                        gravity,
-                        theta0,
-                    )
-                })
-            };
-            let blocks = ranges(n, n.div_ceil(NODE_BLOCK), 4);
-            let sums: Vec<(f64, f64, f64)> = match self.parallel.pool_for(n) {
-                None => blocks.into_iter().map(block).collect(),
-                Some(pool) => pool.install(|| blocks.into_par_iter().map(block).collect()),
-            };
-            let (mut kinetic, mut heat, mut max_theta) = (0.0, 0.0, f64::NEG_INFINITY);
-            for (k, q, t) in sums {
-                kinetic += k;
-                heat += q;
-                max_theta = max_theta.max(t);
-            }
-            t.kinetic_energy = kinetic;
-            t.heat_content = if self.switches.thermal { c * heat } else { 0.0 };
-            t.max_temperature = if awake.len() < n {
-                max_theta.max(theta0)
-            } else {
-                max_theta
-            };
-        }
     }
 
-    /// Lists the fixed and prescribed nodes and the largest free inverse
-    /// mass, after the supports changed.
-    pub(crate) fn refresh_supports(&mut self) {
-        let nodes = &self.network.nodes;
-        self.supports = (0..nodes.len() as u32)
-            .filter(|&i| nodes.inv_mass[i as usize] == 0.0)
-            .collect();
-        self.support_step_impulse = vec![DVec3::ZERO; self.supports.len()];
-        self.totals.max_inv_mass = nodes.inv_mass.iter().copied().fold(0.0, f64::max);
-        self.supports_stale = false;
-    }
-
-    /// **Contact**: the predictor–corrector projection of the nodes out of
-    /// every body over the step `dt` (see [`crate::contact::ContactSolver`]).
+    /// **Contact**: the predictor–corrector projection of the candidates
+    /// out of every body over the step `dt` (see
+    /// [`crate::contact::ContactSolver`]); each projected node moves onto
+    /// the surface and its velocity changes by the same over `Δt`.
     pub(crate) fn project_contacts(
         &mut self,
         bodies: &mut [ContactBody],
         dt: f64,
     ) -> ContactReport {
         if bodies.is_empty() {
+            self.state.totals.nodes_in_contact = 0;
             return ContactReport::default();
         }
-        let kick = crate::contact::Kick {
-            h: 0.5 * dt,
-            force: &self.force,
-            gravity: self.gravity,
-        };
-        let report = self.contact.solve(
-            &mut self.network.nodes,
-            kick,
-            bodies,
-            dt,
-            &self.contact_parameters,
-        );
-        self.totals.contact_dissipation += report.dissipated;
-        self.totals.external_work += report.external_work;
-        self.totals.nodes_in_contact = report.nodes_in_contact;
-        if report.cap_hits > 0 {
-            self.totals.contact_cap_hits += 1;
+        let report = self
+            .contact
+            .solve(&mut self.candidates, bodies, dt, &self.contact_parameters);
+        let g = self.state.gravity;
+        let nodes = &mut self.state.network.nodes;
+        let mut gravity_work = 0.0;
+        for &c in self.contact.hits() {
+            let c = &self.candidates[c as usize];
+            let i = c.node as usize;
+            // Gravity's work on the correction of the drift.
+            gravity_work += c.mass * g.dot(c.predicted - nodes.position.get(i));
+            nodes.position.set(i, c.predicted);
+            nodes.velocity.set(i, c.velocity);
+            self.execution.rest.wake(i, i);
         }
-        // The projected nodes move.
-        self.rest.wake_nodes(self.contact.contacts());
+        self.state.book(ExternalTerms {
+            gravity_work,
+            contact_work: report.external_work,
+            contact_dissipation: report.dissipated,
+            ..ExternalTerms::default()
+        });
+        let t = &mut self.state.totals;
+        t.nodes_in_contact = report.nodes_in_contact;
+        if report.cap_hits > 0 {
+            t.contact_cap_hits += 1;
+        }
         report
     }
 
-    /// **Drift**: `x_i += Δt·v_i` for every node (fixed nodes have `v = 0`,
-    /// prescribed ones move at their given velocity).
-    #[inline(always)]
-    pub(crate) fn drift(&mut self, dt: f64) {
-        let nodes = &mut self.network.nodes;
-        let a = self.rest.awake();
-        let n = a.len();
-        let [x, y, z] = nodes.position.components_mut();
-        let [vx, vy, vz] = nodes.velocity.components();
-        let (x, y, z) = (&mut x[a.clone()], &mut y[a.clone()], &mut z[a.clone()]);
-        let (vx, vy, vz) = (&vx[a.clone()], &vy[a.clone()], &vz[a]);
-        match self.parallel.pool_for(n) {
-            None => {
-                for (x, v) in [(x, vx), (y, vy), (z, vz)] {
-                    axpy(x, v, dt);
-                }
-            }
-            Some(pool) => {
-                let rs = ranges(n, pool.current_num_threads(), 256);
-                let mut tasks = Vec::new();
-                for (x, v) in [(x, vx), (y, vy), (z, vz)] {
-                    tasks.extend(
-                        split_mut(x, &rs)
-                            .into_iter()
-                            .zip(rs.iter().map(|r| &v[r.clone()])),
-                    );
-                }
-                pool.install(|| {
-                    tasks
-                        .into_par_iter()
-                        .for_each(|(x, v)| simd::run(|| axpy(x, v, dt)))
+    /// The contact of the nodes at their current positions moving at their
+    /// current velocities over `dt` (s), projected out of every body (the
+    /// bodies' velocities and impulses change as in a step): only the
+    /// velocities of the projected nodes change, and nothing is booked in
+    /// the totals. An iterating integrator's contact, and the contact cost
+    /// alone (`benches/contact.rs`).
+    pub fn project_nodes(&mut self, bodies: &mut [ContactBody], dt: f64) -> ContactReport {
+        self.candidates.clear();
+        if bodies.is_empty() {
+            return ContactReport::default();
+        }
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for b in bodies.iter() {
+            let (l, u) = if self.contact_parameters.aabb_filter {
+                b.swept_box(dt)
+            } else {
+                (DVec3::splat(f64::NEG_INFINITY), DVec3::splat(f64::INFINITY))
+            };
+            lo = lo.min(l);
+            hi = hi.max(u);
+        }
+        let n = &self.state.network.nodes;
+        for i in 0..n.len() {
+            let (x, v) = (n.position.get(i), n.velocity.get(i));
+            let p = x + dt * v;
+            if n.inv_mass[i] > 0.0 && p.cmpge(lo).all() && p.cmple(hi).all() {
+                self.candidates.push(Candidate {
+                    node: i as u32,
+                    start: x,
+                    predicted: p,
+                    velocity: v,
+                    mass: n.mass[i],
+                    kick: DVec3::ZERO,
                 });
             }
         }
-        // Gravity's work on the free nodes over the step, Σ m·g·Δx.
-        let g = self.gravity;
-        if g != DVec3::ZERO {
-            let mut work = 0.0;
-            for i in 0..nodes.len() {
-                if nodes.inv_mass[i] > 0.0 {
-                    work += nodes.mass[i] * g.dot(nodes.velocity.get(i));
-                }
-            }
-            self.totals.external_work += dt * work;
+        let report = self
+            .contact
+            .solve(&mut self.candidates, bodies, dt, &self.contact_parameters);
+        let nodes = &mut self.state.network.nodes;
+        for &c in self.contact.hits() {
+            let c = &self.candidates[c as usize];
+            nodes.velocity.set(c.node as usize, c.velocity);
         }
+        report
     }
 
-    /// Starts a step: clears the per-support impulses of the last one.
-    pub(crate) fn begin_step(&mut self) {
-        if self.supports_stale {
-            self.refresh_supports();
-        }
-        // Gravity pulls every free node: none is at rest.
-        if self.gravity != DVec3::ZERO {
-            self.rest.wake_all();
-        }
-        self.support_step_impulse.fill(DVec3::ZERO);
+    /// The nodes the last contact stage projected, in order (a node touching
+    /// two bodies appears twice).
+    pub(crate) fn contact_nodes(&self) -> impl Iterator<Item = usize> + '_ {
+        self.contact
+            .hits()
+            .iter()
+            .map(|&c| self.candidates[c as usize].node as usize)
     }
 
-    /// **Heat**: `θ_i += Q_i/(m_i·c)`, `Q_i` the heat the link update gave
-    /// node `i` (plastic heating and conduction).
+    /// **Links**, explicit: every link evaluated at the current positions
+    /// for a step `dt` — the flow rule at the mid-step strain, ruptures dated
+    /// at the end of the step — and committed.
     #[inline(always)]
-    pub(crate) fn update_temperatures(&mut self) {
-        if !self.switches.thermal {
-            return;
+    pub(crate) fn update_links(&mut self, dt: f64) -> LinkPass {
+        self.step_dt = dt;
+        let pass = self.link_pass(dt, true, 1.0, self.state.hottest);
+        let t = &mut self.state.totals;
+        t.elastic_energy = pass.elastic_energy;
+        t.plastic_work += pass.plastic_work;
+        t.released_at_rupture += pass.released;
+        t.max_tangent_stiffness = pass.max_stiffness;
+        t.broken_links += pass.ruptures;
+        pass
+    }
+
+    /// **Links**, an iterating integrator's trial: every link evaluated at
+    /// the current positions (its `x_φ`) for a step `dt`, the forces seeing
+    /// `Ep + φ·(Ep' − Ep)`; the new plastic strains and ruptures are kept
+    /// aside until [`Self::commit_trial`]. Every node is awake.
+    pub(crate) fn trial_links(&mut self, dt: f64, phi: f64) -> LinkPass {
+        let links = self.state.network.links.len();
+        self.state.trial_plastic_strain.resize(links, 0.0);
+        self.state.trial_ruptured.resize(links, 0.0);
+        self.execution.rest.wake_all();
+        let hottest = self
+            .state
+            .network
+            .nodes
+            .temperature
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        self.link_pass(dt, false, phi, hottest)
+    }
+
+    /// Books a trial as the step's: its plastic strains and ruptures
+    /// (dated `time`, s) become the links' state, its totals the sheet's. A
+    /// ruptured link's area over length (and so its volume) becomes zero:
+    /// from now on it loads, stores and conducts nothing.
+    pub(crate) fn commit_trial(&mut self, pass: &LinkPass, time: f64) {
+        let s = &mut self.state;
+        let links = &mut s.network.links;
+        for (ep, &t) in links.plastic_strain.iter_mut().zip(&s.trial_plastic_strain) {
+            *ep = t;
         }
-        let c = self.material.specific_heat;
-        let nodes = &mut self.network.nodes;
-        let (heat, mass) = (&self.heat[..], &nodes.mass[..]);
-        let heat_range = |theta: &mut [f64], r: Range<usize>| {
-            for ((theta, &q), &m) in theta.iter_mut().zip(&heat[r.clone()]).zip(&mass[r]) {
-                *theta += q / (m * c);
+        for l in 0..links.len() {
+            if s.trial_ruptured[l] != 0.0 {
+                links.intact[l] = false;
+                s.constants.area_over_length[l] = 0.0;
+                s.ruptures.push(super::RuptureEvent {
+                    link: l as u32,
+                    time,
+                });
+            }
+        }
+        let t = &mut s.totals;
+        t.elastic_energy = pass.elastic_energy;
+        t.plastic_work += pass.plastic_work;
+        t.released_at_rupture += pass.released;
+        t.max_tangent_stiffness = pass.max_stiffness;
+        t.broken_links += pass.ruptures;
+    }
+
+    /// The state measured at the current positions and velocities, after an
+    /// iterating integrator's step: forces, stored energy and stiffness of
+    /// the links (the strains of the step's end becoming the next step's
+    /// start), and the node totals.
+    pub(crate) fn measure_state(&mut self) {
+        self.execution.rest.wake_all();
+        self.step_dt = 0.0;
+        let pass = self.link_pass(0.0, true, 1.0, f64::INFINITY);
+        let t = &mut self.state.totals;
+        t.elastic_energy = pass.elastic_energy;
+        t.max_tangent_stiffness = pass.max_stiffness;
+        self.measure_nodes(0.0, false);
+    }
+
+    /// One link pass (see `link_pass.rs`) over the segments with an end
+    /// awake; `explicit`: the mid-step flow strain and the commit in place,
+    /// else a trial with weight `phi`. `max_temperature` (K) bounds the end
+    /// temperatures from above.
+    fn link_pass(&mut self, dt: f64, explicit: bool, phi: f64, max_temperature: f64) -> LinkPass {
+        let m = self.material.clone();
+        let s = self.switches;
+        let plastic = s.plasticity && dt > 0.0;
+        let thermal = s.thermal;
+        let conduct = thermal && s.conduction && m.conductivity > 0.0 && dt > 0.0;
+        let softening = Softening::new(m.yield_stress, m.thermal_softening, m.initial_temperature);
+        let floor = softening.yield_stress(max_temperature.max(m.initial_temperature));
+        let p = LinkParameters {
+            youngs: m.youngs_modulus,
+            softening,
+            yield_floor_sq: floor * floor,
+            theta0: m.initial_temperature,
+            flow_rate_dt: if plastic { m.flow_rate * dt } else { 0.0 },
+            rupture_strain: if s.rupture {
+                m.rupture_plastic_strain
+            } else {
+                f64::INFINITY
+            },
+            conductivity_dt: if conduct { m.conductivity * dt } else { 0.0 },
+            phi,
+        };
+        self.make_plan();
+        // One compiled pass per case of the paper's law that the explicit
+        // step meets; the rest run the general pass with the parts that
+        // are off made inert (zero rates), which gives the same bits.
+        let pass = match (m.law, explicit, plastic, thermal, conduct) {
+            (LinkLawKind::GreenLagrange, true, true, true, true) => {
+                self.link_pass_with::<GreenLagrange, true, true, true, true>(&p, explicit)
+            }
+            (LinkLawKind::GreenLagrange, true, true, true, false) => {
+                self.link_pass_with::<GreenLagrange, true, true, true, false>(&p, explicit)
+            }
+            (LinkLawKind::GreenLagrange, true, true, false, _) => {
+                self.link_pass_with::<GreenLagrange, true, true, false, false>(&p, explicit)
+            }
+            (LinkLawKind::GreenLagrange, true, false, true, _) => {
+                self.link_pass_with::<GreenLagrange, true, false, true, false>(&p, explicit)
+            }
+            (LinkLawKind::GreenLagrange, true, false, false, _) => {
+                self.link_pass_with::<GreenLagrange, true, false, false, false>(&p, explicit)
+            }
+            (LinkLawKind::GreenLagrange, false, ..) => {
+                self.link_pass_with::<GreenLagrange, false, true, true, true>(&p, explicit)
+            }
+            (LinkLawKind::Hookean, true, ..) => {
+                self.link_pass_with::<Hookean, true, true, true, true>(&p, explicit)
+            }
+            (LinkLawKind::Hookean, false, ..) => {
+                self.link_pass_with::<Hookean, false, true, true, true>(&p, explicit)
             }
         };
-        let a = self.rest.awake();
-        let n = a.len();
-        let temperature = &mut nodes.temperature[a.clone()];
-        match self.parallel.pool_for(n) {
-            None => heat_range(temperature, a),
-            Some(pool) => {
-                let rs = ranges(n, pool.current_num_threads(), 256);
-                let tasks: Vec<_> = split_mut(temperature, &rs)
-                    .into_iter()
-                    .zip(rs.into_iter().map(|r| r.start + a.start..r.end + a.start))
-                    .collect();
-                pool.install(|| {
-                    tasks
-                        .into_par_iter()
-                        .for_each(|(t, r)| simd::run(|| heat_range(t, r)))
-                });
+        self.link_damping(dt);
+        self.links_stale = false;
+        pass
+    }
+
+    /// The link pass for one law and set of switches.
+    #[inline(always)]
+    fn link_pass_with<
+        L: LinkLaw,
+        const EXPLICIT: bool,
+        const PLASTIC: bool,
+        const THERMAL: bool,
+        const CONDUCT: bool,
+    >(
+        &mut self,
+        p: &LinkParameters,
+        explicit: bool,
+    ) -> LinkPass {
+        debug_assert_eq!(EXPLICIT, explicit);
+        let plan = &self.execution.plan;
+        let members = plan.members;
+        let segments = &self.schedule.segments[..];
+        let state = &mut self.state;
+        let links = &mut state.network.links;
+        let constants = &mut state.constants;
+        // The ghosted segments' state before the pass.
+        let snap = &mut self.execution.snapshot;
+        for v in [
+            &mut snap.strain,
+            &mut snap.plastic_strain,
+            &mut snap.area_over_length,
+        ] {
+            v.resize(plan.snapshot_len, 0.0);
+        }
+        for &(s, at) in &plan.ghosted {
+            let r = segments[s as usize].links();
+            let at = at as usize..at as usize + r.len();
+            snap.strain[at.clone()].copy_from_slice(&links.strain[r.clone()]);
+            snap.plastic_strain[at.clone()].copy_from_slice(&links.plastic_strain[r.clone()]);
+            snap.area_over_length[at].copy_from_slice(&constants.area_over_length[r]);
+        }
+        let snap = &self.execution.snapshot;
+        let nodes = &state.network.nodes;
+        let [x, y, z] = nodes.position.components();
+        let theta = &nodes.temperature[..];
+        let [fx, fy, fz] = state.force.components_mut();
+        let cuts = &plan.node_cuts[..];
+        let (fx, fy, fz) = (
+            Parts::new(fx, cuts),
+            Parts::new(fy, cuts),
+            Parts::new(fz, cuts),
+        );
+        let heat = Parts::new(&mut state.heat[..], cuts);
+        let lc = &plan.link_cuts[..];
+        let inv_l2 = &constants.inv_rest_length_sq[..];
+        let rest_length = &links.rest_length[..];
+        let strain = Parts::new(&mut links.strain[..], lc);
+        let plastic = Parts::new(&mut links.plastic_strain[..], lc);
+        let aol = Parts::new(&mut constants.area_over_length[..], lc);
+        let no_cuts = &self.execution.zero_cuts[..=members];
+        let (trial_ep, trial_r) = if EXPLICIT {
+            (
+                Parts::new(&mut state.trial_plastic_strain[..0], no_cuts),
+                Parts::new(&mut state.trial_ruptured[..0], no_cuts),
+            )
+        } else {
+            (
+                Parts::new(&mut state.trial_plastic_strain[..], lc),
+                Parts::new(&mut state.trial_ruptured[..], lc),
+            )
+        };
+        let sums = Parts::new(&mut self.schedule.sums[..], &plan.segment_cuts);
+        let work = Parts::new(
+            &mut self.execution.workspaces[..members],
+            &self.execution.member_cuts[..=members],
+        );
+        let phase = LinkPhase::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT> {
+            p,
+            plan,
+            segments,
+            awake: self.execution.rest.awake(),
+            reach: self.execution.rest.reach(),
+            position: [x, y, z],
+            theta,
+            inv_rest_length_sq: inv_l2,
+            rest_length,
+            geometry: &self.schedule.geometry,
+            geometries: &self.schedule.geometries,
+            snapshot: snap,
+            force: [fx, fy, fz],
+            heat,
+            strain,
+            plastic,
+            area_over_length: aol,
+            trial_plastic_strain: trial_ep,
+            trial_ruptured: trial_r,
+            sums,
+            work,
+            law: std::marker::PhantomData,
+        };
+        self.execution.runner.run(members, &phase);
+        // Totals, in segment order.
+        let mut pass = LinkPass::default();
+        for s in &self.schedule.sums {
+            pass.elastic_energy += s.elastic_energy;
+            pass.max_stiffness = pass.max_stiffness.max(s.max_stiffness);
+        }
+        let plan = &self.execution.plan;
+        for m in 0..plan.members {
+            for task in plan.tasks[m].iter().filter(|t| t.ghost.is_none()) {
+                let s: &SegmentSums = &self.schedule.sums[task.segment as usize];
+                pass.plastic_work += s.plastic_work;
+                pass.released += s.released;
+                pass.ruptures += s.ruptures as usize;
             }
+        }
+        // Ruptures in link order, dated at the end of the step.
+        let time = self.state.totals.time + self.step_dt;
+        let e = &mut self.execution;
+        for w in &e.workspaces[..e.plan.members] {
+            if EXPLICIT {
+                for &l in &w.ruptures {
+                    self.state.network.links.intact[l as usize] = false;
+                    self.state
+                        .ruptures
+                        .push(super::RuptureEvent { link: l, time });
+                }
+            }
+            for i in w.loaded.0.into_iter().chain(w.loaded.1) {
+                e.rest.wake(i, i);
+            }
+        }
+        pass
+    }
+
+    /// **Heat–kick**: `θ += Q/(m·c)` (thermal field on), then
+    /// `v += h·(f/m + g)` on the free nodes, measuring the node totals
+    /// after it: the kinetic energy, the heat content `Σ m·c·(θ − θ0)`, the
+    /// highest and the mean temperature. The kinetic energy is central
+    /// differences' own, `Σ ½m·v^{n−½}·v^{n+½} = Σ ½m·(|v^n|² − h²|f^n/m|²)`:
+    /// the quantity the scheme conserves exactly for linear links, so the
+    /// ledger's drift shows the scheme's error rather than its O(Δt²)
+    /// oscillation (see [`crate::ledger`]).
+    pub(crate) fn heat_kick(&mut self, h: f64) {
+        self.book_damping_kick(h);
+        self.state.track_support_kick(h);
+        self.measure_nodes(h, self.switches.thermal);
+    }
+
+    /// The heat–kick's pass: the heat update if `heat`, the kick `h`, the
+    /// node totals.
+    fn measure_nodes(&mut self, h: f64, heat: bool) {
+        self.make_plan();
+        let awake = self.execution.rest.awake();
+        let m_ = &self.material;
+        let (c, theta0) = (m_.specific_heat, m_.initial_temperature);
+        {
+            let gravity = self.state.gravity;
+            let plan = &self.execution.plan;
+            let nodes = &mut self.state.network.nodes;
+            let cuts = &plan.node_cuts[..];
+            let [vx, vy, vz] = nodes.velocity.components_mut();
+            let (vx, vy, vz) = (
+                Parts::new(vx, cuts),
+                Parts::new(vy, cuts),
+                Parts::new(vz, cuts),
+            );
+            let temperature = Parts::new(&mut nodes.temperature[..], cuts);
+            let phase = HeatKickPhase {
+                plan,
+                awake: awake.clone(),
+                h,
+                gravity,
+                heat,
+                specific_heat: c,
+                theta0,
+                velocity: [vx, vy, vz],
+                temperature,
+                force: self.state.force.components(),
+                heat_in: &self.state.heat,
+                mass: &nodes.mass,
+                mass_classes: &self.state.mass_classes,
+                inv_mass: &nodes.inv_mass,
+                sums: Parts::new(&mut self.execution.measure_sums[..], &plan.block_cuts),
+            };
+            self.execution.runner.run(plan.members, &phase);
+        }
+        let mut total = MeasureSums::empty();
+        for s in &self.execution.measure_sums[blocks_of(&awake)] {
+            total.kinetic += s.kinetic;
+            total.heat += s.heat;
+            total.excess += s.excess;
+            total.max_temperature = total.max_temperature.max(s.max_temperature);
+            total.kick.reaction += s.kick.reaction;
+            total.kick.support_power += s.kick.support_power;
+        }
+        let n = self.state.network.nodes.len();
+        self.state.book(ExternalTerms {
+            support_impulse: h * total.kick.reaction,
+            support_work: h * total.kick.support_power,
+            ..ExternalTerms::default()
+        });
+        let t = &mut self.state.totals;
+        t.kinetic_energy = total.kinetic;
+        t.heat_content = if self.switches.thermal {
+            c * total.heat
+        } else {
+            0.0
+        };
+        t.max_temperature = if awake.len() < n {
+            total.max_temperature.max(theta0)
+        } else {
+            total.max_temperature
+        };
+        self.state.hottest = t.max_temperature;
+        t.mean_temperature = theta0 + total.excess / n.max(1) as f64;
+    }
+
+    /// The work link damping does over a kick of `h` (s), `−h·F_d·v̄` (v̄ the
+    /// mean of the velocities before and after), booked as dissipated.
+    fn book_damping_kick(&mut self, h: f64) {
+        let s = &mut self.state;
+        if s.damping_force.is_empty() {
+            return;
+        }
+        let nodes = &s.network.nodes;
+        let mut work = 0.0;
+        for (i, &inv_mass) in nodes.inv_mass.iter().enumerate() {
+            let g = if inv_mass > 0.0 {
+                s.gravity
+            } else {
+                DVec3::ZERO
+            };
+            let mean = nodes.velocity.get(i) + (0.5 * h) * (inv_mass * s.force.get(i) + g);
+            work += h * s.damping_force[i].dot(mean);
+        }
+        s.book(ExternalTerms {
+            damping_dissipation: -work,
+            ..ExternalTerms::default()
+        });
+    }
+
+    /// Link damping (Kelvin–Voigt): `S_v = η·dE/dt` on the taut links, the
+    /// total stress kept ≥ 0 (a link never pushes), added to the forces;
+    /// only when `η > 0` and `Δt > 0`.
+    fn link_damping(&mut self, dt: f64) {
+        match self.material.law {
+            LinkLawKind::GreenLagrange => self.link_damping_with::<GreenLagrange>(dt),
+            LinkLawKind::Hookean => self.link_damping_with::<Hookean>(dt),
+        }
+    }
+
+    fn link_damping_with<L: LinkLaw>(&mut self, dt: f64) {
+        let eta = self.material.link_damping;
+        let s = &mut self.state;
+        let damping = &mut s.damping_force;
+        if !(eta > 0.0 && dt > 0.0) {
+            damping.clear();
+            return;
+        }
+        let youngs = self.material.youngs_modulus;
+        let nodes = &s.network.nodes;
+        let links = &s.network.links;
+        let c = &s.constants;
+        let (x, v) = (&nodes.position, &nodes.velocity);
+        damping.clear();
+        damping.resize(nodes.len(), DVec3::ZERO);
+        for (l, &[a, b]) in links.ends.iter().enumerate() {
+            if !links.intact[l] {
+                continue;
+            }
+            let (a, b) = (a as usize, b as usize);
+            let d = x.get(b) - x.get(a);
+            let stretch_sq = d.length_squared() * c.inv_rest_length_sq[l];
+            let elastic = L::strain(stretch_sq) - links.plastic_strain[l];
+            if elastic <= 0.0 {
+                continue;
+            }
+            // dE/dt: (x_b − x_a)·(v_b − v_a)/L0² for Green–Lagrange, times 1/λ for Hookean
+            let rate =
+                d.dot(v.get(b) - v.get(a)) * c.inv_rest_length_sq[l] * L::force_factor(stretch_sq);
+            let stress = youngs * elastic;
+            let viscous = (stress + eta * rate).max(0.0) - stress;
+            let f = (c.area_over_length[l] * viscous * L::force_factor(stretch_sq)) * d;
+            s.force.add(a, f);
+            s.force.add(b, -f);
+            damping[a] += f;
+            damping[b] -= f;
         }
     }
 
     /// Advances the clock by `dt` and counts the step.
     pub(crate) fn advance_clock(&mut self, dt: f64) {
-        self.totals.time += dt;
-        self.totals.steps += 1;
+        self.state.totals.time += dt;
+        self.state.totals.steps += 1;
     }
 
     /// The first non-finite quantity of the current state, if any, named
     /// with its value.
     pub(crate) fn non_finite_quantity(&self) -> Option<String> {
-        let t = &self.totals;
+        let t = &self.state.totals;
         let checks = [
             ("node kinetic energy", t.kinetic_energy),
             ("stored elastic energy", t.elastic_energy),
             ("heat content", t.heat_content),
             ("maximum temperature", t.max_temperature),
+            ("mean temperature", t.mean_temperature),
             ("contact dissipation", t.contact_dissipation),
         ];
         checks
@@ -303,99 +743,287 @@ impl Sheet {
     }
 }
 
-/// The node totals after a kick of `h` (s): kinetic energy `Σ ½m·(|v|² −
-/// h²|a|²)`, `a = f/m + g` on free nodes (J), `Σ m·(θ − θ0)` (kg·K) and
-/// the highest temperature (K); in lanes, partial sums added in a fixed
-/// order.
-#[inline(always)]
-#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
-fn measure_nodes(
-    v: [&[f64]; 3],
-    f: [&[f64]; 3],
-    mass: &[f64],
-    inv_mass: &[f64],
-    temperature: &[f64],
+/// The kick–drift's share of a thread (see [`Sheet::kick_drift`]).
+struct KickDriftPhase<'a> {
+    plan: &'a super::schedule::Plan,
+    awake: Range<usize>,
     h: f64,
-    g: DVec3,
+    dt: f64,
+    gravity: DVec3,
+    probe: Option<Probe>,
+    position: [Parts<'a, f64>; 3],
+    velocity: [Parts<'a, f64>; 3],
+    force: [&'a [f64]; 3],
+    mass: &'a [f64],
+    mass_classes: &'a super::state::MassClasses,
+    inv_mass: &'a [f64],
+    sums: Parts<'a, KickSums>,
+    work: Parts<'a, Workspace>,
+}
+
+impl Phase for KickDriftPhase<'_> {
+    #[inline(always)]
+    fn run(&self, m: usize) {
+        let plan = self.plan;
+        let strip = plan.strip(m);
+        let w = &mut self.work.take(m)[0];
+        w.candidates.clear();
+        let [x, y, z] = &self.position;
+        let [vx, vy, vz] = &self.velocity;
+        let [fx, fy, fz] = self.force;
+        let s = strip.clone();
+        let mut n = KickDriftNodes {
+            position: [x.take(m), y.take(m), z.take(m)],
+            velocity: [vx.take(m), vy.take(m), vz.take(m)],
+            force: [&fx[s.clone()], &fy[s.clone()], &fz[s.clone()]],
+            inv_mass: &self.inv_mass[s],
+        };
+        let sums = self.sums.take(m);
+        let b0 = plan.block_cuts[m];
+        let mine = intersect(&strip, &self.awake);
+        for b in blocks_of(&mine) {
+            let r = intersect(&mine, &(b * NODE_BLOCK..(b + 1) * NODE_BLOCK));
+            let local = r.start - strip.start..r.end - strip.start;
+            sums[b - b0] = kick_drift(
+                &mut n,
+                self.mass_classes.masses(self.mass, b, r.clone()),
+                local,
+                self.h,
+                self.dt,
+                self.gravity,
+                self.probe,
+                strip.start,
+                &mut w.candidates,
+            );
+        }
+    }
+}
+
+/// The heat–kick's share of a thread (see [`Sheet::heat_kick`]).
+struct HeatKickPhase<'a> {
+    plan: &'a super::schedule::Plan,
+    awake: Range<usize>,
+    h: f64,
+    gravity: DVec3,
+    heat: bool,
+    specific_heat: f64,
     theta0: f64,
-) -> (f64, f64, f64) {
-    const W: usize = 4;
-    let n = mass.len();
-    let (mut ke, mut heat, mut hot) = ([0.0; W], [0.0; W], [f64::NEG_INFINITY; W]);
-    let h2 = h * h;
-    let (vc, vt) = (
-        v.map(|a| a[..n].as_chunks::<W>().0),
-        v.map(|a| a[..n].as_chunks::<W>().1),
-    );
-    let (fc, ft) = (
-        f.map(|a| a[..n].as_chunks::<W>().0),
-        f.map(|a| a[..n].as_chunks::<W>().1),
-    );
-    let (mc, mt) = mass[..n].as_chunks::<W>();
-    let (ic, it) = inv_mass[..n].as_chunks::<W>();
-    let (tc, tt) = temperature[..n].as_chunks::<W>();
-    let chunks = mc.len();
-    for a in vc.iter().chain(&fc).chain([&ic, &tc]) {
-        assert_eq!(a.len(), chunks);
-    }
-    for c in 0..chunks {
-        let (m, im, t) = (mc[c], ic[c], tc[c]);
-        let (vx, vy, vz) = (vc[0][c], vc[1][c], vc[2][c]);
-        let (fx, fy, fz) = (fc[0][c], fc[1][c], fc[2][c]);
-        let (mut a2, mut v2) = ([0.0; W], [0.0; W]);
-        for l in 0..W {
-            let free = if im[l] > 0.0 { 1.0 } else { 0.0 };
-            let ax = im[l] * fx[l] + free * g.x;
-            let ay = im[l] * fy[l] + free * g.y;
-            let az = im[l] * fz[l] + free * g.z;
-            a2[l] = ax * ax + ay * ay + az * az;
-            v2[l] = vx[l] * vx[l] + vy[l] * vy[l] + vz[l] * vz[l];
-        }
-        for l in 0..W {
-            ke[l] += 0.5 * m[l] * (v2[l] - h2 * a2[l]);
-            heat[l] += m[l] * (t[l] - theta0);
-            hot[l] = hot[l].max(t[l]);
-        }
-    }
-    for k in 0..mt.len() {
-        let free = if it[k] > 0.0 { 1.0 } else { 0.0 };
-        let a = DVec3::new(it[k] * ft[0][k], it[k] * ft[1][k], it[k] * ft[2][k]) + free * g;
-        let v = DVec3::new(vt[0][k], vt[1][k], vt[2][k]);
-        ke[0] += 0.5 * mt[k] * (v.length_squared() - h2 * a.length_squared());
-        heat[0] += mt[k] * (tt[k] - theta0);
-        hot[0] = hot[0].max(tt[k]);
-    }
-    (
-        (ke[0] + ke[1]) + (ke[2] + ke[3]),
-        (heat[0] + heat[1]) + (heat[2] + heat[3]),
-        hot.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    )
+    velocity: [Parts<'a, f64>; 3],
+    temperature: Parts<'a, f64>,
+    force: [&'a [f64]; 3],
+    heat_in: &'a [f64],
+    mass: &'a [f64],
+    mass_classes: &'a super::state::MassClasses,
+    inv_mass: &'a [f64],
+    sums: Parts<'a, MeasureSums>,
 }
 
-/// `v += (h/m)·f (+ h·g on free nodes)` over a range of nodes.
-#[inline(always)]
-fn kick_range(v: [&mut [f64]; 3], f: [&[f64]; 3], inv_mass: &[f64], h: f64, gravity: DVec3) {
-    let n = inv_mass.len();
-    for ((v, f), g) in v.into_iter().zip(f).zip(gravity.to_array()) {
-        let (v, f) = (&mut v[..n], &f[..n]);
-        if g == 0.0 {
-            for ((v, f), im) in v.iter_mut().zip(f).zip(inv_mass) {
-                *v += (h * im) * f;
-            }
-        } else {
-            // Gravity on the free nodes only.
-            for ((v, f), im) in v.iter_mut().zip(f).zip(inv_mass) {
-                let free = if *im > 0.0 { 1.0 } else { 0.0 };
-                *v += (h * im) * f + (free * h) * g;
-            }
+impl Phase for HeatKickPhase<'_> {
+    #[inline(always)]
+    fn run(&self, m: usize) {
+        let plan = self.plan;
+        let strip = plan.strip(m);
+        let s = strip.clone();
+        let [fx, fy, fz] = self.force;
+        let mut n = HeatKickNodes {
+            velocity: [
+                self.velocity[0].take(m),
+                self.velocity[1].take(m),
+                self.velocity[2].take(m),
+            ],
+            temperature: self.temperature.take(m),
+            force: [&fx[s.clone()], &fy[s.clone()], &fz[s.clone()]],
+            heat: &self.heat_in[s.clone()],
+            inv_mass: &self.inv_mass[s],
+        };
+        let sums = self.sums.take(m);
+        let b0 = plan.block_cuts[m];
+        let mine = intersect(&strip, &self.awake);
+        for b in blocks_of(&mine) {
+            let r = intersect(&mine, &(b * NODE_BLOCK..(b + 1) * NODE_BLOCK));
+            let local = r.start - strip.start..r.end - strip.start;
+            sums[b - b0] = heat_kick(
+                &mut n,
+                self.mass_classes.masses(self.mass, b, r.clone()),
+                local,
+                self.h,
+                self.gravity,
+                self.heat,
+                self.specific_heat,
+                self.theta0,
+            );
         }
     }
 }
 
-/// `x += a·v`.
-#[inline(always)]
-fn axpy(x: &mut [f64], v: &[f64], a: f64) {
-    for (x, v) in x.iter_mut().zip(v) {
-        *x += a * v;
+/// The link pass's share of a thread (see `link_pass.rs`).
+struct LinkPhase<
+    'a,
+    L,
+    const EXPLICIT: bool,
+    const PLASTIC: bool,
+    const THERMAL: bool,
+    const CONDUCT: bool,
+> {
+    p: &'a LinkParameters,
+    plan: &'a super::schedule::Plan,
+    segments: &'a [super::schedule::Segment],
+    awake: Range<usize>,
+    reach: Range<usize>,
+    position: [&'a [f64]; 3],
+    theta: &'a [f64],
+    inv_rest_length_sq: &'a [f64],
+    rest_length: &'a [f64],
+    geometry: &'a [Option<u32>],
+    geometries: &'a [super::schedule::Geometry],
+    snapshot: &'a super::execution::Snapshot,
+    force: [Parts<'a, f64>; 3],
+    heat: Parts<'a, f64>,
+    strain: Parts<'a, f64>,
+    plastic: Parts<'a, f64>,
+    area_over_length: Parts<'a, f64>,
+    trial_plastic_strain: Parts<'a, f64>,
+    trial_ruptured: Parts<'a, f64>,
+    sums: Parts<'a, SegmentSums>,
+    work: Parts<'a, Workspace>,
+    law: std::marker::PhantomData<L>,
+}
+
+impl<
+    L: LinkLaw,
+    const EXPLICIT: bool,
+    const PLASTIC: bool,
+    const THERMAL: bool,
+    const CONDUCT: bool,
+> Phase for LinkPhase<'_, L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>
+{
+    #[inline(always)]
+    fn run(&self, m: usize) {
+        let (plan, segments, p, snap) = (self.plan, self.segments, self.p, self.snapshot);
+        let [x, y, z] = self.position;
+        let (theta, inv_l2) = (self.theta, self.inv_rest_length_sq);
+        let (awake, reach) = (&self.awake, &self.reach);
+        let strip = plan.strip(m);
+        let w: &mut Workspace = &mut self.work.take(m)[0];
+        w.ruptures.clear();
+        let [fx, fy, fz] = &self.force;
+        let (fx, fy, fz, q) = (fx.take(m), fy.take(m), fz.take(m), self.heat.take(m));
+        let (st, ep) = (self.strain.take(m), self.plastic.take(m));
+        let ao = self.area_over_length.take(m);
+        let (tep, tr) = (
+            self.trial_plastic_strain.take(m),
+            self.trial_ruptured.take(m),
+        );
+        let sums = self.sums.take(m);
+        let (l0, s0) = (plan.link_cuts[m], plan.segment_cuts[m]);
+        // The accumulators are cleared just ahead of the first link that
+        // reaches them (so the clearing hits lines about to be added to).
+        let zone = intersect(&strip, reach);
+        let mut cleared = zone.start;
+        for task in &plan.tasks[m] {
+            let g = segments[task.segment as usize];
+            let (a, b, len, l) = (g.a as usize, g.b as usize, g.len as usize, g.link as usize);
+            // The geometry: shared by the segment's links, or their own.
+            let (il, rl) = match self.geometry[task.segment as usize] {
+                Some(k) => {
+                    let c = &self.geometries[k as usize];
+                    (&c.inv_rest_length_sq[..len], &c.rest_length[..len])
+                }
+                None => (&inv_l2[l..l + len], &self.rest_length[l..l + len]),
+            };
+            let seg_nodes = SegmentNodes {
+                xa: [&x[a..a + len], &y[a..a + len], &z[a..a + len]],
+                xb: [&x[b..b + len], &y[b..b + len], &z[b..b + len]],
+                theta_a: &theta[a..a + len],
+                theta_b: &theta[b..b + len],
+            };
+            w.ruptured.clear();
+            match task.ghost {
+                None => {
+                    let o = l - l0..l - l0 + len;
+                    let mut seg = SegmentLinks {
+                        inv_rest_length_sq: il,
+                        rest_length: rl,
+                        strain: &mut st[o.clone()],
+                        plastic_strain: &mut ep[o.clone()],
+                        area_over_length: &mut ao[o.clone()],
+                    };
+                    let mut trial = (!EXPLICIT).then(|| SegmentTrial {
+                        plastic_strain: &mut tep[o.clone()],
+                        ruptured: &mut tr[o.clone()],
+                    });
+                    sums[task.segment as usize - s0] =
+                        evaluate_segment::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(
+                            p,
+                            len,
+                            &seg_nodes,
+                            &mut seg,
+                            trial.as_mut(),
+                            &mut w.scratch,
+                            &mut w.ruptured,
+                        );
+                    w.ruptures
+                        .extend(w.ruptured.iter().map(|&k| (l as u32) + k));
+                }
+                Some(at) => {
+                    let at = at as usize..at as usize + len;
+                    let gh = &mut w.ghost;
+                    gh.strain[..len].copy_from_slice(&snap.strain[at.clone()]);
+                    gh.plastic_strain[..len].copy_from_slice(&snap.plastic_strain[at.clone()]);
+                    gh.area_over_length[..len].copy_from_slice(&snap.area_over_length[at]);
+                    let mut seg = SegmentLinks {
+                        inv_rest_length_sq: il,
+                        rest_length: rl,
+                        strain: &mut gh.strain[..len],
+                        plastic_strain: &mut gh.plastic_strain[..len],
+                        area_over_length: &mut gh.area_over_length[..len],
+                    };
+                    let mut trial = (!EXPLICIT).then(|| SegmentTrial {
+                        plastic_strain: &mut gh.trial_plastic_strain[..len],
+                        ruptured: &mut gh.trial_ruptured[..len],
+                    });
+                    evaluate_segment::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(
+                        p,
+                        len,
+                        &seg_nodes,
+                        &mut seg,
+                        trial.as_mut(),
+                        &mut w.scratch,
+                        &mut w.ruptured,
+                    );
+                }
+            }
+            let reached = (a.max(b) + len).min(zone.end);
+            if reached > cleared {
+                clear(
+                    &mut [&mut *fx, &mut *fy, &mut *fz, &mut *q],
+                    cleared - strip.start..reached - strip.start,
+                );
+                cleared = reached;
+            }
+            scatter(
+                &w.scratch,
+                a,
+                b,
+                len,
+                strip.clone(),
+                [&mut *fx, &mut *fy, &mut *fz],
+                if THERMAL { Some(&mut *q) } else { None },
+            );
+        }
+        if zone.end > cleared {
+            clear(
+                &mut [&mut *fx, &mut *fy, &mut *fz, &mut *q],
+                cleared - strip.start..zone.end - strip.start,
+            );
+        }
+        // The resting nodes of the strip this pass loaded.
+        let loaded = |i: &usize| {
+            let k = *i - strip.start;
+            fx[k] != 0.0 || fy[k] != 0.0 || fz[k] != 0.0 || (THERMAL && q[k] != 0.0)
+        };
+        let below = intersect(&intersect(&strip, reach), &(0..awake.start));
+        let above = intersect(&intersect(&strip, reach), &(awake.end..usize::MAX));
+        w.loaded = (below.clone().find(loaded), above.clone().rev().find(loaded));
     }
 }

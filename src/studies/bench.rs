@@ -140,10 +140,6 @@ pub struct BenchReport {
     pub scaling: Vec<StepTiming>,
     /// Skipping the nodes at rest, on against off.
     pub rest_skipping: Vec<RestTiming>,
-    /// A torn sheet (41 × 41 at the paper's spacing, a tenth of its rupture
-    /// strain, 400 steps into the impact) with the ruptured links dropped
-    /// from the link pass, then kept in it; ratios against the first row.
-    pub compaction: Vec<StepTiming>,
     /// The whole paper case.
     pub paper: Vec<PaperTiming>,
     /// rapier's soft body against maille.
@@ -258,6 +254,7 @@ impl PlainSprings {
         })
     }
 
+    #[inline(always)]
     fn step(&mut self) {
         let (inv_m, dt) = (1.0 / 7.0748e-7, 1e-9);
         for c in 0..3 {
@@ -293,9 +290,19 @@ impl PlainSprings {
     fn time(&mut self, steps: usize) -> f64 {
         let start = Instant::now();
         for _ in 0..steps {
-            crate::simd::run(|| self.step());
+            crate::simd::run(&FloorStep(std::sync::Mutex::new(&mut *self)), 0);
         }
         start.elapsed().as_secs_f64() / steps as f64
+    }
+}
+
+/// One step of the floor, on the vector path.
+struct FloorStep<'a>(std::sync::Mutex<&'a mut PlainSprings>);
+
+impl crate::simd::Phase for FloorStep<'_> {
+    #[inline(always)]
+    fn run(&self, _member: usize) {
+        self.0.lock().expect("one thread").step();
     }
 }
 
@@ -342,11 +349,7 @@ fn batch_steps(state: &mut ImpactState, target: f64) -> Result<usize> {
 
 /// Runs the measurements; `progress` hears what is being timed.
 pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Result<BenchReport> {
-    let vector_path = match crate::simd::vector_path() {
-        crate::simd::VectorPath::Avx2 => "avx2",
-        crate::simd::VectorPath::Baseline => "baseline",
-    }
-    .to_string();
+    let vector_path = crate::simd::vector_path().name().to_string();
     let rounds = settings.rounds.max(1);
 
     // 0. Memory of the largest sheet, first, while the process holds
@@ -436,49 +439,6 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     );
     names.push(("  contact box filter off".to_string(), 105, links, 1));
     let switches = rows(&names, &seconds, |_| 0);
-
-    // Compaction, on a sheet that tears: a 41 × 41 sheet at the paper's
-    // spacing with a tenth of its rupture strain, 400 steps into the impact
-    // (about a third of the links broken), ruptured links dropped from the
-    // pass or kept in it.
-    progress("compaction: a torn sheet");
-    let mut states = Vec::new();
-    for compaction in [true, false] {
-        let mut state = GridImpact {
-            compaction,
-            ..GridImpact::torn(41)
-        }
-        .start()?;
-        state.steps(400)?;
-        states.push(state);
-    }
-    let broken = states[0].sheet.totals().broken_links;
-    let links = states[0].sheet.network().links().len();
-    let mut seconds = vec![Vec::new(); 2];
-    for _ in 0..rounds {
-        for (k, state) in states.iter().enumerate() {
-            let mut s = state.clone();
-            seconds[k].push(time_steps(&mut s, batch)?);
-        }
-    }
-    let compaction = rows(
-        &[
-            (
-                format!("torn ({broken} of {links} links broken), compacted"),
-                41,
-                links,
-                1,
-            ),
-            (
-                "  ruptured links kept in the pass".to_string(),
-                41,
-                links,
-                1,
-            ),
-        ],
-        &seconds,
-        |_| 0,
-    );
 
     // 2. Scaling.
     let mut scaling = Vec::new();
@@ -587,7 +547,6 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
         switches,
         scaling,
         rest_skipping,
-        compaction,
         paper,
         rapier,
         memory,
@@ -761,13 +720,6 @@ impl BenchReport {
                 "  {} thread(s): {:.3} s, {} steps",
                 p.threads, p.wall_s, p.steps
             );
-        }
-        if !self.compaction.is_empty() {
-            let _ = writeln!(
-                s,
-                "\nruptured links dropped from the link pass: 41 × 41 at a tenth of the rupture strain, 400 steps in"
-            );
-            step_rows(&mut s, &self.compaction);
         }
         if !self.rest_skipping.is_empty() {
             let _ = writeln!(

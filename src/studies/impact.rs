@@ -28,9 +28,6 @@ pub struct GridImpact {
     /// Skip the nodes at rest (default: `true`; see
     /// [`Sheet::with_rest_skipping`]).
     pub rest_skipping: bool,
-    /// Drop ruptured links from the link pass (default: `true`; see
-    /// [`Sheet::with_link_compaction`]).
-    pub compaction: bool,
     /// The sphere's speed, m/s, into the sheet (default: 600).
     pub speed: f64,
 }
@@ -50,7 +47,6 @@ impl GridImpact {
             switches: ModelSwitches::default(),
             threads: 1,
             rest_skipping: true,
-            compaction: true,
             speed: 600.0,
         }
     }
@@ -89,8 +85,7 @@ impl GridImpact {
         network.fix(&edges);
         let sheet = Sheet::new(network, self.material.clone(), self.switches)?
             .with_threads(self.threads)?
-            .with_rest_skipping(self.rest_skipping)
-            .with_link_compaction(self.compaction);
+            .with_rest_skipping(self.rest_skipping);
         let (r, mass) = (3.35e-3, 4.4e-3);
         let ball = ContactBody::new(
             Arc::new(Ball { radius: r }),

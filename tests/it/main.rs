@@ -5,7 +5,6 @@
 
 mod cli;
 mod common;
-mod compaction;
 mod contact;
 mod energy;
 mod files;

@@ -122,6 +122,8 @@ impl ChainMailSheet {
             nodes: selection.indices().to_vec(),
             local,
         });
+        // The body feels each attached node's pull.
+        self.sheet.track_support_impulses(true);
         Ok(())
     }
 }
