@@ -19,6 +19,7 @@ use crate::sheet::Sheet;
 ///               rupture, plastic heat, conduction; link forces f^{n+1}
 /// 4 heat–kick   θ^{n+1} = θ^n + Q/(m·c),  v^{n+1} = v^{n+½} + ½Δt·f^{n+1}/m,
 ///               measuring kinetic energy, heat content and temperatures
+///               (in the same pass as 3: each node once its links are done)
 /// ```
 ///
 /// then every measured total is checked to be finite. The stages leave out
@@ -59,8 +60,7 @@ impl Integrator for CentralDifference {
         sheet.begin_step();
         sheet.kick_drift(0.5 * dt, dt, bodies);
         let contact = sheet.project_contacts(bodies, dt);
-        sheet.update_links(dt);
-        sheet.heat_kick(0.5 * dt);
+        sheet.links_heat_kick(dt);
         sheet.advance_clock(dt);
         if let Some(quantity) = sheet.non_finite_quantity() {
             return Err(MailleError::Unstable {

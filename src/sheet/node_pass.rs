@@ -364,7 +364,10 @@ fn push_candidates(
 /// A strip's node arrays for the heat–kick.
 pub(crate) struct HeatKickNodes<'a> {
     pub velocity: [&'a mut [f64]; 3],
-    pub temperature: &'a mut [f64],
+    /// `θ^n`, read.
+    pub temperature: &'a [f64],
+    /// `θ^{n+1}`, written (thermal field on).
+    pub temperature_out: &'a mut [f64],
     pub force: [&'a [f64]; 3],
     pub heat: &'a [f64],
     pub inv_mass: &'a [f64],
@@ -372,12 +375,51 @@ pub(crate) struct HeatKickNodes<'a> {
 
 /// Lane accumulators of a heat–kick.
 #[derive(Clone, Copy)]
-struct MeasureAcc {
+pub(crate) struct MeasureAcc {
     kinetic: Lanes,
     heat: Lanes,
     excess: Lanes,
     hot: Lanes,
     kick: KickAcc,
+}
+
+impl MeasureAcc {
+    /// No node yet.
+    pub fn new() -> Self {
+        Self {
+            kinetic: [0.0; LANES],
+            heat: [0.0; LANES],
+            excess: [0.0; LANES],
+            hot: [f64::NEG_INFINITY; LANES],
+            kick: KickAcc::default(),
+        }
+    }
+
+    /// The lanes added in their fixed tree.
+    pub fn total(&self) -> MeasureSums {
+        MeasureSums {
+            kinetic: lanes_sum(&self.kinetic),
+            heat: lanes_sum(&self.heat),
+            excess: lanes_sum(&self.excess),
+            max_temperature: self.hot.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            kick: self.kick.total(),
+        }
+    }
+}
+
+/// The constants of a heat–kick.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct HeatKick {
+    /// The half step, s.
+    pub h: f64,
+    /// m/s².
+    pub gravity: DVec3,
+    /// Update the temperatures.
+    pub thermal: bool,
+    /// J/(kg·K).
+    pub specific_heat: f64,
+    /// K.
+    pub theta0: f64,
 }
 
 /// The heat–kick of one chunk, its first `m` lanes real.
@@ -435,29 +477,22 @@ fn heat_kick_lanes(
     }
 }
 
-/// **Heat–kick** over `range` (as [`kick_drift`]): `θ += Q/(m·c)` (with
-/// `thermal`), `v += h·a`, measuring the block's sums.
+/// **Heat–kick** over `range` (strip indices; its start a multiple of
+/// [`LANES`] from the block start, all of it in one block; `mass` the
+/// masses of `range`): `θ^{n+1} = θ^n + Q/(m·c)` (thermal field on),
+/// `v += h·a`, the block's sums added to `acc`.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::needless_range_loop)]
 pub(crate) fn heat_kick(
     n: &mut HeatKickNodes<'_>,
     mass: &[f64],
     range: std::ops::Range<usize>,
-    h: f64,
-    gravity: DVec3,
-    thermal: bool,
-    specific_heat: f64,
-    theta0: f64,
-) -> MeasureSums {
-    let mut acc = MeasureAcc {
-        kinetic: [0.0; LANES],
-        heat: [0.0; LANES],
-        excess: [0.0; LANES],
-        hot: [f64::NEG_INFINITY; LANES],
-        kick: KickAcc::default(),
-    };
-    let g = gravity.to_array();
-    let pulled = gravity != DVec3::ZERO;
+    k: &HeatKick,
+    acc: &mut MeasureAcc,
+) {
+    let (h, thermal, specific_heat, theta0) = (k.h, k.thermal, k.specific_heat, k.theta0);
+    let g = k.gravity.to_array();
+    let pulled = k.gravity != DVec3::ZERO;
     let r = range.clone();
     let full = r.len() / LANES * LANES;
     macro_rules! ch {
@@ -473,7 +508,12 @@ pub(crate) fn heat_kick(
     {
         let [vx, vy, vz] = &mut n.velocity;
         let (cvx, cvy, cvz) = (ch!(vx), ch!(vy), ch!(vz));
-        let ct = ch!(n.temperature);
+        let ct = chr!(n.temperature);
+        let cto = if thermal {
+            ch!(n.temperature_out)
+        } else {
+            &mut [][..]
+        };
         let [fx, fy, fz] = n.force;
         let (cfx, cfy, cfz) = (chr!(fx), chr!(fy), chr!(fz));
         let (cq, cim) = (chr!(n.heat), chr!(n.inv_mass));
@@ -492,6 +532,7 @@ pub(crate) fn heat_kick(
             .iter()
             .chain(&[cq.len(), cim.len()])
             .all(|&l| l == k)
+                && (!thermal || cto.len() == k)
         );
         for c in 0..k {
             let mut chunk = NodeChunk {
@@ -512,11 +553,11 @@ pub(crate) fn heat_kick(
                 thermal,
                 specific_heat,
                 theta0,
-                &mut acc,
+                acc,
             );
             (cvx[c], cvy[c], cvz[c]) = (chunk.velocity[0], chunk.velocity[1], chunk.velocity[2]);
             if thermal {
-                ct[c] = chunk.temperature;
+                cto[c] = chunk.temperature;
             }
         }
     }
@@ -541,20 +582,69 @@ pub(crate) fn heat_kick(
             thermal,
             specific_heat,
             theta0,
-            &mut acc,
+            acc,
         );
         for j in 0..3 {
             store(n.velocity[j], i, m, &chunk.velocity[j]);
         }
         if thermal {
-            store(n.temperature, i, m, &chunk.temperature);
+            store(n.temperature_out, i, m, &chunk.temperature);
         }
     }
-    MeasureSums {
-        kinetic: lanes_sum(&acc.kinetic),
-        heat: lanes_sum(&acc.heat),
-        excess: lanes_sum(&acc.excess),
-        max_temperature: acc.hot.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-        kick: acc.kick.total(),
+}
+
+/// The heat–kick of the nodes of a strip as they become ready, block by
+/// block: each block's sums go to its slot when the block is done.
+pub(crate) struct BlockedHeatKick {
+    /// The block being summed.
+    block: Option<usize>,
+    acc: MeasureAcc,
+}
+
+impl BlockedHeatKick {
+    /// Nothing done yet.
+    pub fn new() -> Self {
+        Self {
+            block: None,
+            acc: MeasureAcc::new(),
+        }
+    }
+
+    /// Heat–kicks the nodes `nodes` (node indices, the start a multiple of
+    /// [`LANES`]) of the strip starting at node `strip_start`, whose first
+    /// block is `block0`, with `mass(b, r)` the masses of the nodes `r` of
+    /// block `b`; finished blocks' sums go to `sums`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn advance<'m>(
+        &mut self,
+        n: &mut HeatKickNodes<'_>,
+        mass: impl Fn(usize, std::ops::Range<usize>) -> &'m [f64],
+        nodes: std::ops::Range<usize>,
+        strip_start: usize,
+        block0: usize,
+        k: &HeatKick,
+        sums: &mut [MeasureSums],
+    ) {
+        let mut i = nodes.start;
+        while i < nodes.end {
+            let b = i / NODE_BLOCK;
+            let end = nodes.end.min((b + 1) * NODE_BLOCK);
+            if self.block != Some(b) {
+                self.finish(block0, sums);
+                self.block = Some(b);
+            }
+            let local = i - strip_start..end - strip_start;
+            heat_kick(n, mass(b, i..end), local, k, &mut self.acc);
+            i = end;
+        }
+    }
+
+    /// Books the block being summed.
+    pub fn finish(&mut self, block0: usize, sums: &mut [MeasureSums]) {
+        if let Some(b) = self.block.take() {
+            sums[b - block0] = self.acc.total();
+            self.acc = MeasureAcc::new();
+        }
     }
 }

@@ -60,13 +60,15 @@ impl Rest {
     }
 
     /// The nodes a link with an awake end can reach: the awake range
-    /// widened by `span` on each side.
+    /// widened by `span` on each side (and out to multiples of [`ALIGN`]).
     #[inline(always)]
     pub fn reach(&self) -> Range<usize> {
         if self.awake.is_empty() {
             return 0..0;
         }
-        self.awake.start.saturating_sub(self.span)..(self.awake.end + self.span).min(self.nodes)
+        let start = self.awake.start.saturating_sub(self.span) / ALIGN * ALIGN;
+        let end = ((self.awake.end + self.span).div_ceil(ALIGN) * ALIGN).min(self.nodes);
+        start..end
     }
 
     /// Wakes every node.
@@ -112,7 +114,7 @@ mod tests {
         assert_eq!(ALIGN, 8);
         r.classify(|i| i == 41 || i == 50);
         assert_eq!(r.awake(), 40..56);
-        assert_eq!(r.reach(), 30..66);
+        assert_eq!(r.reach(), 24..72);
         r.wake(101, 101);
         assert_eq!(r.awake(), 40..103);
         r.classify(|_| false);

@@ -171,6 +171,9 @@ pub(crate) struct Plan {
     pub link_cuts: Vec<usize>,
     /// Each thread's segments, in segment order.
     pub tasks: Vec<Vec<Task>>,
+    /// For each task, the node below which no later task of the thread
+    /// touches the thread's strip: those nodes' sums are final.
+    pub finals: Vec<Vec<u32>>,
     /// The segments that have ghosts, with where their copy starts.
     pub ghosted: Vec<(u32, u32)>,
     /// Links in the snapshot.
@@ -242,6 +245,7 @@ impl Plan {
         for t in &mut self.tasks {
             t.clear();
         }
+        self.finals.resize_with(members, Vec::new);
         self.ghosted.clear();
         self.snapshot_len = 0;
         let mut owner = 0;
@@ -271,6 +275,28 @@ impl Plan {
                         segment: k as u32,
                         ghost: Some(at),
                     });
+                }
+            }
+        }
+        self.find_finals(segments);
+    }
+
+    /// Fills `finals` from `tasks`.
+    fn find_finals(&mut self, segments: &[Segment]) {
+        for m in 0..self.members {
+            let strip = self.node_cuts[m]..self.node_cuts[m + 1];
+            let (tasks, finals) = (&self.tasks[m], &mut self.finals[m]);
+            finals.clear();
+            finals.resize(tasks.len(), 0);
+            let mut lowest = strip.end;
+            for (k, t) in tasks.iter().enumerate().rev() {
+                finals[k] = lowest as u32;
+                let g = &segments[t.segment as usize];
+                for start in [g.a as usize, g.b as usize] {
+                    let r = start.max(strip.start)..(start + g.len as usize).min(strip.end);
+                    if !r.is_empty() {
+                        lowest = lowest.min(r.start);
+                    }
                 }
             }
         }

@@ -71,8 +71,7 @@ impl Sheet {
         };
         // Forces, stored energy and stiffness of the initial state.
         sheet.state.refresh_supports();
-        sheet.update_links(0.0);
-        sheet.heat_kick(0.0);
+        sheet.links_heat_kick(0.0);
         sheet.classify_rest();
         Ok(sheet)
     }
@@ -308,6 +307,7 @@ impl Sheet {
         self.execution.rest.wake_all();
         self.links_stale = true;
         self.state.hottest = f64::INFINITY;
+        self.state.temperature_next_synced = false;
         &mut self.state.network
     }
 
@@ -316,6 +316,7 @@ impl Sheet {
     pub(crate) fn nodes_mut(&mut self) -> &mut Nodes {
         self.execution.rest.wake_all();
         self.state.hottest = f64::INFINITY;
+        self.state.temperature_next_synced = false;
         &mut self.state.network.nodes
     }
 
@@ -323,6 +324,7 @@ impl Sheet {
     pub(crate) fn nodes_mut_with_forces(&mut self) -> (&mut Nodes, &Vec3s) {
         self.execution.rest.wake_all();
         self.state.hottest = f64::INFINITY;
+        self.state.temperature_next_synced = false;
         (&mut self.state.network.nodes, &self.state.force)
     }
 

@@ -11,13 +11,14 @@
 
 use super::Sheet;
 use super::execution::Workspace;
+use super::link_pass::LANES;
 use super::link_pass::{
     LinkParameters, SegmentLinks, SegmentNodes, SegmentSums, SegmentTrial, evaluate_segment,
     scatter,
 };
 use super::node_pass::{
-    Candidate, HeatKickNodes, KickDriftNodes, KickSums, MeasureSums, NODE_BLOCK, Probe, heat_kick,
-    kick_drift,
+    BlockedHeatKick, Candidate, HeatKick, HeatKickNodes, KickDriftNodes, KickSums, MeasureSums,
+    NODE_BLOCK, Probe, kick_drift,
 };
 use super::parts::Parts;
 use super::state::ExternalTerms;
@@ -293,19 +294,32 @@ impl Sheet {
             .map(|&c| self.candidates[c as usize].node as usize)
     }
 
-    /// **Links**, explicit: every link evaluated at the current positions
-    /// for a step `dt` — the flow rule at the mid-step strain, ruptures dated
-    /// at the end of the step — and committed.
+    /// **Links and heat–kick**, explicit: every link evaluated at the
+    /// current positions for a step `dt` — the flow rule at the mid-step
+    /// strain, ruptures dated at the end of the step — and committed; then
+    /// the heat–kick of `½Δt` (see [`Self::heat_kick`]). The two are one
+    /// pass over the nodes: each node is heat–kicked as soon as its last
+    /// link is done, while its forces are still in cache (unless link
+    /// damping, which adds forces after the link pass, is on).
     #[inline(always)]
-    pub(crate) fn update_links(&mut self, dt: f64) -> LinkPass {
+    pub(crate) fn links_heat_kick(&mut self, dt: f64) -> LinkPass {
         self.step_dt = dt;
-        let pass = self.link_pass(dt, true, 1.0, self.state.hottest);
+        let h = 0.5 * dt;
+        let fused = !(self.material.link_damping > 0.0 && dt > 0.0);
+        let kick = fused.then_some(h);
+        let pass = self.link_pass(dt, true, 1.0, self.state.hottest, kick);
         let t = &mut self.state.totals;
         t.elastic_energy = pass.elastic_energy;
         t.plastic_work += pass.plastic_work;
         t.released_at_rupture += pass.released;
         t.max_tangent_stiffness = pass.max_stiffness;
         t.broken_links += pass.ruptures;
+        if fused {
+            self.state.track_support_kick(h);
+            self.book_measure(h);
+        } else {
+            self.heat_kick(h);
+        }
         pass
     }
 
@@ -326,7 +340,7 @@ impl Sheet {
             .iter()
             .copied()
             .fold(f64::NEG_INFINITY, f64::max);
-        self.link_pass(dt, false, phi, hottest)
+        self.link_pass(dt, false, phi, hottest, None)
     }
 
     /// Books a trial as the step's: its plastic strains and ruptures
@@ -364,7 +378,7 @@ impl Sheet {
     pub(crate) fn measure_state(&mut self) {
         self.execution.rest.wake_all();
         self.step_dt = 0.0;
-        let pass = self.link_pass(0.0, true, 1.0, f64::INFINITY);
+        let pass = self.link_pass(0.0, true, 1.0, f64::INFINITY, None);
         let t = &mut self.state.totals;
         t.elastic_energy = pass.elastic_energy;
         t.max_tangent_stiffness = pass.max_stiffness;
@@ -374,8 +388,16 @@ impl Sheet {
     /// One link pass (see `link_pass.rs`) over the segments with an end
     /// awake; `explicit`: the mid-step flow strain and the commit in place,
     /// else a trial with weight `phi`. `max_temperature` (K) bounds the end
-    /// temperatures from above.
-    fn link_pass(&mut self, dt: f64, explicit: bool, phi: f64, max_temperature: f64) -> LinkPass {
+    /// temperatures from above. With `kick = Some(h)`, each node is
+    /// heat–kicked by `h` (s) once its links are done.
+    fn link_pass(
+        &mut self,
+        dt: f64,
+        explicit: bool,
+        phi: f64,
+        max_temperature: f64,
+        kick: Option<f64>,
+    ) -> LinkPass {
         let m = self.material.clone();
         let s = self.switches;
         let plastic = s.plasticity && dt > 0.0;
@@ -401,32 +423,28 @@ impl Sheet {
         // One compiled pass per case of the paper's law that the explicit
         // step meets; the rest run the general pass with the parts that
         // are off made inert (zero rates), which gives the same bits.
-        let pass = match (m.law, explicit, plastic, thermal, conduct) {
-            (LinkLawKind::GreenLagrange, true, true, true, true) => {
-                self.link_pass_with::<GreenLagrange, true, true, true, true>(&p, explicit)
-            }
-            (LinkLawKind::GreenLagrange, true, true, true, false) => {
-                self.link_pass_with::<GreenLagrange, true, true, true, false>(&p, explicit)
-            }
-            (LinkLawKind::GreenLagrange, true, true, false, _) => {
-                self.link_pass_with::<GreenLagrange, true, true, false, false>(&p, explicit)
-            }
-            (LinkLawKind::GreenLagrange, true, false, true, _) => {
-                self.link_pass_with::<GreenLagrange, true, false, true, false>(&p, explicit)
-            }
-            (LinkLawKind::GreenLagrange, true, false, false, _) => {
-                self.link_pass_with::<GreenLagrange, true, false, false, false>(&p, explicit)
-            }
-            (LinkLawKind::GreenLagrange, false, ..) => {
-                self.link_pass_with::<GreenLagrange, false, true, true, true>(&p, explicit)
-            }
-            (LinkLawKind::Hookean, true, ..) => {
-                self.link_pass_with::<Hookean, true, true, true, true>(&p, explicit)
-            }
-            (LinkLawKind::Hookean, false, ..) => {
-                self.link_pass_with::<Hookean, false, true, true, true>(&p, explicit)
-            }
-        };
+        let pass =
+            match (m.law, explicit, plastic, thermal, conduct) {
+                (LinkLawKind::GreenLagrange, true, true, true, true) => {
+                    self.link_pass_with::<GreenLagrange, true, true, true, true>(&p, explicit, kick)
+                }
+                (LinkLawKind::GreenLagrange, true, true, true, false) => self
+                    .link_pass_with::<GreenLagrange, true, true, true, false>(&p, explicit, kick),
+                (LinkLawKind::GreenLagrange, true, true, false, _) => self
+                    .link_pass_with::<GreenLagrange, true, true, false, false>(&p, explicit, kick),
+                (LinkLawKind::GreenLagrange, true, false, true, _) => self
+                    .link_pass_with::<GreenLagrange, true, false, true, false>(&p, explicit, kick),
+                (LinkLawKind::GreenLagrange, true, false, false, _) => self
+                    .link_pass_with::<GreenLagrange, true, false, false, false>(&p, explicit, kick),
+                (LinkLawKind::GreenLagrange, false, ..) => self
+                    .link_pass_with::<GreenLagrange, false, true, true, true>(&p, explicit, kick),
+                (LinkLawKind::Hookean, true, ..) => {
+                    self.link_pass_with::<Hookean, true, true, true, true>(&p, explicit, kick)
+                }
+                (LinkLawKind::Hookean, false, ..) => {
+                    self.link_pass_with::<Hookean, false, true, true, true>(&p, explicit, kick)
+                }
+            };
         self.link_damping(dt);
         self.links_stale = false;
         pass
@@ -444,8 +462,19 @@ impl Sheet {
         &mut self,
         p: &LinkParameters,
         explicit: bool,
+        kick: Option<f64>,
     ) -> LinkPass {
         debug_assert_eq!(EXPLICIT, explicit);
+        if kick.is_some() {
+            self.state.sync_temperatures();
+        }
+        let heat_kick = kick.map(|h| HeatKick {
+            h,
+            gravity: self.state.gravity,
+            thermal: self.switches.thermal,
+            specific_heat: self.material.specific_heat,
+            theta0: self.material.initial_temperature,
+        });
         let plan = &self.execution.plan;
         let members = plan.members;
         let segments = &self.schedule.segments[..];
@@ -469,9 +498,10 @@ impl Sheet {
             snap.area_over_length[at].copy_from_slice(&constants.area_over_length[r]);
         }
         let snap = &self.execution.snapshot;
-        let nodes = &state.network.nodes;
+        let nodes = &mut state.network.nodes;
         let [x, y, z] = nodes.position.components();
         let theta = &nodes.temperature[..];
+        let [vx, vy, vz] = nodes.velocity.components_mut();
         let [fx, fy, fz] = state.force.components_mut();
         let cuts = &plan.node_cuts[..];
         let (fx, fy, fz) = (
@@ -479,7 +509,13 @@ impl Sheet {
             Parts::new(fy, cuts),
             Parts::new(fz, cuts),
         );
+        let (vx, vy, vz) = (
+            Parts::new(vx, cuts),
+            Parts::new(vy, cuts),
+            Parts::new(vz, cuts),
+        );
         let heat = Parts::new(&mut state.heat[..], cuts);
+        let theta_next = Parts::new(&mut state.temperature_next[..], cuts);
         let lc = &plan.link_cuts[..];
         let inv_l2 = &constants.inv_rest_length_sq[..];
         let rest_length = &links.rest_length[..];
@@ -525,6 +561,13 @@ impl Sheet {
             trial_ruptured: trial_r,
             sums,
             work,
+            kick: heat_kick,
+            velocity: [vx, vy, vz],
+            temperature_next: theta_next,
+            mass: &nodes.mass,
+            mass_classes: &state.mass_classes,
+            inv_mass: &nodes.inv_mass,
+            measure_sums: Parts::new(&mut self.execution.measure_sums[..], &plan.block_cuts),
             law: std::marker::PhantomData,
         };
         self.execution.runner.run(members, &phase);
@@ -576,15 +619,13 @@ impl Sheet {
         self.measure_nodes(h, self.switches.thermal);
     }
 
-    /// The heat–kick's pass: the heat update if `heat`, the kick `h`, the
-    /// node totals.
+    /// The heat–kick's pass over the nodes the links reach: the heat
+    /// update if `heat`, the kick `h`, the node totals.
     fn measure_nodes(&mut self, h: f64, heat: bool) {
         self.make_plan();
-        let awake = self.execution.rest.awake();
-        let m_ = &self.material;
-        let (c, theta0) = (m_.specific_heat, m_.initial_temperature);
+        self.state.sync_temperatures();
+        let reach = self.execution.rest.reach();
         {
-            let gravity = self.state.gravity;
             let plan = &self.execution.plan;
             let nodes = &mut self.state.network.nodes;
             let cuts = &plan.node_cuts[..];
@@ -594,17 +635,19 @@ impl Sheet {
                 Parts::new(vy, cuts),
                 Parts::new(vz, cuts),
             );
-            let temperature = Parts::new(&mut nodes.temperature[..], cuts);
             let phase = HeatKickPhase {
                 plan,
-                awake: awake.clone(),
-                h,
-                gravity,
-                heat,
-                specific_heat: c,
-                theta0,
+                reach,
+                kick: HeatKick {
+                    h,
+                    gravity: self.state.gravity,
+                    thermal: heat,
+                    specific_heat: self.material.specific_heat,
+                    theta0: self.material.initial_temperature,
+                },
                 velocity: [vx, vy, vz],
-                temperature,
+                temperature: &nodes.temperature,
+                temperature_next: Parts::new(&mut self.state.temperature_next[..], cuts),
                 force: self.state.force.components(),
                 heat_in: &self.state.heat,
                 mass: &nodes.mass,
@@ -614,14 +657,33 @@ impl Sheet {
             };
             self.execution.runner.run(plan.members, &phase);
         }
+        self.book_measure_with(h, heat);
+    }
+
+    /// Books the node totals of the last heat–kick (of `h`, s) from the
+    /// blocks of the reach, and makes its temperatures the current ones.
+    fn book_measure(&mut self, h: f64) {
+        self.book_measure_with(h, self.switches.thermal);
+    }
+
+    fn book_measure_with(&mut self, h: f64, heat: bool) {
+        let reach = self.execution.rest.reach();
+        let awake = self.execution.rest.awake();
+        let (c, theta0) = (
+            self.material.specific_heat,
+            self.material.initial_temperature,
+        );
         let mut total = MeasureSums::empty();
-        for s in &self.execution.measure_sums[blocks_of(&awake)] {
+        for s in &self.execution.measure_sums[blocks_of(&reach)] {
             total.kinetic += s.kinetic;
             total.heat += s.heat;
             total.excess += s.excess;
             total.max_temperature = total.max_temperature.max(s.max_temperature);
             total.kick.reaction += s.kick.reaction;
             total.kick.support_power += s.kick.support_power;
+        }
+        if heat {
+            self.state.swap_temperatures();
         }
         let n = self.state.network.nodes.len();
         self.state.book(ExternalTerms {
@@ -802,14 +864,11 @@ impl Phase for KickDriftPhase<'_> {
 /// The heat–kick's share of a thread (see [`Sheet::heat_kick`]).
 struct HeatKickPhase<'a> {
     plan: &'a super::schedule::Plan,
-    awake: Range<usize>,
-    h: f64,
-    gravity: DVec3,
-    heat: bool,
-    specific_heat: f64,
-    theta0: f64,
+    reach: Range<usize>,
+    kick: HeatKick,
     velocity: [Parts<'a, f64>; 3],
-    temperature: Parts<'a, f64>,
+    temperature: &'a [f64],
+    temperature_next: Parts<'a, f64>,
     force: [&'a [f64]; 3],
     heat_in: &'a [f64],
     mass: &'a [f64],
@@ -831,28 +890,19 @@ impl Phase for HeatKickPhase<'_> {
                 self.velocity[1].take(m),
                 self.velocity[2].take(m),
             ],
-            temperature: self.temperature.take(m),
+            temperature: &self.temperature[s.clone()],
+            temperature_out: self.temperature_next.take(m),
             force: [&fx[s.clone()], &fy[s.clone()], &fz[s.clone()]],
             heat: &self.heat_in[s.clone()],
             inv_mass: &self.inv_mass[s],
         };
         let sums = self.sums.take(m);
         let b0 = plan.block_cuts[m];
-        let mine = intersect(&strip, &self.awake);
-        for b in blocks_of(&mine) {
-            let r = intersect(&mine, &(b * NODE_BLOCK..(b + 1) * NODE_BLOCK));
-            let local = r.start - strip.start..r.end - strip.start;
-            sums[b - b0] = heat_kick(
-                &mut n,
-                self.mass_classes.masses(self.mass, b, r.clone()),
-                local,
-                self.h,
-                self.gravity,
-                self.heat,
-                self.specific_heat,
-                self.theta0,
-            );
-        }
+        let mut blocked = BlockedHeatKick::new();
+        let mass = |b: usize, r: Range<usize>| self.mass_classes.masses(self.mass, b, r);
+        let zone = intersect(&strip, &self.reach);
+        blocked.advance(&mut n, mass, zone, strip.start, b0, &self.kick, sums);
+        blocked.finish(b0, sums);
     }
 }
 
@@ -886,6 +936,14 @@ struct LinkPhase<
     trial_ruptured: Parts<'a, f64>,
     sums: Parts<'a, SegmentSums>,
     work: Parts<'a, Workspace>,
+    /// The heat–kick of the nodes whose links are done, if fused.
+    kick: Option<HeatKick>,
+    velocity: [Parts<'a, f64>; 3],
+    temperature_next: Parts<'a, f64>,
+    mass: &'a [f64],
+    mass_classes: &'a super::state::MassClasses,
+    inv_mass: &'a [f64],
+    measure_sums: Parts<'a, MeasureSums>,
     law: std::marker::PhantomData<L>,
 }
 
@@ -920,7 +978,17 @@ impl<
         // reaches them (so the clearing hits lines about to be added to).
         let zone = intersect(&strip, reach);
         let mut cleared = zone.start;
-        for task in &plan.tasks[m] {
+        // The heat–kick follows the nodes whose links are done.
+        let [vx, vy, vz] = &self.velocity;
+        let (vx, vy, vz) = (vx.take(m), vy.take(m), vz.take(m));
+        let theta_out = self.temperature_next.take(m);
+        let measure = self.measure_sums.take(m);
+        let b0 = plan.block_cuts[m];
+        let mut kicked = zone.start;
+        let mut blocked = BlockedHeatKick::new();
+        let mass = |b: usize, r: Range<usize>| self.mass_classes.masses(self.mass, b, r);
+        let s0n = strip.start;
+        for (k, task) in plan.tasks[m].iter().enumerate() {
             let g = segments[task.segment as usize];
             let (a, b, len, l) = (g.a as usize, g.b as usize, g.len as usize, g.link as usize);
             // The geometry: shared by the segment's links, or their own.
@@ -1010,12 +1078,42 @@ impl<
                 [&mut *fx, &mut *fy, &mut *fz],
                 if THERMAL { Some(&mut *q) } else { None },
             );
+            if let Some(hk) = &self.kick {
+                // Whole chunks of the nodes no later link reaches.
+                let done = (plan.finals[m][k] as usize).min(cleared) / LANES * LANES;
+                if done > kicked {
+                    let mut n = HeatKickNodes {
+                        velocity: [&mut *vx, &mut *vy, &mut *vz],
+                        temperature: &theta[s0n..strip.end],
+                        temperature_out: &mut *theta_out,
+                        force: [&*fx, &*fy, &*fz],
+                        heat: &*q,
+                        inv_mass: &self.inv_mass[s0n..strip.end],
+                    };
+                    blocked.advance(&mut n, mass, kicked..done, s0n, b0, hk, measure);
+                    kicked = done;
+                }
+            }
         }
         if zone.end > cleared {
             clear(
                 &mut [&mut *fx, &mut *fy, &mut *fz, &mut *q],
                 cleared - strip.start..zone.end - strip.start,
             );
+        }
+        if let Some(hk) = &self.kick {
+            if zone.end > kicked {
+                let mut n = HeatKickNodes {
+                    velocity: [&mut *vx, &mut *vy, &mut *vz],
+                    temperature: &theta[s0n..strip.end],
+                    temperature_out: &mut *theta_out,
+                    force: [&*fx, &*fy, &*fz],
+                    heat: &*q,
+                    inv_mass: &self.inv_mass[s0n..strip.end],
+                };
+                blocked.advance(&mut n, mass, kicked..zone.end, s0n, b0, hk, measure);
+            }
+            blocked.finish(b0, measure);
         }
         // The resting nodes of the strip this pass loaded.
         let loaded = |i: &usize| {

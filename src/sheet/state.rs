@@ -165,6 +165,14 @@ pub(crate) struct SheetState {
     pub force: Vec3s,
     /// Heat each node received in the last link pass, J.
     pub heat: Vec<f64>,
+    /// The temperatures a heat–kick writes, K: `θ^{n+1}` beside the
+    /// network's `θ^n`, which the link pass reads, swapped after the step
+    /// (so that no thread writes a temperature another may still read).
+    /// Holds the network's temperatures wherever the step leaves them.
+    pub temperature_next: Vec<f64>,
+    /// `temperature_next` is a copy of the network's temperatures outside
+    /// the nodes a step writes (false once the network was lent out).
+    pub temperature_next_synced: bool,
     /// The link-damping part of `force` (empty with damping off), N.
     pub damping_force: Vec<DVec3>,
     /// Uniform gravity on the free nodes, m/s².
@@ -191,6 +199,8 @@ impl SheetState {
             mass_classes: MassClasses::new(&network.nodes.mass),
             force: Vec3s::zeros(n),
             heat: vec![0.0; n],
+            temperature_next: network.nodes.temperature.clone(),
+            temperature_next_synced: true,
             damping_force: Vec::new(),
             gravity: DVec3::ZERO,
             supports: Supports {
@@ -225,6 +235,24 @@ impl SheetState {
         };
         self.totals.max_inv_mass = nodes.inv_mass.iter().copied().fold(0.0, f64::max);
         self.supports.stale = false;
+    }
+
+    /// Makes `temperature_next` a copy of the temperatures, if it may not
+    /// be.
+    pub fn sync_temperatures(&mut self) {
+        if !self.temperature_next_synced {
+            self.temperature_next
+                .copy_from_slice(&self.network.nodes.temperature);
+            self.temperature_next_synced = true;
+        }
+    }
+
+    /// The heat–kick's temperatures become the current ones.
+    pub fn swap_temperatures(&mut self) {
+        std::mem::swap(
+            &mut self.network.nodes.temperature,
+            &mut self.temperature_next,
+        );
     }
 
     /// Books what a step exchanged with the world outside the links.
