@@ -463,7 +463,7 @@ impl ImplicitMidpoint {
             nodes.velocity.set(i, v1);
         }
         nodes.temperature.copy_from_slice(&self.theta1);
-        sheet.commit_trial(&attempt.pass, time);
+        sheet.commit_trial(&attempt.pass, time, dt);
         // The state at t_n+1: stored energy and stiffness, then the nodes.
         sheet.measure_state();
         sheet.advance_clock(dt);

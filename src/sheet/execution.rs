@@ -27,10 +27,12 @@ pub(crate) struct Workspace {
     pub scratch: Box<Scratch>,
     /// A ghost segment's state, copied from the snapshot.
     pub ghost: GhostLinks,
-    /// Links ruptured in this thread's segments in the last pass.
-    pub ruptures: Vec<u32>,
-    /// Segment-local rupture offsets of the segment being evaluated.
-    pub ruptured: Vec<u32>,
+    /// Links ruptured in this thread's segments in the last pass, with the
+    /// fraction of the step where they did.
+    pub ruptures: Vec<(u32, f64)>,
+    /// Segment-local rupture offsets (and fractions) of the segment being
+    /// evaluated.
+    pub ruptured: Vec<(u32, f64)>,
     /// Contact candidates found by this thread's kick–drift.
     pub candidates: Vec<Candidate>,
     /// The lowest and highest node of this thread's strip outside the awake

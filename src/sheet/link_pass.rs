@@ -159,8 +159,10 @@ impl Default for Scratch {
 }
 
 /// Evaluates the `len ≤ SEGMENT` links of one segment into `scratch` (and,
-/// explicit, their new state in place; trial, into `trial`). Ruptures (link
-/// offsets within the segment) go to `ruptured`.
+/// explicit, their new state in place; trial, into `trial`). Ruptures go to
+/// `ruptured`: the link's offset within the segment, and the fraction of
+/// the step at which its plastic strain crossed `Ep*` (linearly
+/// interpolated).
 ///
 /// `PLASTIC`: the flow rule (and rupture) is on and `Δt > 0`. `THERMAL`:
 /// heat goes to the nodes. `CONDUCT`: conduction.
@@ -179,7 +181,7 @@ pub(crate) fn evaluate_segment<
     links: &mut SegmentLinks<'_>,
     mut trial: Option<&mut SegmentTrial<'_>>,
     scratch: &mut Scratch,
-    ruptured: &mut Vec<u32>,
+    ruptured: &mut Vec<(u32, f64)>,
 ) -> SegmentSums {
     debug_assert!(len <= SEGMENT);
     let mut sums = LaneSums::default();
@@ -240,7 +242,7 @@ pub(crate) fn evaluate_segment<
                 if EXPLICIT {
                     ao[c] = out.area_over_length;
                 }
-                push_ruptures(out.ruptured, c * LANES, ruptured);
+                push_ruptures(out.ruptured, &out.rupture_fraction, c * LANES, ruptured);
             }
         }
     }
@@ -295,7 +297,7 @@ pub(crate) fn evaluate_segment<
             if EXPLICIT {
                 store(links.area_over_length, &out.area_over_length);
             }
-            push_ruptures(out.ruptured, k, ruptured);
+            push_ruptures(out.ruptured, &out.rupture_fraction, k, ruptured);
         }
     }
     sums.total()
@@ -311,13 +313,13 @@ fn mask_lanes(mask: u32) -> Lanes {
     v
 }
 
-/// The links of a chunk (offsets from `k`) whose bit is set in `mask`:
-/// rare, out of line.
+/// The links of a chunk (offsets from `k`) whose bit is set in `mask`,
+/// with their fractions of the step: rare, out of line.
 #[cold]
 #[inline(never)]
-fn push_ruptures(mask: u32, k: usize, ruptured: &mut Vec<u32>) {
+fn push_ruptures(mask: u32, fraction: &Lanes, k: usize, ruptured: &mut Vec<(u32, f64)>) {
     for l in (0..LANES).filter(|l| mask & (1 << l) != 0) {
-        ruptured.push((k + l) as u32);
+        ruptured.push(((k + l) as u32, fraction[l]));
     }
 }
 
@@ -349,6 +351,9 @@ struct ChunkOut {
     area_over_length: Lanes,
     /// Bit `l` set: lane `l` ruptured.
     ruptured: u32,
+    /// Where a ruptured lane's plastic strain crossed `Ep*`, as a fraction
+    /// of the step.
+    rupture_fraction: Lanes,
 }
 
 /// The link law of the module comment on one chunk.
@@ -391,6 +396,7 @@ fn chunk<
     // 1 where the link ruptures, else 0 (masks as numbers, not bools, so
     // that they stay vector registers).
     let mut ruptured = [0.0; LANES];
+    let mut rupture_fraction = [1.0; LANES];
     let mut any_rupture = false;
     if PLASTIC {
         // No link yields below the yield stress of the hottest node: most
@@ -438,6 +444,8 @@ fn chunk<
             if any_rupture {
                 for l in 0..LANES {
                     if ruptured[l] > 0.0 {
+                        rupture_fraction[l] =
+                            ((p.rupture_strain - old[l]) / (new[l] - old[l])).clamp(0.0, 1.0);
                         sums.released[l] += if EXPLICIT {
                             volume[l] * stored_energy_density(youngs, flow[l], new[l])
                         } else {
@@ -517,6 +525,7 @@ fn chunk<
         plastic_strain: new,
         area_over_length,
         ruptured: mask,
+        rupture_fraction,
     }
 }
 

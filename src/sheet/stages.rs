@@ -343,25 +343,29 @@ impl Sheet {
         self.link_pass(dt, false, phi, hottest, None)
     }
 
-    /// Books a trial as the step's: its plastic strains and ruptures
-    /// (dated `time`, s) become the links' state, its totals the sheet's. A
+    /// Books a trial of the step `dt` (s) ending at `time` (s) as the step's:
+    /// its plastic strains and ruptures (dated where the plastic strain
+    /// crossed Ep*) become the links' state, its totals the sheet's. A
     /// ruptured link's area over length (and so its volume) becomes zero:
     /// from now on it loads, stores and conducts nothing.
-    pub(crate) fn commit_trial(&mut self, pass: &LinkPass, time: f64) {
+    pub(crate) fn commit_trial(&mut self, pass: &LinkPass, time: f64, dt: f64) {
         let s = &mut self.state;
         let links = &mut s.network.links;
-        for (ep, &t) in links.plastic_strain.iter_mut().zip(&s.trial_plastic_strain) {
-            *ep = t;
-        }
+        let limit = self.material.rupture_plastic_strain;
         for l in 0..links.len() {
             if s.trial_ruptured[l] != 0.0 {
+                let (old, new) = (links.plastic_strain[l], s.trial_plastic_strain[l]);
+                let f = ((limit - old) / (new - old)).clamp(0.0, 1.0);
                 links.intact[l] = false;
                 s.constants.area_over_length[l] = 0.0;
                 s.ruptures.push(super::RuptureEvent {
                     link: l as u32,
-                    time,
+                    time: time - dt + f * dt,
                 });
             }
+        }
+        for (ep, &t) in links.plastic_strain.iter_mut().zip(&s.trial_plastic_strain) {
+            *ep = t;
         }
         let t = &mut s.totals;
         t.elastic_energy = pass.elastic_energy;
@@ -586,16 +590,18 @@ impl Sheet {
                 pass.ruptures += s.ruptures as usize;
             }
         }
-        // Ruptures in link order, dated at the end of the step.
-        let time = self.state.totals.time + self.step_dt;
+        // Ruptures in link order, dated where their plastic strain crossed
+        // Ep* within the step.
+        let (start, dt) = (self.state.totals.time, self.step_dt);
         let e = &mut self.execution;
         for w in &e.workspaces[..e.plan.members] {
             if EXPLICIT {
-                for &l in &w.ruptures {
+                for &(l, f) in &w.ruptures {
                     self.state.network.links.intact[l as usize] = false;
-                    self.state
-                        .ruptures
-                        .push(super::RuptureEvent { link: l, time });
+                    self.state.ruptures.push(super::RuptureEvent {
+                        link: l,
+                        time: start + f * dt,
+                    });
                 }
             }
             for i in w.loaded.0.into_iter().chain(w.loaded.1) {
@@ -1031,7 +1037,7 @@ impl<
                             &mut w.ruptured,
                         );
                     w.ruptures
-                        .extend(w.ruptured.iter().map(|&k| (l as u32) + k));
+                        .extend(w.ruptured.iter().map(|&(k, f)| ((l as u32) + k, f)));
                 }
                 Some(at) => {
                     let at = at as usize..at as usize + len;

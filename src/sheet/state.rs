@@ -9,7 +9,9 @@ use glam::DVec3;
 pub struct RuptureEvent {
     /// Index of the link.
     pub link: u32,
-    /// Simulated time of the rupture, s.
+    /// Simulated time of the rupture, s: where, within the step that broke
+    /// it, the link's plastic strain crossed `Ep*` (linearly interpolated;
+    /// the link carries no force from the end of that step on).
     pub time: f64,
 }
 

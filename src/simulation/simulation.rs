@@ -453,7 +453,7 @@ impl Simulation {
         let totals = *self.sheet.totals();
         self.max_temperature = self.max_temperature.max(totals.max_temperature);
         if report.ruptures > 0 && self.first_rupture_time.is_none() {
-            self.first_rupture_time = Some(totals.time);
+            self.first_rupture_time = self.sheet.ruptures().first().map(|r| r.time);
         }
         let ledger = self.ledger();
         let error = ledger.balance_error();

@@ -4,6 +4,7 @@ pub mod accuracy;
 pub mod bench;
 pub mod impact;
 pub mod smooth;
+pub mod step_choice;
 pub mod stress;
 pub mod substeps;
 

@@ -41,6 +41,11 @@ fn run_all() -> Vec<Reference> {
             .iter()
             .map(|s| {
                 scope.spawn(move || {
+                    // At the step the stored summaries were made with, whatever
+                    // the default.
+                    let mut s = s.clone();
+                    s.time_step = maille::integrators::TimeStep::Stable { safety: 0.4 };
+                    let s = &s;
                     let run = Simulation::new(s).unwrap().run().unwrap();
                     let network = s.sheet.build().unwrap();
                     let ends = network.links().ends();
@@ -66,6 +71,18 @@ fn run_all() -> Vec<Reference> {
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     })
+}
+
+/// The stored first rupture is the end of the step that broke the link;
+/// the solver now interpolates where, within that step, the plastic strain
+/// crossed Ep*: it must lie inside that step (0.4 of the critical step,
+/// at most 5.7e-8 s), and not at its start.
+fn same_step(stored: Option<f64>, now: Option<f64>) -> bool {
+    match (stored, now) {
+        (Some(end), Some(t)) => t <= end && t > end - 5.7e-8,
+        (None, None) => true,
+        _ => false,
+    }
 }
 
 #[test]
@@ -103,7 +120,7 @@ fn paper_cases_match_the_stored_reference() {
                     want.name, got.final_velocity_m_s, want.final_velocity_m_s, got.steps, want.steps
                 ));
             }
-            if want.first_rupture_time_s != got.first_rupture_time_s {
+            if !same_step(want.first_rupture_time_s, got.first_rupture_time_s) {
                 failures.push(format!(
                     "{}: first rupture {:?} against {:?}",
                     want.name, got.first_rupture_time_s, want.first_rupture_time_s
@@ -131,7 +148,7 @@ fn paper_cases_match_the_stored_reference() {
                 want.name, got.steps, want.steps
             ));
         }
-        if want.first_rupture_time_s != got.first_rupture_time_s {
+        if !same_step(want.first_rupture_time_s, got.first_rupture_time_s) {
             failures.push(format!(
                 "{}: first rupture {:?} against {:?}",
                 want.name, got.first_rupture_time_s, want.first_rupture_time_s

@@ -163,6 +163,11 @@ enum Command {
         /// Only the smooth problem (skips the paper case, about a minute).
         #[arg(long)]
         smooth_only: bool,
+        /// Instead: the six paper cases at safety factors 0.3 to 0.9 against
+        /// a reference at 1/16 of 0.4, and the default step they justify
+        /// (writes step_choice.csv and step_choice.json).
+        #[arg(long, conflicts_with = "smooth_only")]
+        step_choice: bool,
     },
     /// Speed: ns per link-step by model switch, sheet size and threads, the
     /// whole paper case, compaction and rest skipping on and off, rapier's
@@ -242,7 +247,17 @@ fn load(path: &Path) -> Result<Scenario> {
 
 fn real_main() -> Result<Ended> {
     match Cli::parse().command {
-        Command::Accuracy { out, smooth_only } => studies::accuracy(&out, smooth_only)?,
+        Command::Accuracy {
+            out,
+            smooth_only,
+            step_choice,
+        } => {
+            if step_choice {
+                studies::step_choice(&out)?
+            } else {
+                studies::accuracy(&out, smooth_only)?
+            }
+        }
         Command::Substeps { out } => studies::substeps(&out)?,
         Command::Bench {
             json,

@@ -19,6 +19,72 @@ fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>> {
     Ok(std::io::BufWriter::new(file))
 }
 
+pub fn step_choice(out: &Path) -> Result<()> {
+    use maille::studies::step_choice::{StepChoiceSettings, run_step_choice};
+    let settings = StepChoiceSettings::default();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let report = run_step_choice(&settings, threads, |line| eprintln!("  {line}"))?;
+    let csv = out.join("step_choice.csv");
+    let mut w = create(&csv)?;
+    report
+        .write_csv(&mut w)
+        .and_then(|_| w.flush())
+        .with_context(|| format!("writing {}", csv.display()))?;
+    maille::output::write_json(&out.join("step_choice.json"), &report)?;
+    println!(
+        "{:<12} {:>6} {:>6} {:>8} {:>10} {:>9} {:>10} {:>7} {:>8} {:>7} {:>9}  {}",
+        "case",
+        "safety",
+        "steps",
+        "wall s",
+        "v_end m/s",
+        "v err",
+        "t_rupt err",
+        "broken",
+        "T_max K",
+        "T err",
+        "ledger",
+        "within"
+    );
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+    for r in report.references.iter().chain(&report.rows) {
+        println!(
+            "{:<12} {:>6.3} {:>6} {:>8.3} {:>10.3} {:>9.1e} {:>10} {:>4} {:>+2} {:>8.1} {:>7.2} {:>9.2e}  {}",
+            r.case,
+            r.safety,
+            r.steps,
+            r.wall_s,
+            r.final_velocity_m_s,
+            r.final_velocity_error,
+            opt(r.first_rupture_error_steps),
+            r.broken_links,
+            r.broken_links_error,
+            r.max_temperature_k,
+            r.max_temperature_error_k,
+            r.ledger_error,
+            if r.safety == report.settings.base_safety / report.settings.reference_refinement {
+                "reference".to_string()
+            } else if r.pass {
+                "yes".to_string()
+            } else {
+                format!("no: {}", r.outside.join(", "))
+            }
+        );
+    }
+    match report.chosen {
+        Some(s) => println!(
+            "
+largest safety within every tolerance on all six cases: {s}"
+        ),
+        None => println!(
+            "
+no safety tried is within every tolerance on all six cases"
+        ),
+    }
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
 pub fn accuracy(out: &Path, smooth_only: bool) -> Result<()> {
     let settings = AccuracySettings {
         paper: !smooth_only,
