@@ -53,7 +53,17 @@ fn first_ruptures_keep_the_four_fold_symmetry() {
             .collect();
         assert_eq!(image, broken, "the first broken links are not symmetric");
     }
-    // They break in the contact region, at the same instant.
+    // They break in the contact region in one step, at the same instant
+    // (their crossing of Ep*, interpolated within the step, agrees to
+    // roundoff: the symmetric nodes add their links' forces in other
+    // orders).
     let t = sim.sheet().ruptures()[0].time;
-    assert!(sim.sheet().ruptures().iter().all(|r| r.time == t));
+    assert!(
+        sim.sheet()
+            .ruptures()
+            .iter()
+            .all(|r| (r.time - t).abs() < 1e-6 * sim.steps().last().unwrap().dt),
+        "{:?}",
+        sim.sheet().ruptures()
+    );
 }
