@@ -168,6 +168,9 @@ impl ContactSolver {
         let mut converged = false;
         let mut iterations = 0;
         let (mut j_lin, mut j_ang) = (DVec3::ZERO, DVec3::ZERO);
+        let mut last_residual = f64::INFINITY;
+        let (mut best, mut stalled) = (f64::INFINITY, 0);
+        let mut step_scale = 1.0;
         while iterations < params.max_iterations {
             iterations += 1;
             let (rot, trans, com) = body.predicted_pose(vk, wk, dt);
@@ -180,6 +183,8 @@ impl ContactSolver {
             let mut changed = false;
             j_lin = DVec3::ZERO;
             j_ang = DVec3::ZERO;
+            // Σ m·h·gᵀ: how the impulses change with the body's twist.
+            let mut jacobian = [[0.0; 6]; 6];
             for (c, &k) in self.near.iter().enumerate() {
                 let cand = &candidates[k as usize];
                 let xs = cand.predicted;
@@ -190,6 +195,22 @@ impl ContactSolver {
                     if proj.is_inside {
                         let q = r * proj.point + t;
                         corr = q - xs;
+                        let depth = corr.length();
+                        if depth > 0.0 {
+                            let n = corr / depth;
+                            let g = [n, (q - com).cross(n)];
+                            let h = [n, (cand.start - com0).cross(n)];
+                            for (a, ha) in h.iter().enumerate() {
+                                for (b, gb) in g.iter().enumerate() {
+                                    for i in 0..3 {
+                                        for j in 0..3 {
+                                            jacobian[3 * a + i][3 * b + j] +=
+                                                cand.mass * ha[i] * gb[j];
+                                        }
+                                    }
+                                }
+                            }
+                        }
                         if mu > 0.0 {
                             corr += dt
                                 * friction_change(
@@ -215,14 +236,65 @@ impl ContactSolver {
                 self.inside[c] = inside;
                 self.correction[c] = corr;
             }
+            // The fixed point of the projection: ξ = ξ0 − W⁻¹·Σ H·J(ξ).
             let v_next = v0 - body.inv_mass * j_lin;
             let w_next = w0 - body.inv_inertia * j_ang;
-            let change = (v_next - vk).length() + (w_next - wk).length() * extent;
-            vk = v_next;
-            wk = w_next;
-            if !changed && change <= params.tolerance * speed_scale {
+            let residual = [v_next - vk, w_next - wk];
+            let norm = residual[0].length() + residual[1].length() * extent;
+            // A node that enters or leaves the set at the converged twist
+            // lies on the surface: it changes the impulse by nothing. So
+            // converged is the twist to the tolerance, or, once the residual
+            // has stopped falling (roundoff: a light body's twist amplifies
+            // the nodes' position roundoff by Σm/M), a pose pinned to a
+            // billionth of the body's size.
+            let _ = changed;
+            stalled = if norm < 0.5 * best { 0 } else { stalled + 1 };
+            best = best.min(norm);
+            if norm <= params.tolerance * speed_scale
+                || (stalled >= 3 && norm * dt <= 1e-9 * extent)
+            {
+                (vk, wk) = (v_next, w_next);
                 converged = true;
                 break;
+            }
+            // Newton on the residual R(ξ) = ξ − ξ0 + W⁻¹·Σ H·J(ξ), with
+            // ∂R/∂ξ = 1 + W⁻¹·Σ m·h·gᵀ: it converges however heavy the
+            // captured nodes are against the body (the plain fixed point
+            // contracts by about Σm/M, and diverges past 1). A step that
+            // does not lower the residual is halved next time.
+            if norm > last_residual {
+                step_scale *= 0.5;
+            }
+            last_residual = norm;
+            let mut m = [[0.0; 6]; 6];
+            for (i, row) in m.iter_mut().enumerate() {
+                let w = if i < 3 { body.inv_mass[i] } else { 0.0 };
+                for (j, e) in row.iter_mut().enumerate() {
+                    let scaled = if i < 3 {
+                        w * jacobian[i][j]
+                    } else {
+                        let r = body.inv_inertia.row(i - 3);
+                        r.x * jacobian[3][j] + r.y * jacobian[4][j] + r.z * jacobian[5][j]
+                    };
+                    *e = scaled + if i == j { 1.0 } else { 0.0 };
+                }
+            }
+            let rhs = [
+                residual[0].x,
+                residual[0].y,
+                residual[0].z,
+                residual[1].x,
+                residual[1].y,
+                residual[1].z,
+            ];
+            match solve6(m, rhs) {
+                Some(d) => {
+                    vk += step_scale * DVec3::new(d[0], d[1], d[2]);
+                    wk += step_scale * DVec3::new(d[3], d[4], d[5]);
+                }
+                None => {
+                    (vk, wk) = (v_next, w_next);
+                }
             }
         }
         if !converged {
@@ -270,6 +342,32 @@ impl ContactSolver {
         report.external_work += work;
         report.dissipated += work - (de_nodes + de_body);
     }
+}
+
+/// `x` with `m·x = b`, by Gaussian elimination with partial pivoting;
+/// `None` if `m` is singular.
+fn solve6(mut m: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
+    for c in 0..6 {
+        let p = (c..6).max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))?;
+        if !(m[p][c].abs() > 1e-300) {
+            return None;
+        }
+        m.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..6 {
+            let f = m[r][c] / m[c][c];
+            for k in c..6 {
+                m[r][k] -= f * m[c][k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = [0.0; 6];
+    for c in (0..6).rev() {
+        let s: f64 = (c + 1..6).map(|k| m[c][k] * x[k]).sum();
+        x[c] = (b[c] - s) / m[c][c];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// The Coulomb friction velocity change of a node whose velocity after the
