@@ -242,7 +242,15 @@ pub(crate) fn evaluate_segment<
                 if EXPLICIT {
                     ao[c] = out.area_over_length;
                 }
-                push_ruptures(out.ruptured, &out.rupture_fraction, c * LANES, ruptured);
+                let limit = p.rupture_strain;
+                push_ruptures(
+                    out.ruptured,
+                    input.plastic_strain,
+                    out.plastic_strain,
+                    limit,
+                    c * LANES,
+                    ruptured,
+                );
             }
         }
     }
@@ -297,7 +305,15 @@ pub(crate) fn evaluate_segment<
             if EXPLICIT {
                 store(links.area_over_length, &out.area_over_length);
             }
-            push_ruptures(out.ruptured, &out.rupture_fraction, k, ruptured);
+            let limit = p.rupture_strain;
+            push_ruptures(
+                out.ruptured,
+                input.plastic_strain,
+                out.plastic_strain,
+                limit,
+                k,
+                ruptured,
+            );
         }
     }
     sums.total()
@@ -314,12 +330,21 @@ fn mask_lanes(mask: u32) -> Lanes {
 }
 
 /// The links of a chunk (offsets from `k`) whose bit is set in `mask`,
-/// with their fractions of the step: rare, out of line.
+/// with the fraction of the step at which their plastic strain went from
+/// `old` past `limit` to `new` (linearly): rare, out of line.
 #[cold]
 #[inline(never)]
-fn push_ruptures(mask: u32, fraction: &Lanes, k: usize, ruptured: &mut Vec<(u32, f64)>) {
+fn push_ruptures(
+    mask: u32,
+    old: Lanes,
+    new: Lanes,
+    limit: f64,
+    k: usize,
+    ruptured: &mut Vec<(u32, f64)>,
+) {
     for l in (0..LANES).filter(|l| mask & (1 << l) != 0) {
-        ruptured.push(((k + l) as u32, fraction[l]));
+        let fraction = ((limit - old[l]) / (new[l] - old[l])).clamp(0.0, 1.0);
+        ruptured.push(((k + l) as u32, fraction));
     }
 }
 
@@ -351,9 +376,6 @@ struct ChunkOut {
     area_over_length: Lanes,
     /// Bit `l` set: lane `l` ruptured.
     ruptured: u32,
-    /// Where a ruptured lane's plastic strain crossed `Ep*`, as a fraction
-    /// of the step.
-    rupture_fraction: Lanes,
 }
 
 /// The link law of the module comment on one chunk.
@@ -396,7 +418,6 @@ fn chunk<
     // 1 where the link ruptures, else 0 (masks as numbers, not bools, so
     // that they stay vector registers).
     let mut ruptured = [0.0; LANES];
-    let mut rupture_fraction = [1.0; LANES];
     let mut any_rupture = false;
     if PLASTIC {
         // No link yields below the yield stress of the hottest node: most
@@ -444,8 +465,6 @@ fn chunk<
             if any_rupture {
                 for l in 0..LANES {
                     if ruptured[l] > 0.0 {
-                        rupture_fraction[l] =
-                            ((p.rupture_strain - old[l]) / (new[l] - old[l])).clamp(0.0, 1.0);
                         sums.released[l] += if EXPLICIT {
                             volume[l] * stored_energy_density(youngs, flow[l], new[l])
                         } else {
@@ -525,7 +544,6 @@ fn chunk<
         plastic_strain: new,
         area_over_length,
         ruptured: mask,
-        rupture_fraction,
     }
 }
 
