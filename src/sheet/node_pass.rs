@@ -305,8 +305,8 @@ pub(crate) fn kick_drift(
 
 /// The first `m` nodes of a drifted chunk that are free and inside `p`,
 /// as candidates (the chunk's first node is node `first`): a test of the
-/// x coordinates in lanes (most chunks are out on it), the rest out of
-/// line.
+/// x and y coordinates in lanes (nearly every chunk is out on them), the
+/// rest out of line.
 #[inline(always)]
 fn probe_chunk(
     c: &NodeChunk,
@@ -317,12 +317,13 @@ fn probe_chunk(
     first: usize,
     candidates: &mut Vec<Candidate>,
 ) {
-    let x = &c.position[0];
-    let mut any = false;
+    let [x, y, _] = &c.position;
+    let mut any = 0u32;
     for l in 0..LANES {
-        any |= (x[l] >= p.lo.x) & (x[l] <= p.hi.x);
+        let inside = (x[l] >= p.lo.x) & (x[l] <= p.hi.x) & (y[l] >= p.lo.y) & (y[l] <= p.hi.y);
+        any |= (inside as u32) << l;
     }
-    if any {
+    if any != 0 {
         let (x, v, mass, inv_mass) = (c.position, c.velocity, c.mass, c.inv_mass);
         push_candidates(
             m,
