@@ -79,58 +79,64 @@ pub fn mseis_zohdi2011_update(
 ) -> f64 {
     let stress = youngs_modulus * (strain - plastic_strain);
     let flows = stress > 0.0 && cauchy_factor * stress > yield_stress;
-    let ep = plastic_strain_after(
+    let increment = plastic_strain_increment(
         youngs_modulus,
         flow_rate * dt,
         [yield_stress],
-        [strain],
+        [stress],
         [cauchy_factor],
-        [plastic_strain],
     )[0];
-    if flows { ep } else { plastic_strain }
+    if flows {
+        plastic_strain + increment
+    } else {
+        plastic_strain
+    }
 }
 
-/// The exact update of the flow rule for `M` links at once, written lane
-/// by lane so that it compiles to vector instructions (the exponential
-/// included): with `x = r·Δt` (`flow_rate_dt = a·Δt`),
+/// The exact increment of the flow rule over a step, for `M` links at
+/// once, written lane by lane so that it compiles to vector instructions
+/// (the exponential included). With `S = 𝔼·(E − Ep)` the stress at the
+/// frozen strain (`stress`), `σ = κ·S`, `flow_rate_dt = a·Δt` and
 ///
 /// ```text
-/// Ep_new = Ep + (Ep∞ − Ep)·(1 − e^{−x}),   r = a·κ·𝔼/σy,   Ep∞ = E − σy/(κ·𝔼)
+/// x = a·Δt·κ·𝔼/σy                        (the relaxation over the step)
+/// ΔEp = (Ep∞ − Ep)·(1 − e^{−x})          (Ep∞ = E − σy/(κ·𝔼): where σ = σy)
+///     = a·Δt·(σ/σy − 1)·(1 − e^{−x})/x   (the same, with one division)
 /// ```
 ///
-/// the increment form, accurate to the last bits of the increment however
-/// small `x` is (see [`one_minus_exp_neg`]). The caller decides which lanes
-/// flow (`σ > σy`); for the others the result is meaningless.
+/// accurate to the last bits of the increment however small `x` is (see
+/// [`one_minus_exp_neg_over_x`]). The caller decides which lanes flow
+/// (`σ > σy`); for the others the result is meaningless.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-pub fn plastic_strain_after<const M: usize>(
+pub fn plastic_strain_increment<const M: usize>(
     youngs_modulus: f64,
     flow_rate_dt: f64,
     yield_stress: [f64; M],
-    strain: [f64; M],
+    stress: [f64; M],
     cauchy_factor: [f64; M],
-    plastic_strain: [f64; M],
 ) -> [f64; M] {
-    let (mut x, mut gap) = ([0.0; M], [0.0; M]);
+    let (mut x, mut over) = ([0.0; M], [0.0; M]);
     for l in 0..M {
-        let stiffness = cauchy_factor[l] * youngs_modulus;
-        x[l] = flow_rate_dt * stiffness / yield_stress[l];
-        gap[l] = (strain[l] - plastic_strain[l]) - yield_stress[l] / stiffness;
+        let inv = 1.0 / yield_stress[l];
+        x[l] = flow_rate_dt * (cauchy_factor[l] * youngs_modulus) * inv;
+        over[l] = cauchy_factor[l] * stress[l] * inv - 1.0;
     }
-    let g = one_minus_exp_neg(x);
+    let g = one_minus_exp_neg_over_x(x);
     let mut out = [0.0; M];
     for l in 0..M {
-        out[l] = plastic_strain[l] + gap[l] * g[l];
+        out[l] = flow_rate_dt * over[l] * g[l];
     }
     out
 }
 
-/// `1 − e^{−x}` for `x ≥ 0`, lane by lane, within a few ulp of the value
-/// (relative): the flow rule's share of the way to saturation.
+/// `(1 − e^{−x})/x` for `x ≥ 0` (1 at 0), lane by lane, within a few ulp
+/// (relative): the flow rule's share of the way to saturation, per unit of
+/// relaxation.
 ///
 /// ```text
-/// x ≤ 1/64:  x·(1 − x/2·(1 − x/3·(… (1 − x/7))))     (truncation < x·6·10⁻¹⁸)
-/// x > 1/64:  1 − exp(−x)                              (see [`exp_nonpositive`])
+/// x ≤ 1/64:  1 − x/2·(1 − x/3·(… (1 − x/8)))        (truncation < 6·10⁻¹⁸)
+/// x > 1/64:  (1 − exp(−x))/x                         (see [`exp_nonpositive`])
 /// ```
 ///
 /// The series alone runs when every lane is small, as in every step of the
@@ -138,22 +144,22 @@ pub fn plastic_strain_after<const M: usize>(
 /// only.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-pub fn one_minus_exp_neg<const M: usize>(x: [f64; M]) -> [f64; M] {
+pub fn one_minus_exp_neg_over_x<const M: usize>(x: [f64; M]) -> [f64; M] {
     const SMALL: f64 = 1.0 / 64.0;
     let mut series = [0.0; M];
-    let mut all_small = true;
+    let mut large = 0u64;
     for l in 0..M {
         let xl = x[l];
-        let mut p = 1.0 - xl * (1.0 / 7.0);
+        let mut p = 1.0 - xl * (1.0 / 8.0);
+        p = 1.0 - xl * (1.0 / 7.0) * p;
         p = 1.0 - xl * (1.0 / 6.0) * p;
         p = 1.0 - xl * (1.0 / 5.0) * p;
         p = 1.0 - xl * (1.0 / 4.0) * p;
         p = 1.0 - xl * (1.0 / 3.0) * p;
-        p = 1.0 - xl * 0.5 * p;
-        series[l] = xl * p;
-        all_small &= xl <= SMALL;
+        series[l] = 1.0 - xl * 0.5 * p;
+        large |= if xl > SMALL { u64::MAX } else { 0 };
     }
-    if all_small {
+    if large == 0 {
         return series;
     }
     let mut neg = [0.0; M];
@@ -163,7 +169,11 @@ pub fn one_minus_exp_neg<const M: usize>(x: [f64; M]) -> [f64; M] {
     let e = exp_nonpositive(neg);
     let mut out = [0.0; M];
     for l in 0..M {
-        out[l] = if x[l] <= SMALL { series[l] } else { 1.0 - e[l] };
+        out[l] = if x[l] <= SMALL {
+            series[l]
+        } else {
+            (1.0 - e[l]) / x[l]
+        };
     }
     out
 }
@@ -245,24 +255,24 @@ pub fn plastic_strain_rate(
 
 #[cfg(test)]
 mod tests {
-    use super::{exp_nonpositive, one_minus_exp_neg};
+    use super::{exp_nonpositive, one_minus_exp_neg_over_x};
 
     #[test]
-    fn one_minus_exp_neg_is_accurate_from_tiny_to_large_arguments() {
+    fn one_minus_exp_neg_over_x_is_accurate_from_tiny_to_large_arguments() {
         let mut worst: f64 = 0.0;
         for k in 0..100_000 {
             // 1e-12 to 50, log-spaced, across the switch at 1/64
             let x = 1e-12 * (50e12_f64).powf(k as f64 / 100_000.0);
-            let exact = -f64::exp_m1(-x);
-            let got = one_minus_exp_neg([x])[0];
+            let exact = -f64::exp_m1(-x) / x;
+            let got = one_minus_exp_neg_over_x([x])[0];
             worst = worst.max(((got - exact) / exact).abs());
         }
         assert!(worst < 1e-14, "relative error {worst:e}");
         // a lane's value does not depend on its neighbours
-        let mixed = one_minus_exp_neg([1e-3, 10.0, 1e-6, 0.5]);
-        assert_eq!(mixed[0], one_minus_exp_neg([1e-3])[0]);
-        assert_eq!(mixed[2], one_minus_exp_neg([1e-6])[0]);
-        assert_eq!(one_minus_exp_neg([0.0])[0], 0.0);
+        let mixed = one_minus_exp_neg_over_x([1e-3, 10.0, 1e-6, 0.5]);
+        assert_eq!(mixed[0], one_minus_exp_neg_over_x([1e-3])[0]);
+        assert_eq!(mixed[2], one_minus_exp_neg_over_x([1e-6])[0]);
+        assert_eq!(one_minus_exp_neg_over_x([0.0])[0], 1.0);
     }
 
     #[test]

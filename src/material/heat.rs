@@ -24,9 +24,32 @@ pub fn plastic_heat(
     plastic_strain_old: f64,
     plastic_strain_new: f64,
 ) -> f64 {
-    volume
-        * (stored_energy_density(youngs_modulus, strain, plastic_strain_old)
-            - stored_energy_density(youngs_modulus, strain, plastic_strain_new))
+    let (e, d) = (
+        strain - plastic_strain_old,
+        plastic_strain_new - plastic_strain_old,
+    );
+    if e >= 0.0 && e >= d {
+        plastic_heat_of_increment(volume, youngs_modulus * e, youngs_modulus, d)
+    } else {
+        volume
+            * (stored_energy_density(youngs_modulus, strain, plastic_strain_old)
+                - stored_energy_density(youngs_modulus, strain, plastic_strain_new))
+    }
+}
+
+/// [`plastic_heat`] of an increment `ΔEp` (`increment`) that flows towards
+/// the yield stress from the stress `S = 𝔼·(E − Ep) ≥ 0` (`stress`, Pa),
+/// without ever passing `E`: `V0·[W(E, Ep) − W(E, Ep + ΔEp)] =
+/// V0·(S − ½𝔼·ΔEp)·ΔEp`, J — the difference of the two stored energies
+/// written without its cancellation.
+#[inline(always)]
+pub fn plastic_heat_of_increment(
+    volume: f64,
+    stress: f64,
+    youngs_modulus: f64,
+    increment: f64,
+) -> f64 {
+    volume * ((stress - 0.5 * youngs_modulus * increment) * increment)
 }
 
 /// Heat conducted from node `b` to node `a` over `dt` (s) along a link of

@@ -27,14 +27,13 @@
 //! end: each node's sum has a fixed order (segment by segment, `a` before
 //! `b`), whoever evaluates the segment.
 
+use super::lanes::{M8, V8};
 use crate::material::LinkLaw;
-use crate::material::flow_rule::{Softening, plastic_strain_after};
-use crate::material::heat::plastic_heat;
+use crate::material::flow_rule::{Softening, plastic_strain_increment};
+use crate::material::heat::plastic_heat_of_increment;
 use crate::material::link_law::stored_energy_density;
 
-/// Links a chunk of the link pass holds (the same for every vector path:
-/// two AVX-512, four AVX2 or eight SSE2 registers an array).
-pub const LANES: usize = 8;
+pub use super::lanes::LANES;
 
 /// One value per lane.
 pub(crate) type Lanes = [f64; LANES];
@@ -80,34 +79,6 @@ pub(crate) struct SegmentSums {
     pub ruptures: u32,
 }
 
-#[derive(Default)]
-struct LaneSums {
-    elastic: Lanes,
-    stiffness: Lanes,
-    plastic: Lanes,
-    released: Lanes,
-    ruptures: u32,
-}
-
-impl LaneSums {
-    fn total(&self) -> SegmentSums {
-        let sum = |a: &Lanes| {
-            let mut h = [0.0; LANES / 2];
-            for l in 0..LANES / 2 {
-                h[l] = a[l] + a[l + LANES / 2];
-            }
-            (h[0] + h[2]) + (h[1] + h[3])
-        };
-        SegmentSums {
-            elastic_energy: sum(&self.elastic),
-            max_stiffness: self.stiffness.iter().copied().fold(0.0, f64::max),
-            plastic_work: sum(&self.plastic),
-            released: sum(&self.released),
-            ruptures: self.ruptures,
-        }
-    }
-}
-
 /// The node arrays a segment reads: positions and temperatures, from the
 /// segment's first `a` and `b` node, `len` long.
 pub(crate) struct SegmentNodes<'a> {
@@ -123,8 +94,8 @@ pub(crate) struct SegmentNodes<'a> {
 pub(crate) struct SegmentLinks<'a> {
     /// `1/L0²`, 1/m².
     pub inv_rest_length_sq: &'a [f64],
-    /// `L0`, m.
-    pub rest_length: &'a [f64],
+    /// `L0²`, m².
+    pub rest_length_sq: &'a [f64],
     /// `E` of the last explicit pass (the strain at the start of the step).
     pub strain: &'a mut [f64],
     /// `Ep`.
@@ -184,92 +155,89 @@ pub(crate) fn evaluate_segment<
     ruptured: &mut Vec<(u32, f64)>,
 ) -> SegmentSums {
     debug_assert!(len <= SEGMENT);
-    let mut sums = LaneSums::default();
-    let full = len / LANES;
-    macro_rules! ch {
-        ($s:expr) => {
-            $s[..full * LANES].as_chunks::<LANES>().0
-        };
+    let mut sums = LaneSums::new();
+    let full = len / LANES * LANES;
+    // Every input as whole chunks (no bounds check per load).
+    fn whole(s: &[f64], full: usize) -> &[[f64; LANES]] {
+        s[..full].as_chunks::<LANES>().0
     }
-    macro_rules! chm {
-        ($s:expr) => {
-            $s[..full * LANES].as_chunks_mut::<LANES>().0
+    let chunks = |s| whole(s, full);
+    let (xa, xb) = (nodes.xa.map(chunks), nodes.xb.map(chunks));
+    let (ta, tb) = (chunks(nodes.theta_a), chunks(nodes.theta_b));
+    let (il, rl) = (
+        chunks(links.inv_rest_length_sq),
+        chunks(links.rest_length_sq),
+    );
+    let chunk_count = full / LANES;
+    assert!(
+        [
+            xa[0].len(),
+            xa[1].len(),
+            xa[2].len(),
+            xb[0].len(),
+            xb[1].len(),
+            xb[2].len()
+        ]
+        .iter()
+        .chain(&[ta.len(), tb.len(), il.len(), rl.len()])
+        .all(|&n| n == chunk_count)
+            && links.strain.len() >= full
+            && links.plastic_strain.len() >= full
+            && links.area_over_length.len() >= full
+    );
+    let mut k = 0;
+    for c in 0..chunk_count {
+        let input = ChunkIn {
+            xa: [V8(xa[0][c]), V8(xa[1][c]), V8(xa[2][c])],
+            xb: [V8(xb[0][c]), V8(xb[1][c]), V8(xb[2][c])],
+            theta_a: V8(ta[c]),
+            theta_b: V8(tb[c]),
+            inv_rest_length_sq: V8(il[c]),
+            rest_length_sq: V8(rl[c]),
+            strain: V8::load(links.strain, k),
+            plastic_strain: V8::load(links.plastic_strain, k),
+            area_over_length: V8::load(links.area_over_length, k),
         };
-    }
-    {
-        let (xa, ya, za) = (ch!(nodes.xa[0]), ch!(nodes.xa[1]), ch!(nodes.xa[2]));
-        let (xb, yb, zb) = (ch!(nodes.xb[0]), ch!(nodes.xb[1]), ch!(nodes.xb[2]));
-        let (ta, tb) = (ch!(nodes.theta_a), ch!(nodes.theta_b));
-        let (il, rl) = (ch!(links.inv_rest_length_sq), ch!(links.rest_length));
-        let (st, ep) = (chm!(links.strain), chm!(links.plastic_strain));
-        let ao = chm!(links.area_over_length);
-        let (f0, f1, f2) = {
-            let [f0, f1, f2] = &mut scratch.force;
-            (chm!(f0), chm!(f1), chm!(f2))
-        };
-        let (qa, qb) = (chm!(scratch.heat_a), chm!(scratch.heat_b));
-        let (tep, tr) = match trial.as_deref_mut() {
-            Some(t) => (chm!(t.plastic_strain), chm!(t.ruptured)),
-            None => (&mut [][..], &mut [][..]),
-        };
-        for c in 0..full {
-            let input = ChunkIn {
-                xa: [xa[c], ya[c], za[c]],
-                xb: [xb[c], yb[c], zb[c]],
-                theta_a: ta[c],
-                theta_b: tb[c],
-                inv_rest_length_sq: il[c],
-                rest_length: rl[c],
-                strain: st[c],
-                plastic_strain: ep[c],
-                area_over_length: ao[c],
-            };
-            let out = chunk::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(p, &input, &mut sums);
-            (f0[c], f1[c], f2[c]) = (out.force[0], out.force[1], out.force[2]);
-            if THERMAL {
-                (qa[c], qb[c]) = (out.heat_a, out.heat_b);
-            }
-            if EXPLICIT {
-                st[c] = out.strain;
-                if PLASTIC {
-                    ep[c] = out.plastic_strain;
-                }
-            } else if !tep.is_empty() {
-                tep[c] = out.plastic_strain;
-                tr[c] = mask_lanes(out.ruptured);
-            }
-            if out.ruptured != 0 {
-                if EXPLICIT {
-                    ao[c] = out.area_over_length;
-                }
-                let limit = p.rupture_strain;
-                push_ruptures(
-                    out.ruptured,
-                    input.plastic_strain,
-                    out.plastic_strain,
-                    limit,
-                    c * LANES,
-                    ruptured,
-                );
-            }
+        let out = chunk::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(p, input, &mut sums);
+        for j in 0..3 {
+            out.force[j].store(&mut scratch.force[j], k);
         }
+        if THERMAL {
+            out.heat_a.store(&mut scratch.heat_a, k);
+            out.heat_b.store(&mut scratch.heat_b, k);
+        }
+        if EXPLICIT {
+            out.strain.store(links.strain, k);
+            if PLASTIC {
+                out.plastic_strain.store(links.plastic_strain, k);
+            }
+        } else if let Some(t) = trial.as_deref_mut() {
+            out.plastic_strain.store(t.plastic_strain, k);
+            mask_lanes(out.ruptured).store(t.ruptured, k);
+        }
+        if out.ruptured != 0 {
+            if EXPLICIT {
+                out.area_over_length.store(links.area_over_length, k);
+            }
+            let limit = p.rupture_strain;
+            push_ruptures(
+                out.ruptured,
+                input.plastic_strain,
+                out.plastic_strain,
+                limit,
+                k,
+                ruptured,
+            );
+        }
+        k += LANES;
     }
-    let k = full * LANES;
-    let n = len - k;
+    let n = len - full;
     if n > 0 {
         // The tail, padded with unit links of no area, volume or stiffness,
         // which add exact zeros.
-        let load = |s: &[f64], pad: f64| -> Lanes {
-            let mut v = [pad; LANES];
-            v[..n].copy_from_slice(&s[k..len]);
-            v
-        };
+        let load = |s: &[f64], pad: f64| V8::load_partial(s, k, n, pad);
         let input = ChunkIn {
-            xa: [
-                load(nodes.xa[0], 0.0),
-                load(nodes.xa[1], 0.0),
-                load(nodes.xa[2], 0.0),
-            ],
+            xa: [nodes.xa[0], nodes.xa[1], nodes.xa[2]].map(|a| load(a, 0.0)),
             xb: [
                 load(nodes.xb[0], 1.0),
                 load(nodes.xb[1], 0.0),
@@ -278,32 +246,32 @@ pub(crate) fn evaluate_segment<
             theta_a: load(nodes.theta_a, p.theta0),
             theta_b: load(nodes.theta_b, p.theta0),
             inv_rest_length_sq: load(links.inv_rest_length_sq, 1.0),
-            rest_length: load(links.rest_length, 1.0),
+            rest_length_sq: load(links.rest_length_sq, 1.0),
             strain: load(links.strain, 0.0),
             plastic_strain: load(links.plastic_strain, 0.0),
             area_over_length: load(links.area_over_length, 0.0),
         };
-        let out = chunk::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(p, &input, &mut sums);
-        let store = |d: &mut [f64], v: &Lanes| d[k..len].copy_from_slice(&v[..n]);
+        let out = chunk::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(p, input, &mut sums);
         for j in 0..3 {
-            store(&mut scratch.force[j], &out.force[j]);
+            out.force[j].store_partial(&mut scratch.force[j], k, n);
         }
         if THERMAL {
-            store(&mut scratch.heat_a, &out.heat_a);
-            store(&mut scratch.heat_b, &out.heat_b);
+            out.heat_a.store_partial(&mut scratch.heat_a, k, n);
+            out.heat_b.store_partial(&mut scratch.heat_b, k, n);
         }
         if EXPLICIT {
-            store(links.strain, &out.strain);
+            out.strain.store_partial(links.strain, k, n);
             if PLASTIC {
-                store(links.plastic_strain, &out.plastic_strain);
+                out.plastic_strain.store_partial(links.plastic_strain, k, n);
             }
         } else if let Some(t) = trial.as_deref_mut() {
-            store(t.plastic_strain, &out.plastic_strain);
-            store(t.ruptured, &mask_lanes(out.ruptured));
+            out.plastic_strain.store_partial(t.plastic_strain, k, n);
+            mask_lanes(out.ruptured).store_partial(t.ruptured, k, n);
         }
         if out.ruptured != 0 {
             if EXPLICIT {
-                store(links.area_over_length, &out.area_over_length);
+                out.area_over_length
+                    .store_partial(links.area_over_length, k, n);
             }
             let limit = p.rupture_strain;
             push_ruptures(
@@ -321,12 +289,10 @@ pub(crate) fn evaluate_segment<
 
 /// `1.0` in the lanes whose bit is set in `mask`, else `0.0`.
 #[inline(always)]
-fn mask_lanes(mask: u32) -> Lanes {
-    let mut v = [0.0; LANES];
-    for (l, v) in v.iter_mut().enumerate() {
-        *v = if mask & (1 << l) != 0 { 1.0 } else { 0.0 };
-    }
-    v
+fn mask_lanes(mask: u32) -> V8 {
+    V8(std::array::from_fn(|l| {
+        if mask & (1 << l) != 0 { 1.0 } else { 0.0 }
+    }))
 }
 
 /// The links of a chunk (offsets from `k`) whose bit is set in `mask`,
@@ -336,14 +302,14 @@ fn mask_lanes(mask: u32) -> Lanes {
 #[inline(never)]
 fn push_ruptures(
     mask: u32,
-    old: Lanes,
-    new: Lanes,
+    old: V8,
+    new: V8,
     limit: f64,
     k: usize,
     ruptured: &mut Vec<(u32, f64)>,
 ) {
     for l in (0..LANES).filter(|l| mask & (1 << l) != 0) {
-        let fraction = ((limit - old[l]) / (new[l] - old[l])).clamp(0.0, 1.0);
+        let fraction = ((limit - old.0[l]) / (new.0[l] - old.0[l])).clamp(0.0, 1.0);
         ruptured.push(((k + l) as u32, fraction));
     }
 }
@@ -351,36 +317,67 @@ fn push_ruptures(
 /// One chunk's inputs.
 #[derive(Clone, Copy)]
 struct ChunkIn {
-    xa: [Lanes; 3],
-    xb: [Lanes; 3],
-    theta_a: Lanes,
-    theta_b: Lanes,
-    inv_rest_length_sq: Lanes,
-    rest_length: Lanes,
+    xa: [V8; 3],
+    xb: [V8; 3],
+    theta_a: V8,
+    theta_b: V8,
+    inv_rest_length_sq: V8,
+    rest_length_sq: V8,
     /// `E_prev`.
-    strain: Lanes,
-    plastic_strain: Lanes,
-    area_over_length: Lanes,
+    strain: V8,
+    plastic_strain: V8,
+    area_over_length: V8,
 }
 
 /// One chunk's outputs.
 struct ChunkOut {
-    force: [Lanes; 3],
-    heat_a: Lanes,
-    heat_b: Lanes,
+    force: [V8; 3],
+    heat_a: V8,
+    heat_b: V8,
     /// `E` at the positions.
-    strain: Lanes,
+    strain: V8,
     /// The new plastic strain.
-    plastic_strain: Lanes,
+    plastic_strain: V8,
     /// With zeros where a link ruptured.
-    area_over_length: Lanes,
+    area_over_length: V8,
     /// Bit `l` set: lane `l` ruptured.
     ruptured: u32,
 }
 
+/// The lane sums of a segment.
+struct LaneSums {
+    elastic: V8,
+    stiffness: V8,
+    plastic: V8,
+    released: V8,
+    ruptures: u32,
+}
+
+impl LaneSums {
+    fn new() -> Self {
+        let zero = V8::splat(0.0);
+        Self {
+            elastic: zero,
+            stiffness: zero,
+            plastic: zero,
+            released: zero,
+            ruptures: 0,
+        }
+    }
+
+    fn total(&self) -> SegmentSums {
+        SegmentSums {
+            elastic_energy: self.elastic.sum(),
+            max_stiffness: self.stiffness.max_lane().max(0.0),
+            plastic_work: self.plastic.sum(),
+            released: self.released.sum(),
+            ruptures: self.ruptures,
+        }
+    }
+}
+
 /// The link law of the module comment on one chunk.
 #[inline(always)]
-#[allow(clippy::needless_range_loop)]
 fn chunk<
     L: LinkLaw,
     const EXPLICIT: bool,
@@ -389,152 +386,105 @@ fn chunk<
     const CONDUCT: bool,
 >(
     p: &LinkParameters,
-    c: &ChunkIn,
+    c: ChunkIn,
     sums: &mut LaneSums,
 ) -> ChunkOut {
     let youngs = p.youngs;
-    let (mut d, mut stretch_sq, mut strain, mut flow) =
-        ([[0.0; LANES]; 3], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
-    for l in 0..LANES {
-        for j in 0..3 {
-            d[j][l] = c.xb[j][l] - c.xa[j][l];
-        }
-        stretch_sq[l] =
-            (d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l]) * c.inv_rest_length_sq[l];
-        strain[l] = L::strain(stretch_sq[l]);
-        flow[l] = if EXPLICIT {
-            0.5 * (c.strain[l] + strain[l])
-        } else {
-            strain[l]
-        };
-    }
-    let mut volume = [0.0; LANES];
-    for l in 0..LANES {
-        volume[l] = c.area_over_length[l] * (c.rest_length[l] * c.rest_length[l]);
-    }
+    let zero = V8::splat(0.0);
+    let d = [c.xb[0] - c.xa[0], c.xb[1] - c.xa[1], c.xb[2] - c.xa[2]];
+    let stretch_sq = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * c.inv_rest_length_sq;
+    let strain = stretch_sq.map(L::strain);
+    let flow = if EXPLICIT {
+        0.5 * (c.strain + strain)
+    } else {
+        strain
+    };
+    let volume = c.area_over_length * c.rest_length_sq;
     let old = c.plastic_strain;
     let mut new = old;
-    let mut heat = [0.0; LANES];
-    // 1 where the link ruptures, else 0 (masks as numbers, not bools, so
-    // that they stay vector registers).
-    let mut ruptured = [0.0; LANES];
-    let mut any_rupture = false;
+    let mut heat = zero;
+    let mut ruptured = M8::none();
     if PLASTIC {
         // No link yields below the yield stress of the hottest node: most
         // chunks stop at this test.
-        let mut over = 0u32;
-        for l in 0..LANES {
-            let s = youngs * (flow[l] - old[l]);
-            let sigma_sq = L::cauchy_factor_sq(L::stretch_sq(flow[l])) * s * s;
-            over |= (((s > 0.0) & (sigma_sq > p.yield_floor_sq)) as u32) << l;
-        }
-        let candidate = over != 0;
-        let (mut sy, mut kappa_sq, mut flows) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-        let mut yielding = 0u32;
-        if candidate {
-            for l in 0..LANES {
-                let theta = 0.5 * (c.theta_a[l] + c.theta_b[l]);
-                sy[l] = p.softening.yield_stress(theta);
-                let s = youngs * (flow[l] - old[l]);
-                kappa_sq[l] = L::cauchy_factor_sq(L::stretch_sq(flow[l]));
-                // `&`, not `&&`: no branch per lane.
-                let yields = (c.area_over_length[l] > 0.0)
-                    & (s > 0.0)
-                    & (kappa_sq[l] * s * s > sy[l] * sy[l]);
-                flows[l] = if yields { 1.0 } else { 0.0 };
-                yielding |= (yields as u32) << l;
-            }
-        }
-        if yielding != 0 {
-            let mut kappa = [0.0; LANES];
-            for l in 0..LANES {
-                kappa[l] = kappa_sq[l].sqrt();
-            }
-            let ep = plastic_strain_after(youngs, p.flow_rate_dt, sy, flow, kappa, old);
-            let mut breaking = 0u32;
-            for l in 0..LANES {
-                new[l] = if flows[l] > 0.0 { ep[l] } else { old[l] };
-                // exactly zero where nothing flows (new = old)
-                heat[l] = plastic_heat(youngs, volume[l], flow[l], old[l], new[l]);
-                let breaks = (flows[l] > 0.0) & (new[l] > p.rupture_strain);
-                ruptured[l] = if breaks { 1.0 } else { 0.0 };
-                breaking |= (breaks as u32) << l;
-                sums.plastic[l] += heat[l];
-            }
-            any_rupture = breaking != 0;
-            if any_rupture {
-                for l in 0..LANES {
-                    if ruptured[l] > 0.0 {
-                        sums.released[l] += if EXPLICIT {
-                            volume[l] * stored_energy_density(youngs, flow[l], new[l])
-                        } else {
-                            volume[l] * stored_energy_density(youngs, c.strain[l], old[l]) - heat[l]
-                        };
-                        sums.ruptures += 1;
-                    }
+        let s_flow = youngs * (flow - old);
+        let kappa_sq = flow.map(|e| L::cauchy_factor_sq(L::stretch_sq(e)));
+        let sigma_sq = kappa_sq * s_flow * s_flow;
+        let stressed = s_flow.gt(zero);
+        if stressed.and(sigma_sq.gt(V8::splat(p.yield_floor_sq))).any() {
+            let theta = 0.5 * (c.theta_a + c.theta_b);
+            let sy = theta.map(|t| p.softening.yield_stress(t));
+            let flows = c
+                .area_over_length
+                .gt(zero)
+                .and(stressed)
+                .and(sigma_sq.gt(sy * sy));
+            if flows.any() {
+                let kappa = kappa_sq.sqrt();
+                let step =
+                    plastic_strain_increment(youngs, p.flow_rate_dt, sy.0, s_flow.0, kappa.0);
+                let dep = flows.select(V8(step), zero);
+                new = old + dep;
+                // zero where nothing flows
+                heat = V8(std::array::from_fn(|l| {
+                    plastic_heat_of_increment(volume.0[l], s_flow.0[l], youngs, dep.0[l])
+                }));
+                sums.plastic = sums.plastic + heat;
+                ruptured = flows.and(new.gt(V8::splat(p.rupture_strain)));
+                if ruptured.any() {
+                    sums.released = sums.released
+                        + released::<EXPLICIT>(
+                            ruptured,
+                            volume,
+                            youngs,
+                            [flow, new, c.strain, c.plastic_strain],
+                            heat,
+                        );
+                    sums.ruptures += ruptured.bits().count_ones();
                 }
             }
         }
     }
-    let mut keep = [1.0; LANES];
-    if any_rupture {
-        for l in 0..LANES {
-            keep[l] = 1.0 - ruptured[l];
-        }
+    let ep_force = if EXPLICIT {
+        new
+    } else {
+        old + p.phi * (new - old)
+    };
+    let elastic = (strain - ep_force).max(zero);
+    let stress = youngs * elastic;
+    let aol = c.area_over_length;
+    let mut coef = aol * stress * stretch_sq.map(L::force_factor);
+    let mut energy = volume * (0.5 * stress * elastic);
+    // Slack links count with their taut stiffness: they may be taut next step.
+    let taut = stretch_sq.max(V8::splat(1.0));
+    let tangent = V8(std::array::from_fn(|l| {
+        L::tangent(youngs, taut.0[l], stress.0[l])
+    }));
+    let mut stiffness = aol * tangent;
+    // A link that ruptures carries, stores and conducts nothing from now on.
+    let mut keep = V8::splat(1.0);
+    let broke = ruptured.any();
+    if broke {
+        keep = ruptured.select(zero, keep);
+        coef = coef * keep;
+        energy = energy * keep;
+        stiffness = stiffness * keep;
     }
-    let mut coef = [0.0; LANES];
-    for l in 0..LANES {
-        let ep_force = if EXPLICIT {
-            new[l]
-        } else {
-            old[l] + p.phi * (new[l] - old[l])
-        };
-        let elastic = (strain[l] - ep_force).max(0.0);
-        let stress = youngs * elastic;
-        let aol = keep[l] * c.area_over_length[l];
-        coef[l] = aol * stress * L::force_factor(stretch_sq[l]);
-        sums.elastic[l] += keep[l] * (volume[l] * (0.5 * stress * elastic));
-        let k = aol * L::tangent(youngs, stretch_sq[l].max(1.0), stress);
-        sums.stiffness[l] = sums.stiffness[l].max(k);
-    }
-    let mut force = [[0.0; LANES]; 3];
-    for j in 0..3 {
-        for l in 0..LANES {
-            force[j][l] = coef[l] * d[j][l];
-        }
-    }
-    let (mut heat_a, mut heat_b) = ([0.0; LANES], [0.0; LANES]);
+    sums.elastic = sums.elastic + energy;
+    sums.stiffness = sums.stiffness.max(stiffness);
+    let force = [coef * d[0], coef * d[1], coef * d[2]];
+    let (mut heat_a, mut heat_b) = (zero, zero);
     if THERMAL {
-        let mut conducted = [0.0; LANES];
-        if CONDUCT {
-            let mut differ = 0u32;
-            for l in 0..LANES {
-                differ |= ((c.theta_b[l] != c.theta_a[l]) as u32) << l;
-            }
-            // Equal end temperatures conduct nothing: most of a cold sheet.
-            if differ != 0 {
-                for l in 0..LANES {
-                    conducted[l] = keep[l]
-                        * (p.conductivity_dt
-                            * c.area_over_length[l]
-                            * (c.theta_b[l] - c.theta_a[l])
-                            / stretch_sq[l].sqrt());
-                }
-            }
+        let mut conducted = zero;
+        // Equal end temperatures conduct nothing: most of a cold sheet.
+        if CONDUCT && c.theta_b.ne(c.theta_a).any() {
+            conducted = keep
+                * (p.conductivity_dt * c.area_over_length * (c.theta_b - c.theta_a)
+                    / stretch_sq.sqrt());
         }
-        for l in 0..LANES {
-            let half = 0.5 * heat[l];
-            heat_a[l] = conducted[l] + half;
-            heat_b[l] = half - conducted[l];
-        }
-    }
-    let mut area_over_length = c.area_over_length;
-    let mut mask = 0;
-    if any_rupture {
-        for l in 0..LANES {
-            area_over_length[l] *= keep[l];
-            mask |= ((ruptured[l] > 0.0) as u32) << l;
-        }
+        let half = 0.5 * heat;
+        heat_a = conducted + half;
+        heat_b = half - conducted;
     }
     ChunkOut {
         force,
@@ -542,9 +492,31 @@ fn chunk<
         heat_b,
         strain,
         plastic_strain: new,
-        area_over_length,
-        ruptured: mask,
+        area_over_length: if broke { aol * keep } else { aol },
+        ruptured: if broke { ruptured.bits() } else { 0 },
     }
+}
+
+/// The stored energy the rupturing lanes of `ruptured` release, J: at the
+/// flow strain (explicit), or all they held at the step's start less the
+/// step's plastic heat (a trial, which carries no force over the step).
+#[cold]
+#[inline(never)]
+fn released<const EXPLICIT: bool>(
+    ruptured: M8,
+    volume: V8,
+    youngs: f64,
+    [flow, new, start, old]: [V8; 4],
+    heat: V8,
+) -> V8 {
+    let r = V8(std::array::from_fn(|l| {
+        if EXPLICIT {
+            volume.0[l] * stored_energy_density(youngs, flow.0[l], new.0[l])
+        } else {
+            volume.0[l] * stored_energy_density(youngs, start.0[l], old.0[l]) - heat.0[l]
+        }
+    }));
+    ruptured.select(r, V8::splat(0.0))
 }
 
 /// Adds a segment's scratch to its end nodes that lie in `strip` (node

@@ -9,6 +9,7 @@
 //! every integrator.
 
 mod execution;
+mod lanes;
 mod link_pass;
 mod node_pass;
 mod parts;

@@ -79,8 +79,8 @@ pub(crate) fn segments(ends: &[[u32; 2]]) -> Vec<Segment> {
 pub(crate) struct Geometry {
     /// `1/L0²`, 1/m², [`SEGMENT`] times.
     pub inv_rest_length_sq: Box<[f64]>,
-    /// `L0`, m, [`SEGMENT`] times.
-    pub rest_length: Box<[f64]>,
+    /// `L0²`, m², [`SEGMENT`] times.
+    pub rest_length_sq: Box<[f64]>,
 }
 
 /// The link pass's units: the segments, and what each added to the
@@ -124,11 +124,11 @@ impl LinkSchedule {
                 }
                 let at = geometries
                     .iter()
-                    .position(|c| c.rest_length[0].to_bits() == l0.to_bits())
+                    .position(|c| c.rest_length_sq[0].to_bits() == (l0 * l0).to_bits())
                     .unwrap_or_else(|| {
                         geometries.push(Geometry {
                             inv_rest_length_sq: vec![1.0 / (l0 * l0); SEGMENT].into(),
-                            rest_length: vec![l0; SEGMENT].into(),
+                            rest_length_sq: vec![l0 * l0; SEGMENT].into(),
                         });
                         geometries.len() - 1
                     });

@@ -522,7 +522,7 @@ impl Sheet {
         let theta_next = Parts::new(&mut state.temperature_next[..], cuts);
         let lc = &plan.link_cuts[..];
         let inv_l2 = &constants.inv_rest_length_sq[..];
-        let rest_length = &links.rest_length[..];
+        let rest_length_sq = &constants.rest_length_sq[..];
         let strain = Parts::new(&mut links.strain[..], lc);
         let plastic = Parts::new(&mut links.plastic_strain[..], lc);
         let aol = Parts::new(&mut constants.area_over_length[..], lc);
@@ -552,7 +552,7 @@ impl Sheet {
             position: [x, y, z],
             theta,
             inv_rest_length_sq: inv_l2,
-            rest_length,
+            rest_length_sq,
             geometry: &self.schedule.geometry,
             geometries: &self.schedule.geometries,
             snapshot: snap,
@@ -929,7 +929,7 @@ struct LinkPhase<
     position: [&'a [f64]; 3],
     theta: &'a [f64],
     inv_rest_length_sq: &'a [f64],
-    rest_length: &'a [f64],
+    rest_length_sq: &'a [f64],
     geometry: &'a [Option<u32>],
     geometries: &'a [super::schedule::Geometry],
     snapshot: &'a super::execution::Snapshot,
@@ -1001,9 +1001,9 @@ impl<
             let (il, rl) = match self.geometry[task.segment as usize] {
                 Some(k) => {
                     let c = &self.geometries[k as usize];
-                    (&c.inv_rest_length_sq[..len], &c.rest_length[..len])
+                    (&c.inv_rest_length_sq[..len], &c.rest_length_sq[..len])
                 }
-                None => (&inv_l2[l..l + len], &self.rest_length[l..l + len]),
+                None => (&inv_l2[l..l + len], &self.rest_length_sq[l..l + len]),
             };
             let seg_nodes = SegmentNodes {
                 xa: [&x[a..a + len], &y[a..a + len], &z[a..a + len]],
@@ -1017,7 +1017,7 @@ impl<
                     let o = l - l0..l - l0 + len;
                     let mut seg = SegmentLinks {
                         inv_rest_length_sq: il,
-                        rest_length: rl,
+                        rest_length_sq: rl,
                         strain: &mut st[o.clone()],
                         plastic_strain: &mut ep[o.clone()],
                         area_over_length: &mut ao[o.clone()],
@@ -1047,7 +1047,7 @@ impl<
                     gh.area_over_length[..len].copy_from_slice(&snap.area_over_length[at]);
                     let mut seg = SegmentLinks {
                         inv_rest_length_sq: il,
-                        rest_length: rl,
+                        rest_length_sq: rl,
                         strain: &mut gh.strain[..len],
                         plastic_strain: &mut gh.plastic_strain[..len],
                         area_over_length: &mut gh.area_over_length[..len],

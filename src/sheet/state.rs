@@ -64,6 +64,8 @@ pub struct SheetTotals {
 pub(crate) struct LinkConstants {
     /// `1/L0²`, 1/m².
     pub inv_rest_length_sq: Vec<f64>,
+    /// `L0²`, m².
+    pub rest_length_sq: Vec<f64>,
     /// `A0/L0`, m (zero once ruptured).
     pub area_over_length: Vec<f64>,
 }
@@ -76,6 +78,7 @@ impl LinkConstants {
             let (area, length) = (links.area[l], links.rest_length[l]);
             let alive = if links.intact[l] { 1.0 } else { 0.0 };
             c.inv_rest_length_sq.push(1.0 / (length * length));
+            c.rest_length_sq.push(length * length);
             c.area_over_length.push(alive * area / length);
         }
         c

@@ -217,92 +217,190 @@ fn time_steps(state: &mut ImpactState, steps: usize) -> Result<f64> {
     Ok(start.elapsed().as_secs_f64() / steps as f64)
 }
 
-/// The floor: linear springs on the same grid, kick–drift–kick over
-/// coordinate arrays, no contact and no material state.
+/// The floor: the plain spring stencil of `shared/bench/plain-springs`
+/// (`src/main.rs`, the reference the link pass is measured against, which
+/// maille did not write), copied as it stands: linear tension-only springs
+/// on the paper's grid, fixed edges, a penalty sphere at 500 m/s,
+/// symplectic Euler, the forces of the links along x and along y into
+/// per-link arrays and then gathered per node. Its passes are
+/// `#[inline(never)]`, as there, so it runs as the stand-alone program does.
+#[allow(clippy::all, dead_code)]
+#[rustfmt::skip]
+mod stencil {
+    const E: f64 = 70e9;
+    const L0: f64 = 0.727e-3;
+    const AREA: f64 = 0.5e-3 * 0.727e-3;
+    const M_NODE: f64 = 7.07e-7;
+    const R_SPH: f64 = 3.35e-3;
+    const M_SPH: f64 = 4.4e-3;
+    const GAP: f64 = 0.05e-3;
+
+    pub(super) struct Sim {
+    n: usize,
+    x: Vec<f64>, y: Vec<f64>, z: Vec<f64>,
+    vx: Vec<f64>, vy: Vec<f64>, vz: Vec<f64>,
+    fx: Vec<f64>, fy: Vec<f64>, fz: Vec<f64>,
+    // per-link force scratch for stencil kernel (index = lower node)
+    hx: Vec<f64>, hy: Vec<f64>, hz: Vec<f64>,
+    wx: Vec<f64>, wy: Vec<f64>, wz: Vec<f64>,
+    links: Vec<(u32, u32)>,
+    invm: Vec<f64>,
+    c: [f64; 3], cv: [f64; 3],
+    k: f64, kc: f64,
+}
+
+impl Sim {
+    pub(super) fn new(n: usize, v0: f64) -> Sim {
+        let nn = n * n;
+        let off = (n as f64 - 1.0) / 2.0;
+        let mut x = vec![0.0; nn];
+        let mut y = vec![0.0; nn];
+        for i in 0..nn {
+            x[i] = ((i % n) as f64 - off) * L0;
+            y[i] = ((i / n) as f64 - off) * L0;
+        }
+        let mut links = Vec::with_capacity(2 * n * (n - 1));
+        for r in 0..n {
+            for c in 0..n {
+                let i = r * n + c;
+                if c + 1 < n { links.push((i as u32, (i + 1) as u32)); }
+                if r + 1 < n { links.push((i as u32, (i + n) as u32)); }
+            }
+        }
+        let k = E * AREA / L0;
+        let invm: Vec<f64> = (0..nn).map(|i| { let (r, c) = (i / n, i % n); if r == 0 || c == 0 || r == n - 1 || c == n - 1 { 0.0 } else { 1.0 / M_NODE } }).collect();
+        Sim {
+            n, x, y, z: vec![0.0; nn],
+            vx: vec![0.0; nn], vy: vec![0.0; nn], vz: vec![0.0; nn],
+            fx: vec![0.0; nn], fy: vec![0.0; nn], fz: vec![0.0; nn],
+            hx: vec![0.0; nn], hy: vec![0.0; nn], hz: vec![0.0; nn],
+            wx: vec![0.0; nn], wy: vec![0.0; nn], wz: vec![0.0; nn],
+            links, invm, c: [0.0, 0.0, R_SPH + GAP], cv: [0.0, 0.0, -v0], k, kc: k,
+        }
+    }
+
+    #[inline(always)]
+    fn link_scale(&self, d2: f64) -> f64 {
+        // tension-only: s = k (1 - L0/l) if l > L0 else 0 ; F_on_i = s * (xj - xi)
+        let l = d2.sqrt();
+        (self.k * (1.0 - L0 / l)).max(0.0)
+    }
+
+    #[inline(never)]
+    pub(super) fn forces_edges(&mut self) {
+        self.fx.fill(0.0); self.fy.fill(0.0); self.fz.fill(0.0);
+        for &(i, j) in &self.links {
+            let (i, j) = (i as usize, j as usize);
+            let dx = self.x[j] - self.x[i];
+            let dy = self.y[j] - self.y[i];
+            let dz = self.z[j] - self.z[i];
+            let s = self.link_scale(dx * dx + dy * dy + dz * dz);
+            let (gx, gy, gz) = (s * dx, s * dy, s * dz);
+            self.fx[i] += gx; self.fy[i] += gy; self.fz[i] += gz;
+            self.fx[j] -= gx; self.fy[j] -= gy; self.fz[j] -= gz;
+        }
+    }
+
+    #[inline(never)]
+    pub(super) fn forces_stencil(&mut self) {
+        let n = self.n;
+        let nn = n * n;
+        let k = self.k;
+        // horizontal links: node i -> i+1 (row-wrap links join two fixed edge nodes: harmless)
+        {
+            let (x, y, z) = (&self.x, &self.y, &self.z);
+            let (hx, hy, hz) = (&mut self.hx[..nn - 1], &mut self.hy[..nn - 1], &mut self.hz[..nn - 1]);
+            for i in 0..nn - 1 {
+                let dx = x[i + 1] - x[i];
+                let dy = y[i + 1] - y[i];
+                let dz = z[i + 1] - z[i];
+                let l = (dx * dx + dy * dy + dz * dz).sqrt();
+                let s = (k * (1.0 - L0 / l)).max(0.0);
+                hx[i] = s * dx; hy[i] = s * dy; hz[i] = s * dz;
+            }
+        }
+        {
+            let (x, y, z) = (&self.x, &self.y, &self.z);
+            let (wx, wy, wz) = (&mut self.wx[..nn - n], &mut self.wy[..nn - n], &mut self.wz[..nn - n]);
+            for i in 0..nn - n {
+                let dx = x[i + n] - x[i];
+                let dy = y[i + n] - y[i];
+                let dz = z[i + n] - z[i];
+                let l = (dx * dx + dy * dy + dz * dz).sqrt();
+                let s = (k * (1.0 - L0 / l)).max(0.0);
+                wx[i] = s * dx; wy[i] = s * dy; wz[i] = s * dz;
+            }
+        }
+        // gather onto interior nodes (rows 1..n-1): f_i = h_i - h_{i-1} + w_i - w_{i-n}
+        for (f, h) in [(&mut self.fx, &self.hx), (&mut self.fy, &self.hy), (&mut self.fz, &self.hz)] {
+            for i in 1..nn { f[i] = h[i] - h[i - 1]; }
+        }
+        for (f, w) in [(&mut self.fx, &self.wx), (&mut self.fy, &self.wy), (&mut self.fz, &self.wz)] {
+            for i in n..nn { f[i] += w[i] - w[i - n]; }
+        }
+    }
+
+    /// contact (penalty, scalar pass with cheap x/y prefilter) + flat vectorisable
+    /// symplectic-Euler update; fixed nodes have inverse mass 0.
+    #[inline(never)]
+    pub(super) fn integrate(&mut self, dt: f64) {
+        let r2 = R_SPH * R_SPH;
+        let [cx, cy, cz] = self.c;
+        let mut sf = [0.0f64; 3];
+        for i in 0..self.x.len() {
+            let dx = self.x[i] - cx;
+            if dx.abs() >= R_SPH { continue; }
+            let dy = self.y[i] - cy;
+            if dy.abs() >= R_SPH { continue; }
+            let dz = self.z[i] - cz;
+            let d2 = dx * dx + dy * dy + dz * dz;
+            if d2 < r2 && self.invm[i] > 0.0 {
+                let d = d2.sqrt();
+                let s = self.kc * (R_SPH - d) / d;
+                self.fx[i] += s * dx; self.fy[i] += s * dy; self.fz[i] += s * dz;
+                sf[0] -= s * dx; sf[1] -= s * dy; sf[2] -= s * dz;
+            }
+        }
+        for (((x, v), f), im) in self.x.iter_mut().zip(self.vx.iter_mut()).zip(self.fx.iter()).zip(self.invm.iter()) {
+            *v += dt * im * f; *x += dt * *v;
+        }
+        for (((x, v), f), im) in self.y.iter_mut().zip(self.vy.iter_mut()).zip(self.fy.iter()).zip(self.invm.iter()) {
+            *v += dt * im * f; *x += dt * *v;
+        }
+        for (((x, v), f), im) in self.z.iter_mut().zip(self.vz.iter_mut()).zip(self.fz.iter()).zip(self.invm.iter()) {
+            *v += dt * im * f; *x += dt * *v;
+        }
+        for d in 0..3 {
+            self.cv[d] += dt * sf[d] / M_SPH;
+            self.c[d] += dt * self.cv[d];
+        }
+    }
+}
+}
+
+/// The floor's timing: [`stencil::Sim`] 10 µs into its impact.
 struct PlainSprings {
-    ends: Vec<[u32; 2]>,
-    rest: Vec<f64>,
-    k: f64,
-    x: [Vec<f64>; 3],
-    v: [Vec<f64>; 3],
-    f: [Vec<f64>; 3],
+    sim: stencil::Sim,
 }
 
 impl PlainSprings {
     fn new() -> Result<Self> {
-        let network = SquareGrid::paper().build()?;
-        let links = network.links();
-        let rest = links.rest_lengths().to_vec();
-        let k = 70e9 * links.areas()[0] / rest[0];
-        let positions = network.nodes().positions();
-        let [x, y, z] = positions.components().map(|c| c.to_vec());
-        // a loaded state: a smooth bump, every spring stretched
-        let z = z
-            .iter()
-            .zip(&x)
-            .zip(&y)
-            .map(|((_, x), y)| 1e-3 * (-(x * x + y * y) / 4e-4).exp())
-            .collect();
-        let n = x.len();
-        Ok(Self {
-            ends: links.ends().to_vec(),
-            rest,
-            k,
-            x: [x, y, z],
-            v: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
-            f: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
-        })
-    }
-
-    #[inline(always)]
-    fn step(&mut self) {
-        let (inv_m, dt) = (1.0 / 7.0748e-7, 1e-9);
-        for c in 0..3 {
-            for (v, f) in self.v[c].iter_mut().zip(&self.f[c]) {
-                *v += (0.5 * dt * inv_m) * f;
-            }
-            for (x, v) in self.x[c].iter_mut().zip(&self.v[c]) {
-                *x += dt * v;
-            }
-            self.f[c].fill(0.0);
+        let mut sim = stencil::Sim::new(105, 500.0);
+        for _ in 0..100 {
+            sim.forces_stencil();
+            sim.integrate(1e-7);
         }
-        for (l, &[a, b]) in self.ends.iter().enumerate() {
-            let (a, b) = (a as usize, b as usize);
-            let d = DVec3::new(
-                self.x[0][b] - self.x[0][a],
-                self.x[1][b] - self.x[1][a],
-                self.x[2][b] - self.x[2][a],
-            );
-            let len = d.length();
-            let t = self.k * (len - self.rest[l]) / len * d;
-            for (c, t) in t.to_array().into_iter().enumerate() {
-                self.f[c][a] += t;
-                self.f[c][b] -= t;
-            }
-        }
-        for c in 0..3 {
-            for (v, f) in self.v[c].iter_mut().zip(&self.f[c]) {
-                *v += (0.5 * dt * inv_m) * f;
-            }
-        }
+        Ok(Self { sim })
     }
 
     fn time(&mut self, steps: usize) -> f64 {
         let start = Instant::now();
         for _ in 0..steps {
-            crate::simd::run(&FloorStep(std::sync::Mutex::new(&mut *self)), 0);
+            self.sim.forces_stencil();
+            self.sim.integrate(1e-7);
         }
+        std::hint::black_box(&self.sim);
         start.elapsed().as_secs_f64() / steps as f64
-    }
-}
-
-/// One step of the floor, on the vector path.
-struct FloorStep<'a>(std::sync::Mutex<&'a mut PlainSprings>);
-
-impl crate::simd::Phase for FloorStep<'_> {
-    #[inline(always)]
-    fn run(&self, _member: usize) {
-        self.0.lock().expect("one thread").step();
     }
 }
 
@@ -431,7 +529,7 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
         s.sheet = s.sheet.with_contact_parameters(params);
         seconds[variants.len() + 1].push(time_steps(&mut s, batch)?);
     }
-    let mut names = vec![("plain linear springs (floor)".to_string(), 105, links, 1)];
+    let mut names = vec![("plain spring stencil (floor)".to_string(), 105, links, 1)];
     names.extend(
         variants
             .iter()
