@@ -24,4 +24,8 @@ impl ContactShape for Ball {
     fn local_aabb(&self) -> (DVec3, DVec3) {
         (DVec3::splat(-self.radius), DVec3::splat(self.radius))
     }
+
+    fn sphere_radius(&self) -> Option<f64> {
+        Some(self.radius)
+    }
 }

@@ -22,4 +22,11 @@ pub trait ContactShape: Send + Sync {
 
     /// The shape's local axis-aligned bounding box `(min, max)`, m.
     fn local_aabb(&self) -> (DVec3, DVec3);
+
+    /// `Some(radius)` (m) if the shape is a solid sphere about its local
+    /// origin: the projection then works in world coordinates, without the
+    /// shape's rotation (`q = c + r·(x − c)/|x − c|`). Default `None`.
+    fn sphere_radius(&self) -> Option<f64> {
+        None
+    }
 }

@@ -21,7 +21,11 @@
 //! changes). With friction `μ` (off by default), a projected node's
 //! velocity relative to the body's surface point loses its tangential part,
 //! up to `μ` times the normal velocity change (Coulomb). The fixed-point map contracts by about
-//! `Σm_i/M` per iteration (0.01 for the paper's sphere). The energy the
+//! `Σm_i/M` per iteration (0.01 for the paper's sphere), and diverges past
+//! 1: once an iteration contracts the residual by less than 0.05 the
+//! solve switches to Newton on the residual `R(ξ) = ξ − ξ₀ + W⁻¹·Σ H·J(ξ)`
+//! (Jacobian `1 + W⁻¹·Σ m·h·gᵀ`, halved steps when the residual grows),
+//! which converges for bodies far lighter than the nodes. The energy the
 //! projection removes is booked from the actual velocity changes `Δu` of
 //! nodes and bodies: `J·(u + Δu/2)`, `u` the velocity before the step's
 //! first kick (see [`crate::ledger`] for why). Fixed nodes take no part in
@@ -36,6 +40,10 @@ use super::ContactBody;
 use crate::sheet::Candidate;
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
+
+/// The contraction (residual over the last residual) above which the
+/// projection leaves the plain fixed point for Newton on the body's twist.
+const NEWTON_SWITCH: f64 = 0.05;
 
 /// Settings of the projection iteration.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -171,6 +179,11 @@ impl ContactSolver {
         let mut last_residual = f64::INFINITY;
         let (mut best, mut stalled) = (f64::INFINITY, 0);
         let mut step_scale = 1.0;
+        // The plain fixed point first: it contracts by about Σm/M, so a body
+        // much heavier than the nodes it meets converges in a few cheap
+        // iterations. Newton (and its Jacobian) is switched on once an
+        // iteration contracts the residual by less than `NEWTON_SWITCH`.
+        let mut newton = false;
         while iterations < params.max_iterations {
             iterations += 1;
             let (rot, trans, com) = body.predicted_pose(vk, wk, dt);
@@ -180,6 +193,10 @@ impl ContactSolver {
                 (r, r.inverse(), t)
             }));
             let poses = &self.shape_poses;
+            let sphere = match (&body.shapes[..], &poses[..]) {
+                ([shape], [(_, _, centre)]) => shape.shape.sphere_radius().map(|r| (*centre, r)),
+                _ => None,
+            };
             let mut changed = false;
             j_lin = DVec3::ZERO;
             j_ang = DVec3::ZERO;
@@ -190,42 +207,51 @@ impl ContactSolver {
                 let xs = cand.predicted;
                 let mut corr = DVec3::ZERO;
                 let mut inside = false;
-                for (s, &(r, r_inv, t)) in poses.iter().enumerate() {
-                    let proj = body.shapes[s].shape.project_local_point(r_inv * (xs - t));
-                    if proj.is_inside {
-                        let q = r * proj.point + t;
-                        corr = q - xs;
-                        let depth = corr.length();
-                        if depth > 0.0 {
-                            let n = corr / depth;
-                            let g = [n, (q - com).cross(n)];
-                            let h = [n, (cand.start - com0).cross(n)];
-                            for (a, ha) in h.iter().enumerate() {
-                                for (b, gb) in g.iter().enumerate() {
-                                    for i in 0..3 {
-                                        for j in 0..3 {
-                                            jacobian[3 * a + i][3 * b + j] +=
-                                                cand.mass * ha[i] * gb[j];
-                                        }
+                // The closest surface point of the first shape the node is in.
+                let surface = match sphere {
+                    Some((centre, radius)) => {
+                        let d = xs - centre;
+                        let d2 = d.length_squared();
+                        (d2 < radius * radius).then(|| {
+                            let l = d2.sqrt();
+                            centre + radius * if l > 0.0 { d / l } else { DVec3::Z }
+                        })
+                    }
+                    None => poses.iter().enumerate().find_map(|(s, &(r, r_inv, t))| {
+                        let proj = body.shapes[s].shape.project_local_point(r_inv * (xs - t));
+                        proj.is_inside.then(|| r * proj.point + t)
+                    }),
+                };
+                if let Some(q) = surface {
+                    corr = q - xs;
+                    let depth = corr.length();
+                    if newton && depth > 0.0 {
+                        let n = corr / depth;
+                        let g = [n, (q - com).cross(n)];
+                        let h = [n, (cand.start - com0).cross(n)];
+                        for (a, ha) in h.iter().enumerate() {
+                            for (b, gb) in g.iter().enumerate() {
+                                for i in 0..3 {
+                                    for j in 0..3 {
+                                        jacobian[3 * a + i][3 * b + j] += cand.mass * ha[i] * gb[j];
                                     }
                                 }
                             }
                         }
-                        if mu > 0.0 {
-                            corr += dt
-                                * friction_change(
-                                    cand.velocity + corr / dt,
-                                    q,
-                                    corr / dt,
-                                    vk,
-                                    wk,
-                                    com,
-                                    mu,
-                                );
-                        }
-                        inside = true;
-                        break;
                     }
+                    if mu > 0.0 {
+                        corr += dt
+                            * friction_change(
+                                cand.velocity + corr / dt,
+                                q,
+                                corr / dt,
+                                vk,
+                                wk,
+                                com,
+                                mu,
+                            );
+                    }
+                    inside = true;
                 }
                 if inside {
                     let j = cand.mass / dt * corr;
@@ -262,6 +288,12 @@ impl ContactSolver {
             // captured nodes are against the body (the plain fixed point
             // contracts by about Σm/M, and diverges past 1). A step that
             // does not lower the residual is halved next time.
+            if !newton {
+                newton = iterations > 1 && norm > NEWTON_SWITCH * last_residual;
+                last_residual = norm;
+                (vk, wk) = (v_next, w_next);
+                continue;
+            }
             if norm > last_residual {
                 step_scale *= 0.5;
             }
@@ -349,15 +381,17 @@ impl ContactSolver {
 fn solve6(mut m: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
     for c in 0..6 {
         let p = (c..6).max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))?;
-        if !(m[p][c].abs() > 1e-300) {
+        // Also refuses a NaN pivot.
+        if m[p][c].abs().partial_cmp(&1e-300) != Some(std::cmp::Ordering::Greater) {
             return None;
         }
         m.swap(c, p);
         b.swap(c, p);
+        let pivot_row = m[c];
         for r in c + 1..6 {
-            let f = m[r][c] / m[c][c];
-            for k in c..6 {
-                m[r][k] -= f * m[c][k];
+            let f = m[r][c] / pivot_row[c];
+            for (e, &pe) in m[r][c..].iter_mut().zip(&pivot_row[c..]) {
+                *e -= f * pe;
             }
             b[r] -= f * b[c];
         }

@@ -380,8 +380,8 @@ impl ImplicitMidpoint {
             let nodes = sheet.network().nodes();
             let heat = sheet.link_heat();
             let (mut change, mut heated) = (0.0_f64, 0.0_f64);
-            for i in 0..n {
-                let t1 = self.theta0[i] + heat[i] / (nodes.mass[i] * c);
+            for (i, &q) in heat.iter().enumerate().take(n) {
+                let t1 = self.theta0[i] + q / (nodes.mass[i] * c);
                 change = change.max((t1 - self.theta1[i]).abs());
                 heated = heated.max((t1 - self.theta0[i]).abs());
                 self.theta1[i] = t1;

@@ -22,6 +22,7 @@ use glam::DVec3;
 pub(crate) const MIN_STRIP: usize = 2 * NODE_BLOCK;
 
 /// One thread's scratch, kept between steps.
+#[derive(Default)]
 pub(crate) struct Workspace {
     /// A segment's per-link results.
     pub scratch: Box<Scratch>,
@@ -38,19 +39,6 @@ pub(crate) struct Workspace {
     /// The lowest and highest node of this thread's strip outside the awake
     /// range that the last link pass loaded.
     pub loaded: (Option<usize>, Option<usize>),
-}
-
-impl Default for Workspace {
-    fn default() -> Self {
-        Self {
-            scratch: Box::default(),
-            ghost: GhostLinks::default(),
-            ruptures: Vec::new(),
-            ruptured: Vec::new(),
-            candidates: Vec::new(),
-            loaded: (None, None),
-        }
-    }
 }
 
 /// The state of a ghost segment's links, and its trial outputs.

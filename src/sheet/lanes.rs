@@ -118,6 +118,8 @@ macro_rules! compare {
     };
 }
 
+// Lanes by index: the loops the vectorizer turns into one instruction.
+#[allow(clippy::needless_range_loop)]
 impl V8 {
     /// Every lane `x`.
     #[inline(always)]
@@ -199,6 +201,8 @@ impl V8 {
     }
 }
 
+// Lanes by index: the loops the vectorizer turns into one instruction.
+#[allow(clippy::needless_range_loop)]
 impl M8 {
     /// Every lane false.
     #[inline(always)]

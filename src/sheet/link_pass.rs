@@ -264,7 +264,7 @@ pub(crate) fn evaluate_segment<
             if PLASTIC {
                 out.plastic_strain.store_partial(links.plastic_strain, k, n);
             }
-        } else if let Some(t) = trial.as_deref_mut() {
+        } else if let Some(t) = trial {
             out.plastic_strain.store_partial(t.plastic_strain, k, n);
             mask_lanes(out.ruptured).store_partial(t.ruptured, k, n);
         }

@@ -80,7 +80,6 @@ mod tests {
         assert!(parts.take(1).is_empty());
         c[0] = 99;
         assert!(std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| parts.take(2))).is_err());
-        drop(parts);
         assert_eq!(v[3], 99);
     }
 }

@@ -77,6 +77,9 @@ pub struct PaperTiming {
     pub wall_s: f64,
     /// Steps of the run.
     pub steps: u64,
+    /// Median over rounds of the first thread count's wall time over this
+    /// one's (runs interleaved round by round).
+    pub speed_up: f64,
 }
 
 /// Rapier's own soft body on the same sheet and projectile.
@@ -573,22 +576,27 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     // 3. The whole paper case.
     let mut paper = Vec::new();
     let dir = std::env::temp_dir().join(format!("maille-bench-{}", std::process::id()));
-    for &t in &settings.threads {
-        progress(&format!("the paper case, {t} thread(s)"));
-        let mut s = Scenario::paper(SupportCase::Edges, 600.0);
-        s.threads = t;
-        let (mut walls, mut steps) = (Vec::new(), 0);
-        for _ in 0..settings.paper_runs.max(1) {
+    progress("the paper case, every thread count in turn");
+    let mut walls = vec![Vec::new(); settings.threads.len()];
+    let mut steps = vec![0; settings.threads.len()];
+    for _ in 0..settings.paper_runs.max(1) {
+        for (k, &t) in settings.threads.iter().enumerate() {
+            let mut s = Scenario::paper(SupportCase::Edges, 600.0);
+            s.threads = t;
             let start = Instant::now();
             let out = Simulation::new(&s)?.run()?;
             out.write(&dir)?;
-            walls.push(start.elapsed().as_secs_f64());
-            steps = out.summary.steps;
+            walls[k].push(start.elapsed().as_secs_f64());
+            steps[k] = out.summary.steps;
         }
+    }
+    for (k, &t) in settings.threads.iter().enumerate() {
+        let ratios = walls[0].iter().zip(&walls[k]).map(|(a, b)| a / b).collect();
         paper.push(PaperTiming {
             threads: t,
-            wall_s: median(walls),
-            steps,
+            wall_s: median(walls[k].clone()),
+            steps: steps[k],
+            speed_up: median(ratios),
         });
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -815,8 +823,8 @@ impl BenchReport {
         for p in &self.paper {
             let _ = writeln!(
                 s,
-                "  {} thread(s): {:.3} s, {} steps",
-                p.threads, p.wall_s, p.steps
+                "  {} thread(s): {:.3} s, {} steps, speed-up {:.2}",
+                p.threads, p.wall_s, p.steps, p.speed_up
             );
         }
         if !self.rest_skipping.is_empty() {

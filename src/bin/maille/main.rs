@@ -170,16 +170,17 @@ enum Command {
         step_choice: bool,
     },
     /// Speed: ns per link-step by model switch, sheet size and threads, the
-    /// whole paper case, compaction and rest skipping on and off, rapier's
-    /// soft body on the same sheet, memory.
+    /// whole paper case, rest skipping on and off, rapier's soft body on the
+    /// same sheet, memory.
     Bench {
         /// Print the report as JSON instead of the tables.
         #[arg(long)]
         json: bool,
-        /// Sheet sizes of the scaling table, nodes per side.
+        /// Sheet sizes of the scaling table, nodes per side, comma-separated.
         #[arg(long, value_delimiter = ',', default_values_t = [53, 105, 209, 417, 1001])]
         sizes: Vec<usize>,
-        /// Thread counts of the scaling table and the paper case.
+        /// Thread counts of the scaling table and the paper case,
+        /// comma-separated.
         #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
         threads: Vec<usize>,
         /// Rounds of each table.

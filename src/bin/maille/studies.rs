@@ -32,7 +32,7 @@ pub fn step_choice(out: &Path) -> Result<()> {
         .with_context(|| format!("writing {}", csv.display()))?;
     maille::output::write_json(&out.join("step_choice.json"), &report)?;
     println!(
-        "{:<12} {:>6} {:>6} {:>8} {:>10} {:>9} {:>10} {:>7} {:>8} {:>7} {:>9}  {}",
+        "{:<12} {:>6} {:>6} {:>8} {:>10} {:>9} {:>10} {:>7} {:>8} {:>7} {:>9}  within",
         "case",
         "safety",
         "steps",
@@ -44,7 +44,6 @@ pub fn step_choice(out: &Path) -> Result<()> {
         "T_max K",
         "T err",
         "ledger",
-        "within"
     );
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
     for r in report.references.iter().chain(&report.rows) {

@@ -1,6 +1,6 @@
 //! parry shapes as [`ContactShape`]s, and which of them the sheet can touch.
 
-use super::convert::{vec_in, vec_out};
+use super::convert::{real_in, vec_in, vec_out};
 use crate::contact::{ContactShape, SurfacePoint};
 use crate::error::{MailleError, Result};
 use crate::rapier::geometry::{SharedShape, TriMeshFlags};
@@ -24,6 +24,10 @@ impl ContactShape for ParryShape {
     fn local_aabb(&self) -> (DVec3, DVec3) {
         let aabb = self.0.compute_local_aabb();
         (vec_in(aabb.mins), vec_in(aabb.maxs))
+    }
+
+    fn sphere_radius(&self) -> Option<f64> {
+        self.0.as_ball().map(|b| real_in(b.radius))
     }
 }
 
