@@ -235,6 +235,7 @@ impl Sheet {
             + size(&nodes.fixed)
             + size3(&s.force)
             + size(&s.heat)
+            + size(&s.temperature_next)
             + size(&s.damping_force);
         let links = &s.network.links;
         let c = &s.constants;
@@ -245,6 +246,7 @@ impl Sheet {
             + size(&links.strain)
             + size(&links.intact)
             + size(&c.inv_rest_length_sq)
+            + size(&c.rest_length_sq)
             + size(&c.area_over_length);
         (
             node_bytes / nodes.len().max(1),

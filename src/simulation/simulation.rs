@@ -660,13 +660,22 @@ impl Simulation {
             None => self.sheet.ruptures().is_empty(),
         };
         if wanted {
+            // The buffers of the last snapshot are reused: no allocation.
             let network = self.sheet.network();
-            self.snapshot = Some(SheetSnapshot {
+            let snap = self.snapshot.get_or_insert_with(|| SheetSnapshot {
                 time: t,
-                positions: network.nodes().positions().to_vec(),
-                temperatures: network.nodes().temperatures().to_vec(),
-                intact: network.links().intact().to_vec(),
+                positions: Vec::new(),
+                temperatures: Vec::new(),
+                intact: Vec::new(),
             });
+            snap.time = t;
+            snap.positions.clear();
+            snap.positions.extend(network.nodes().positions().iter());
+            snap.temperatures.clear();
+            snap.temperatures
+                .extend_from_slice(network.nodes().temperatures());
+            snap.intact.clear();
+            snap.intact.extend_from_slice(network.links().intact());
         }
     }
 

@@ -80,6 +80,8 @@ pub struct PaperTiming {
     /// Median over rounds of the first thread count's wall time over this
     /// one's (runs interleaved round by round).
     pub speed_up: f64,
+    /// The median wall time per link and step, ns (output included).
+    pub ns_per_link_step: f64,
 }
 
 /// Rapier's own soft body on the same sheet and projectile.
@@ -132,11 +134,13 @@ pub struct MemoryUse {
 /// Everything `maille bench` measures.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BenchReport {
-    /// The instruction set of the hot passes (`avx2` or `baseline`).
+    /// The instruction set of the hot passes (`avx512`, `avx2` or
+    /// `baseline`).
     pub vector_path: String,
-    /// The paper sheet 10 µs into the 600 m/s edge impact, one thread: a
-    /// plain linear spring network (the floor), then maille with each part
-    /// of the model switched off in turn.
+    /// The paper sheet 10 µs into the 600 m/s edge impact, one thread: the
+    /// plain spring stencil (the floor, timed as its `run.sh` times it: a
+    /// fresh 1000-step run), then maille with each part of the model
+    /// switched off in turn.
     pub switches: Vec<StepTiming>,
     /// Sheets of each size at the paper's spacing, 100 steps into the same
     /// impact, on each thread count, every node updated (rest skipping off).
@@ -381,30 +385,20 @@ impl Sim {
 }
 }
 
-/// The floor's timing: [`stencil::Sim`] 10 µs into its impact.
-struct PlainSprings {
-    sim: stencil::Sim,
-}
-
-impl PlainSprings {
-    fn new() -> Result<Self> {
-        let mut sim = stencil::Sim::new(105, 500.0);
-        for _ in 0..100 {
-            sim.forces_stencil();
-            sim.integrate(1e-7);
-        }
-        Ok(Self { sim })
+/// The floor's time per step, s, as `./run.sh` of `shared/bench/plain-springs`
+/// takes it: a fresh [`stencil::Sim`] stepped 1000 steps of 0.1 µs (to
+/// 100 µs). (Its cost varies over the run: the steps from 10 µs on, where
+/// maille's rows are timed, cost about a fifth more than the run's mean.)
+fn plain_springs_step() -> f64 {
+    const STEPS: usize = 1000;
+    let mut sim = stencil::Sim::new(105, 500.0);
+    let start = Instant::now();
+    for _ in 0..STEPS {
+        sim.forces_stencil();
+        sim.integrate(1e-7);
     }
-
-    fn time(&mut self, steps: usize) -> f64 {
-        let start = Instant::now();
-        for _ in 0..steps {
-            self.sim.forces_stencil();
-            self.sim.integrate(1e-7);
-        }
-        std::hint::black_box(&self.sim);
-        start.elapsed().as_secs_f64() / steps as f64
-    }
+    std::hint::black_box(&sim);
+    start.elapsed().as_secs_f64() / STEPS as f64
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -514,11 +508,10 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
         states.push(state);
     }
     let links = states[0].sheet.network().links().len();
-    let mut springs = PlainSprings::new()?;
     let batch = 20;
     let mut seconds = vec![Vec::new(); variants.len() + 2];
     for _ in 0..rounds {
-        seconds[0].push(springs.time(batch));
+        seconds[0].push(plain_springs_step());
         for (k, state) in states.iter().enumerate() {
             let mut s = state.clone();
             seconds[k + 1].push(time_steps(&mut s, batch)?);
@@ -592,11 +585,13 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     }
     for (k, &t) in settings.threads.iter().enumerate() {
         let ratios = walls[0].iter().zip(&walls[k]).map(|(a, b)| a / b).collect();
+        let wall_s = median(walls[k].clone());
         paper.push(PaperTiming {
             threads: t,
-            wall_s: median(walls[k].clone()),
+            wall_s,
             steps: steps[k],
             speed_up: median(ratios),
+            ns_per_link_step: wall_s * 1e9 / (steps[k].max(1) as f64 * links as f64),
         });
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -820,11 +815,20 @@ impl BenchReport {
             s,
             "\nthe whole paper case (edges, 600 m/s, to perforation, history and summary written)"
         );
+        let floor = self
+            .switches
+            .first()
+            .map_or(f64::NAN, |r| r.ns_per_link_step);
         for p in &self.paper {
             let _ = writeln!(
                 s,
-                "  {} thread(s): {:.3} s, {} steps, speed-up {:.2}",
-                p.threads, p.wall_s, p.steps, p.speed_up
+                "  {} thread(s): {:.3} s, {} steps, {:.2} ns/link-step ({:.2}× floor), speed-up {:.2}",
+                p.threads,
+                p.wall_s,
+                p.steps,
+                p.ns_per_link_step,
+                p.ns_per_link_step / floor,
+                p.speed_up
             );
         }
         if !self.rest_skipping.is_empty() {
