@@ -8,11 +8,13 @@
 //! the resulting impulses back.
 
 mod ball;
+mod candidate;
 mod contact_body;
 mod contact_shape;
 mod projection;
 
 pub use ball::Ball;
+pub(crate) use candidate::Candidate;
 pub use contact_body::{BodyShape, ContactBody};
 pub use contact_shape::{ContactShape, SurfacePoint};
 pub(crate) use projection::ContactSolver;

@@ -36,8 +36,8 @@
 //! A body of several shapes projects a node onto the first shape it is
 //! inside.
 
+use super::Candidate;
 use super::ContactBody;
-use crate::sheet::Candidate;
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 

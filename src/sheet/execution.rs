@@ -8,11 +8,12 @@
 //! are lent to it as [`super::parts::Parts`] cut by the plan.
 
 use super::link_pass::{SEGMENT, Scratch};
-use super::node_pass::{Candidate, KickSums, MeasureSums, NODE_BLOCK};
+use super::node_pass::{KickSums, MeasureSums, NODE_BLOCK};
 use super::parts::MAX_MEMBERS;
 use super::rest::Rest;
 use super::schedule::{Plan, Segment};
 use super::team::Team;
+use crate::contact::Candidate;
 use crate::error::{MailleError, Result};
 use crate::simd::Phase;
 use glam::DVec3;

@@ -21,7 +21,6 @@ mod state;
 mod team;
 
 pub use link_pass::LANES;
-pub(crate) use node_pass::Candidate;
 pub use sheet::Sheet;
 pub(crate) use stages::LinkPass;
 pub(crate) use state::ExternalTerms;

@@ -14,6 +14,7 @@
 //! order whatever thread or awake range it is computed in.
 
 use super::link_pass::{LANES, Lanes};
+use crate::contact::Candidate;
 use glam::DVec3;
 
 /// Nodes per block of the node sums (strips of threads are cut at block
@@ -54,23 +55,6 @@ impl MeasureSums {
             ..Self::default()
         }
     }
-}
-
-/// A node the kick–drift found inside a body's box: a contact candidate.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Candidate {
-    /// The node.
-    pub node: u32,
-    /// Its position before the drift, m.
-    pub start: DVec3,
-    /// Its position after the drift (the prediction), m.
-    pub predicted: DVec3,
-    /// Its velocity `v^{n+½}`, m/s.
-    pub velocity: DVec3,
-    /// Its mass, kg.
-    pub mass: f64,
-    /// The velocity the kick gave it, `½Δt·a`, m/s.
-    pub kick: DVec3,
 }
 
 /// A strip's node arrays for the kick–drift (index 0: the strip's first

@@ -4,10 +4,11 @@
 use super::RuptureEvent;
 use super::execution::Execution;
 use super::link_pass::SegmentSums;
-use super::node_pass::{Candidate, NODE_BLOCK};
+use super::node_pass::NODE_BLOCK;
 use super::rest::Rest;
 use super::schedule::LinkSchedule;
 use super::state::{SheetState, SheetTotals};
+use crate::contact::Candidate;
 use crate::contact::{ContactParameters, ContactSolver};
 use crate::error::Result;
 use crate::ledger::EnergyLedger;

@@ -17,12 +17,12 @@ use super::link_pass::{
     scatter,
 };
 use super::node_pass::{
-    BlockedHeatKick, Candidate, HeatKick, HeatKickNodes, KickDriftNodes, KickSums, MeasureSums,
-    NODE_BLOCK, Probe, kick_drift,
+    BlockedHeatKick, HeatKick, HeatKickNodes, KickDriftNodes, KickSums, MeasureSums, NODE_BLOCK,
+    Probe, kick_drift,
 };
 use super::parts::Parts;
 use super::state::ExternalTerms;
-use crate::contact::{ContactBody, ContactReport};
+use crate::contact::{Candidate, ContactBody, ContactReport};
 use crate::material::flow_rule::Softening;
 use crate::material::{GreenLagrange, Hookean, LinkLaw, LinkLawKind};
 use crate::simd::Phase;
