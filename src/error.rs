@@ -79,6 +79,38 @@ pub enum MailleError {
         quantity: String,
     },
 
+    /// The contact projection of a step did not converge: its result would
+    /// leave nodes inside a body or let the body through.
+    #[error(
+        "contact did not converge at t = {time:.6e} s (step {step}, dt = {dt:.3e} s): the projection out of a body reached its cap of {iterations} iterations; raise `contact.max_iterations` or lower the step (`dt_safety`)"
+    )]
+    ContactNotConverged {
+        /// Simulated time at the start of the step, s.
+        time: f64,
+        /// Index of the step.
+        step: u64,
+        /// The step size, s.
+        dt: f64,
+        /// The iteration cap that was reached.
+        iterations: u32,
+    },
+
+    /// A body's surface swept past a node within one step, unseen at both
+    /// ends of the step: the step is too long for the body's speed.
+    #[error(
+        "a body passed through node {node} within one step at t = {time:.6e} s (step {step}, dt = {dt:.3e} s): the step is too long for the body's speed; lower the step (`dt_safety`, `time_step`)"
+    )]
+    Tunnelled {
+        /// Simulated time at the start of the step, s.
+        time: f64,
+        /// Index of the step.
+        step: u64,
+        /// The step size, s.
+        dt: f64,
+        /// The node passed through.
+        node: u32,
+    },
+
     /// A scenario file (or a file it names) is not a valid scenario.
     #[error("{}: {}{}", file.display(), at(key, *line, *column), message)]
     Scenario {
@@ -147,6 +179,33 @@ fn at(key: &str, line: Option<usize>, column: Option<usize>) -> String {
         place
     } else {
         format!("{place}`{key}`: ")
+    }
+}
+
+impl MailleError {
+    /// The error a step's contact report stands for, if any: a projection
+    /// that hit its cap, or a node a body passed through.
+    pub(crate) fn from_contact(
+        report: &crate::contact::ContactReport,
+        time: f64,
+        step: u64,
+        dt: f64,
+        iterations: u32,
+    ) -> Option<Self> {
+        if report.cap_hits > 0 {
+            return Some(MailleError::ContactNotConverged {
+                time,
+                step,
+                dt,
+                iterations,
+            });
+        }
+        report.tunnelled.map(|node| MailleError::Tunnelled {
+            time,
+            step,
+            dt,
+            node,
+        })
     }
 }
 

@@ -3,6 +3,8 @@
 use glam::DVec3;
 
 /// A node the kick–drift found inside a body's box: a contact candidate.
+/// Free nodes are projected out of the body; fixed and attached nodes are
+/// immovable points the body is projected off.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Candidate {
     /// The node.
@@ -17,4 +19,31 @@ pub(crate) struct Candidate {
     pub mass: f64,
     /// The velocity the kick gave it, `½Δt·a`, m/s.
     pub kick: DVec3,
+    /// A fixed or attached node (inverse mass 0): it keeps its prescribed
+    /// motion, and a body that meets it is pushed out of it instead.
+    pub fixed: bool,
+    /// The impulse the bodies gave it in the contact stage, N·s (booked on
+    /// its support when it is fixed).
+    pub impulse: DVec3,
+}
+
+impl Candidate {
+    /// A candidate at the start of the contact stage (no impulse yet).
+    pub fn new(
+        node: u32,
+        [start, predicted, velocity, kick]: [DVec3; 4],
+        mass: f64,
+        fixed: bool,
+    ) -> Self {
+        Self {
+            node,
+            start,
+            predicted,
+            velocity,
+            mass,
+            kick,
+            fixed,
+            impulse: DVec3::ZERO,
+        }
+    }
 }

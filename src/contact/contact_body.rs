@@ -151,6 +151,65 @@ impl ContactBody {
         )
     }
 
+    /// The closest surface point (world, m) of the first of the body's
+    /// shapes that `x` lies inside when the body frame is at `(rotation,
+    /// translation)`, or `None` if `x` is outside every shape.
+    pub fn surface_point(&self, x: DVec3, rotation: DQuat, translation: DVec3) -> Option<DVec3> {
+        (0..self.shapes.len()).find_map(|k| {
+            let (r, t) = self.shape_pose(k, rotation, translation);
+            let p = self.shapes[k]
+                .shape
+                .project_local_point(r.inverse() * (x - t));
+            p.is_inside.then(|| r * p.point + t)
+        })
+    }
+
+    /// The longest step over which the body moves no more than a quarter of
+    /// its thinnest half-size (the smallest half-side of its shapes' local
+    /// boxes), at its speed `|V| + |Ω|·extent`, s: a step the contact can see
+    /// every node through (`f64::INFINITY` for a body at rest or without
+    /// shapes).
+    pub fn crossing_step(&self) -> f64 {
+        let Some(thinnest) = self
+            .shapes
+            .iter()
+            .map(|s| {
+                let (lo, hi) = s.shape.local_aabb();
+                0.5 * (hi - lo).min_element()
+            })
+            .reduce(f64::min)
+        else {
+            return f64::INFINITY;
+        };
+        let (lo, hi) = self.world_aabb(self.rotation, self.translation);
+        let extent = 0.5 * (hi - lo).length();
+        let speed = self.linvel.length() + self.angvel.length() * extent;
+        if speed > 0.0 {
+            0.25 * thinnest / speed
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Whether the surface of some shape swept past a point that moved from
+    /// `start` (at the body's current pose) to `end` (at the pose `to`,
+    /// rotation and translation): the point's path relative to the body
+    /// passes deeper into a shape than a quarter of the shape's smallest
+    /// half-size (its local box's). A node sliding on the surface cuts a
+    /// chord far shallower than that; a node the step carried through the
+    /// body passes deeper.
+    pub fn swept_past(&self, start: DVec3, end: DVec3, to: (DQuat, DVec3)) -> bool {
+        (0..self.shapes.len()).any(|k| {
+            let (r0, t0) = self.shape_pose(k, self.rotation, self.translation);
+            let (r1, t1) = self.shape_pose(k, to.0, to.1);
+            let a = r0.inverse() * (start - t0);
+            let b = r1.inverse() * (end - t1);
+            let shape = &self.shapes[k].shape;
+            let (lo, hi) = shape.local_aabb();
+            shape.path_enters(a, b, 0.125 * (hi - lo).min_element())
+        })
+    }
+
     /// World AABB `(min, max)` of shape `k` when the body frame is at
     /// `(rotation, translation)`, m.
     pub fn shape_aabb(&self, k: usize, rotation: DQuat, translation: DVec3) -> (DVec3, DVec3) {

@@ -29,4 +29,26 @@ pub trait ContactShape: Send + Sync {
     fn sphere_radius(&self) -> Option<f64> {
         None
     }
+
+    /// Whether the straight path from `a` to `b` (local frame, m) passes
+    /// deeper than `tolerance` (m) into the shape: a point its surface swept
+    /// past. Exact for a sphere; otherwise the path is tested at a quarter,
+    /// half and three quarters of its length.
+    fn path_enters(&self, a: DVec3, b: DVec3, tolerance: f64) -> bool {
+        let d = b - a;
+        if let Some(r) = self.sphere_radius() {
+            let len_sq = d.length_squared();
+            let t = if len_sq > 0.0 {
+                (-a.dot(d) / len_sq).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            return (a + t * d).length() < r - tolerance;
+        }
+        [0.25, 0.5, 0.75].iter().any(|&t| {
+            let x = a + t * d;
+            let p = self.project_local_point(x);
+            p.is_inside && p.point.distance(x) > tolerance
+        })
+    }
 }

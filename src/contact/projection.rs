@@ -41,6 +41,12 @@ use super::ContactBody;
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
+/// How much heavier than the body a fixed or attached node acts in contact:
+/// the body is stopped by it to `1/FIXED_MASS_RATIO` of its step's travel
+/// (larger ratios leave Newton on the body's twist with roundoff amplified
+/// past its tolerance).
+const FIXED_MASS_RATIO: f64 = 1e3;
+
 /// The contraction (residual over the last residual) above which the
 /// projection leaves the plain fixed point for Newton on the body's twist.
 const NEWTON_SWITCH: f64 = 0.05;
@@ -84,6 +90,15 @@ pub struct ContactReport {
     pub dissipated: f64,
     /// Work done on the nodes by immovable (kinematic or fixed) bodies, J.
     pub external_work: f64,
+    /// The impulse the supports gave their fixed and attached nodes against
+    /// the bodies, N·s.
+    pub support_impulse: DVec3,
+    /// The work the supports did on their moving (attached) nodes against
+    /// the bodies, J.
+    pub support_work: f64,
+    /// A node a body's surface swept past within the step without either end
+    /// of the node's path being inside it (the first such node), if any.
+    pub tunnelled: Option<u32>,
 }
 
 /// Scratch memory of the projection (no allocation per step once warm).
@@ -98,6 +113,8 @@ pub(crate) struct ContactSolver {
     /// World pose (rotation, its inverse, translation) of each shape of the
     /// body being solved, at the current iterate.
     shape_poses: Vec<(DQuat, DQuat, DVec3)>,
+    /// The start-of-step overlap of each fixed candidate near the body, m.
+    start_depth: Vec<DVec3>,
 }
 
 impl ContactSolver {
@@ -156,9 +173,26 @@ impl ContactSolver {
         } else {
             (DVec3::splat(f64::NEG_INFINITY), DVec3::splat(f64::INFINITY))
         };
+        // A fixed or attached node is an immovable point: a body that meets
+        // it is pushed off it as by a node of `FIXED_MASS_RATIO` times the
+        // body's mass. An immovable body cannot be pushed off: it skips them.
+        let inv_inertia_max = body
+            .inv_inertia
+            .abs()
+            .to_cols_array()
+            .into_iter()
+            .fold(0.0, f64::max);
+        let inv_scale = body
+            .inv_mass
+            .max_element()
+            .max(inv_inertia_max * extent * extent);
+        let fixed_mass = FIXED_MASS_RATIO / inv_scale;
         self.near.clear();
         for (k, c) in candidates.iter().enumerate() {
-            if c.predicted.cmpge(lo).all() && c.predicted.cmple(hi).all() {
+            if c.predicted.cmpge(lo).all()
+                && c.predicted.cmple(hi).all()
+                && (!c.fixed || inv_scale > 0.0)
+            {
                 self.near.push(k as u32);
             }
         }
@@ -170,6 +204,20 @@ impl ContactSolver {
         self.correction.resize(n, DVec3::ZERO);
         self.inside.clear();
         self.inside.resize(n, false);
+        // How deep each fixed node already is in the body at the start of the
+        // step (a node of finite stand-in mass leaves a residual): only what
+        // the step adds is pushed out, so a body resting on fixed nodes stays
+        // at rest instead of being shot off by its leftover overlap.
+        self.start_depth.clear();
+        self.start_depth.resize(n, DVec3::ZERO);
+        for (c, &k) in self.near.iter().enumerate() {
+            let cand = &candidates[k as usize];
+            if cand.fixed
+                && let Some(q) = body.surface_point(cand.start, body.rotation, body.translation)
+            {
+                self.start_depth[c] = q - cand.start;
+            }
+        }
 
         let (com0, mu) = (body.center_of_mass, body.friction);
         let (mut vk, mut wk) = (v0, w0);
@@ -205,6 +253,7 @@ impl ContactSolver {
             for (c, &k) in self.near.iter().enumerate() {
                 let cand = &candidates[k as usize];
                 let xs = cand.predicted;
+                let mass = if cand.fixed { fixed_mass } else { cand.mass };
                 let mut corr = DVec3::ZERO;
                 let mut inside = false;
                 // The closest surface point of the first shape the node is in.
@@ -222,8 +271,17 @@ impl ContactSolver {
                         proj.is_inside.then(|| r * proj.point + t)
                     }),
                 };
+                // A fixed node is pushed out by what the step adds to its
+                // depth, along the current normal (continuous as it comes
+                // and goes); no deeper than at the start, it takes nothing.
+                let start_depth = self.start_depth[c].length();
+                let surface = surface.filter(|q| !cand.fixed || (*q - xs).length() > start_depth);
                 if let Some(q) = surface {
                     corr = q - xs;
+                    if cand.fixed {
+                        let depth = corr.length();
+                        corr *= (depth - start_depth) / depth;
+                    }
                     let depth = corr.length();
                     if newton && depth > 0.0 {
                         let n = corr / depth;
@@ -233,13 +291,13 @@ impl ContactSolver {
                             for (b, gb) in g.iter().enumerate() {
                                 for i in 0..3 {
                                     for j in 0..3 {
-                                        jacobian[3 * a + i][3 * b + j] += cand.mass * ha[i] * gb[j];
+                                        jacobian[3 * a + i][3 * b + j] += mass * ha[i] * gb[j];
                                     }
                                 }
                             }
                         }
                     }
-                    if mu > 0.0 {
+                    if mu > 0.0 && !cand.fixed {
                         corr += dt
                             * friction_change(
                                 cand.velocity + corr / dt,
@@ -254,7 +312,7 @@ impl ContactSolver {
                     inside = true;
                 }
                 if inside {
-                    let j = cand.mass / dt * corr;
+                    let j = mass / dt * corr;
                     j_lin += j;
                     j_ang += (cand.start - com0).cross(j);
                 }
@@ -334,19 +392,42 @@ impl ContactSolver {
         }
         report.iterations = report.iterations.max(iterations);
 
-        // Apply: nodes onto the surface, the body takes the opposite impulse.
+        // Apply: free nodes onto the surface; a fixed node stays and its
+        // support takes the impulse; the body takes the opposite of both.
         let mut de_nodes = 0.0;
+        let mut support_work = 0.0;
         let mut count = 0;
         for (c, &k) in self.near.iter().enumerate() {
             if self.inside[c] {
                 let cand = &mut candidates[k as usize];
-                let dv = self.correction[c] / dt;
-                let (u, m) = (cand.velocity, cand.mass);
-                de_nodes += 0.5 * m * (2.0 * u + dv).dot(dv) - m * dv.dot(cand.kick);
-                cand.velocity = u + dv;
-                cand.predicted += self.correction[c];
+                if cand.fixed {
+                    // The support holds the node on its path against J: it
+                    // gives the node −J and works −J·u on it.
+                    let j = fixed_mass / dt * self.correction[c];
+                    cand.impulse = j;
+                    report.support_impulse -= j;
+                    support_work -= j.dot(cand.velocity);
+                } else {
+                    let dv = self.correction[c] / dt;
+                    let (u, m) = (cand.velocity, cand.mass);
+                    de_nodes += 0.5 * m * (2.0 * u + dv).dot(dv) - m * dv.dot(cand.kick);
+                    cand.impulse = m * dv;
+                    cand.velocity = u + dv;
+                    cand.predicted += self.correction[c];
+                }
                 self.hits.push(k);
                 count += 1;
+            }
+        }
+        // A node the body's surface swept past within the step, unseen at
+        // both ends: the step was too long for the body's speed.
+        let (rot, trans, _) = body.predicted_pose(vk, wk, dt);
+        for (c, &k) in self.near.iter().enumerate() {
+            if !self.inside[c] && report.tunnelled.is_none() {
+                let cand = &candidates[k as usize];
+                if body.swept_past(cand.start, cand.predicted, (rot, trans)) {
+                    report.tunnelled = Some(cand.node);
+                }
             }
         }
         // A dynamic body's kinetic energy changes by ½·(u_old + u_new)·Δp; an
@@ -372,7 +453,8 @@ impl ContactSolver {
         body.nodes_in_contact += count;
         report.nodes_in_contact += count;
         report.external_work += work;
-        report.dissipated += work - (de_nodes + de_body);
+        report.support_work += support_work;
+        report.dissipated += work + support_work - (de_nodes + de_body);
     }
 }
 

@@ -60,6 +60,12 @@ impl Integrator for CentralDifference {
         sheet.begin_step();
         sheet.kick_drift(0.5 * dt, dt, bodies);
         let contact = sheet.project_contacts(bodies, dt);
+        let cap = sheet.contact_parameters().max_iterations;
+        if let Some(e) =
+            MailleError::from_contact(&contact, sheet.time(), sheet.totals().steps, dt, cap)
+        {
+            return Err(e);
+        }
         sheet.links_heat_kick(dt);
         sheet.advance_clock(dt);
         if let Some(quantity) = sheet.non_finite_quantity() {

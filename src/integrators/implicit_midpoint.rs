@@ -446,8 +446,12 @@ impl ImplicitMidpoint {
                 .map(|(b, b0)| b.kinetic_energy() - b0.kinetic_energy())
                 .sum();
             let report = attempt.contact;
-            terms.contact_dissipation = report.external_work - beyond - bodies_kinetic;
+            // The supports' work on attached nodes a body met is energy in.
+            terms.contact_dissipation =
+                report.external_work + report.support_work - beyond - bodies_kinetic;
             terms.contact_work = report.external_work;
+            terms.support_work += report.support_work;
+            terms.support_impulse += report.support_impulse;
         }
         sheet.book_step(terms, attempt.contact, dt, &supports);
         self.heating_rate.clear();
@@ -512,6 +516,12 @@ impl Integrator for ImplicitMidpoint {
             evaluations += attempt.evaluations;
             let factor = self.step_factor(&attempt);
             if attempt.converged {
+                let cap = sheet.contact_parameters().max_iterations;
+                let (time, step) = (sheet.time(), sheet.totals().steps);
+                if let Some(e) = MailleError::from_contact(&attempt.contact, time, step, dt, cap) {
+                    self.restore_start(sheet, bodies);
+                    return Err(e);
+                }
                 evaluations += self.commit(sheet, bodies, dt, &attempt);
                 if let Some(quantity) = sheet.non_finite_quantity() {
                     return Err(MailleError::Unstable {

@@ -287,7 +287,7 @@ pub(crate) fn kick_drift(
     acc.total()
 }
 
-/// The first `m` nodes of a drifted chunk that are free and inside `p`,
+/// The first `m` nodes of a drifted chunk that are inside `p`,
 /// as candidates (the chunk's first node is node `first`): a test of the
 /// x and y coordinates in lanes (nearly every chunk is out on them), the
 /// rest out of line.
@@ -333,15 +333,16 @@ fn push_candidates(
 ) {
     for l in 0..m {
         let at = DVec3::new(x[0][l], x[1][l], x[2][l]);
-        if inv_mass[l] > 0.0 && at.cmpge(p.lo).all() && at.cmple(p.hi).all() {
-            candidates.push(Candidate {
-                node: (first + l) as u32,
-                start: DVec3::new(start[0][l], start[1][l], start[2][l]),
-                predicted: at,
-                velocity: DVec3::new(v[0][l], v[1][l], v[2][l]),
-                mass: mass[l],
-                kick: DVec3::new(kick[0][l], kick[1][l], kick[2][l]),
-            });
+        if at.cmpge(p.lo).all() && at.cmple(p.hi).all() {
+            let start_l = DVec3::new(start[0][l], start[1][l], start[2][l]);
+            let v_l = DVec3::new(v[0][l], v[1][l], v[2][l]);
+            let kick_l = DVec3::new(kick[0][l], kick[1][l], kick[2][l]);
+            candidates.push(Candidate::new(
+                (first + l) as u32,
+                [start_l, at, v_l, kick_l],
+                mass[l],
+                inv_mass[l] == 0.0,
+            ));
         }
     }
 }

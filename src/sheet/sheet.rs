@@ -351,6 +351,15 @@ impl Sheet {
             for (k, &i) in supports.iter().enumerate() {
                 self.state.supports.step_impulse[k] = -dt * self.state.force.get(i as usize);
             }
+            // The fixed nodes a body met: their supports held them.
+            for &c in self.contact.hits() {
+                let c = &self.candidates[c as usize];
+                if c.fixed
+                    && let Ok(k) = self.state.supports.nodes.binary_search(&c.node)
+                {
+                    self.state.supports.step_impulse[k] -= c.impulse;
+                }
+            }
         }
         let t = &mut self.state.totals;
         t.nodes_in_contact = contact.nodes_in_contact;

@@ -168,7 +168,7 @@ impl Sheet {
         });
     }
 
-    /// The resting free nodes of `nodes` (outside the awake range) inside
+    /// The resting nodes of `nodes` (outside the awake range) inside
     /// `probe`, as candidates: they are where they were when last sorted,
     /// so a block whose box misses the probe is skipped whole.
     fn resting_candidates(&mut self, probe: Probe, nodes: Range<usize>) {
@@ -182,15 +182,15 @@ impl Sheet {
             }
             for i in intersect(&nodes, &(b * NODE_BLOCK..(b + 1) * NODE_BLOCK)) {
                 let x = n.position.get(i);
-                if n.inv_mass[i] > 0.0 && x.cmpge(probe.lo).all() && x.cmple(probe.hi).all() {
-                    self.candidates.push(Candidate {
-                        node: i as u32,
-                        start: x,
-                        predicted: x,
-                        velocity: n.velocity.get(i),
-                        mass: n.mass[i],
-                        kick: DVec3::ZERO,
-                    });
+                if x.cmpge(probe.lo).all() && x.cmple(probe.hi).all() {
+                    let v = n.velocity.get(i);
+                    let fixed = n.inv_mass[i] == 0.0;
+                    self.candidates.push(Candidate::new(
+                        i as u32,
+                        [x, x, v, DVec3::ZERO],
+                        n.mass[i],
+                        fixed,
+                    ));
                 }
             }
         }
@@ -214,10 +214,20 @@ impl Sheet {
             .solve(&mut self.candidates, bodies, dt, &self.contact_parameters);
         let g = self.state.gravity;
         let nodes = &mut self.state.network.nodes;
+        let supports = &mut self.state.supports;
         let mut gravity_work = 0.0;
         for &c in self.contact.hits() {
             let c = &self.candidates[c as usize];
             let i = c.node as usize;
+            if c.fixed {
+                // Its support held it against the body.
+                if supports.track_impulses
+                    && let Ok(k) = supports.nodes.binary_search(&c.node)
+                {
+                    supports.step_impulse[k] -= c.impulse;
+                }
+                continue;
+            }
             // Gravity's work on the correction of the drift.
             gravity_work += c.mass * g.dot(c.predicted - nodes.position.get(i));
             nodes.position.set(i, c.predicted);
@@ -228,6 +238,8 @@ impl Sheet {
             gravity_work,
             contact_work: report.external_work,
             contact_dissipation: report.dissipated,
+            support_impulse: report.support_impulse,
+            support_work: report.support_work,
             ..ExternalTerms::default()
         });
         let t = &mut self.state.totals;
@@ -263,15 +275,14 @@ impl Sheet {
         for i in 0..n.len() {
             let (x, v) = (n.position.get(i), n.velocity.get(i));
             let p = x + dt * v;
-            if n.inv_mass[i] > 0.0 && p.cmpge(lo).all() && p.cmple(hi).all() {
-                self.candidates.push(Candidate {
-                    node: i as u32,
-                    start: x,
-                    predicted: p,
-                    velocity: v,
-                    mass: n.mass[i],
-                    kick: DVec3::ZERO,
-                });
+            if p.cmpge(lo).all() && p.cmple(hi).all() {
+                let fixed = n.inv_mass[i] == 0.0;
+                self.candidates.push(Candidate::new(
+                    i as u32,
+                    [x, p, v, DVec3::ZERO],
+                    n.mass[i],
+                    fixed,
+                ));
             }
         }
         let report = self
@@ -280,18 +291,23 @@ impl Sheet {
         let nodes = &mut self.state.network.nodes;
         for &c in self.contact.hits() {
             let c = &self.candidates[c as usize];
-            nodes.velocity.set(c.node as usize, c.velocity);
+            if !c.fixed {
+                nodes.velocity.set(c.node as usize, c.velocity);
+            }
         }
         report
     }
 
-    /// The nodes the last contact stage projected, in order (a node touching
-    /// two bodies appears twice).
+    /// The free nodes the last contact stage projected, in order (a node
+    /// touching two bodies appears twice); fixed nodes a body met are left
+    /// out (they kept their motion).
     pub(crate) fn contact_nodes(&self) -> impl Iterator<Item = usize> + '_ {
         self.contact
             .hits()
             .iter()
-            .map(|&c| self.candidates[c as usize].node as usize)
+            .map(|&c| &self.candidates[c as usize])
+            .filter(|c| !c.fixed)
+            .map(|c| c.node as usize)
     }
 
     /// **Links and heat–kick**, explicit: every link evaluated at the

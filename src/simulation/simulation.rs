@@ -412,9 +412,20 @@ impl Simulation {
         let start = Instant::now();
         let t = self.sheet.time();
         let end = self.scenario.end.clone();
-        // Equal steps up to the next record time, none above the rule's step:
-        // rows land on exact times and the step never jumps.
-        let dt_rule = self.integrator.preferred_step(&self.sheet);
+        let mut coupling = RapierCoupling {
+            bodies: &mut self.world.bodies,
+            colliders: &self.world.colliders,
+            coupled: &self.coupled,
+        };
+        coupling.gather(&mut self.bodies)?;
+        // Equal steps up to the next record time, none above the rule's step
+        // nor long enough for a body to cross a node unseen: rows land on
+        // exact times and the step never jumps.
+        let dt_rule = self
+            .bodies
+            .iter()
+            .map(ContactBody::crossing_step)
+            .fold(self.integrator.preferred_step(&self.sheet), f64::min);
         let to_record = self.next_record.min(end.t_end) - t;
         let dt = to_record / (to_record / dt_rule).ceil().max(1.0);
         if !(dt.is_finite() && dt > 0.0) {
@@ -431,7 +442,6 @@ impl Simulation {
             colliders: &self.world.colliders,
             coupled: &self.coupled,
         };
-        coupling.gather(&mut self.bodies)?;
         let report = self
             .integrator
             .step(&mut self.sheet, &mut self.bodies, dt)?;
@@ -612,6 +622,7 @@ impl Simulation {
             dt_min_s: self.dt_range.0,
             dt_max_s: self.dt_range.1,
             contact_cap_hits: t.contact_cap_hits,
+            support_impulse_n_s: t.support_impulse,
             status: self.status,
             reason: self.reason.clone(),
             scenario: Some(self.scenario.clone()),

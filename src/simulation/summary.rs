@@ -55,8 +55,13 @@ pub struct Summary {
     pub dt_min_s: f64,
     /// Largest step taken, s.
     pub dt_max_s: f64,
-    /// Steps whose contact iteration reached its cap without converging.
+    /// Steps whose contact iteration reached its cap without converging (a
+    /// run stops at the first: always 0 in a complete run).
     pub contact_cap_hits: u64,
+    /// The impulse the supports gave the sheet over the run, N·s: what held
+    /// it against the links' pull and against bodies that met fixed nodes.
+    #[serde(default)]
+    pub support_impulse_n_s: glam::DVec3,
     /// Link-force evaluations over the run (the work of the integrator).
     pub force_evaluations: u64,
     /// Steps rejected and redone with a smaller step (adaptive integrator).

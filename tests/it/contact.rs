@@ -1,13 +1,16 @@
-//! The projection leaves no node inside the body, and reports when its
-//! iteration cap is hit; the sphere's shortcut is the general path; a body
+//! The projection leaves no node inside the body, fails the run when its
+//! iteration cap is hit, holds for any mass ratio, treats fixed nodes as
+//! immovable, and sees every node however fast the body; the sphere's shortcut is the general path; a body
 //! as light as a node converges.
 
 use glam::{DMat3, DVec3};
+use maille::MailleError;
 use maille::contact::{Ball, ContactBody, ContactShape, SurfacePoint};
-use maille::scenario::{Scenario, SupportCase};
-use maille::simulation::Simulation;
+use maille::scenario::{Scenario, SupportCase, Supports};
+use maille::simulation::{Outcome, RunStatus, Simulation};
 use maille::studies::GridImpact;
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 #[test]
 fn no_node_is_left_inside_the_projectile() {
@@ -36,20 +39,152 @@ fn no_node_is_left_inside_the_projectile() {
 }
 
 #[test]
-fn iteration_cap_is_reported() {
+fn a_contact_that_does_not_converge_fails_the_run() {
     let mut scenario = Scenario::paper(SupportCase::Edges, 600.0);
     scenario.sheet.nodes_per_side = 31;
     scenario.end.t_end = 5e-6;
     scenario.contact.max_iterations = 1;
-    let capped = Simulation::new(&scenario).unwrap().run().unwrap().summary;
+    let out = Simulation::new(&scenario)
+        .unwrap()
+        .run_until(&AtomicBool::new(false));
+    assert_eq!(out.summary.status, RunStatus::Failed);
     assert!(
-        capped.contact_cap_hits > 10,
-        "{} cap hits",
-        capped.contact_cap_hits
+        matches!(
+            out.failure,
+            Some(MailleError::ContactNotConverged { iterations: 1, .. })
+        ),
+        "{:?}",
+        out.failure
     );
     scenario.contact.max_iterations = 50;
     let free = Simulation::new(&scenario).unwrap().run().unwrap().summary;
     assert_eq!(free.contact_cap_hits, 0);
+    assert_eq!(free.status, RunStatus::Complete);
+}
+
+#[test]
+fn a_projectile_lighter_than_the_nodes_it_meets_is_stopped() {
+    // Nodes of 1 kg against the 4.4 g sphere: the fixed point alone
+    // diverges (Σm/M ≈ 230 per node); the run must stop the ball, not let
+    // it through untouched.
+    let mut scenario = Scenario::paper(SupportCase::Edges, 600.0);
+    scenario.sheet.nodes_per_side = 21;
+    scenario.sheet.node_mass = 1.0;
+    scenario.end.t_end = 20e-6;
+    let out = Simulation::new(&scenario).unwrap().run().unwrap();
+    let s = &out.summary;
+    assert_eq!(s.contact_cap_hits, 0);
+    assert!(
+        s.final_velocity_m_s.abs() < 30.0,
+        "the ball kept {} m/s",
+        s.final_velocity_m_s
+    );
+    assert!(
+        s.energy_balance_error.abs() < 1e-3,
+        "{}",
+        s.energy_balance_error
+    );
+}
+
+/// The paper's impact at `speed` on a 31² sheet with `extra` fixed nodes.
+fn with_fixed(extra: Vec<u32>, speed: f64) -> Scenario {
+    let mut scenario = Scenario::paper(SupportCase::Edges, speed);
+    scenario.sheet.nodes_per_side = 31;
+    scenario.end.t_end = 30e-6;
+    scenario.supports.push(Supports::Nodes {
+        name: "extra".into(),
+        indices: extra,
+    });
+    scenario
+}
+
+#[test]
+fn fixed_nodes_in_the_path_stop_the_projectile() {
+    // The nine centre nodes of a 31² sheet fixed: the 4.4 g sphere at
+    // 300 m/s meets immovable points and loses its speed to them (the
+    // supports take its momentum); without them it would hit a free sheet.
+    let n = 31u32;
+    let c = n / 2;
+    let centre: Vec<u32> = (c - 1..=c + 1)
+        .flat_map(|r| (c - 1..=c + 1).map(move |k| r * n + k))
+        .collect();
+    let out = Simulation::new(&with_fixed(centre, 300.0))
+        .unwrap()
+        .run()
+        .unwrap();
+    let s = &out.summary;
+    assert!(
+        s.final_velocity_m_s < 30.0,
+        "the ball went on at {} m/s ({:?})",
+        s.final_velocity_m_s,
+        s.outcome
+    );
+    assert!(
+        s.energy_balance_error.abs() < 1e-3,
+        "{}",
+        s.energy_balance_error
+    );
+    // Every fixed node stopped the ball: the support impulse carries its
+    // momentum, 4.4 g × (300 m/s − final).
+    let lost = 4.4e-3 * (300.0 - s.final_velocity_m_s);
+    assert!(
+        s.support_impulse_n_s[2] < -0.5 * lost,
+        "supports took {:?} N·s of {lost}",
+        s.support_impulse_n_s
+    );
+}
+
+#[test]
+fn a_sheet_fixed_everywhere_stops_the_projectile() {
+    let all: Vec<u32> = (0..31 * 31).collect();
+    let out = Simulation::new(&with_fixed(all, 600.0))
+        .unwrap()
+        .run()
+        .unwrap();
+    let s = &out.summary;
+    assert_eq!(s.outcome, Some(Outcome::Stopped), "{s:?}");
+    assert!(s.final_velocity_m_s.abs() < 1.0, "{}", s.final_velocity_m_s);
+    assert!(
+        s.energy_balance_error.abs() < 1e-6,
+        "{}",
+        s.energy_balance_error
+    );
+    assert_eq!(s.broken_links, 0);
+}
+
+#[test]
+fn a_projectile_faster_than_a_step_is_seen_by_every_node() {
+    // At 10⁶ m/s the sphere crosses the sheet in 7 ns, a tenth of the
+    // sheet's step: the run takes steps short enough to see every node.
+    let mut scenario = Scenario::paper(SupportCase::Edges, 1e6);
+    scenario.sheet.nodes_per_side = 21;
+    scenario.end.t_end = 2e-6;
+    let out = Simulation::new(&scenario).unwrap().run().unwrap();
+    let s = &out.summary;
+    assert_eq!(s.outcome, Some(Outcome::Perforated), "{s:?}");
+    assert!(s.max_temperature_k > 300.0, "no heat: the ball met no node");
+    assert!(s.broken_links > 0);
+    assert!(
+        s.energy_balance_error.abs() < 1e-3,
+        "{}",
+        s.energy_balance_error
+    );
+    assert!(s.final_velocity_m_s < 1e6);
+}
+
+#[test]
+fn a_body_that_passes_a_node_within_a_step_is_an_error() {
+    // The library's own loop at the sheet's step: a sphere at 10⁶ m/s moves
+    // 80 µm a step here... at 10⁸ m/s, 8 mm: through the sheet unseen.
+    let mut state = GridImpact {
+        speed: 1e8,
+        ..GridImpact::new(21)
+    }
+    .start()
+    .unwrap();
+    let err = state.steps(5).unwrap_err();
+    assert!(matches!(err, MailleError::Tunnelled { .. }), "{err:?}");
+    assert!(err.to_string().contains("lower the step"), "{err}");
 }
 
 /// A sphere that does not say it is one: the projection takes its general

@@ -145,7 +145,9 @@ fn free_floating_scene_conserves_momentum_and_angular_momentum() {
 #[test]
 fn off_centre_hit_spins_the_right_way() {
     // A rod along x strikes a sheet that covers only its +x half: the sheet
-    // pushes the +x end back, so the rod turns about +y.
+    // pushes the +x end back, so the rod turns about +y. (Its half-width,
+    // 3.5 mm, keeps the fixed edge's nodes, 1 mm apart, off its side faces:
+    // a node exactly on a face would be in or out by roundoff.)
     let mut network = grid(21, 0.02);
     for c in network.nodes_mut().positions_mut().components_mut()[0].iter_mut() {
         *c += 0.012;
@@ -162,7 +164,7 @@ fn off_centre_hit_spins_the_right_way() {
         RigidBodyBuilder::dynamic()
             .translation(Vector::new(0.0, 0.0, -3.01e-3))
             .linvel(Vector::new(0.0, 0.0, 50.0)),
-        ColliderBuilder::cuboid(0.015, 3e-3, 3e-3).mass(0.01),
+        ColliderBuilder::cuboid(0.015, 3.5e-3, 3e-3).mass(0.01),
     );
     let mut pipeline = ChainMailPipeline::new();
     pipeline.couple(collider, &w.colliders).unwrap();

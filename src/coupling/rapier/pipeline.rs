@@ -394,6 +394,10 @@ impl ChainMailPipeline {
             let (sheet, integrator) = s.parts();
             preferred = preferred.min(integrator.preferred_step(sheet));
         }
+        // No substep long enough for a body to cross a node unseen.
+        for t in &self.tracks {
+            preferred = preferred.min(t.body.crossing_step());
+        }
         let wanted = (dt / preferred).ceil().max(1.0);
         if wanted.is_nan() || wanted > self.params.max_substeps as f64 {
             return Err(MailleError::Unstable {
