@@ -10,7 +10,7 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum MailleError {
     /// A parameter is outside the range the model accepts.
-    #[error("invalid `{name}` = {value}: {allowed}")]
+    #[error("invalid `{}` = {}: {allowed}", shown(name), shown(value))]
     InvalidParameter {
         /// The parameter's name: its key in a scenario file (`projectiles[0].mass`).
         name: String,
@@ -209,6 +209,52 @@ impl MailleError {
     }
 }
 
+/// A value as a message shows it: non-printing characters escaped, and cut
+/// to [`SHOWN_CHARS`] characters (`…` marking the cut), so that no input —
+/// a 10 kB key, a NUL byte, a file's contents — is echoed as it stands.
+pub fn shown(value: &str) -> String {
+    let mut out = String::new();
+    let mut chars = 0;
+    for c in value.chars() {
+        let piece: String = if c.is_control() || c == '\u{feff}' {
+            c.escape_default().collect()
+        } else {
+            c.to_string()
+        };
+        chars += piece.chars().count();
+        if chars > SHOWN_CHARS - 1 {
+            out.push('…');
+            return out;
+        }
+        out.push_str(&piece);
+    }
+    out
+}
+
+/// The most characters of an input a message shows (see [`shown`]).
+pub const SHOWN_CHARS: usize = 40;
+
+/// A number as a message shows it: as written when short, else in
+/// scientific notation (`1e308`, not 309 digits).
+pub fn shown_number(value: f64) -> String {
+    let plain = format!("{value}");
+    if plain.len() <= 12 {
+        plain
+    } else {
+        format!("{value:e}")
+    }
+}
+
+/// A vector as a message shows it: `[x, y, z]`, each as [`shown_number`].
+pub fn shown_vector(v: glam::DVec3) -> String {
+    format!(
+        "[{}, {}, {}]",
+        shown_number(v.x),
+        shown_number(v.y),
+        shown_number(v.z)
+    )
+}
+
 /// Shorthand for `Result<T, MailleError>`.
 pub type Result<T> = std::result::Result<T, MailleError>;
 
@@ -219,7 +265,7 @@ pub(crate) fn positive(name: impl Into<String>, value: f64) -> Result<f64> {
     } else {
         Err(MailleError::InvalidParameter {
             name: name.into(),
-            value: format!("{value}"),
+            value: shown_number(value),
             allowed: "a finite number greater than zero",
         })
     }
@@ -232,8 +278,27 @@ pub(crate) fn non_negative(name: impl Into<String>, value: f64) -> Result<f64> {
     } else {
         Err(MailleError::InvalidParameter {
             name: name.into(),
-            value: format!("{value}"),
+            value: shown_number(value),
             allowed: "a finite number, zero or greater",
+        })
+    }
+}
+
+/// Checks that `value` is finite and in `(0, max]`; `allowed` says so in
+/// words, with the unit.
+pub(crate) fn positive_at_most(
+    name: impl Into<String>,
+    value: f64,
+    max: f64,
+    allowed: &'static str,
+) -> Result<f64> {
+    if value.is_finite() && value > 0.0 && value <= max {
+        Ok(value)
+    } else {
+        Err(MailleError::InvalidParameter {
+            name: name.into(),
+            value: shown_number(value),
+            allowed,
         })
     }
 }

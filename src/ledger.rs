@@ -77,12 +77,37 @@ impl EnergyLedger {
     /// The imbalance relative to the energy that entered the system
     /// (`initial + |external work|`), dimensionless; zero for a system that
     /// never had any energy.
+    ///
+    /// NaN when any term is not finite: a state that cannot be balanced is
+    /// never reported as balanced.
     pub fn balance_error(&self) -> f64 {
+        if self.non_finite_term().is_some() {
+            return f64::NAN;
+        }
         let scale = self.initial + self.external_work.abs();
         if scale > 0.0 {
             self.imbalance() / scale
         } else {
             0.0
         }
+    }
+
+    /// The first term that is not a finite number, with its value, if any
+    /// (`kinetic energy of the bodies = inf`).
+    pub fn non_finite_term(&self) -> Option<String> {
+        [
+            ("kinetic energy of the nodes", self.kinetic_nodes),
+            ("kinetic energy of the bodies", self.kinetic_bodies),
+            ("elastic energy", self.elastic),
+            ("heat", self.heat),
+            ("energy released at rupture", self.released_at_rupture),
+            ("contact dissipation", self.contact_dissipation),
+            ("damping dissipation", self.damping),
+            ("external work", self.external_work),
+            ("initial energy", self.initial),
+        ]
+        .into_iter()
+        .find(|(_, v)| !v.is_finite())
+        .map(|(name, v)| format!("{name} = {v}"))
     }
 }

@@ -1,7 +1,7 @@
 //! Material parameters and physics switches.
 
 use super::LinkLawKind;
-use crate::error::{MailleError, Result, non_negative, positive};
+use crate::error::{MailleError, Result, non_negative, positive, positive_at_most};
 use serde::{Deserialize, Serialize};
 
 /// The link material (MODEL.md §6: aluminium). SI units.
@@ -75,7 +75,12 @@ impl Material {
         positive("specific_heat", self.specific_heat)?;
         non_negative("conductivity", self.conductivity)?;
         positive("rupture_plastic_strain", self.rupture_plastic_strain)?;
-        positive("initial_temperature", self.initial_temperature)?;
+        positive_at_most(
+            "initial_temperature",
+            self.initial_temperature,
+            1e5,
+            "a temperature above 0 and at most 1e5 K",
+        )?;
         non_negative("link_damping", self.link_damping)?;
         if self.thermal_softening > 0.0 && !(self.yield_stress / self.thermal_softening).is_finite()
         {

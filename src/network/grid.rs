@@ -1,7 +1,7 @@
 //! The paper's plain square sheet.
 
 use super::{Links, Network, Nodes};
-use crate::error::{MailleError, Result, positive};
+use crate::error::{MailleError, Result, positive, positive_at_most};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
@@ -100,10 +100,25 @@ impl SquareGrid {
                 allowed: "an integer from 2 to 46000",
             });
         }
-        positive("side", self.side)?;
-        positive("thickness", self.thickness)?;
-        positive("node_mass", self.node_mass)?;
-        positive("temperature", self.temperature)?;
+        positive_at_most("side", self.side, 1e3, "a length above 0 and at most 1e3 m")?;
+        positive_at_most(
+            "thickness",
+            self.thickness,
+            1e3,
+            "a length above 0 and at most 1e3 m",
+        )?;
+        positive_at_most(
+            "node_mass",
+            self.node_mass,
+            1e9,
+            "a mass above 0 and at most 1e9 kg",
+        )?;
+        positive_at_most(
+            "temperature",
+            self.temperature,
+            1e5,
+            "a temperature above 0 and at most 1e5 K",
+        )?;
         if let LinkArea::FromNodeMass { density } = self.link_area {
             positive("link_area.from_node_mass.density", density)?;
         }

@@ -2,7 +2,7 @@
 //! key, its line and what is allowed.
 
 use super::Scenario;
-use crate::error::{MailleError, Result};
+use crate::error::{MailleError, Result, shown};
 use crate::network::{Links, Network, Nodes, SquareGrid};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -30,13 +30,16 @@ pub fn parse(text: &str, file: &Path) -> Result<Scenario> {
             let (l, c) = line_column(text, s.start);
             (Some(l), Some(c))
         });
-        let key = line.and_then(|l| key_on_line(text, l)).unwrap_or_default();
+        let key = line
+            .and_then(|l| key_on_line(text, l))
+            .map(|k| shown(&k))
+            .unwrap_or_default();
         MailleError::Scenario {
             file: file.to_path_buf(),
             key,
             line,
             column,
-            message: e.message().trim().to_string(),
+            message: shown_message(e.message().trim()),
         }
     })?;
     if let Some(net) = &scenario.network_file
@@ -64,7 +67,7 @@ pub fn in_file(e: MailleError, text: &str, file: &Path) -> MailleError {
                 key: name,
                 line: at.map(|a| a.0),
                 column: at.map(|a| a.1),
-                message: format!("{value} is not allowed: {allowed}"),
+                message: format!("{} is not allowed: {allowed}", shown(&value)),
             }
         }
         MailleError::EmptySelection { name, hint } => {
@@ -90,6 +93,27 @@ pub fn in_file(e: MailleError, text: &str, file: &Path) -> MailleError {
             }
         }
         other => other,
+    }
+}
+
+/// A parser's message, each line's quoted inputs and the whole kept short:
+/// control characters escaped, at most 200 characters.
+fn shown_message(message: &str) -> String {
+    let escaped: String = message
+        .chars()
+        .flat_map(|c| {
+            if c.is_control() && c != '\n' {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect();
+    if escaped.chars().count() > 200 {
+        let cut: String = escaped.chars().take(199).collect();
+        format!("{cut}…")
+    } else {
+        escaped
     }
 }
 
@@ -254,7 +278,7 @@ pub fn load_network(path: &Path, grid: &SquareGrid, temperature: f64) -> Result<
                 key: line.and_then(|l| key_on_line(&text, l)).unwrap_or_default(),
                 line,
                 column,
-                message: e.message().trim().to_string(),
+                message: shown_message(e.message().trim()),
             }
         })?
     };

@@ -1,7 +1,9 @@
 //! The scenario type.
 
 use crate::contact::ContactParameters;
-use crate::error::{MailleError, Result, non_negative, positive};
+use crate::error::{
+    MailleError, Result, non_negative, positive, positive_at_most, shown_number, shown_vector,
+};
 use crate::integrators::{IntegratorSettings, TimeStep};
 use crate::material::{Material, ModelSwitches};
 use crate::network::SquareGrid;
@@ -272,13 +274,23 @@ impl Default for Scenario {
 }
 
 fn finite_vector(name: String, v: DVec3) -> Result<()> {
-    if v.is_finite() {
+    bounded_vector(
+        name,
+        v,
+        1e6,
+        "three finite numbers, each at most 1e6 in size",
+    )
+}
+
+/// Checks that every component of `v` is finite and at most `max` in size.
+fn bounded_vector(name: String, v: DVec3, max: f64, allowed: &'static str) -> Result<()> {
+    if v.is_finite() && v.abs().max_element() <= max {
         Ok(())
     } else {
         Err(MailleError::InvalidParameter {
             name,
-            value: format!("{v}"),
-            allowed: "three finite numbers",
+            value: shown_vector(v),
+            allowed,
         })
     }
 }
@@ -334,11 +346,11 @@ impl Scenario {
             let key = |f: &str| format!("projectiles[{k}].{f}");
             match &p.shape {
                 ProjectileShape::Ball { radius } => {
-                    positive(key("shape.radius"), *radius)?;
+                    length(key("shape.radius"), *radius)?;
                 }
                 ProjectileShape::Cuboid { half_extents } => {
                     for c in half_extents.to_array() {
-                        positive(key("shape.half_extents"), c)?;
+                        length(key("shape.half_extents"), c)?;
                     }
                 }
                 ProjectileShape::Cylinder {
@@ -349,30 +361,51 @@ impl Scenario {
                     radius,
                     half_length,
                 } => {
-                    positive(key("shape.radius"), *radius)?;
-                    positive(key("shape.half_length"), *half_length)?;
+                    length(key("shape.radius"), *radius)?;
+                    length(key("shape.half_length"), *half_length)?;
                 }
                 ProjectileShape::Cone {
                     radius,
                     half_height,
                 } => {
-                    positive(key("shape.radius"), *radius)?;
-                    positive(key("shape.half_height"), *half_height)?;
+                    length(key("shape.radius"), *radius)?;
+                    length(key("shape.half_height"), *half_height)?;
                 }
             }
-            positive(key("mass"), p.mass)?;
-            non_negative(key("speed"), p.speed)?;
+            positive_at_most(
+                key("mass"),
+                p.mass,
+                1e9,
+                "a mass above 0 and at most 1e9 kg",
+            )?;
+            if !(p.speed.is_finite() && (0.0..=1e8).contains(&p.speed)) {
+                return Err(MailleError::InvalidParameter {
+                    name: key("speed"),
+                    value: shown_number(p.speed),
+                    allowed: "a speed from 0 to 1e8 m/s (a third of light's: past it Newton's mechanics does not hold)",
+                });
+            }
             finite_vector(key("direction"), p.direction)?;
             finite_vector(key("aim"), p.aim)?;
-            finite_vector(key("orientation"), p.orientation)?;
-            finite_vector(key("angular_velocity"), p.angular_velocity)?;
+            bounded_vector(
+                key("orientation"),
+                p.orientation,
+                1e3,
+                "a rotation vector of finite components, each at most 1e3 rad",
+            )?;
+            bounded_vector(
+                key("angular_velocity"),
+                p.angular_velocity,
+                1e9,
+                "finite components, each at most 1e9 rad/s",
+            )?;
             if let Some(x) = p.position {
                 finite_vector(key("position"), x)?;
             }
             if p.direction.length() == 0.0 || (p.position.is_none() && p.direction.z == 0.0) {
                 return Err(MailleError::InvalidParameter {
                     name: key("direction"),
-                    value: format!("{}", p.direction),
+                    value: shown_vector(p.direction),
                     allowed: "a non-zero vector, with a component normal to the sheet (z) unless `position` is given",
                 });
             }
@@ -412,6 +445,11 @@ impl Scenario {
         }
         Ok(())
     }
+}
+
+/// Checks a length of a projectile's shape: finite, above 0, at most 1 km.
+fn length(name: String, value: f64) -> Result<f64> {
+    positive_at_most(name, value, 1e3, "a length above 0 and at most 1e3 m")
 }
 
 /// Puts `table` in front of the parameter's name of an error.

@@ -4,7 +4,7 @@ use super::perforation::supported_nodes;
 use super::{History, HistoryRow, Summary};
 use crate::contact::ContactBody;
 use crate::coupling::CouplingManager;
-use crate::coupling::rapier::convert::{real_in, real_out, vec_in, vec_out};
+use crate::coupling::rapier::convert::{quat_in, real_in, real_out, vec_in, vec_out};
 use crate::coupling::rapier::{RapierCoupling, check_speed_cap};
 use crate::error::{MailleError, Result};
 use crate::integrators::{Integrator, StepReport, TimeStep};
@@ -274,8 +274,8 @@ impl Simulation {
                     let start = p.position.unwrap_or(p.aim);
                     return Err(MailleError::InvalidParameter {
                         name: format!("projectiles[{k}].position"),
-                        value: format!("{start} (node {i} at {x} is inside the projectile)"),
-                        allowed: "a start outside the sheet (leave `position` out to start the projectile touching the sheet at `aim`)",
+                        value: format!("{} (node {i} inside)", crate::error::shown_vector(start)),
+                        allowed: "a start with no node of the sheet inside the projectile (leave `position` out to start the projectile touching the sheet at `aim`)",
                     });
                 }
             }
@@ -318,6 +318,13 @@ impl Simulation {
             outcome: None,
             wall: Duration::ZERO,
         };
+        if let Some(q) = sim.non_finite_quantity() {
+            return Err(MailleError::InvalidParameter {
+                name: "the scenario's initial state".into(),
+                value: q,
+                allowed: "inputs whose sheet, projectiles and energies are finite numbers                           (a mass, speed or temperature so large that its energy overflows is not)",
+            });
+        }
         sim.record();
         sim.next_record = scenario.record_interval;
         Ok(sim)
@@ -401,6 +408,31 @@ impl Simulation {
         self.sheet.ledger(kinetic_body, self.initial_energy)
     }
 
+    /// The first quantity of the run that is not a finite number, named
+    /// with its value: the sheet's totals, a projectile's pose and
+    /// velocities, the ledger's terms.
+    pub fn non_finite_quantity(&self) -> Option<String> {
+        if let Some(q) = self.sheet.non_finite_quantity() {
+            return Some(q);
+        }
+        for (k, &h) in self.projectiles.iter().enumerate() {
+            let rb = &self.world.bodies[h];
+            let q = quat_in(*rb.rotation());
+            let checks = [
+                ("position", vec_in(rb.center_of_mass())),
+                ("velocity", vec_in(rb.linvel())),
+                ("angular velocity", vec_in(rb.angvel())),
+                ("rotation", glam::DVec3::new(q.x, q.y, q.z + q.w)),
+            ];
+            if let Some((name, v)) = checks.into_iter().find(|(_, v)| !v.is_finite()) {
+                return Some(format!("projectiles[{k}] {name} is {v}"));
+            }
+        }
+        self.ledger()
+            .non_finite_term()
+            .map(|t| format!("the energy ledger's {t}"))
+    }
+
     /// How the run ended, once it has.
     pub fn outcome(&self) -> Option<Outcome> {
         self.outcome
@@ -460,6 +492,14 @@ impl Simulation {
         });
 
         self.dt_range = (self.dt_range.0.min(dt), self.dt_range.1.max(dt));
+        if let Some(quantity) = self.non_finite_quantity() {
+            return Err(MailleError::Unstable {
+                time: self.sheet.time(),
+                step: self.sheet.totals().steps,
+                dt,
+                quantity,
+            });
+        }
         let totals = *self.sheet.totals();
         self.max_temperature = self.max_temperature.max(totals.max_temperature);
         if report.ruptures > 0 && self.first_rupture_time.is_none() {
@@ -535,7 +575,9 @@ impl Simulation {
         if let Some(e) = &failure {
             self.status = RunStatus::Failed;
             self.reason = Some(e.to_string());
-            self.record();
+            if self.non_finite_quantity().is_none() {
+                self.record();
+            }
         }
         let mut out = self.finish();
         out.failure = failure;

@@ -90,7 +90,7 @@ fn bad_input_is_a_clear_error_with_status_2() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("projectiles[0].speed") && err.contains("zero or greater"),
+        err.contains("projectiles[0].speed") && err.contains("from 0 to 1e8"),
         "{err}"
     );
     let out = maille()

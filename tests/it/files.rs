@@ -68,13 +68,13 @@ fn every_bad_scenario_is_refused_naming_its_key_and_line() {
         (
             "negative_mass",
             "[sheet]\nnode_mass = -1.0\n",
-            &["sheet.node_mass", "greater than zero"],
+            &["sheet.node_mass", "above 0"],
             Some(2),
         ),
         (
             "zero_side",
             "[sheet]\nside = 0.0\n",
-            &["sheet.side", "greater than zero"],
+            &["sheet.side", "above 0"],
             Some(2),
         ),
         (

@@ -19,6 +19,7 @@ mod plugin;
 #[cfg(feature = "rapier-f64")]
 mod reference;
 mod rest;
+mod robustness;
 mod smith1958;
 mod stability;
 mod supports;
