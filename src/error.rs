@@ -111,6 +111,23 @@ pub enum MailleError {
         node: u32,
     },
 
+    /// A sheet too large for the memory the machine has available.
+    #[error(
+        "{what} needs about {} ({} B per node, {} B per link), but {} are available: use a smaller sheet",
+        crate::machine::human_bytes(*needed),
+        crate::machine::BYTES_PER_NODE,
+        crate::machine::BYTES_PER_LINK,
+        crate::machine::human_bytes(*available)
+    )]
+    TooLarge {
+        /// The sheet (`a 46000 × 46000 sheet`).
+        what: String,
+        /// Bytes it would need.
+        needed: u64,
+        /// Bytes available now.
+        available: u64,
+    },
+
     /// A scenario file (or a file it names) is not a valid scenario.
     #[error("{}: {}{}", file.display(), at(key, *line, *column), message)]
     Scenario {

@@ -35,6 +35,7 @@ pub mod coupling;
 pub mod error;
 pub mod integrators;
 pub mod ledger;
+pub mod machine;
 pub mod material;
 pub mod network;
 pub mod output;

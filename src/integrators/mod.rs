@@ -65,14 +65,20 @@ pub trait Integrator {
 }
 
 /// Which integrator a run uses, with its settings.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum IntegratorSettings {
-    /// Explicit central difference (the default).
-    #[default]
-    CentralDifference,
+    /// Explicit central difference (the default). (An empty struct, so that
+    /// a key beside its `kind` is refused rather than ignored.)
+    CentralDifference {},
     /// The paper's staggered implicit midpoint rule.
     ImplicitMidpoint(ImplicitMidpointSettings),
+}
+
+impl Default for IntegratorSettings {
+    fn default() -> Self {
+        IntegratorSettings::CentralDifference {}
+    }
 }
 
 impl IntegratorSettings {
@@ -84,7 +90,7 @@ impl IntegratorSettings {
     /// The name, as on the command line.
     pub fn name(&self) -> &'static str {
         match self {
-            IntegratorSettings::CentralDifference => "central-difference",
+            IntegratorSettings::CentralDifference {} => "central-difference",
             IntegratorSettings::ImplicitMidpoint(_) => "implicit-midpoint",
         }
     }
@@ -92,7 +98,7 @@ impl IntegratorSettings {
     /// Checks the settings.
     pub fn validate(&self) -> Result<()> {
         match self {
-            IntegratorSettings::CentralDifference => Ok(()),
+            IntegratorSettings::CentralDifference {} => Ok(()),
             IntegratorSettings::ImplicitMidpoint(s) => s.validate(),
         }
     }
@@ -101,7 +107,7 @@ impl IntegratorSettings {
     /// `time_step` (the initial step of an adaptive one).
     pub fn build(&self, time_step: TimeStep) -> Box<dyn Integrator + Send> {
         match self {
-            IntegratorSettings::CentralDifference => Box::new(CentralDifference::new(time_step)),
+            IntegratorSettings::CentralDifference {} => Box::new(CentralDifference::new(time_step)),
             IntegratorSettings::ImplicitMidpoint(s) => {
                 Box::new(ImplicitMidpoint::new(s.clone(), time_step))
             }

@@ -100,13 +100,15 @@ impl SquareGrid {
                 allowed: "an integer from 2 to 46000",
             });
         }
-        positive_at_most("side", self.side, 1e3, "a length above 0 and at most 1e3 m")?;
-        positive_at_most(
-            "thickness",
-            self.thickness,
-            1e3,
-            "a length above 0 and at most 1e3 m",
-        )?;
+        for (name, length) in [("side", self.side), ("thickness", self.thickness)] {
+            if !(length.is_finite() && (1e-9..=1e3).contains(&length)) {
+                return Err(MailleError::InvalidParameter {
+                    name: name.into(),
+                    value: crate::error::shown_number(length),
+                    allowed: "a length from 1e-9 to 1e3 m",
+                });
+            }
+        }
         positive_at_most(
             "node_mass",
             self.node_mass,
@@ -126,10 +128,17 @@ impl SquareGrid {
         Ok(())
     }
 
-    /// Builds the network; errors as [`SquareGrid::validate`].
+    /// Builds the network; errors as [`SquareGrid::validate`], or
+    /// [`MailleError::TooLarge`] for a sheet the machine's available memory
+    /// cannot hold (checked before anything is allocated).
     pub fn build(&self) -> Result<Network> {
         self.validate()?;
         let n = self.nodes_per_side;
+        crate::machine::check_sheet_memory(
+            &format!("a {n} × {n} sheet"),
+            (n * n) as u64,
+            (2 * n * (n - 1)) as u64,
+        )?;
         let area = self.area();
         let h = self.spacing();
         let c = (n as f64 - 1.0) / 2.0;

@@ -26,18 +26,37 @@ impl Network {
         if nodes.is_empty() {
             return Err(MailleError::EmptyNetwork);
         }
+        if nodes.len() < 2 || links.is_empty() {
+            return Err(MailleError::InvalidParameter {
+                name: "network".into(),
+                value: format!("{} nodes, {} links", nodes.len(), links.len()),
+                allowed: "at least two nodes and one link",
+            });
+        }
         for i in 0..nodes.len() {
             let p = nodes.reference_position[i];
-            if !p.is_finite() {
+            if !(p.is_finite() && p.abs().max_element() <= 1e3) {
                 return Err(MailleError::InvalidParameter {
-                    name: "node position".into(),
-                    value: format!("{p} (node {i})"),
-                    allowed: "finite coordinates, m",
+                    name: format!("nodes[{i}].position"),
+                    value: crate::error::shown_vector(p),
+                    allowed: "finite coordinates, each at most 1e3 m",
                 });
             }
-            crate::error::positive("node mass", nodes.mass[i])?;
-            crate::error::positive("node temperature", nodes.temperature[i])?;
+            crate::error::positive_at_most(
+                format!("nodes[{i}].mass"),
+                nodes.mass[i],
+                1e9,
+                "a mass above 0 and at most 1e9 kg",
+            )?;
+            crate::error::positive_at_most(
+                format!("nodes[{i}].temperature"),
+                nodes.temperature[i],
+                1e5,
+                "a temperature above 0 and at most 1e5 K",
+            )?;
         }
+        let mut seen: std::collections::HashMap<(usize, usize), usize> =
+            std::collections::HashMap::with_capacity(links.len());
         let n = nodes.len();
         for l in 0..links.len() {
             let [a, b] = links.ends[l].map(|i| i as usize);
@@ -59,7 +78,19 @@ impl Network {
                     length,
                 });
             }
-            crate::error::positive("link area", links.area[l])?;
+            crate::error::positive_at_most(
+                format!("links[{l}].area"),
+                links.area[l],
+                1.0,
+                "an area above 0 and at most 1 m²",
+            )?;
+            if let Some(first) = seen.insert((a.min(b), a.max(b)), l) {
+                return Err(MailleError::InvalidParameter {
+                    name: format!("links[{l}]"),
+                    value: format!("nodes {a} and {b}, as links[{first}]"),
+                    allowed: "each pair of nodes joined by one link at most",
+                });
+            }
             links.rest_length[l] = length;
         }
         Ok(Self { nodes, links })

@@ -117,6 +117,25 @@ fn shown_message(message: &str) -> String {
     }
 }
 
+/// A parser's message about a file that may not be a network file at all
+/// (a system file named by mistake): what it quotes of the file's text is
+/// left out, the rest kept short (see [`shown_message`]).
+fn without_contents(message: &str) -> String {
+    let mut out = String::new();
+    let mut quoted = false;
+    for c in message.chars() {
+        if c == '"' {
+            if !quoted {
+                out.push_str("\"…\"");
+            }
+            quoted = !quoted;
+        } else if !quoted {
+            out.push(c);
+        }
+    }
+    shown_message(&out)
+}
+
 /// The scenario as TOML, every value written out: reads back to the same
 /// scenario.
 pub fn to_toml(scenario: &Scenario) -> String {
@@ -265,7 +284,7 @@ pub fn load_network(path: &Path, grid: &SquareGrid, temperature: f64) -> Result<
             key: String::new(),
             line: Some(e.line()),
             column: Some(e.column()),
-            message: e.to_string(),
+            message: without_contents(&e.to_string()),
         })?
     } else {
         toml::from_str(&text).map_err(|e| {
@@ -273,12 +292,13 @@ pub fn load_network(path: &Path, grid: &SquareGrid, temperature: f64) -> Result<
                 let (l, c) = line_column(&text, s.start);
                 (Some(l), Some(c))
             });
+            // No key from the file's line: it may not be a network file.
             MailleError::Scenario {
                 file: path.to_path_buf(),
-                key: line.and_then(|l| key_on_line(&text, l)).unwrap_or_default(),
+                key: String::new(),
                 line,
                 column,
-                message: shown_message(e.message().trim()),
+                message: without_contents(e.message().trim()),
             }
         })?
     };

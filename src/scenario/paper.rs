@@ -21,7 +21,7 @@ impl SupportCase {
     pub fn supports(self) -> Supports {
         match self {
             SupportCase::Corners => Supports::Corners { radius: 2.7e-3 },
-            SupportCase::Edges => Supports::Edges,
+            SupportCase::Edges => Supports::Edges {},
         }
     }
 }

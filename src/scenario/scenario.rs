@@ -16,8 +16,9 @@ use std::path::PathBuf;
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Supports {
     /// The nodes lying exactly on the four edges of the sheet's bounding
-    /// rectangle.
-    Edges,
+    /// rectangle. (An empty struct, so that a key beside its `kind` is
+    /// refused rather than ignored.)
+    Edges {},
     /// The nodes within `radius` (m) of a corner (paper: 2.7 mm).
     Corners {
         /// Selection radius, m.
@@ -37,7 +38,7 @@ impl Supports {
     /// `corners`, or the list's name.
     pub fn label(&self) -> &str {
         match self {
-            Supports::Edges => "edges",
+            Supports::Edges {} => "edges",
             Supports::Corners { .. } => "corners",
             Supports::Nodes { name, .. } => name,
         }
@@ -259,7 +260,7 @@ impl Default for Scenario {
             network_file: None,
             material: Material::aluminium(),
             switches: ModelSwitches::default(),
-            supports: vec![Supports::Edges],
+            supports: vec![Supports::Edges {}],
             projectiles: vec![Projectile::default()],
             integrator: IntegratorSettings::default(),
             time_step: TimeStep::default(),
@@ -335,6 +336,7 @@ impl Scenario {
         self.integrator
             .validate()
             .map_err(|e| prefix("integrator.", e))?;
+        check_name(&self.name)?;
         if self.projectiles.is_empty() {
             return Err(MailleError::InvalidParameter {
                 name: "projectiles".into(),
@@ -425,6 +427,17 @@ impl Scenario {
         positive("end.t_end", self.end.t_end)?;
         positive("end.max_balance_error", self.end.max_balance_error)?;
         positive("record_interval", self.record_interval)?;
+        if self.end.t_end / self.record_interval > MAX_RECORDS {
+            return Err(MailleError::InvalidParameter {
+                name: "record_interval".into(),
+                value: format!(
+                    "{} s ({} rows to end.t_end)",
+                    shown_number(self.record_interval),
+                    shown_number((self.end.t_end / self.record_interval).ceil())
+                ),
+                allowed: "an interval that gives at most 1e7 history rows over end.t_end (each row is kept for the summary and pictures)",
+            });
+        }
         positive("contact.tolerance", self.contact.tolerance)?;
         if self.contact.max_iterations == 0 {
             return Err(MailleError::InvalidParameter {
@@ -433,11 +446,25 @@ impl Scenario {
                 allowed: "an integer of 1 or more",
             });
         }
-        if self.threads == 0 {
+        if !(1..=256).contains(&self.threads) {
             return Err(MailleError::InvalidParameter {
                 name: "threads".into(),
-                value: "0".into(),
-                allowed: "1 or more threads for the sheet",
+                value: self.threads.to_string(),
+                allowed: "from 1 to 256 threads for the sheet (more than the machine's cores run as many as it has)",
+            });
+        }
+        if self.projectiles.len() > MAX_PROJECTILES {
+            return Err(MailleError::InvalidParameter {
+                name: "projectiles".into(),
+                value: format!("{} projectiles", self.projectiles.len()),
+                allowed: "at most 64 projectiles",
+            });
+        }
+        if self.supports.len() > MAX_SUPPORT_SETS {
+            return Err(MailleError::InvalidParameter {
+                name: "supports".into(),
+                value: format!("{} support sets", self.supports.len()),
+                allowed: "at most 1024 support sets (one `nodes` set can list any number of nodes)",
             });
         }
         if let Some(t) = self.output.map_time {
@@ -446,6 +473,38 @@ impl Scenario {
         Ok(())
     }
 }
+
+/// Checks a scenario's name: a plain folder name, since runs write into
+/// `results/<name>`: not empty, no path separator, not `.` or `..`, no
+/// control character, at most 100 characters.
+fn check_name(name: &str) -> Result<()> {
+    let plain = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && name.chars().count() <= 100
+        && !name
+            .chars()
+            .any(|c| c == '/' || c == '\\' || c.is_control());
+    if plain {
+        Ok(())
+    } else {
+        Err(MailleError::InvalidParameter {
+            name: "name".into(),
+            value: format!("{name:?}"),
+            allowed: "a plain folder name: not empty, no `/` or `\\`, not `.` or `..`, at most 100 characters",
+        })
+    }
+}
+
+/// The most projectiles a scenario may have (each is a rapier body tested
+/// against every node near it, every step).
+pub const MAX_PROJECTILES: usize = 64;
+
+/// The most history rows a run may record (`end.t_end / record_interval`).
+pub const MAX_RECORDS: f64 = 1e7;
+
+/// The most support sets a scenario may have.
+pub const MAX_SUPPORT_SETS: usize = 1024;
 
 /// Checks a length of a projectile's shape: finite, above 0, at most 1 km.
 fn length(name: String, value: f64) -> Result<f64> {

@@ -168,8 +168,9 @@ impl Execution {
         self.runner.threads()
     }
 
-    /// Sets the threads (1 to [`MAX_MEMBERS`]). Errors if the count is out
-    /// of range or the system cannot start them.
+    /// Sets the threads (1 to [`MAX_MEMBERS`]; no more than the machine's
+    /// cores are started). Errors if the count is out of range or the
+    /// system cannot start them.
     pub fn set_threads(&mut self, threads: usize) -> Result<()> {
         if !(1..=MAX_MEMBERS).contains(&threads) {
             return Err(MailleError::InvalidParameter {
@@ -178,6 +179,9 @@ impl Execution {
                 allowed: "from 1 to 256 threads for the sheet",
             });
         }
+        // Threads spin between phases: more of them than cores would take
+        // turns on a core and only slow the step (the result is the same).
+        let threads = threads.min(crate::machine::cores());
         if threads == self.threads() {
             return Ok(());
         }

@@ -187,10 +187,11 @@ impl Sheet {
         self
     }
 
-    /// Steps the sheet on `threads` threads (default: 1). The answer is the
-    /// same bit for bit for any count: every pass is cut so that each
-    /// thread writes its own entries, and sums are taken over fixed blocks
-    /// added in order.
+    /// Steps the sheet on `threads` threads (default: 1), or on as many as
+    /// the machine has cores ([`crate::machine::cores`]) if that is fewer:
+    /// [`Sheet::threads`] says which. The answer is the same bit for bit for
+    /// any count: every pass is cut so that each thread writes its own
+    /// entries, and sums are taken over fixed blocks added in order.
     ///
     /// # Errors
     /// [`crate::MailleError::InvalidParameter`] if `threads` is 0 or more
@@ -208,7 +209,8 @@ impl Sheet {
         self.execution.set_threads(threads)
     }
 
-    /// The number of threads the sheet steps on.
+    /// The number of threads the sheet steps on (at most the machine's
+    /// cores, whatever was asked).
     pub fn threads(&self) -> usize {
         self.execution.threads()
     }

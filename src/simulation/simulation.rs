@@ -66,6 +66,24 @@ pub struct StepRecord {
     pub force_evaluations: u32,
 }
 
+/// The sums over every step of a run that its summary reports.
+#[derive(Clone, Copy, Debug, Default)]
+struct StepTotals {
+    steps: u64,
+    force_evaluations: u64,
+    rejected: u64,
+    iterations: u64,
+}
+
+impl StepTotals {
+    fn add(&mut self, r: &StepReport) {
+        self.steps += 1;
+        self.force_evaluations += r.force_evaluations as u64;
+        self.rejected += r.rejected as u64;
+        self.iterations += r.iterations as u64;
+    }
+}
+
 /// Whether a run got to its end.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -128,6 +146,26 @@ impl RunOutput {
     }
 }
 
+impl StepRecord {
+    /// The header of `steps.csv`.
+    pub const CSV_HEADER: &'static str =
+        "time_s,dt_s,iterations,staggered_passes,rejected,force_evaluations";
+
+    /// Writes the step as one row of `steps.csv`.
+    pub fn write_row(&self, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        writeln!(
+            w,
+            "{:e},{:e},{},{},{},{}",
+            self.time,
+            self.dt,
+            self.iterations,
+            self.staggered_passes,
+            self.rejected,
+            self.force_evaluations
+        )
+    }
+}
+
 /// Writes `steps.csv`: one row per step (time, step, iterations, passes,
 /// rejections, force evaluations).
 pub fn write_steps(path: &Path, steps: &[StepRecord]) -> Result<()> {
@@ -137,18 +175,9 @@ pub fn write_steps(path: &Path, steps: &[StepRecord]) -> Result<()> {
         source,
     };
     let mut w = std::io::BufWriter::new(std::fs::File::create(path).map_err(err)?);
-    writeln!(
-        w,
-        "time_s,dt_s,iterations,staggered_passes,rejected,force_evaluations"
-    )
-    .map_err(err)?;
+    writeln!(w, "{}", StepRecord::CSV_HEADER).map_err(err)?;
     for s in steps {
-        writeln!(
-            w,
-            "{:e},{:e},{},{},{},{}",
-            s.time, s.dt, s.iterations, s.staggered_passes, s.rejected, s.force_evaluations
-        )
-        .map_err(err)?;
+        s.write_row(&mut w).map_err(err)?;
     }
     w.flush().map_err(err)
 }
@@ -183,11 +212,13 @@ pub struct Simulation {
     max_temperature: f64,
     dt_range: (f64, f64),
     step_log: Vec<StepRecord>,
+    step_totals: StepTotals,
     snapshot: Option<SheetSnapshot>,
     status: RunStatus,
     reason: Option<String>,
     outcome: Option<Outcome>,
     wall: Duration,
+    warnings: Vec<String>,
 }
 
 impl Simulation {
@@ -205,7 +236,7 @@ impl Simulation {
         let mut fixed: Vec<u32> = Vec::new();
         for (k, s) in scenario.supports.iter().enumerate() {
             let selection = match s {
-                Supports::Edges => NodeSelection::edges(&network)?,
+                Supports::Edges {} => NodeSelection::edges(&network)?,
                 Supports::Corners { radius } => NodeSelection::corners(&network, *radius)?,
                 Supports::Nodes { name, indices } => {
                     if let Some(&bad) = indices
@@ -238,11 +269,25 @@ impl Simulation {
             p.aim,
             direction,
             p.shape.radius(),
-        )?;
+        )
+        .map_err(|_| MailleError::InvalidParameter {
+            name: "projectiles[0].aim".into(),
+            value: crate::error::shown_vector(p.aim),
+            allowed: "an aim whose line of flight passes within the projectile's radius of a node of the sheet (a sheet of few nodes may have none near its centre)",
+        })?;
         let sheet = Sheet::new(network, scenario.material.clone(), scenario.switches)?
             .with_contact_parameters(scenario.contact)
             .with_threads(scenario.threads)?
             .with_rest_skipping(scenario.rest_skipping);
+        let mut warnings = Vec::new();
+        if sheet.threads() < scenario.threads {
+            warnings.push(format!(
+                "threads = {} asks for more than the machine's {} cores: the sheet steps on {} (the same results)",
+                scenario.threads,
+                crate::machine::cores(),
+                sheet.threads()
+            ));
+        }
 
         if let TimeStep::Fixed(dt) = scenario.time_step {
             let limit = sheet.critical_time_step();
@@ -295,6 +340,7 @@ impl Simulation {
             sheet,
             integrator: scenario.integrator.build(scenario.time_step),
             step_log: Vec::new(),
+            step_totals: StepTotals::default(),
             snapshot: None,
             status: RunStatus::Complete,
             reason: None,
@@ -317,6 +363,7 @@ impl Simulation {
             dt_range: (f64::INFINITY, 0.0),
             outcome: None,
             wall: Duration::ZERO,
+            warnings,
         };
         if let Some(q) = sim.non_finite_quantity() {
             return Err(MailleError::InvalidParameter {
@@ -328,6 +375,13 @@ impl Simulation {
         sim.record();
         sim.next_record = scenario.record_interval;
         Ok(sim)
+    }
+
+    /// What the run changed of what it was asked, in words (a thread count
+    /// above the machine's cores): the binary prints these, the summary
+    /// keeps them.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// The sheet.
@@ -355,9 +409,17 @@ impl Simulation {
         &self.contact_region
     }
 
-    /// Every step taken so far.
+    /// The steps taken since the last [`Self::drain_steps`] (every step,
+    /// if it was never called).
     pub fn steps(&self) -> &[StepRecord] {
         &self.step_log
+    }
+
+    /// Takes the steps recorded since the last call, so that a long run
+    /// streams `steps.csv` instead of holding it (the summary's step totals
+    /// are kept apart and do not change).
+    pub fn drain_steps(&mut self) -> std::vec::Drain<'_, StepRecord> {
+        self.step_log.drain(..)
     }
 
     /// The projectiles: centre of mass, velocity (m, m/s) and radius across
@@ -482,6 +544,7 @@ impl Simulation {
         let dt = report.dt;
         self.world.integration_parameters.dt = real_out(dt);
         self.world.step();
+        self.step_totals.add(&report);
         self.step_log.push(StepRecord {
             time: self.sheet.time(),
             dt,
@@ -588,7 +651,7 @@ impl Simulation {
     /// step limit reached.
     pub fn interruption(&self, stop: &AtomicBool) -> Option<String> {
         if stop.load(Ordering::Relaxed) {
-            return Some("interrupted by the user (Ctrl-C)".into());
+            return Some("interrupted by a signal (Ctrl-C, SIGTERM or SIGHUP)".into());
         }
         match self.scenario.end.max_steps {
             Some(max) if self.sheet.totals().steps >= max => {
@@ -665,21 +728,14 @@ impl Simulation {
             dt_max_s: self.dt_range.1,
             contact_cap_hits: t.contact_cap_hits,
             support_impulse_n_s: t.support_impulse,
+            warnings: self.warnings.clone(),
             status: self.status,
             reason: self.reason.clone(),
             scenario: Some(self.scenario.clone()),
-            force_evaluations: self
-                .step_log
-                .iter()
-                .map(|s| s.force_evaluations as u64)
-                .sum(),
-            rejected_steps: self.step_log.iter().map(|s| s.rejected as u64).sum(),
-            mean_iterations: self
-                .step_log
-                .iter()
-                .map(|s| s.iterations as f64)
-                .sum::<f64>()
-                / self.step_log.len().max(1) as f64,
+            force_evaluations: self.step_totals.force_evaluations,
+            rejected_steps: self.step_totals.rejected,
+            mean_iterations: self.step_totals.iterations as f64
+                / self.step_totals.steps.max(1) as f64,
         }
     }
 

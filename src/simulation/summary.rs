@@ -74,6 +74,10 @@ pub struct Summary {
     pub status: RunStatus,
     /// Why an interrupted or failed run stopped.
     pub reason: Option<String>,
+    /// What the run changed of what it was asked (see
+    /// [`crate::simulation::Simulation::warnings`]).
+    #[serde(default)]
+    pub warnings: Vec<String>,
     /// The scenario run, every default filled in.
     pub scenario: Option<Scenario>,
 }

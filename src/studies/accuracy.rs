@@ -379,7 +379,7 @@ pub fn run_accuracy(
     } else {
         &[Problem::Smooth]
     };
-    let cd = IntegratorSettings::CentralDifference;
+    let cd = IntegratorSettings::CentralDifference {};
     for &problem in problems {
         let reference_safety = 0.4 / settings.reference_refinement;
         progress(&format!(

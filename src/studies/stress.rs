@@ -54,7 +54,8 @@ fn edge_600(name: &str, nodes: usize, f: impl FnOnce(&mut Scenario)) -> StressCa
     let mut scenario = Scenario::paper(SupportCase::Edges, 600.0);
     scenario.sheet.nodes_per_side = nodes;
     f(&mut scenario);
-    scenario.name = name.to_string();
+    // The scenario's name is a folder name: the label's `/` (m/s) goes.
+    scenario.name = name.replace('/', "-per-");
     StressCase {
         name: name.to_string(),
         scenario,

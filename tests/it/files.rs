@@ -74,7 +74,7 @@ fn every_bad_scenario_is_refused_naming_its_key_and_line() {
         (
             "zero_side",
             "[sheet]\nside = 0.0\n",
-            &["sheet.side", "above 0"],
+            &["sheet.side", "from 1e-9 to 1e3"],
             Some(2),
         ),
         (
@@ -282,7 +282,7 @@ fn shipped_scenarios_and_the_template_read_back_to_themselves() {
         let (supports, speed) = expected.name.split_once('-').unwrap();
         expected.supports = vec![match supports {
             "corners" => Supports::Corners { radius: 2.7e-3 },
-            _ => Supports::Edges,
+            _ => Supports::Edges {},
         }];
         expected.projectiles[0].speed = speed.parse().unwrap();
         assert_eq!(case, &expected, "{file}");
@@ -551,6 +551,10 @@ fn ctrl_c_stops_the_run_leaving_a_readable_history() {
         serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "interrupted");
     assert!(summary["reason"].as_str().unwrap().contains("Ctrl-C"));
+    assert!(
+        !run.join("in-progress.lock").exists(),
+        "the lock outlived the run"
+    );
     assert!(summary["final_velocity_m_s"].as_f64().unwrap().is_finite());
     let _ = std::fs::remove_dir_all(&dir);
 }

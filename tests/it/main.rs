@@ -8,6 +8,7 @@ mod common;
 mod contact;
 mod energy;
 mod files;
+mod folders;
 mod implicit;
 mod link_law;
 mod momentum;

@@ -12,7 +12,8 @@ fn run(threads: usize) -> (Vec<String>, Vec<[u64; 3]>) {
     s.sheet.nodes_per_side = 229;
     s.threads = threads;
     let mut sim = Simulation::new(&s).unwrap();
-    assert_eq!(sim.sheet().threads(), threads);
+    // No more threads than cores are started (the same results either way).
+    assert_eq!(sim.sheet().threads(), threads.min(maille::machine::cores()));
     for _ in 0..400 {
         sim.step().unwrap();
     }

@@ -357,7 +357,7 @@ fn every_shape_pushes_nodes_onto_its_surface() {
         let dt = 0.4 * sheet.critical_time_step();
         let mut sheets = SheetSet::new();
         let handle = sheets.insert(ChainMailSheet::new(sheet).with_integrator(
-            &maille::integrators::IntegratorSettings::CentralDifference,
+            &maille::integrators::IntegratorSettings::CentralDifference {},
             TimeStep::default(),
         ));
         let mut w = world();

@@ -9,7 +9,7 @@ use maille::studies::stress::{judge, stability_scenario, stress_cases};
 #[test]
 fn central_differences_past_the_stable_step_stop_clearly() {
     for safety in [2.0, 10.0] {
-        let mut scenario = stability_scenario(&IntegratorSettings::CentralDifference, safety);
+        let mut scenario = stability_scenario(&IntegratorSettings::CentralDifference {}, safety);
         scenario.sheet.nodes_per_side = 41;
         let outcome = judge("beyond", &scenario);
         assert!(!outcome.stable);

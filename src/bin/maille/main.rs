@@ -12,11 +12,34 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+mod folder;
 mod run;
 mod studies;
 
-/// Raised by Ctrl-C: runs stop at their next step and write what they have.
+/// Raised by Ctrl-C, SIGTERM or SIGHUP: runs stop at their next step and
+/// write what they have.
 static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Runs now stepping (their folders claimed): a signal while none is ends
+/// the process at once (set-up, a study), since nothing polls `STOP` then.
+static STEPPING: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Counts a run as stepping while it lives.
+pub struct Stepping;
+
+impl Stepping {
+    /// A run enters its step loop.
+    pub fn start() -> Self {
+        STEPPING.fetch_add(1, Ordering::SeqCst);
+        Stepping
+    }
+}
+
+impl Drop for Stepping {
+    fn drop(&mut self) {
+        STEPPING.fetch_sub(1, Ordering::SeqCst);
+    }
+}
 
 #[derive(Parser)]
 #[command(
@@ -86,7 +109,7 @@ impl Overrides {
         }
         if let Some(i) = self.integrator {
             s.integrator = match i {
-                IntegratorArg::CentralDifference => IntegratorSettings::CentralDifference,
+                IntegratorArg::CentralDifference => IntegratorSettings::CentralDifference {},
                 IntegratorArg::ImplicitMidpoint => IntegratorSettings::implicit_midpoint(),
             };
         }
@@ -226,7 +249,13 @@ enum Ended {
 }
 
 fn main() -> ExitCode {
-    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed));
+    let _ = ctrlc::set_handler(|| {
+        STOP.store(true, Ordering::SeqCst);
+        if STEPPING.load(Ordering::SeqCst) == 0 {
+            eprintln!("maille: interrupted before any run started stepping: nothing written");
+            std::process::exit(130);
+        }
+    });
     match real_main() {
         Ok(Ended::Done) => ExitCode::SUCCESS,
         Ok(Ended::Interrupted) => ExitCode::from(130),
@@ -430,6 +459,10 @@ fn run_all(
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(s) = scenarios.get(k) else { break };
+                    if STOP.load(Ordering::SeqCst) {
+                        // Interrupted: the cases not started are not run.
+                        continue;
+                    }
                     let bar = bars.add(run::bar(&s.name));
                     let r = run::run_case(s, &dir.join(&s.name), options, &STOP, bar);
                     results.lock().expect("a run panicked")[k] = Some(r);
@@ -442,10 +475,8 @@ fn run_all(
         .expect("a run panicked")
         .into_iter()
         .zip(scenarios)
-        .map(|(r, s)| {
-            r.expect("every case ran")
-                .with_context(|| format!("case {}", s.name))
-        })
+        // A case left out after an interruption has no result.
+        .filter_map(|(r, s)| r.map(|r| r.with_context(|| format!("case {}", s.name))))
         .collect()
 }
 

@@ -2,13 +2,14 @@
 //! row, a progress bar, the ParaView series, and — however the run ends —
 //! a summary that says how it ended.
 
+use crate::folder::RunFolder;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use maille::output::plot::{MapView, history_png, temperature_map_png};
 use maille::output::vtk::VtkSeries;
 use maille::scenario::Scenario;
 use maille::simulation::{
-    History, HistoryRow, RunStatus, SheetSnapshot, Simulation, Summary, write_steps,
+    History, HistoryRow, RunStatus, SheetSnapshot, Simulation, StepRecord, Summary,
 };
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -118,10 +119,17 @@ pub fn run_case(
     progress: ProgressBar,
 ) -> Result<Finished> {
     let mut sim = Simulation::new(scenario)?;
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for w in sim.warnings() {
+        eprintln!("maille: warning: {}: {w}", scenario.name);
+    }
+    let folder = RunFolder::claim(dir)?;
+    let _stepping = crate::Stepping::start();
     let csv_path = dir.join("history.csv");
     let mut csv = std::io::BufWriter::new(io(std::fs::File::create(&csv_path), &csv_path)?);
     io(writeln!(csv, "{}", History::CSV_HEADER), &csv_path)?;
+    let steps_path = dir.join("steps.csv");
+    let mut steps = std::io::BufWriter::new(io(std::fs::File::create(&steps_path), &steps_path)?);
+    io(writeln!(steps, "{}", StepRecord::CSV_HEADER), &steps_path)?;
     let mut written = 0;
     let mut vtk = if options.vtk_every > 0 {
         Some(VtkSeries::new(&dir.join("vtk"))?)
@@ -150,6 +158,10 @@ pub fn run_case(
             }
             written = rows.len();
             io(csv.flush(), &csv_path)?;
+            for step in sim.drain_steps() {
+                io(step.write_row(&mut steps), &steps_path)?;
+            }
+            io(steps.flush(), &steps_path)?;
         }
         if let Some(v) = vtk.as_mut()
             && sim.sheet().totals().steps % options.vtk_every == 0
@@ -169,9 +181,13 @@ pub fn run_case(
     if let Some(v) = vtk.as_mut() {
         v.write(sim.sheet(), &sim.projectiles())?;
     }
-    write_steps(&dir.join("steps.csv"), sim.steps())?;
+    for step in sim.drain_steps() {
+        io(step.write_row(&mut steps), &steps_path)?;
+    }
+    io(steps.flush(), &steps_path)?;
     let summary = sim.summary();
     maille::output::write_json(&dir.join("summary.json"), &summary)?;
+    folder.release()?;
     let finished = Finished {
         summary,
         history: sim.history().rows.clone(),

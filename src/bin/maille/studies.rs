@@ -244,7 +244,7 @@ fn print_outcome(label: &str, o: &StressOutcome) {
 }
 
 pub fn stress(out: &Path, threads: usize, nodes: usize, explicit_only: bool) -> Result<()> {
-    let mut integrators = vec![IntegratorSettings::CentralDifference];
+    let mut integrators = vec![IntegratorSettings::CentralDifference {}];
     if !explicit_only {
         integrators.push(IntegratorSettings::implicit_midpoint());
     }
@@ -275,7 +275,7 @@ pub fn stress(out: &Path, threads: usize, nodes: usize, explicit_only: bool) -> 
             );
         }
         let chosen = match integrator {
-            IntegratorSettings::CentralDifference => "0.4 x critical".to_string(),
+            IntegratorSettings::CentralDifference {} => "0.4 x critical".to_string(),
             IntegratorSettings::ImplicitMidpoint(_) => {
                 let mut s =
                     maille::scenario::Scenario::paper(maille::scenario::SupportCase::Edges, 600.0);

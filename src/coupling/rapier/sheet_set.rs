@@ -44,7 +44,7 @@ impl ChainMailSheet {
     pub fn new(sheet: Sheet) -> Self {
         Self {
             sheet,
-            integrator: IntegratorSettings::CentralDifference.build(TimeStep::default()),
+            integrator: IntegratorSettings::CentralDifference {}.build(TimeStep::default()),
             attachments: Vec::new(),
             friction: 0.0,
         }
