@@ -95,6 +95,22 @@ pub enum MailleError {
         iterations: u32,
     },
 
+    /// The projection out of a body created kinetic energy instead of
+    /// dissipating it: its iteration settled on a spurious root.
+    #[error(
+        "contact created {energy:.3e} J at t = {time:.6e} s (step {step}, dt = {dt:.3e} s): the projection out of a body settled on a twist that gains energy, which a capture cannot; lower the step (`dt_safety`)"
+    )]
+    ContactGainedEnergy {
+        /// Simulated time at the start of the step, s.
+        time: f64,
+        /// Index of the step.
+        step: u64,
+        /// The step size, s.
+        dt: f64,
+        /// The energy created, J.
+        energy: f64,
+    },
+
     /// A body's surface swept past a node within one step, unseen at both
     /// ends of the step: the step is too long for the body's speed.
     #[error(
@@ -166,7 +182,7 @@ pub enum MailleError {
     },
 
     /// Reading or writing a file failed.
-    #[error("cannot write `{path}`: {source}")]
+    #[error("cannot write `{path}`")]
     Io {
         /// The file or directory concerned.
         path: PathBuf,
@@ -176,7 +192,7 @@ pub enum MailleError {
     },
 
     /// Serialising a result failed.
-    #[error("cannot serialise `{path}`: {source}")]
+    #[error("cannot serialise `{path}`")]
     Json {
         /// The file concerned.
         path: PathBuf,
@@ -215,6 +231,14 @@ impl MailleError {
                 step,
                 dt,
                 iterations,
+            });
+        }
+        if report.energy_gained > 0.0 {
+            return Some(MailleError::ContactGainedEnergy {
+                time,
+                step,
+                dt,
+                energy: report.energy_gained,
             });
         }
         report.tunnelled.map(|node| MailleError::Tunnelled {

@@ -11,7 +11,7 @@
 //!   J_i   = m_i·(q_i − x*_i)/Δt              impulse that puts node i on the surface
 //!   V_k+1 = V₀ − M⁻¹·Σ J_i
 //!   Ω_k+1 = Ω₀ − I⁻¹·Σ (x_i − c) × J_i       (x_i, c: node and centre of mass at the start)
-//! until the projected set is unchanged and |ΔV| + |ΔΩ|·extent ≤ tol·(|V₀| + |Ω₀|·extent)
+//! until |ΔV| + |ΔΩ|·extent ≤ tol·(|V₀| + |Ω₀|·extent)   (Newton with a line search once this stalls)
 //! v_i += J_i/m_i ;  the body keeps (V, Ω) and books the impulse −Σ J_i
 //! ```
 //!
@@ -24,7 +24,7 @@
 //! `Σm_i/M` per iteration (0.01 for the paper's sphere), and diverges past
 //! 1: once an iteration contracts the residual by less than 0.05 the
 //! solve switches to Newton on the residual `R(ξ) = ξ − ξ₀ + W⁻¹·Σ H·J(ξ)`
-//! (Jacobian `1 + W⁻¹·Σ m·h·gᵀ`, halved steps when the residual grows),
+//! (Jacobian `1 + W⁻¹·Σ m·h·gᵀ`, a backtracking line search on `|R|`),
 //! which converges for bodies far lighter than the nodes. The energy the
 //! projection removes is booked from the actual velocity changes `Δu` of
 //! nodes and bodies: `J·(u + Δu/2)`, `u` the velocity before the step's
@@ -50,6 +50,20 @@ const FIXED_MASS_RATIO: f64 = 1e3;
 /// The contraction (residual over the last residual) above which the
 /// projection leaves the plain fixed point for Newton on the body's twist.
 const NEWTON_SWITCH: f64 = 0.05;
+
+/// The smallest fraction of a Newton step the line search tries before it
+/// accepts the step anyway.
+const MIN_LINE_STEP: f64 = 1.0 / 1024.0;
+
+/// How far the body's twist may move from its start, in multiples of the
+/// speeds in play (the body's `|V₀| + |Ω₀|·extent` and the fastest node
+/// near it): an inelastic capture changes a body's velocity by less than
+/// the relative speeds, so the iteration never looks further.
+const TWIST_BOUND: f64 = 4.0;
+
+/// The energy a projection may create, relative to the kinetic energy in
+/// play, before the step fails ([`ContactReport::energy_gained`]).
+const ENERGY_GAIN_TOLERANCE: f64 = 2e-2;
 
 /// Settings of the projection iteration.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -96,6 +110,10 @@ pub struct ContactReport {
     /// The work the supports did on their moving (attached) nodes against
     /// the bodies, J.
     pub support_work: f64,
+    /// The largest kinetic energy one body's projection created in the
+    /// step, J (0 when every projection dissipated, as a capture must, to
+    /// a millionth of the energy in play). Not 0 fails the run.
+    pub energy_gained: f64,
     /// A node a body's surface swept past within the step without either end
     /// of the node's path being inside it (the first such node), if any.
     pub tunnelled: Option<u32>,
@@ -113,8 +131,6 @@ pub(crate) struct ContactSolver {
     /// World pose (rotation, its inverse, translation) of each shape of the
     /// body being solved, at the current iterate.
     shape_poses: Vec<(DQuat, DQuat, DVec3)>,
-    /// The start-of-step overlap of each fixed candidate near the body, m.
-    start_depth: Vec<DVec3>,
 }
 
 impl ContactSolver {
@@ -200,25 +216,37 @@ impl ContactSolver {
             return;
         }
         let n = self.near.len();
+        // The speeds, energy and mass in play: the nodes in the body's swept
+        // box, whether or not the box filter is on (the same solve either way).
+        let (box_lo, box_hi) = body.swept_box(dt);
+        let (mut node_speed, mut node_energy, mut near_mass) = (0.0_f64, 0.0, 0.0);
+        for &k in &self.near {
+            let c = &candidates[k as usize];
+            if !(c.predicted.cmpge(box_lo).all() && c.predicted.cmple(box_hi).all()) {
+                continue;
+            }
+            near_mass += if c.fixed { fixed_mass } else { c.mass };
+            if !c.fixed {
+                node_speed = node_speed.max(c.velocity.length());
+                node_energy += 0.5 * c.mass * c.velocity.length_squared();
+            }
+        }
+        let energy_scale = body.kinetic_energy() + node_energy;
+        let bound = TWIST_BOUND * (speed_scale + node_speed);
+        // The twist pulled back into the ball |ΔV| + |ΔΩ|·extent ≤ bound.
+        let within = |v: DVec3, w: DVec3| {
+            let size = (v - v0).length() + (w - w0).length() * extent;
+            if size > bound {
+                let f = bound / size;
+                (v0 + f * (v - v0), w0 + f * (w - w0))
+            } else {
+                (v, w)
+            }
+        };
         self.correction.clear();
         self.correction.resize(n, DVec3::ZERO);
         self.inside.clear();
         self.inside.resize(n, false);
-        // How deep each fixed node already is in the body at the start of the
-        // step (a node of finite stand-in mass leaves a residual): only what
-        // the step adds is pushed out, so a body resting on fixed nodes stays
-        // at rest instead of being shot off by its leftover overlap.
-        self.start_depth.clear();
-        self.start_depth.resize(n, DVec3::ZERO);
-        for (c, &k) in self.near.iter().enumerate() {
-            let cand = &candidates[k as usize];
-            if cand.fixed
-                && let Some(q) = body.surface_point(cand.start, body.rotation, body.translation)
-            {
-                self.start_depth[c] = q - cand.start;
-            }
-        }
-
         let (com0, mu) = (body.center_of_mass, body.friction);
         let (mut vk, mut wk) = (v0, w0);
         let mut converged = false;
@@ -226,15 +254,22 @@ impl ContactSolver {
         let (mut j_lin, mut j_ang) = (DVec3::ZERO, DVec3::ZERO);
         let mut last_residual = f64::INFINITY;
         let (mut best, mut stalled) = (f64::INFINITY, 0);
-        let mut step_scale = 1.0;
+        // The line search: the last accepted twist and its Newton
+        // direction, and the fraction of that direction being tried.
+        let mut accepted: Option<(DVec3, DVec3, [DVec3; 2])> = None;
+        let mut alpha = 1.0;
         // The plain fixed point first: it contracts by about Σm/M, so a body
         // much heavier than the nodes it meets converges in a few cheap
         // iterations. Newton (and its Jacobian) is switched on once an
         // iteration contracts the residual by less than `NEWTON_SWITCH`.
-        let mut newton = false;
+        // Nodes heavier than the body (fixed ones act 1000× heavier) make
+        // the fixed point diverge from its first step: Newton at once.
+        let mut newton = near_mass * inv_scale > 0.5;
         while iterations < params.max_iterations {
             iterations += 1;
             let (rot, trans, com) = body.predicted_pose(vk, wk, dt);
+            // The body's motion back from the predicted pose to the start.
+            let back = body.rotation * rot.inverse();
             self.shape_poses.clear();
             self.shape_poses.extend((0..body.shapes.len()).map(|k| {
                 let (r, t) = body.shape_pose(k, rot, trans);
@@ -245,7 +280,6 @@ impl ContactSolver {
                 ([shape], [(_, _, centre)]) => shape.shape.sphere_radius().map(|r| (*centre, r)),
                 _ => None,
             };
-            let mut changed = false;
             j_lin = DVec3::ZERO;
             j_ang = DVec3::ZERO;
             // Σ m·h·gᵀ: how the impulses change with the body's twist.
@@ -271,17 +305,28 @@ impl ContactSolver {
                         proj.is_inside.then(|| r * proj.point + t)
                     }),
                 };
-                // A fixed node is pushed out by what the step adds to its
-                // depth, along the current normal (continuous as it comes
-                // and goes); no deeper than at the start, it takes nothing.
-                let start_depth = self.start_depth[c].length();
-                let surface = surface.filter(|q| !cand.fixed || (*q - xs).length() > start_depth);
-                if let Some(q) = surface {
-                    corr = q - xs;
-                    if cand.fixed {
-                        let depth = corr.length();
-                        corr *= (depth - start_depth) / depth;
+                // A fixed node already inside at the start (a node of finite
+                // stand-in mass leaves a residual) is pushed out by what the
+                // step adds to its depth below the same face: the surface
+                // point and normal carried back to the start pose give its
+                // depth there. No deeper than at the start, it takes nothing;
+                // so a body resting on fixed nodes stays at rest instead of
+                // being shot off by its leftover overlap, and a face that
+                // becomes the closest one mid-step pushes only for the
+                // motion toward it.
+                let surface = surface.and_then(|q| {
+                    if !cand.fixed {
+                        return Some((q, q - xs));
                     }
+                    let depth = (q - xs).length();
+                    let normal = (q - xs) / depth;
+                    let start_depth = (back * (q - trans) + body.translation - xs)
+                        .dot(back * normal)
+                        .max(0.0);
+                    (depth > start_depth).then(|| (q, (depth - start_depth) * normal))
+                });
+                if let Some((q, c)) = surface {
+                    corr = c;
                     let depth = corr.length();
                     if newton && depth > 0.0 {
                         let n = corr / depth;
@@ -316,7 +361,6 @@ impl ContactSolver {
                     j_lin += j;
                     j_ang += (cand.start - com0).cross(j);
                 }
-                changed |= inside != self.inside[c];
                 self.inside[c] = inside;
                 self.correction[c] = corr;
             }
@@ -331,7 +375,6 @@ impl ContactSolver {
             // has stopped falling (roundoff: a light body's twist amplifies
             // the nodes' position roundoff by Σm/M), a pose pinned to a
             // billionth of the body's size.
-            let _ = changed;
             stalled = if norm < 0.5 * best { 0 } else { stalled + 1 };
             best = best.min(norm);
             if norm <= params.tolerance * speed_scale
@@ -344,16 +387,24 @@ impl ContactSolver {
             // Newton on the residual R(ξ) = ξ − ξ0 + W⁻¹·Σ H·J(ξ), with
             // ∂R/∂ξ = 1 + W⁻¹·Σ m·h·gᵀ: it converges however heavy the
             // captured nodes are against the body (the plain fixed point
-            // contracts by about Σm/M, and diverges past 1). A step that
-            // does not lower the residual is halved next time.
+            // contracts by about Σm/M, and diverges past 1). R is only
+            // piecewise smooth (nodes enter and leave the set), so a full
+            // step can jump across a kink and cycle; a backtracking line
+            // search on |R| keeps the last accepted twist and halves the
+            // step along its direction until |R| falls (Armijo, c = 1e-4).
             if !newton {
                 newton = iterations > 1 && norm > NEWTON_SWITCH * last_residual;
                 last_residual = norm;
-                (vk, wk) = (v_next, w_next);
+                (vk, wk) = within(v_next, w_next);
                 continue;
             }
-            if norm > last_residual {
-                step_scale *= 0.5;
+            if let Some((va, wa, da)) = accepted
+                && norm > (1.0 - 1e-4 * alpha) * last_residual
+                && alpha > MIN_LINE_STEP
+            {
+                alpha *= 0.5;
+                (vk, wk) = within(va + alpha * da[0], wa + alpha * da[1]);
+                continue;
             }
             last_residual = norm;
             let mut m = [[0.0; 6]; 6];
@@ -377,15 +428,13 @@ impl ContactSolver {
                 residual[1].y,
                 residual[1].z,
             ];
-            match solve6(m, rhs) {
-                Some(d) => {
-                    vk += step_scale * DVec3::new(d[0], d[1], d[2]);
-                    wk += step_scale * DVec3::new(d[3], d[4], d[5]);
-                }
-                None => {
-                    (vk, wk) = (v_next, w_next);
-                }
-            }
+            let direction = match solve6(m, rhs) {
+                Some(d) => [DVec3::new(d[0], d[1], d[2]), DVec3::new(d[3], d[4], d[5])],
+                None => residual,
+            };
+            accepted = Some((vk, wk, direction));
+            alpha = 1.0;
+            (vk, wk) = within(vk + direction[0], wk + direction[1]);
         }
         if !converged {
             report.cap_hits += 1;
@@ -454,7 +503,14 @@ impl ContactSolver {
         report.nodes_in_contact += count;
         report.external_work += work;
         report.support_work += support_work;
-        report.dissipated += work + support_work - (de_nodes + de_body);
+        let dissipated = work + support_work - (de_nodes + de_body);
+        report.dissipated += dissipated;
+        // The projection is a perfectly inelastic capture: a solve that
+        // created energy found a spurious root (a far twist whose deep
+        // overlaps balance it), never the capture.
+        if -dissipated > ENERGY_GAIN_TOLERANCE * energy_scale {
+            report.energy_gained = report.energy_gained.max(-dissipated);
+        }
     }
 }
 

@@ -41,8 +41,7 @@ fn flat(points: impl IntoIterator<Item = DVec3>) -> Vec<f64> {
 }
 
 fn export(vtk: Vtk, path: &Path) -> Result<()> {
-    vtk.export(path)
-        .map_err(|e| vtk_error(path, format!("{e:?}")))
+    vtk.export(path).map_err(|e| vtk_error(path, e))
 }
 
 impl VtkSeries {

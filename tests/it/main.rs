@@ -9,6 +9,7 @@ mod contact;
 mod energy;
 mod files;
 mod folders;
+mod fuzz;
 mod implicit;
 mod link_law;
 mod momentum;

@@ -1,0 +1,370 @@
+//! Fuzz and soak, seeded so a failure is replayed by its seed.
+//!
+//! **Fuzz**: scenario texts (the template and the shipped scenarios) and
+//! network files, mutated at random — numbers made extreme, lines dropped,
+//! doubled or cut, keys renamed, bytes inserted — must be refused with a
+//! message, or run (a few steps, on small sheets) to a finite result or a
+//! failure that says why. Never a panic, never a "complete" run with a
+//! non-finite figure.
+//!
+//! **Soak**: random *valid* small scenarios (speeds, masses, shapes,
+//! obliquity, supports, model switches, integrators, threads) each run
+//! briefly: no panic, a finite state and a closed ledger.
+//!
+//! The suite runs 400 fuzz cases and 150 soak scenarios; the long versions:
+//! `MAILLE_FUZZ_CASES=100000 MAILLE_SOAK_CASES=5000 cargo test --release fuzz`
+//! (and `MAILLE_FUZZ_SEED` / `MAILLE_SOAK_SEED` to start elsewhere).
+
+use maille::integrators::IntegratorSettings;
+use maille::scenario::{
+    PAPER_FILES, ProjectileShape, Scenario, SupportCase, Supports, TEMPLATE, parse,
+};
+use maille::simulation::{RunStatus, Simulation};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
+
+/// xorshift64*: small, seeded, the same on every machine.
+struct Rng(u64);
+
+impl Rng {
+    fn new(seed: u64) -> Self {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+    /// Uniform in `[lo, hi)`.
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Log-uniform in `[lo, hi)`.
+    fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.uniform(lo.ln(), hi.ln()).exp()
+    }
+    fn pick<'a, T: ?Sized>(&mut self, items: &'a [&'a T]) -> &'a T {
+        items[self.below(items.len())]
+    }
+}
+
+fn env_count(name: &str, default: u64) -> u64 {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+const EXTREME: &[&str] = &[
+    "0",
+    "-1",
+    "1e308",
+    "-1e308",
+    "1e-320",
+    "nan",
+    "inf",
+    "-inf",
+    "18446744073709551615",
+    "4294967296",
+    "1e9",
+    "2",
+    "0.5",
+    "\"x\"",
+    "[]",
+    "{}",
+    "true",
+    "-0.0",
+    "1e-9",
+    "46000",
+];
+
+/// One random mutation of `text`.
+fn mutate(text: &str, rng: &mut Rng) -> String {
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    if lines.is_empty() {
+        lines.push(String::new());
+    }
+    let at = rng.below(lines.len());
+    match rng.below(8) {
+        // A value made extreme.
+        0..=2 => {
+            if let Some(eq) = lines[at].find('=') {
+                let key = lines[at][..eq].to_string();
+                lines[at] = format!("{key}= {}", rng.pick(EXTREME));
+            }
+        }
+        // A line dropped, doubled or moved.
+        3 => {
+            lines.remove(at);
+        }
+        4 => {
+            let l = lines[at].clone();
+            lines.insert(rng.below(lines.len() + 1), l);
+        }
+        // A key renamed.
+        5 => {
+            if let Some(eq) = lines[at].find('=') {
+                let value = lines[at][eq..].to_string();
+                lines[at] = format!(
+                    "{}{value}",
+                    rng.pick(&["foo ", "kind ", "radius ", "x\u{0}y ", "ü "])
+                );
+            }
+        }
+        // Bytes inserted, or the text cut.
+        6 => {
+            let l = &mut lines[at];
+            let cut = l
+                .char_indices()
+                .nth(rng.below(l.chars().count() + 1))
+                .map_or(l.len(), |(i, _)| i);
+            l.insert_str(
+                cut,
+                rng.pick(&["\u{0}", "\"", "[", "]]", "=", "\u{feff}", "#", "\\"]),
+            );
+        }
+        _ => {
+            lines.truncate(at);
+        }
+    }
+    lines.join("\n")
+}
+
+/// Checks one scenario text: refused with a message, or run briefly to a
+/// finite result or a failure that says why.
+fn check_text(text: &str, file: &Path) {
+    let scenario = match parse(text, file) {
+        Err(e) => {
+            assert!(!e.to_string().trim().is_empty(), "an empty message");
+            return;
+        }
+        Ok(s) => s,
+    };
+    // Keep the runs small: larger sheets are checked, not stepped.
+    let small = scenario.network_file.is_some() || scenario.sheet.nodes_per_side <= 61;
+    if !small || scenario.projectiles.len() > 4 {
+        return;
+    }
+    let mut s = scenario;
+    s.end.max_steps = Some(20);
+    s.threads = s.threads.min(2);
+    let sim = match Simulation::new(&s) {
+        Err(e) => {
+            assert!(!e.to_string().trim().is_empty());
+            return;
+        }
+        Ok(sim) => sim,
+    };
+    let out = sim.run_until(&std::sync::atomic::AtomicBool::new(false));
+    let summary = &out.summary;
+    match summary.status {
+        RunStatus::Failed => {
+            assert!(summary.reason.as_deref().is_some_and(|r| !r.is_empty()));
+        }
+        _ => {
+            for (name, v) in [
+                ("final velocity", summary.final_velocity_m_s),
+                ("max temperature", summary.max_temperature_k),
+                ("balance error", summary.energy_balance_error),
+                ("end time", summary.end_time_s),
+            ] {
+                assert!(v.is_finite(), "{name} = {v} in a {:?} run", summary.status);
+            }
+        }
+    }
+}
+
+#[test]
+fn mutated_scenarios_are_refused_or_run_to_a_finite_end() {
+    let cases = env_count("MAILLE_FUZZ_CASES", 400);
+    let seed = env_count("MAILLE_FUZZ_SEED", 1);
+    let dir = std::env::temp_dir().join(format!("maille-fuzz-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Small sheets, so that the texts that stay valid run quickly.
+    let mut corpus: Vec<String> =
+        vec![TEMPLATE.replace("nodes_per_side = 105", "nodes_per_side = 15")];
+    for (_, text) in PAPER_FILES {
+        corpus.push(format!("{text}\n[sheet]\nnodes_per_side = 13\n"));
+    }
+    let network = "{\"nodes\": [{\"position\": [0, 0, 0]}, {\"position\": [0.001, 0, 0]}, \
+                   {\"position\": [0, 0.001, 0]}], \"links\": [{\"a\": 0, \"b\": 1}, {\"a\": 0, \"b\": 2}]}";
+    let net_path = dir.join("net.json");
+    corpus.push(format!(
+        "name = \"net\"\nnetwork_file = {:?}\n[[supports]]\nkind = \"nodes\"\nname = \"pin\"\nindices = [1, 2]\n\
+         [[projectiles]]\naim = [0.0, 0.0, 0.0]\nspeed = 100.0\n[projectiles.shape]\nkind = \"ball\"\nradius = 0.0005\n",
+        net_path.display().to_string()
+    ));
+    for k in 0..cases {
+        let mut rng = Rng::new(seed + k);
+        // Mutated network file under the last corpus entry.
+        let net = if rng.below(4) == 0 {
+            mutate(network, &mut rng)
+        } else {
+            network.to_string()
+        };
+        std::fs::write(&net_path, &net).unwrap();
+        let mut text = corpus[rng.below(corpus.len())].clone();
+        for _ in 0..1 + rng.below(3) {
+            text = mutate(&text, &mut rng);
+        }
+        let file = dir.join("fuzz.toml");
+        let outcome = catch_unwind(AssertUnwindSafe(|| check_text(&text, &file)));
+        assert!(
+            outcome.is_ok(),
+            "case {k} (MAILLE_FUZZ_SEED={} MAILLE_FUZZ_CASES=1) failed on:\n{text}\nnetwork: {net}",
+            seed + k
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A random valid small scenario.
+fn random_scenario(rng: &mut Rng) -> Scenario {
+    let corners = rng.below(3) == 0;
+    let speed = rng.log_uniform(30.0, 3000.0);
+    let mut s = Scenario::paper(
+        if corners {
+            SupportCase::Corners
+        } else {
+            SupportCase::Edges
+        },
+        speed,
+    );
+    s.name = "soak".into();
+    let n = 11 + 2 * rng.below(11);
+    s.sheet.nodes_per_side = n;
+    s.sheet.side = 0.076 * (n as f64 - 1.0) / 104.0 * rng.uniform(0.7, 1.5);
+    let p = &mut s.projectiles[0];
+    p.mass = rng.log_uniform(1e-5, 1e-1);
+    let r = rng.uniform(1.5e-3, 5e-3);
+    p.shape = match rng.below(5) {
+        0 => ProjectileShape::Cuboid {
+            half_extents: maille::glam::DVec3::new(r, r * rng.uniform(0.5, 1.5), r),
+        },
+        1 => ProjectileShape::Cylinder {
+            radius: r,
+            half_length: r * rng.uniform(0.5, 2.0),
+        },
+        2 => ProjectileShape::Capsule {
+            radius: r,
+            half_length: r * rng.uniform(0.2, 2.0),
+        },
+        3 => ProjectileShape::Cone {
+            radius: r,
+            half_height: r * rng.uniform(0.5, 2.0),
+        },
+        _ => ProjectileShape::Ball { radius: r },
+    };
+    let tilt = rng.uniform(0.0, 1.0);
+    let turn = rng.uniform(0.0, std::f64::consts::TAU);
+    p.direction = maille::glam::DVec3::new(tilt * turn.cos(), tilt * turn.sin(), 1.0);
+    p.aim = maille::glam::DVec3::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), 0.0) * 1e-3;
+    p.angular_velocity = maille::glam::DVec3::new(0.0, 0.0, rng.uniform(-1e4, 1e4));
+    if rng.below(4) == 0 {
+        let centre = (n / 2 * n + n / 2) as u32;
+        s.supports.push(Supports::Nodes {
+            name: "pin".into(),
+            indices: vec![centre + 2, centre - 2],
+        });
+    }
+    s.switches.plasticity = rng.below(6) != 0;
+    s.switches.thermal = rng.below(6) != 0;
+    s.switches.conduction = rng.below(4) != 0;
+    s.switches.rupture = rng.below(6) != 0;
+    s.material.yield_stress *= rng.log_uniform(0.3, 3.0);
+    s.material.rupture_plastic_strain *= rng.log_uniform(0.3, 3.0);
+    if rng.below(5) == 0 {
+        s.integrator = IntegratorSettings::implicit_midpoint();
+    }
+    s.threads = 1 + rng.below(2);
+    s.rest_skipping = rng.below(3) != 0;
+    s.end.t_end = 4e-6;
+    s.end.max_steps = Some(if s.integrator.name() == "implicit-midpoint" {
+        25
+    } else {
+        80
+    });
+    s
+}
+
+#[test]
+fn random_valid_scenarios_run_finite_with_a_closed_ledger() {
+    let cases = env_count("MAILLE_SOAK_CASES", 150);
+    let seed = env_count("MAILLE_SOAK_SEED", 1);
+    let mut worst = 0.0_f64;
+    let mut failed = Vec::new();
+    for k in 0..cases {
+        let mut rng = Rng::new(seed + k);
+        let scenario = random_scenario(&mut rng);
+        let run = catch_unwind(AssertUnwindSafe(|| {
+            let sim = Simulation::new(&scenario).expect("a valid scenario is accepted");
+            sim.run_until(&std::sync::atomic::AtomicBool::new(false))
+        }));
+        let out = run.unwrap_or_else(|_| {
+            panic!(
+                "case {k} (MAILLE_SOAK_SEED={}) panicked:\n{}",
+                seed + k,
+                maille::scenario::to_toml(&scenario)
+            )
+        });
+        let s = &out.summary;
+        let replay = || {
+            format!(
+                "case {k} (MAILLE_SOAK_SEED={} MAILLE_SOAK_CASES=1): {:?} {:?}\n{}",
+                seed + k,
+                s.status,
+                s.reason,
+                maille::scenario::to_toml(&scenario)
+            )
+        };
+        // A run may end `failed` only with a typed contact refusal (the
+        // projection found no converged or dissipative capture, or a body
+        // crossed a node unseen), said in its reason; never unstable.
+        if s.status == RunStatus::Failed {
+            let reason = s.reason.clone().unwrap_or_default();
+            assert!(
+                reason.starts_with("contact did not converge")
+                    || reason.starts_with("contact created")
+                    || reason.starts_with("a body passed through node"),
+                "{}",
+                replay()
+            );
+            failed.push(format!("case {k} (seed {}): {reason}", seed + k));
+            if std::env::var("MAILLE_SOAK_REPORT").as_deref() == Ok("toml") {
+                failed.push(maille::scenario::to_toml(&scenario));
+            }
+        }
+        assert!(
+            s.final_velocity_m_s.is_finite() && s.max_temperature_k.is_finite(),
+            "{}",
+            replay()
+        );
+        assert!(
+            s.energy_balance_error.abs() < 1e-2,
+            "{}: ledger {}",
+            replay(),
+            s.energy_balance_error
+        );
+        worst = worst.max(s.energy_balance_error.abs());
+    }
+    // The soak's wild corners (bodies spun to 10⁵ rad/s, cones at 2 km/s on
+    // 11² sheets) may refuse a step; most must run.
+    assert!(
+        failed.len() * 100 <= 3 * cases as usize,
+        "{} of {cases} runs failed:\n{}",
+        failed.len(),
+        failed.join("\n")
+    );
+    assert!(worst > 0.0, "no run exchanged any energy");
+    if std::env::var("MAILLE_SOAK_REPORT").is_ok() {
+        eprintln!(
+            "soak: {cases} cases from seed {seed}, {} failed, worst ledger error {worst:.3e}\n{}",
+            failed.len(),
+            failed.join("\n")
+        );
+    }
+}
