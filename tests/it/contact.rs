@@ -265,3 +265,40 @@ fn a_body_as_light_as_one_node_converges() {
     // it meets (25 m/s each) and the sheet's tension slows both.
     assert!(state.ball.linvel.z < 26.0, "{}", state.ball.linvel.z);
 }
+
+/// Two soak finds: a light spinning cuboid meeting two pinned nodes
+/// (MAILLE_SOAK_SEED=332) rebounded at −2021 m/s from 718 m/s, and a
+/// spinning cylinder on fixed edges (seed 20) at −41 m/s, both `complete`
+/// with a closed ledger: the projection had settled on spurious roots that
+/// created 211 J and 760 J, booked as negative contact dissipation. Now the
+/// contact only dissipates and the bodies leave slower than they came.
+#[test]
+fn a_projection_never_creates_energy() {
+    for file in [
+        "spinning_cuboid_on_pins.toml",
+        "spinning_cylinder_on_edges.toml",
+    ] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/scenarios")
+            .join(file);
+        let scenario = maille::scenario::load(&path).unwrap();
+        let out = Simulation::new(&scenario)
+            .unwrap()
+            .run_until(&AtomicBool::new(false));
+        let s = &out.summary;
+        assert_ne!(s.status, RunStatus::Failed, "{file}: {:?}", s.reason);
+        let last = out.history.rows.last().unwrap();
+        assert!(
+            last.ledger.contact_dissipation >= 0.0,
+            "{file}: contact dissipation {}",
+            last.ledger.contact_dissipation
+        );
+        let body_energy = last.ledger.kinetic_bodies;
+        assert!(
+            body_energy < last.ledger.initial,
+            "{file}: the body left with {body_energy} J of {} J",
+            last.ledger.initial
+        );
+        assert!(s.energy_balance_error.abs() < 1e-3, "{file}");
+    }
+}
