@@ -181,6 +181,15 @@ pub enum MailleError {
         reason: String,
     },
 
+    /// A checkpoint file cannot be written or used.
+    #[error("checkpoint `{path}` cannot be used: {reason}")]
+    Checkpoint {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
+
     /// Reading or writing a file failed.
     #[error("cannot write `{path}`")]
     Io {

@@ -476,6 +476,20 @@ impl ImplicitMidpoint {
 }
 
 impl Integrator for ImplicitMidpoint {
+    fn memory(&self) -> super::IntegratorMemory {
+        super::IntegratorMemory {
+            next_dt: self.next_dt,
+            bounds: self.bounds,
+            heating_rate: self.heating_rate.clone(),
+        }
+    }
+
+    fn restore_memory(&mut self, memory: super::IntegratorMemory) {
+        self.next_dt = memory.next_dt;
+        self.bounds = memory.bounds;
+        self.heating_rate = memory.heating_rate;
+    }
+
     fn name(&self) -> &'static str {
         "implicit-midpoint"
     }

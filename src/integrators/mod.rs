@@ -62,6 +62,27 @@ pub trait Integrator {
         bodies: &mut [ContactBody],
         dt_max: f64,
     ) -> Result<StepReport>;
+
+    /// What the integrator carries from one step to the next (an adaptive
+    /// step's next size and bounds), for a checkpoint. None by default.
+    fn memory(&self) -> IntegratorMemory {
+        IntegratorMemory::default()
+    }
+
+    /// Puts back what [`Self::memory`] gave.
+    fn restore_memory(&mut self, _memory: IntegratorMemory) {}
+}
+
+/// What an integrator carries between steps, for a checkpoint.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct IntegratorMemory {
+    /// The step an adaptive integrator will try next, s.
+    pub next_dt: Option<f64>,
+    /// The bounds it keeps that step within, s.
+    pub bounds: Option<(f64, f64)>,
+    /// Per node, the heating rate of the last step (an implicit
+    /// integrator's thermal predictor), K/s.
+    pub heating_rate: Vec<f64>,
 }
 
 /// Which integrator a run uses, with its settings.

@@ -2,7 +2,7 @@
 
 /// The chain rings between nodes: two node indices, the reference geometry
 /// and the material state, one entry per link in each array.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Links {
     pub(crate) ends: Vec<[u32; 2]>,
     pub(crate) rest_length: Vec<f64>,

@@ -10,7 +10,7 @@ use glam::DVec3;
 /// paper's square sheet with [`crate::network::SquareGrid`]. The network is
 /// stress-free in the configuration it is built in: each link's reference
 /// length `L0` is the distance between its nodes' reference positions.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Network {
     pub(crate) nodes: Nodes,
     pub(crate) links: Links,

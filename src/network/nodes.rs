@@ -8,7 +8,7 @@ use glam::DVec3;
 /// A fixed node has an inverse mass of zero: forces do not move it, and its
 /// velocity (zero unless prescribed) is kept as it is. Its mass still counts
 /// for its heat capacity and kinetic energy.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Nodes {
     pub(crate) position: Vec3s,
     pub(crate) reference_position: Vec<DVec3>,

@@ -8,7 +8,7 @@ use glam::DVec3;
 ///
 /// Element access is by value: [`Vec3s::get`] builds a [`DVec3`],
 /// [`Vec3s::set`] stores one.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Vec3s {
     pub(crate) x: Vec<f64>,
     pub(crate) y: Vec<f64>,

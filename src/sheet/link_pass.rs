@@ -65,7 +65,7 @@ pub(crate) struct LinkParameters {
 
 /// What a segment's links add to the totals, in lanes (the tail's links
 /// go to the lane of their position, so a segment's sum has one order).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct SegmentSums {
     /// Stored energy, J.
     pub elastic_energy: f64,

@@ -8,6 +8,7 @@
 //! passes of the kernels in `link_pass.rs` and `node_pass.rs`, shared by
 //! every integrator.
 
+mod checkpoint;
 mod execution;
 mod lanes;
 mod link_pass;
@@ -20,6 +21,7 @@ mod stages;
 mod state;
 mod team;
 
+pub(crate) use checkpoint::SheetCheckpoint;
 pub use link_pass::LANES;
 pub use sheet::Sheet;
 pub(crate) use stages::LinkPass;

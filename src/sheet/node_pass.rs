@@ -22,7 +22,7 @@ use glam::DVec3;
 pub(crate) const NODE_BLOCK: usize = 512;
 
 /// What a kick–drift adds up over a block.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct KickSums {
     /// `Σ −f` over the supports, N.
     pub reaction: DVec3,
@@ -33,7 +33,7 @@ pub(crate) struct KickSums {
 }
 
 /// What a heat–kick measures over a block.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct MeasureSums {
     /// `Σ ½m(|v|² − h²|a|²)`, J.
     pub kinetic: f64,

@@ -30,7 +30,7 @@ use std::ops::Range;
 pub(crate) const ALIGN: usize = super::link_pass::LANES;
 
 /// Which nodes a step updates.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Rest {
     /// Skip the resting nodes (default: on). Off: every node, every step.
     pub enabled: bool,

@@ -25,7 +25,7 @@ use super::node_pass::NODE_BLOCK;
 use std::ops::Range;
 
 /// Links `link .. link + len` join nodes `a + k` and `b + k`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Segment {
     pub link: u32,
     pub a: u32,
@@ -75,7 +75,7 @@ pub(crate) fn segments(ends: &[[u32; 2]]) -> Vec<Segment> {
 /// A segment's links' reference geometry when they all have the same:
 /// one buffer each, read from L1 by every such segment instead of a
 /// per-link array from memory.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Geometry {
     /// `1/L0²`, 1/m², [`SEGMENT`] times.
     pub inv_rest_length_sq: Box<[f64]>,
@@ -85,7 +85,7 @@ pub(crate) struct Geometry {
 
 /// The link pass's units: the segments, and what each added to the
 /// totals at its last evaluation.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct LinkSchedule {
     /// In link order.
     pub segments: Vec<Segment>,
@@ -146,7 +146,7 @@ impl LinkSchedule {
 }
 
 /// What a thread does with one segment.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Task {
     /// Index of the segment.
     pub segment: u32,
@@ -157,7 +157,7 @@ pub(crate) struct Task {
 
 /// How one step is shared: strips of nodes, owned ranges of links and
 /// segments, and each thread's tasks.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Plan {
     /// Threads that have work (the rest of the team idles).
     pub members: usize,

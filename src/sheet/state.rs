@@ -5,7 +5,7 @@ use crate::network::{Links, Network, Vec3s};
 use glam::DVec3;
 
 /// A link rupture: which link, and when.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RuptureEvent {
     /// Index of the link.
     pub link: u32,
@@ -16,7 +16,7 @@ pub struct RuptureEvent {
 }
 
 /// Running totals of a sheet, updated by every step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SheetTotals {
     /// Simulated time, s.
     pub time: f64,
@@ -60,7 +60,7 @@ pub struct SheetTotals {
 /// Per-link constants derived from the reference geometry, and the state
 /// that changes at rupture, one array each (the volume is
 /// `V0 = (A0/L0)·L0²`).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct LinkConstants {
     /// `1/L0²`, 1/m².
     pub inv_rest_length_sq: Vec<f64>,
@@ -88,7 +88,7 @@ impl LinkConstants {
 /// The node masses of each block of [`super::node_pass::NODE_BLOCK`] nodes
 /// when they are all equal: one buffer read from L1 instead of the mass
 /// array.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct MassClasses {
     /// Per block, the index of its buffer, if its masses are equal.
     pub block: Vec<Option<u32>>,
@@ -131,7 +131,7 @@ impl MassClasses {
 }
 
 /// The fixed and prescribed nodes (inverse mass zero).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Supports {
     /// Their indices, sorted; stale once the network was lent out.
     pub nodes: Vec<u32>,
@@ -161,7 +161,7 @@ pub(crate) struct ExternalTerms {
 }
 
 /// What the sheet is: the network and everything a step updates in it.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub(crate) struct SheetState {
     pub network: Network,
     pub constants: LinkConstants,

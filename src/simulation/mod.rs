@@ -2,6 +2,7 @@
 //! history and the end conditions, and the summary of the run.
 
 mod batch;
+mod checkpoint;
 mod history;
 mod perforation;
 mod projectiles;
@@ -9,6 +10,7 @@ mod simulation;
 mod summary;
 
 pub use batch::run_batch;
+pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint};
 pub use history::{History, HistoryRow};
 pub use projectiles::{initial_pose, projectile_body, projectile_shape};
 pub use simulation::{

@@ -67,12 +67,12 @@ pub struct StepRecord {
 }
 
 /// The sums over every step of a run that its summary reports.
-#[derive(Clone, Copy, Debug, Default)]
-struct StepTotals {
-    steps: u64,
-    force_evaluations: u64,
-    rejected: u64,
-    iterations: u64,
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+pub(super) struct StepTotals {
+    pub(super) steps: u64,
+    pub(super) force_evaluations: u64,
+    pub(super) rejected: u64,
+    pub(super) iterations: u64,
 }
 
 impl StepTotals {
@@ -98,7 +98,7 @@ pub enum RunStatus {
 }
 
 /// The sheet at one instant, for pictures.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SheetSnapshot {
     /// Simulated time, s.
     pub time: f64,
@@ -191,34 +191,34 @@ pub fn write_steps(path: &Path, steps: &[StepRecord]) -> Result<()> {
 /// and gives it the reversed contact impulse), then rapier steps with the
 /// same `Δt`, moving the projectile to exactly that pose.
 pub struct Simulation {
-    scenario: Scenario,
-    sheet: Sheet,
-    integrator: Box<dyn Integrator + Send>,
-    world: PhysicsWorld,
-    projectile: RigidBodyHandle,
-    projectiles: Vec<RigidBodyHandle>,
-    coupled: Vec<ColliderHandle>,
-    bodies: Vec<ContactBody>,
-    contact_region: NodeSelection,
-    supports: Option<NodeSelection>,
-    direction: DVec3,
-    initial_energy: f64,
-    history: History,
-    next_record: f64,
-    largest_balance_error: f64,
-    supported: Vec<bool>,
-    supported_at_broken: usize,
-    first_rupture_time: Option<f64>,
-    max_temperature: f64,
-    dt_range: (f64, f64),
-    step_log: Vec<StepRecord>,
-    step_totals: StepTotals,
-    snapshot: Option<SheetSnapshot>,
-    status: RunStatus,
-    reason: Option<String>,
-    outcome: Option<Outcome>,
-    wall: Duration,
-    warnings: Vec<String>,
+    pub(super) scenario: Scenario,
+    pub(super) sheet: Sheet,
+    pub(super) integrator: Box<dyn Integrator + Send>,
+    pub(super) world: PhysicsWorld,
+    pub(super) projectile: RigidBodyHandle,
+    pub(super) projectiles: Vec<RigidBodyHandle>,
+    pub(super) coupled: Vec<ColliderHandle>,
+    pub(super) bodies: Vec<ContactBody>,
+    pub(super) contact_region: NodeSelection,
+    pub(super) supports: Option<NodeSelection>,
+    pub(super) direction: DVec3,
+    pub(super) initial_energy: f64,
+    pub(super) history: History,
+    pub(super) next_record: f64,
+    pub(super) largest_balance_error: f64,
+    pub(super) supported: Vec<bool>,
+    pub(super) supported_at_broken: usize,
+    pub(super) first_rupture_time: Option<f64>,
+    pub(super) max_temperature: f64,
+    pub(super) dt_range: (f64, f64),
+    pub(super) step_log: Vec<StepRecord>,
+    pub(super) step_totals: StepTotals,
+    pub(super) snapshot: Option<SheetSnapshot>,
+    pub(super) status: RunStatus,
+    pub(super) reason: Option<String>,
+    pub(super) outcome: Option<Outcome>,
+    pub(super) wall: Duration,
+    pub(super) warnings: Vec<String>,
 }
 
 impl Simulation {

@@ -214,3 +214,93 @@ fn a_signal_during_set_up_ends_the_process_at_once() {
     assert_eq!(status.code(), Some(130));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A run killed with SIGKILL mid-way and resumed from its checkpoint
+/// leaves the folder the uninterrupted run leaves: history and steps equal
+/// byte for byte, the summary equal in every field but the wall time.
+#[test]
+fn a_killed_run_resumed_from_its_checkpoint_ends_as_if_never_stopped() {
+    let dir = temp_dir("resume");
+    let file = dir.join("resume.toml");
+    std::fs::write(
+        &file,
+        "name = \"resume\"\n[sheet]\nnodes_per_side = 41\nside = 0.03\n[end]\nt_end = 2e-3\n\
+         stop_on_perforation = false\nstop_on_rebound = false\n",
+    )
+    .unwrap();
+    let (whole, cut) = (dir.join("whole"), dir.join("cut"));
+    let status = maille()
+        .args(["run", "--quiet", "--checkpoint-every", "500"])
+        .arg(&file)
+        .arg("--out")
+        .arg(&whole)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert!(
+        !whole.join("checkpoint.bin").exists(),
+        "a finished run keeps no checkpoint"
+    );
+
+    let mut child = maille()
+        .args(["run", "--quiet", "--checkpoint-every", "500"])
+        .arg(&file)
+        .arg("--out")
+        .arg(&cut)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !cut.join("checkpoint.bin").exists() {
+        assert!(start.elapsed() < Duration::from_secs(60), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // Past the first checkpoint, by a little.
+    std::thread::sleep(Duration::from_millis(30));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !cut.join("summary.json").exists(),
+        "the killed run ended on its own; make it longer"
+    );
+
+    let out = maille()
+        .args(["resume", "--quiet"])
+        .arg(&cut)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for name in ["history.csv", "steps.csv"] {
+        let (a, b) = (
+            std::fs::read(whole.join(name)).unwrap(),
+            std::fs::read(cut.join(name)).unwrap(),
+        );
+        assert!(
+            a == b,
+            "{name} differs ({} against {} bytes)",
+            a.len(),
+            b.len()
+        );
+    }
+    let summary = |d: &Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
+                .unwrap();
+        v["wall_time_s"] = serde_json::Value::Null;
+        v
+    };
+    assert_eq!(summary(&whole), summary(&cut));
+    assert!(!cut.join("checkpoint.bin").exists());
+    assert!(!cut.join("in-progress.lock").exists());
+
+    // Nothing to resume in a finished run's folder.
+    let out = maille().arg("resume").arg(&whole).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("checkpoint.bin"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -3,6 +3,7 @@
 //! Each module opens with the invariant it checks, in plain words; every
 //! test asserts a number a wrong solver would miss.
 
+mod checkpoint;
 mod cli;
 mod common;
 mod contact;

@@ -27,6 +27,7 @@ pub const OUTPUTS: &[&str] = &[
     "map_top.png",
     "map_oblique.png",
     "vtk",
+    "checkpoint.bin",
 ];
 
 /// A folder claimed for one run.
@@ -38,6 +39,28 @@ impl RunFolder {
     /// Creates `dir` if needed, claims it (refusing a folder another live
     /// run holds) and removes an earlier run's outputs.
     pub fn claim(dir: &Path) -> Result<Self> {
+        let folder = Self::lock(dir)?;
+        for name in OUTPUTS {
+            let path = dir.join(name);
+            let removed = if path.is_dir() {
+                std::fs::remove_dir_all(&path)
+            } else {
+                std::fs::remove_file(&path)
+            };
+            match removed {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(e)
+                        .with_context(|| format!("removing an earlier run's {}", path.display()));
+                }
+                _ => {}
+            }
+        }
+        Ok(folder)
+    }
+
+    /// Creates `dir` if needed and claims it (refusing a folder another
+    /// live run holds), leaving its files as they are.
+    pub fn lock(dir: &Path) -> Result<Self> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let lock = dir.join(LOCK);
         let me = std::process::id();
@@ -73,21 +96,6 @@ impl RunFolder {
                 Err(e) => {
                     return Err(e).with_context(|| format!("creating {}", lock.display()));
                 }
-            }
-        }
-        for name in OUTPUTS {
-            let path = dir.join(name);
-            let removed = if path.is_dir() {
-                std::fs::remove_dir_all(&path)
-            } else {
-                std::fs::remove_file(&path)
-            };
-            match removed {
-                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                    return Err(e)
-                        .with_context(|| format!("removing an earlier run's {}", path.display()));
-                }
-                _ => {}
             }
         }
         Ok(Self { lock })

@@ -162,6 +162,27 @@ enum Command {
         /// Print the scenario with every default filled in, and stop.
         #[arg(long)]
         print_resolved: bool,
+        /// Write the run's full state to OUT/checkpoint.bin every N steps
+        /// (atomically: a kill leaves the last whole one), for `maille
+        /// resume`; removed once the run reaches its end (default: 0, none).
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        checkpoint_every: u64,
+    },
+    /// Continue a run stopped before its end (a signal, a kill, a crash)
+    /// from the checkpoint in its folder: history, steps and summary end as
+    /// if it had never stopped.
+    Resume {
+        /// The run's folder (its --out), holding checkpoint.bin.
+        dir: PathBuf,
+        /// Checkpoint every N steps from here (default: as the run did).
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        checkpoint_every: u64,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Draw the run's pictures at its end.
+        #[arg(long)]
+        pictures: bool,
     },
     /// Check a scenario file without running it; print it with every default filled in.
     Check {
@@ -364,6 +385,7 @@ fn real_main() -> Result<Ended> {
             overrides,
             pictures,
             print_resolved,
+            checkpoint_every,
         } => {
             let base = match &scenario {
                 Some(path) => load(path)?,
@@ -390,8 +412,30 @@ fn real_main() -> Result<Ended> {
                 quiet: overrides.quiet,
                 vtk_every: s.output.vtk_every,
                 pictures: s.output.pictures,
+                checkpoint_every,
             };
             let f = run::run_case(&s, &dir, options, &STOP, run::bar(&s.name))?;
+            print_table(std::slice::from_ref(&f.summary));
+            println!("\nwrote {}", dir.display());
+            return ended(&[f]);
+        }
+        Command::Resume {
+            dir,
+            checkpoint_every,
+            quiet,
+            pictures,
+        } => {
+            let options = RunOptions {
+                quiet,
+                vtk_every: 0,
+                pictures,
+                checkpoint_every,
+            };
+            let name = dir
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let f = run::resume_case(&dir, options, &STOP, run::bar(&name))?;
             print_table(std::slice::from_ref(&f.summary));
             println!("\nwrote {}", dir.display());
             return ended(&[f]);
@@ -416,6 +460,7 @@ fn real_main() -> Result<Ended> {
                 quiet: overrides.quiet,
                 vtk_every: overrides.vtk.unwrap_or(0),
                 pictures: !no_pictures,
+                checkpoint_every: 0,
             };
             let finished = run_all(&scenarios, &dir, options, threads_or_cores(threads))?;
             let summaries: Vec<Summary> = finished.iter().map(|f| f.summary.clone()).collect();

@@ -25,7 +25,12 @@ pub struct RunOptions {
     pub vtk_every: u64,
     /// Draw the run's pictures.
     pub pictures: bool,
+    /// Write `checkpoint.bin` every this many steps (0: none).
+    pub checkpoint_every: u64,
 }
+
+/// The name of a run's checkpoint in its folder.
+pub const CHECKPOINT: &str = "checkpoint.bin";
 
 /// What a run left: its summary, history and map snapshot, and the sheet's
 /// network (for pictures drawn later).
@@ -118,19 +123,12 @@ pub fn run_case(
     stop: &AtomicBool,
     progress: ProgressBar,
 ) -> Result<Finished> {
-    let mut sim = Simulation::new(scenario)?;
+    let sim = Simulation::new(scenario)?;
     for w in sim.warnings() {
         eprintln!("maille: warning: {}: {w}", scenario.name);
     }
     let folder = RunFolder::claim(dir)?;
-    let _stepping = crate::Stepping::start();
-    let csv_path = dir.join("history.csv");
-    let mut csv = std::io::BufWriter::new(io(std::fs::File::create(&csv_path), &csv_path)?);
-    io(writeln!(csv, "{}", History::CSV_HEADER), &csv_path)?;
-    let steps_path = dir.join("steps.csv");
-    let mut steps = std::io::BufWriter::new(io(std::fs::File::create(&steps_path), &steps_path)?);
-    io(writeln!(steps, "{}", StepRecord::CSV_HEADER), &steps_path)?;
-    let mut written = 0;
+    let files = Files::create(dir)?;
     let mut vtk = if options.vtk_every > 0 {
         Some(VtkSeries::new(&dir.join("vtk"))?)
     } else {
@@ -139,8 +137,161 @@ pub fn run_case(
     if let Some(v) = vtk.as_mut() {
         v.write(sim.sheet(), &sim.projectiles())?;
     }
+    drive(sim, dir, folder, files, vtk, options, stop, progress)
+}
+
+/// Continues the run whose checkpoint is in `dir` (`maille resume`): its
+/// history and steps are cut back to the checkpoint's and carried on, so the
+/// folder ends as if the run had never stopped. ParaView frames are not
+/// written after a resume (a warning says so).
+pub fn resume_case(
+    dir: &Path,
+    mut options: RunOptions,
+    stop: &AtomicBool,
+    progress: ProgressBar,
+) -> Result<Finished> {
+    let path = dir.join(CHECKPOINT);
+    if !path.exists() {
+        anyhow::bail!(
+            "{} holds no {CHECKPOINT}: only a run started with --checkpoint-every and stopped \
+             before its end can be resumed",
+            dir.display()
+        );
+    }
+    let checkpoint = maille::simulation::Checkpoint::read(&path)?;
+    if options.checkpoint_every == 0 {
+        options.checkpoint_every = checkpoint.every;
+    }
+    let (rows, steps) = (checkpoint.history_rows, checkpoint.steps);
+    let name = checkpoint.scenario.name.clone();
+    if checkpoint.scenario.output.vtk_every > 0 {
+        eprintln!("maille: warning: {name}: no ParaView frames are written after a resume");
+    }
+    options.vtk_every = 0;
+    options.pictures |= checkpoint.scenario.output.pictures;
+    let sim = Simulation::resume(checkpoint)?;
+    let folder = RunFolder::lock(dir)?;
+    // The interrupted run's summary and pictures are stale.
+    for stale in crate::folder::OUTPUTS
+        .iter()
+        .filter(|f| !matches!(**f, "history.csv" | "steps.csv" | "vtk"))
+    {
+        let p = dir.join(stale);
+        if p.is_file() {
+            std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
+        }
+    }
+    let files = Files::continue_at(dir, rows, steps)?;
+    drive(sim, dir, folder, files, None, options, stop, progress)
+}
+
+/// The streamed files of a run: the history and the steps.
+struct Files {
+    csv: std::io::BufWriter<std::fs::File>,
+    csv_path: PathBuf,
+    steps: std::io::BufWriter<std::fs::File>,
+    steps_path: PathBuf,
+    /// History rows written.
+    written: usize,
+}
+
+impl Files {
+    fn create(dir: &Path) -> Result<Self> {
+        let csv_path = dir.join("history.csv");
+        let mut csv = std::io::BufWriter::new(io(std::fs::File::create(&csv_path), &csv_path)?);
+        io(writeln!(csv, "{}", History::CSV_HEADER), &csv_path)?;
+        let steps_path = dir.join("steps.csv");
+        let mut steps =
+            std::io::BufWriter::new(io(std::fs::File::create(&steps_path), &steps_path)?);
+        io(writeln!(steps, "{}", StepRecord::CSV_HEADER), &steps_path)?;
+        Ok(Self {
+            csv,
+            csv_path,
+            steps,
+            steps_path,
+            written: 0,
+        })
+    }
+
+    /// The files of an interrupted run, cut back to a header and `rows`
+    /// history rows and `steps` step rows, to append to.
+    fn continue_at(dir: &Path, rows: usize, steps: u64) -> Result<Self> {
+        let open = |name: &str, lines: usize| -> Result<(std::fs::File, PathBuf)> {
+            let path = dir.join(name);
+            let text = std::fs::read(&path)
+                .with_context(|| format!("reading {} to resume", path.display()))?;
+            let mut end = 0;
+            let mut seen = 0;
+            for (i, &b) in text.iter().enumerate() {
+                if seen == lines {
+                    break;
+                }
+                if b == b'\n' {
+                    seen += 1;
+                    end = i + 1;
+                }
+            }
+            if seen < lines {
+                anyhow::bail!(
+                    "{} has {seen} lines, fewer than the checkpoint's {lines}: the folder was \
+                     changed since the run stopped",
+                    path.display()
+                );
+            }
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&path)
+                .with_context(|| format!("opening {}", path.display()))?;
+            file.set_len(end as u64)
+                .with_context(|| format!("cutting {} back", path.display()))?;
+            let mut file = file;
+            std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))
+                .with_context(|| format!("opening {}", path.display()))?;
+            Ok((file, path))
+        };
+        let (csv, csv_path) = open("history.csv", 1 + rows)?;
+        let (steps, steps_path) = open("steps.csv", 1 + steps as usize)?;
+        Ok(Self {
+            csv: std::io::BufWriter::new(csv),
+            csv_path,
+            steps: std::io::BufWriter::new(steps),
+            steps_path,
+            written: rows,
+        })
+    }
+
+    /// Writes the rows and steps not yet written, and flushes both.
+    fn catch_up(&mut self, sim: &mut Simulation) -> Result<()> {
+        let rows = &sim.history().rows;
+        for r in &rows[self.written..] {
+            io(History::write_row(&mut self.csv, r), &self.csv_path)?;
+        }
+        self.written = rows.len();
+        io(self.csv.flush(), &self.csv_path)?;
+        for step in sim.drain_steps() {
+            io(step.write_row(&mut self.steps), &self.steps_path)?;
+        }
+        io(self.steps.flush(), &self.steps_path)
+    }
+}
+
+/// Steps `sim` to its end, streaming its files, writing its checkpoints,
+/// then its summary and pictures.
+#[allow(clippy::too_many_arguments)]
+fn drive(
+    mut sim: Simulation,
+    dir: &Path,
+    folder: RunFolder,
+    mut files: Files,
+    mut vtk: Option<VtkSeries>,
+    options: RunOptions,
+    stop: &AtomicBool,
+    progress: ProgressBar,
+) -> Result<Finished> {
+    let _stepping = crate::Stepping::start();
     let mut progress = Progress::new(progress, options.quiet);
     let mut error = None;
+    let checkpoint_path = dir.join(CHECKPOINT);
     loop {
         if let Some(reason) = sim.interruption(stop) {
             sim.interrupt(reason);
@@ -151,22 +302,24 @@ pub fn run_case(
             error = Some(e);
             break;
         }
-        let rows = &sim.history().rows;
-        if rows.len() > written {
-            for r in &rows[written..] {
-                io(History::write_row(&mut csv, r), &csv_path)?;
-            }
-            written = rows.len();
-            io(csv.flush(), &csv_path)?;
-            for step in sim.drain_steps() {
-                io(step.write_row(&mut steps), &steps_path)?;
-            }
-            io(steps.flush(), &steps_path)?;
+        if sim.history().rows.len() > files.written {
+            files.catch_up(&mut sim)?;
         }
+        let steps = sim.sheet().totals().steps;
         if let Some(v) = vtk.as_mut()
-            && sim.sheet().totals().steps % options.vtk_every == 0
+            && steps.is_multiple_of(options.vtk_every)
         {
             v.write(sim.sheet(), &sim.projectiles())?;
+        }
+        if options.checkpoint_every > 0
+            && steps.is_multiple_of(options.checkpoint_every)
+            && sim.outcome().is_none()
+        {
+            // The files first: a checkpoint never runs ahead of them.
+            files.catch_up(&mut sim)?;
+            let mut c = sim.checkpoint()?;
+            c.every = options.checkpoint_every;
+            c.write(&checkpoint_path)?;
         }
         progress.update(&sim);
         if sim.outcome().is_some() {
@@ -174,19 +327,18 @@ pub fn run_case(
         }
     }
     progress.finish();
-    for r in &sim.history().rows[written..] {
-        io(History::write_row(&mut csv, r), &csv_path)?;
-    }
-    io(csv.flush(), &csv_path)?;
+    files.catch_up(&mut sim)?;
     if let Some(v) = vtk.as_mut() {
         v.write(sim.sheet(), &sim.projectiles())?;
     }
-    for step in sim.drain_steps() {
-        io(step.write_row(&mut steps), &steps_path)?;
-    }
-    io(steps.flush(), &steps_path)?;
     let summary = sim.summary();
     maille::output::write_json(&dir.join("summary.json"), &summary)?;
+    // A run that reached its end needs no checkpoint; an interrupted one
+    // keeps its last, for `maille resume`.
+    if summary.status != RunStatus::Interrupted && checkpoint_path.exists() {
+        std::fs::remove_file(&checkpoint_path)
+            .with_context(|| format!("removing {}", checkpoint_path.display()))?;
+    }
     folder.release()?;
     let finished = Finished {
         summary,
