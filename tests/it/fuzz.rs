@@ -13,7 +13,9 @@
 //!
 //! The suite runs 400 fuzz cases and 150 soak scenarios; the long versions:
 //! `MAILLE_FUZZ_CASES=100000 MAILLE_SOAK_CASES=5000 cargo test --release fuzz`
-//! (and `MAILLE_FUZZ_SEED` / `MAILLE_SOAK_SEED` to start elsewhere).
+//! (and `MAILLE_FUZZ_SEED` / `MAILLE_SOAK_SEED` to start elsewhere;
+//! `MAILLE_FUZZ_REPORT=1` / `MAILLE_SOAK_REPORT=1` with `-- --nocapture`
+//! print the tallies, `MAILLE_SOAK_REPORT=toml` each failed scenario).
 
 use maille::integrators::IntegratorSettings;
 use maille::scenario::{
@@ -136,18 +138,18 @@ fn mutate(text: &str, rng: &mut Rng) -> String {
 
 /// Checks one scenario text: refused with a message, or run briefly to a
 /// finite result or a failure that says why.
-fn check_text(text: &str, file: &Path) {
+fn check_text(text: &str, file: &Path) -> &'static str {
     let scenario = match parse(text, file) {
         Err(e) => {
             assert!(!e.to_string().trim().is_empty(), "an empty message");
-            return;
+            return "refused when read";
         }
         Ok(s) => s,
     };
     // Keep the runs small: larger sheets are checked, not stepped.
     let small = scenario.network_file.is_some() || scenario.sheet.nodes_per_side <= 61;
     if !small || scenario.projectiles.len() > 4 {
-        return;
+        return "accepted, too large to step here";
     }
     let mut s = scenario;
     s.end.max_steps = Some(20);
@@ -155,7 +157,7 @@ fn check_text(text: &str, file: &Path) {
     let sim = match Simulation::new(&s) {
         Err(e) => {
             assert!(!e.to_string().trim().is_empty());
-            return;
+            return "refused when built";
         }
         Ok(sim) => sim,
     };
@@ -164,6 +166,7 @@ fn check_text(text: &str, file: &Path) {
     match summary.status {
         RunStatus::Failed => {
             assert!(summary.reason.as_deref().is_some_and(|r| !r.is_empty()));
+            "ran, failed with a reason"
         }
         _ => {
             for (name, v) in [
@@ -174,6 +177,7 @@ fn check_text(text: &str, file: &Path) {
             ] {
                 assert!(v.is_finite(), "{name} = {v} in a {:?} run", summary.status);
             }
+            "ran to a finite end"
         }
     }
 }
@@ -198,6 +202,7 @@ fn mutated_scenarios_are_refused_or_run_to_a_finite_end() {
          [[projectiles]]\naim = [0.0, 0.0, 0.0]\nspeed = 100.0\n[projectiles.shape]\nkind = \"ball\"\nradius = 0.0005\n",
         net_path.display().to_string()
     ));
+    let mut tally = std::collections::BTreeMap::<&str, u64>::new();
     for k in 0..cases {
         let mut rng = Rng::new(seed + k);
         // Mutated network file under the last corpus entry.
@@ -213,11 +218,16 @@ fn mutated_scenarios_are_refused_or_run_to_a_finite_end() {
         }
         let file = dir.join("fuzz.toml");
         let outcome = catch_unwind(AssertUnwindSafe(|| check_text(&text, &file)));
-        assert!(
-            outcome.is_ok(),
-            "case {k} (MAILLE_FUZZ_SEED={} MAILLE_FUZZ_CASES=1) failed on:\n{text}\nnetwork: {net}",
-            seed + k
-        );
+        match outcome {
+            Ok(kind) => *tally.entry(kind).or_default() += 1,
+            Err(_) => panic!(
+                "case {k} (MAILLE_FUZZ_SEED={} MAILLE_FUZZ_CASES=1) failed on:\n{text}\nnetwork: {net}",
+                seed + k
+            ),
+        }
+    }
+    if std::env::var("MAILLE_FUZZ_REPORT").is_ok() {
+        eprintln!("fuzz: {cases} cases from seed {seed}: {tally:?}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
