@@ -46,6 +46,7 @@ pub mod simd;
 pub mod simulation;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub mod studies;
+pub mod warning;
 
 pub use error::{MailleError, Result};
 pub use glam;
@@ -57,3 +58,4 @@ pub use rapier3d as rapier;
 /// `rapier-f64`, the default) or `rapier3d` (feature `rapier-f32`).
 #[cfg(feature = "rapier-f64")]
 pub use rapier3d_f64 as rapier;
+pub use warning::Warning;

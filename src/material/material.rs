@@ -37,6 +37,11 @@ pub struct Material {
     /// the paper's model has none). A link of damping ratio ζ has
     /// `η = 2ζ·√(𝔼·m·L0/A0)`.
     pub link_damping: f64,
+    /// Melting point, K (default: `933`, aluminium's 933.5 K): a node
+    /// hotter than this is past what the model describes (the flow rule has
+    /// no melting), and the run says so in its warnings; the physics is
+    /// unchanged.
+    pub melting_point: f64,
 }
 
 impl Default for Material {
@@ -60,6 +65,7 @@ impl Material {
             rupture_plastic_strain: 0.03,
             initial_temperature: 300.0,
             link_damping: 0.0,
+            melting_point: 933.0,
         }
     }
 
@@ -82,6 +88,12 @@ impl Material {
             "a temperature above 0 and at most 1e5 K",
         )?;
         non_negative("link_damping", self.link_damping)?;
+        positive_at_most(
+            "melting_point",
+            self.melting_point,
+            1e5,
+            "a temperature above 0 and at most 1e5 K",
+        )?;
         if self.thermal_softening > 0.0 && !(self.yield_stress / self.thermal_softening).is_finite()
         {
             return Err(MailleError::InvalidParameter {

@@ -377,6 +377,25 @@ impl Sheet {
         self.execution.rest.wake(i, i);
     }
 
+    /// [`Warning::AboveMeltingPoint`](crate::Warning::AboveMeltingPoint)
+    /// for the hottest node, if any node is hotter than the material's
+    /// melting point (`sheet` names this sheet in the warning).
+    pub fn melting_warning(&self, sheet: usize) -> Option<crate::Warning> {
+        let melting_point = self.material.melting_point;
+        if self.state.totals.max_temperature <= melting_point {
+            return None;
+        }
+        let t = self.state.network.nodes.temperatures();
+        let (node, &temperature) = t.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
+        Some(crate::Warning::AboveMeltingPoint {
+            sheet,
+            node: node as u32,
+            temperature,
+            melting_point,
+            time: self.state.totals.time,
+        })
+    }
+
     /// The material.
     pub fn material(&self) -> &Material {
         &self.material

@@ -74,7 +74,7 @@ struct RunState {
     reason: Option<String>,
     outcome: Option<Outcome>,
     wall: Duration,
-    warnings: Vec<String>,
+    warnings: Vec<crate::Warning>,
 }
 
 /// The scenario as JSON text inside the bincode file: its tagged enums need

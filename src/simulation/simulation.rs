@@ -218,7 +218,7 @@ pub struct Simulation {
     pub(super) reason: Option<String>,
     pub(super) outcome: Option<Outcome>,
     pub(super) wall: Duration,
-    pub(super) warnings: Vec<String>,
+    pub(super) warnings: Vec<crate::Warning>,
 }
 
 impl Simulation {
@@ -281,12 +281,11 @@ impl Simulation {
             .with_rest_skipping(scenario.rest_skipping);
         let mut warnings = Vec::new();
         if sheet.threads() < scenario.threads {
-            warnings.push(format!(
-                "threads = {} asks for more than the machine's {} cores: the sheet steps on {} (the same results)",
-                scenario.threads,
-                crate::machine::cores(),
-                sheet.threads()
-            ));
+            warnings.push(crate::Warning::ThreadsClamped {
+                asked: scenario.threads,
+                cores: crate::machine::cores(),
+                used: sheet.threads(),
+            });
         }
 
         if let TimeStep::Fixed(dt) = scenario.time_step {
@@ -380,7 +379,7 @@ impl Simulation {
     /// What the run changed of what it was asked, in words (a thread count
     /// above the machine's cores): the binary prints these, the summary
     /// keeps them.
-    pub fn warnings(&self) -> &[String] {
+    pub fn warnings(&self) -> &[crate::Warning] {
         &self.warnings
     }
 
@@ -565,6 +564,14 @@ impl Simulation {
         }
         let totals = *self.sheet.totals();
         self.max_temperature = self.max_temperature.max(totals.max_temperature);
+        if !self
+            .warnings
+            .iter()
+            .any(|w| matches!(w, crate::Warning::AboveMeltingPoint { .. }))
+            && let Some(w) = self.sheet.melting_warning(0)
+        {
+            self.warnings.push(w);
+        }
         if report.ruptures > 0 && self.first_rupture_time.is_none() {
             self.first_rupture_time = self.sheet.ruptures().first().map(|r| r.time);
         }

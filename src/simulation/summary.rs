@@ -77,7 +77,7 @@ pub struct Summary {
     /// What the run changed of what it was asked (see
     /// [`crate::simulation::Simulation::warnings`]).
     #[serde(default)]
-    pub warnings: Vec<String>,
+    pub warnings: Vec<crate::Warning>,
     /// The scenario run, every default filled in.
     pub scenario: Option<Scenario>,
 }

@@ -425,3 +425,87 @@ fn a_height_field_is_refused_at_insertion() {
         .to_string();
     assert!(err.contains("ORIENTED"), "{err}");
 }
+
+/// A coupled body at rapier's 400 m/s speed cap is refused (rapier would
+/// clip it, as it did silently to 266.9 m/s before), and runs once the cap
+/// is lifted; a body within 5 % of the cap is a typed warning.
+#[test]
+fn the_speed_cap_is_refused_or_lifted_never_silent() {
+    let make = |speed: f64| {
+        let mut w = PhysicsWorld::new();
+        w.gravity = Vector::ZERO;
+        w.integration_parameters.dt = 1e-6;
+        let mut sheets = SheetSet::new();
+        let sheet = Sheet::new(
+            grid(21, 0.015),
+            Material::aluminium(),
+            ModelSwitches::default(),
+        )
+        .unwrap();
+        sheets.insert(ChainMailSheet::new(sheet));
+        let (_, collider) = w.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(0.0, 0.0, -4e-3))
+                .linvel(Vector::new(0.0, 0.0, speed as Real)),
+            ColliderBuilder::ball(3.35e-3).mass(4.4e-3),
+        );
+        let mut pipeline = ChainMailPipeline::new();
+        pipeline.couple(collider, &w.colliders).unwrap();
+        (w, sheets, pipeline)
+    };
+    let (mut w, mut sheets, mut pipeline) = make(600.0);
+    let e = pipeline
+        .step_world(&mut w, &mut sheets)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("speed cap") && e.contains("lift_speed_cap"),
+        "{e}"
+    );
+
+    let (mut w, mut sheets, mut pipeline) = make(600.0);
+    ChainMailPipeline::lift_speed_cap(&mut w.integration_parameters);
+    let report = pipeline.step_world(&mut w, &mut sheets).unwrap();
+    assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+
+    let (mut w, mut sheets, mut pipeline) = make(390.0);
+    let report = pipeline.step_world(&mut w, &mut sheets).unwrap();
+    assert!(
+        matches!(
+            report.warnings[..],
+            [maille::Warning::SpeedCap { speed, cap, .. }] if speed == 390.0 && cap == 400.0
+        ),
+        "{:?}",
+        report.warnings
+    );
+}
+
+/// A node past the material's melting point is a typed warning, in the
+/// pipeline's report (once per sheet) and in a run's summary.
+#[test]
+fn a_node_past_the_melting_point_is_a_warning() {
+    let mut s = Scenario::paper(SupportCase::Edges, 600.0);
+    s.sheet.nodes_per_side = 31;
+    s.sheet.side = 0.0225;
+    s.end.t_end = 1.5e-5;
+    // The paper's case at 600 m/s heats its hottest node to about 480 K.
+    s.material.melting_point = 400.0;
+    let summary = Simulation::new(&s).unwrap().run().unwrap().summary;
+    let hot: Vec<_> = summary
+        .warnings
+        .iter()
+        .filter(|w| matches!(w, maille::Warning::AboveMeltingPoint { .. }))
+        .collect();
+    assert_eq!(hot.len(), 1, "{:?}", summary.warnings);
+    if let maille::Warning::AboveMeltingPoint {
+        temperature,
+        melting_point,
+        ..
+    } = hot[0]
+    {
+        assert!(*temperature > 400.0 && *melting_point == 400.0);
+    }
+    s.material.melting_point = 933.0;
+    let summary = Simulation::new(&s).unwrap().run().unwrap().summary;
+    assert!(summary.warnings.is_empty(), "{:?}", summary.warnings);
+}

@@ -155,7 +155,10 @@ fn more_threads_than_cores_run_as_many_as_there_are_with_a_warning() {
     assert_eq!(sim.sheet().threads(), maille::machine::cores().min(256));
     if maille::machine::cores() < 256 {
         assert!(
-            sim.warnings().iter().any(|w| w.contains("cores")),
+            sim.warnings().iter().any(|w| matches!(
+                w,
+                maille::Warning::ThreadsClamped { asked: 256, used, .. } if *used == maille::machine::cores()
+            )),
             "{:?}",
             sim.warnings()
         );

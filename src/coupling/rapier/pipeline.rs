@@ -66,7 +66,7 @@ pub struct PipelineReport {
     pub ruptures: u32,
     /// Warnings, each given once per pipeline (a speed cap that clips a fast
     /// coupled body, …). The library never prints: show them.
-    pub warnings: Vec<String>,
+    pub warnings: Vec<crate::Warning>,
 }
 
 /// A rigid body the sheets may touch or hold during one rapier step, as the
@@ -131,6 +131,8 @@ pub struct ChainMailPipeline {
     scratch_track: Vec<usize>,
     attached_start: Vec<DVec3>,
     warned_cap: bool,
+    /// The sheets whose melting warning was given.
+    warned_melting: Vec<bool>,
     steps: u64,
     fastest: f64,
 }
@@ -155,6 +157,14 @@ impl ChainMailPipeline {
             self.coupled.insert(at, handle);
         }
         Ok(())
+    }
+
+    /// Lifts rapier's linear speed cap (`normalized_max_linear_velocity`,
+    /// 400 m/s at rapier's default length unit) so that fast bodies keep
+    /// their speed. A step with a coupled dynamic body at or past the cap
+    /// is an error; one within 5 % of it a [`crate::Warning::SpeedCap`].
+    pub fn lift_speed_cap(params: &mut crate::rapier::prelude::IntegrationParameters) {
+        params.normalized_max_linear_velocity = crate::rapier::math::Real::MAX;
     }
 
     /// Stops the collider `handle` touching the sheets.
@@ -295,17 +305,31 @@ impl ChainMailPipeline {
             let radius = 0.5 * (hi - lo).length();
             let speed = linvel.length() + angvel.length() * radius;
             self.fastest = self.fastest.max(speed);
+            // Rapier clips a body's speed to its cap in its step: a coupled
+            // body at or past it would leave at the wrong speed. Refused.
+            if let Some((_, rb)) = parent
+                && rb.is_dynamic()
+                && linvel.length() >= cap
+            {
+                return Err(MailleError::Body(format!(
+                    "coupled collider {handle:?} moves at {:.1} m/s, at or past rapier's linear speed cap of \
+                     {cap} m/s, which would clip it; lift the cap first with \
+                     ChainMailPipeline::lift_speed_cap(&mut world.integration_parameters)",
+                    linvel.length()
+                )));
+            }
             if let Some((_, rb)) = parent
                 && rb.is_dynamic()
                 && linvel.length() > 0.95 * cap
                 && !self.warned_cap
             {
                 self.warned_cap = true;
-                report.warnings.push(format!(
-                    "a coupled body moves at {:.1} m/s, at rapier's speed cap of {cap} m/s \
-                     (IntegrationParameters::normalized_max_linear_velocity): rapier clips it; raise the cap",
-                    linvel.length()
-                ));
+                let (index, generation) = handle.into_raw_parts();
+                report.warnings.push(crate::Warning::SpeedCap {
+                    collider: (index, generation),
+                    speed: linvel.length(),
+                    cap,
+                });
             }
             let reach = DVec3::splat(speed * dt + 0.5 * gravity.length() * dt * dt);
             let near: Vec<usize> = boxes
@@ -563,6 +587,18 @@ impl ChainMailPipeline {
             } else if t.impulse != DVec3::ZERO || t.angular_impulse != DVec3::ZERO {
                 rb.apply_impulse(vec_out(t.impulse), true);
                 rb.apply_torque_impulse(vec_out(t.angular_impulse), true);
+            }
+        }
+        // A node past the melting point: said once per sheet.
+        for (k, s) in sheets.sheets_mut().enumerate() {
+            if self.warned_melting.len() <= k {
+                self.warned_melting.resize(k + 1, false);
+            }
+            if !self.warned_melting[k]
+                && let Some(w) = s.sheet().melting_warning(k)
+            {
+                self.warned_melting[k] = true;
+                report.warnings.push(w);
             }
         }
         self.steps += 1;

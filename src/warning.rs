@@ -1,0 +1,84 @@
+//! Warnings: what a run or a pipeline step changed of what it was asked, or
+//! went past, without failing. The library never prints them; the `maille`
+//! program does, the summary keeps them, and [`PipelineReport`] hands them
+//! to a rapier user, each once.
+//!
+//! [`PipelineReport`]: crate::coupling::rapier::PipelineReport
+
+use serde::{Deserialize, Serialize};
+
+/// One warning, with the body, sheet or node it concerns.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Warning {
+    /// A coupled dynamic body moves at rapier's linear speed cap
+    /// (`IntegrationParameters::max_linear_velocity`, 400 m/s by default),
+    /// so rapier clips its speed: raise
+    /// `IntegrationParameters::normalized_max_linear_velocity`.
+    SpeedCap {
+        /// The collider's handle, as `ColliderHandle::into_raw_parts`.
+        collider: (u32, u32),
+        /// Its speed, m/s.
+        speed: f64,
+        /// The cap, m/s.
+        cap: f64,
+    },
+    /// A node got hotter than the material's melting point
+    /// ([`Material::melting_point`](crate::material::Material::melting_point)):
+    /// past what the model describes.
+    AboveMeltingPoint {
+        /// The sheet (its index in the `SheetSet`; 0 in a `Simulation`).
+        sheet: usize,
+        /// The hottest node when first seen.
+        node: u32,
+        /// Its temperature, K.
+        temperature: f64,
+        /// The material's melting point, K.
+        melting_point: f64,
+        /// Simulated time, s.
+        time: f64,
+    },
+    /// More sheet threads were asked than the machine has cores: the sheet
+    /// steps on the cores (the results are the same).
+    ThreadsClamped {
+        /// Threads asked.
+        asked: usize,
+        /// Cores of the machine.
+        cores: usize,
+        /// Threads used.
+        used: usize,
+    },
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Warning::SpeedCap {
+                collider,
+                speed,
+                cap,
+            } => write!(
+                f,
+                "collider {collider:?} moves at {speed:.1} m/s, at rapier's speed cap of {cap} m/s \
+                 (IntegrationParameters::normalized_max_linear_velocity): rapier clips it; raise the cap"
+            ),
+            Warning::AboveMeltingPoint {
+                sheet,
+                node,
+                temperature,
+                melting_point,
+                time,
+            } => write!(
+                f,
+                "sheet {sheet}: node {node} reached {temperature:.0} K at t = {time:.3e} s, above the \
+                 material's melting point of {melting_point} K: past what the model describes"
+            ),
+            Warning::ThreadsClamped { asked, cores, used } => write!(
+                f,
+                "threads = {asked} asks for more than the machine's {cores} cores: the sheet steps on \
+                 {used} (the same results)"
+            ),
+        }
+    }
+}
