@@ -446,7 +446,7 @@ fn the_speed_cap_is_refused_or_lifted_never_silent() {
         let (_, collider) = w.insert(
             RigidBodyBuilder::dynamic()
                 .translation(Vector::new(0.0, 0.0, -4e-3))
-                .linvel(Vector::new(0.0, 0.0, speed as Real)),
+                .linvel(Vector::new(0.0, 0.0, speed)),
             ColliderBuilder::ball(3.35e-3).mass(4.4e-3),
         );
         let mut pipeline = ChainMailPipeline::new();
