@@ -44,7 +44,10 @@ pub mod sheet;
 pub mod simd;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub mod simulation;
-#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
+#[cfg(all(
+    feature = "studies",
+    any(feature = "rapier-f64", feature = "rapier-f32")
+))]
 pub mod studies;
 pub mod warning;
 

@@ -1,7 +1,8 @@
 //! Files a run writes.
 
-#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
+#[cfg(all(feature = "plots", any(feature = "rapier-f64", feature = "rapier-f32")))]
 pub mod plot;
+#[cfg(feature = "vtk")]
 pub mod vtk;
 
 use crate::error::{MailleError, Result};

@@ -1,8 +1,11 @@
 //! Scenario files: TOML in, TOML out, and errors that name the file, the
 //! key, its line and what is allowed.
 
+#[cfg(feature = "scenario-files")]
 use super::Scenario;
-use crate::error::{MailleError, Result, shown};
+#[cfg(feature = "scenario-files")]
+use crate::error::shown;
+use crate::error::{MailleError, Result};
 use crate::network::{Links, Network, Nodes, SquareGrid};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -12,6 +15,7 @@ use std::path::Path;
 /// edge-supported case at 600 m/s, every key at its default.
 pub const TEMPLATE: &str = include_str!("template.toml");
 
+#[cfg(feature = "scenario-files")]
 /// Reads and checks a scenario file. Errors name the file, and the key with
 /// its line and column when the file has them.
 pub fn load(path: &Path) -> Result<Scenario> {
@@ -22,6 +26,7 @@ pub fn load(path: &Path) -> Result<Scenario> {
     parse(&text, path)
 }
 
+#[cfg(feature = "scenario-files")]
 /// Parses and checks the text of a scenario file named `file` (used in
 /// messages, and to resolve a relative `network_file`).
 pub fn parse(text: &str, file: &Path) -> Result<Scenario> {
@@ -52,6 +57,7 @@ pub fn parse(text: &str, file: &Path) -> Result<Scenario> {
     Ok(scenario)
 }
 
+#[cfg(feature = "scenario-files")]
 /// Places an error about a scenario in its file: a parameter error gets the
 /// key's line and column.
 pub fn in_file(e: MailleError, text: &str, file: &Path) -> MailleError {
@@ -136,6 +142,7 @@ fn without_contents(message: &str) -> String {
     shown_message(&out)
 }
 
+#[cfg(feature = "scenario-files")]
 /// The scenario as TOML, every value written out: reads back to the same
 /// scenario.
 pub fn to_toml(scenario: &Scenario) -> String {
@@ -143,6 +150,7 @@ pub fn to_toml(scenario: &Scenario) -> String {
 }
 
 /// 1-based line and column of byte `offset`.
+#[cfg(feature = "scenario-files")]
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;
@@ -153,6 +161,7 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+#[cfg(feature = "scenario-files")]
 /// The key assigned or the table opened on 1-based `line`.
 fn key_on_line(text: &str, line: usize) -> Option<String> {
     let l = text.lines().nth(line - 1)?.trim();
@@ -163,6 +172,7 @@ fn key_on_line(text: &str, line: usize) -> Option<String> {
     (!key.is_empty()).then(|| key.to_string())
 }
 
+#[cfg(feature = "scenario-files")]
 /// Where the key `path` (`projectiles[0].shape.radius`, `end.t_end`) is
 /// written in `text`: its 1-based line, and the column of its value. Keys
 /// inside inline tables (`shape = { kind = "ball", radius = 0.003 }`) are
@@ -175,6 +185,7 @@ pub fn locate(text: &str, path: &str) -> Option<(usize, usize)> {
     })
 }
 
+#[cfg(feature = "scenario-files")]
 fn locate_exact(text: &str, path: &str) -> Option<(usize, usize)> {
     let segments: Vec<(&str, usize)> = path
         .split('.')
@@ -287,20 +298,33 @@ pub fn load_network(path: &Path, grid: &SquareGrid, temperature: f64) -> Result<
             message: without_contents(&e.to_string()),
         })?
     } else {
-        toml::from_str(&text).map_err(|e| {
-            let (line, column) = e.span().map_or((None, None), |s| {
-                let (l, c) = line_column(&text, s.start);
-                (Some(l), Some(c))
-            });
-            // No key from the file's line: it may not be a network file.
-            MailleError::Scenario {
+        #[cfg(feature = "scenario-files")]
+        {
+            toml::from_str(&text).map_err(|e| {
+                let (line, column) = e.span().map_or((None, None), |s| {
+                    let (l, c) = line_column(&text, s.start);
+                    (Some(l), Some(c))
+                });
+                // No key from the file's line: it may not be a network file.
+                MailleError::Scenario {
+                    file: path.to_path_buf(),
+                    key: String::new(),
+                    line,
+                    column,
+                    message: without_contents(e.message().trim()),
+                }
+            })?
+        }
+        #[cfg(not(feature = "scenario-files"))]
+        {
+            return Err(MailleError::Scenario {
                 file: path.to_path_buf(),
                 key: String::new(),
-                line,
-                column,
-                message: without_contents(e.message().trim()),
-            }
-        })?
+                line: None,
+                column: None,
+                message: "a TOML network file needs maille's `scenario-files` feature; give the network as .json".into(),
+            });
+        }
     };
     let mut nodes = Nodes::default();
     for n in &file.nodes {

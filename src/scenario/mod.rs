@@ -5,11 +5,12 @@ mod file;
 mod paper;
 mod scenario;
 
-pub use file::{
-    LinkEntry, NetworkFile, NodeEntry, TEMPLATE, in_file, load, load_network, locate, parse,
-    to_toml,
-};
-pub use paper::{PAPER_FILES, PAPER_SPEEDS, SupportCase, paper_cases};
+pub use file::{LinkEntry, NetworkFile, NodeEntry, TEMPLATE, load_network};
+#[cfg(feature = "scenario-files")]
+pub use file::{in_file, load, locate, parse, to_toml};
+#[cfg(feature = "scenario-files")]
+pub use paper::paper_cases;
+pub use paper::{PAPER_FILES, PAPER_SPEEDS, SupportCase};
 pub use scenario::{
     EndConditions, OutputSettings, Projectile, ProjectileShape, Scenario, Supports,
 };

@@ -26,8 +26,8 @@ impl SupportCase {
     }
 }
 
-/// The six shipped scenario files, `scenarios/*.toml`: the only definition
-/// of the paper cases (`maille paper` and [`Scenario::paper`] read them).
+/// The six shipped scenario files, `scenarios/*.toml`: what `maille paper`
+/// runs ([`Scenario::paper`] builds the same in code).
 pub const PAPER_FILES: [(&str, &str); 6] = [
     (
         "corners-400.toml",
@@ -55,6 +55,7 @@ pub const PAPER_FILES: [(&str, &str); 6] = [
     ),
 ];
 
+#[cfg(feature = "scenario-files")]
 fn shipped(file: &str) -> Scenario {
     let text = PAPER_FILES
         .iter()
@@ -66,21 +67,24 @@ fn shipped(file: &str) -> Scenario {
 
 impl Scenario {
     /// The paper's case with the given supports, at impact speed `speed`
-    /// (m/s): the shipped file of the case (`scenarios/`), its speed set.
+    /// (m/s): the defaults (the paper's sheet, material and sphere) with the
+    /// case's supports and the speed, named `{supports}-{speed}`. The
+    /// shipped files (`scenarios/`) say the same in TOML; a test holds them
+    /// equal.
     pub fn paper(case: SupportCase, speed: f64) -> Self {
-        let file = match case {
-            SupportCase::Corners => "corners-600.toml",
-            SupportCase::Edges => "edges-600.toml",
+        let mut s = Scenario {
+            name: format!("{}-{}", case.supports().label(), speed),
+            supports: vec![case.supports()],
+            ..Scenario::default()
         };
-        let mut s = shipped(file);
         s.projectiles[0].speed = speed;
-        s.name = format!("{}-{}", case.supports().label(), speed);
         s
     }
 }
 
 /// The six cases, as the shipped files give them: corners then edges, each
 /// at 400, 500 and 600 m/s.
+#[cfg(feature = "scenario-files")]
 pub fn paper_cases() -> Vec<Scenario> {
     PAPER_FILES.iter().map(|(name, _)| shipped(name)).collect()
 }

@@ -8,6 +8,7 @@
 //! passes of the kernels in `link_pass.rs` and `node_pass.rs`, shared by
 //! every integrator.
 
+#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 mod checkpoint;
 mod execution;
 mod lanes;
@@ -21,6 +22,7 @@ mod stages;
 mod state;
 mod team;
 
+#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub(crate) use checkpoint::SheetCheckpoint;
 pub use link_pass::LANES;
 pub use sheet::Sheet;

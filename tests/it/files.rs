@@ -286,6 +286,17 @@ fn shipped_scenarios_and_the_template_read_back_to_themselves() {
         }];
         expected.projectiles[0].speed = speed.parse().unwrap();
         assert_eq!(case, &expected, "{file}");
+        // The files and the presets built in code (no TOML needed) agree.
+        let case_kind = if supports == "corners" {
+            SupportCase::Corners
+        } else {
+            SupportCase::Edges
+        };
+        assert_eq!(
+            case,
+            &Scenario::paper(case_kind, speed.parse().unwrap()),
+            "{file}"
+        );
     }
 }
 

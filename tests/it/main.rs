@@ -20,6 +20,7 @@ mod parallel;
 mod plugin;
 // The stored reference is the f64 build's.
 #[cfg(feature = "rapier-f64")]
+mod readme;
 mod reference;
 mod rest;
 mod robustness;
