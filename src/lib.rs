@@ -37,6 +37,11 @@ pub mod integrators;
 pub mod ledger;
 pub mod machine;
 pub mod material;
+/// The model maille implements (MODEL.md): the lattice, the link law, the
+/// flow rule, heating and conduction, rupture, the contact projection and
+/// the paper's six cases, with every parameter and its unit.
+#[doc = include_str!("../MODEL.md")]
+pub mod model {}
 pub mod network;
 pub mod output;
 pub mod scenario;

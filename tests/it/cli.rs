@@ -100,3 +100,48 @@ fn bad_input_is_a_clear_error_with_status_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("dt safety"));
 }
+
+/// Exit statuses tell the three endings apart: bad input 2, a run that
+/// failed 1 (its summary written), success 0; `--json` prints the summary
+/// alone on stdout; `--version` names the commit; completions print.
+#[test]
+fn exit_statuses_json_version_and_completions() {
+    let dir = temp_dir("exits");
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |text: &str, json: bool| {
+        let file = dir.join("s.toml");
+        std::fs::write(&file, text).unwrap();
+        let mut c = maille();
+        c.args(["run", "--quiet"])
+            .arg(&file)
+            .arg("--out")
+            .arg(dir.join("out"));
+        if json {
+            c.arg("--json");
+        }
+        c.output().unwrap()
+    };
+    let small = "name = \"s\"\n[sheet]\nnodes_per_side = 15\nside = 0.0102\n[end]\nt_end = 4e-6\n";
+    let ok = run(small, true);
+    assert_eq!(ok.status.code(), Some(0), "{ok:?}");
+    let summary: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
+    assert_eq!(summary["status"], "complete");
+    assert_eq!(summary["name"], "s");
+
+    let bad = run("[sheet]\nnode_mass = -1\n", false);
+    assert_eq!(bad.status.code(), Some(2), "{bad:?}");
+
+    // A ledger limit no run can meet: the run fails, its summary written.
+    let failing = format!("{small}max_balance_error = 1e-30\n");
+    let failed = run(&failing, false);
+    assert_eq!(failed.status.code(), Some(1), "{failed:?}");
+    let text = std::fs::read_to_string(dir.join("out/summary.json")).unwrap();
+    assert!(text.contains("\"failed\""), "{text}");
+
+    let version = maille().arg("--version").output().unwrap();
+    let v = String::from_utf8_lossy(&version.stdout);
+    assert!(v.starts_with("maille 0.1.0 (commit "), "{v}");
+    let completions = maille().args(["completions", "bash"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&completions.stdout).contains("_maille"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

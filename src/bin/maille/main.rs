@@ -44,7 +44,7 @@ impl Drop for Stepping {
 #[derive(Parser)]
 #[command(
     name = "maille",
-    version,
+    version = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("MAILLE_COMMIT"), ")"),
     about = "Chain-mail armor under impact (Mseis & Zohdi 2011)"
 )]
 struct Cli {
@@ -162,11 +162,21 @@ enum Command {
         /// Print the scenario with every default filled in, and stop.
         #[arg(long)]
         print_resolved: bool,
+        /// Print the summary as one JSON object on stdout (instead of the
+        /// table); the files are written as always.
+        #[arg(long)]
+        json: bool,
         /// Write the run's full state to OUT/checkpoint.bin every N steps
         /// (atomically: a kill leaves the last whole one), for `maille
         /// resume`; removed once the run reaches its end (default: 0, none).
         #[arg(long, value_name = "N", default_value_t = 0)]
         checkpoint_every: u64,
+    },
+    /// Print a shell's completion script for maille (e.g. `maille
+    /// completions bash > ~/.local/share/bash-completion/completions/maille`).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
     },
     /// Continue a run stopped before its end (a signal, a kill, a crash)
     /// from the checkpoint in its folder: history, steps and summary end as
@@ -266,7 +276,10 @@ fn threads_or_cores(threads: Option<usize>) -> usize {
 /// What `main` turns into an exit status.
 enum Ended {
     Done,
+    /// A run was stopped early (a signal, `end.max_steps`): exit 130.
     Interrupted,
+    /// A run failed (its summary says why): exit 1.
+    Failed,
 }
 
 fn main() -> ExitCode {
@@ -280,6 +293,7 @@ fn main() -> ExitCode {
     match real_main() {
         Ok(Ended::Done) => ExitCode::SUCCESS,
         Ok(Ended::Interrupted) => ExitCode::from(130),
+        Ok(Ended::Failed) => ExitCode::from(1),
         Err(e) => {
             eprintln!("maille: error: {e:#}");
             ExitCode::from(2)
@@ -386,6 +400,7 @@ fn real_main() -> Result<Ended> {
             pictures,
             print_resolved,
             checkpoint_every,
+            json,
         } => {
             let base = match &scenario {
                 Some(path) => load(path)?,
@@ -415,9 +430,18 @@ fn real_main() -> Result<Ended> {
                 checkpoint_every,
             };
             let f = run::run_case(&s, &dir, options, &STOP, run::bar(&s.name))?;
-            print_table(std::slice::from_ref(&f.summary));
-            println!("\nwrote {}", dir.display());
+            if json {
+                println!("{}", serde_json::to_string(&f.summary)?);
+            } else {
+                print_table(std::slice::from_ref(&f.summary));
+                println!("\nwrote {}", dir.display());
+            }
             return ended(&[f]);
+        }
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            clap_complete::generate(shell, &mut Cli::command(), "maille", &mut std::io::stdout());
+            return Ok(Ended::Done);
         }
         Command::Resume {
             dir,
@@ -529,12 +553,13 @@ fn run_all(
 /// if one was stopped (their files are written either way).
 fn ended(finished: &[Finished]) -> Result<Ended> {
     if let Some(f) = finished.iter().find(|f| f.error.is_some()) {
-        anyhow::bail!(
-            "case {} stopped: {}; its history and summary (status \"failed\") are in {}",
+        eprintln!(
+            "maille: error: case {} stopped: {}; its history and summary (status \"failed\") are in {}",
             f.summary.name,
             f.error.as_ref().expect("found above"),
             f.dir.display()
         );
+        return Ok(Ended::Failed);
     }
     if let Some(f) = finished.iter().find(|f| run::incomplete(f)) {
         eprintln!(
