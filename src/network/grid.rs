@@ -1,8 +1,8 @@
 //! The paper's plain square sheet.
 
-use super::{Links, Network, Nodes};
+use super::{Links, Network, NodeSelection, Nodes};
 use crate::error::{MailleError, Result, positive, positive_at_most};
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
 /// How the reference cross-section `A0` of each link is chosen (the paper
@@ -128,10 +128,33 @@ impl SquareGrid {
         Ok(())
     }
 
-    /// Builds the network; errors as [`SquareGrid::validate`], or
-    /// [`MailleError::TooLarge`] for a sheet the machine's available memory
-    /// cannot hold (checked before anything is allocated).
+    /// Builds the network in the grid's own frame: the x–y plane, normal
+    /// +z, centred on the origin, node `i + n·j` at
+    /// `((i − c)·h, (j − c)·h, 0)`, `c = (n − 1)/2`.
+    ///
+    /// # Errors
+    /// As [`SquareGrid::validate`], or [`MailleError::TooLarge`] for a sheet
+    /// the machine's available memory cannot hold (checked before anything
+    /// is allocated).
     pub fn build(&self) -> Result<Network> {
+        self.build_at(SheetPose::IDENTITY)
+    }
+
+    /// Builds the network carried by `pose`: every node at
+    /// `pose.rotation · p + pose.centre`, `p` its place in the grid's own
+    /// frame ([`Self::build`]).
+    ///
+    /// # Errors
+    /// As [`Self::build`], or if the pose is not finite.
+    pub fn build_at(&self, pose: SheetPose) -> Result<Network> {
+        if !(pose.centre.is_finite() && pose.rotation.is_finite()) {
+            return Err(MailleError::InvalidParameter {
+                name: "sheet pose".into(),
+                value: format!("{:?}", pose),
+                allowed: "a finite centre and rotation",
+            });
+        }
+        let rotation = pose.rotation.normalize();
         self.validate()?;
         let n = self.nodes_per_side;
         crate::machine::check_sheet_memory(
@@ -146,7 +169,7 @@ impl SquareGrid {
         for j in 0..n {
             for i in 0..n {
                 let p = DVec3::new((i as f64 - c) * h, (j as f64 - c) * h, 0.0);
-                nodes.push(p, self.node_mass, self.temperature);
+                nodes.push(rotation * p + pose.centre, self.node_mass, self.temperature);
             }
         }
         let mut links = Links::default();
@@ -165,5 +188,96 @@ impl SquareGrid {
             }
         }
         Network::new(nodes, links)
+    }
+
+    /// The nodes on the grid's four edges, by their grid indices: the same
+    /// nodes at any pose (`NodeSelection::edges` looks at x–y positions).
+    pub fn edges(&self) -> NodeSelection {
+        let n = self.nodes_per_side;
+        let idx = (0..(n * n) as u32)
+            .filter(|&k| {
+                let (i, j) = (k as usize % n, k as usize / n);
+                i == 0 || j == 0 || i + 1 == n || j + 1 == n
+            })
+            .collect();
+        NodeSelection::from_indices("edges", idx).expect("a grid has edge nodes")
+    }
+
+    /// The nodes within `radius` (m) of one of the grid's four corners, in
+    /// the grid's own frame: the same nodes at any pose.
+    ///
+    /// # Errors
+    /// If no node lies that close, or `radius` is not positive.
+    pub fn corners(&self, radius: f64) -> Result<NodeSelection> {
+        positive("corner radius", radius)?;
+        let n = self.nodes_per_side;
+        let h = self.spacing();
+        let last = (n - 1) as f64;
+        let idx: Vec<u32> = (0..(n * n) as u32)
+            .filter(|&k| {
+                let (i, j) = ((k as usize % n) as f64, (k as usize / n) as f64);
+                [(0.0, 0.0), (last, 0.0), (0.0, last), (last, last)]
+                    .iter()
+                    .any(|&(ci, cj)| {
+                        h * h * ((i - ci).powi(2) + (j - cj).powi(2)) <= radius * radius
+                    })
+            })
+            .collect();
+        if idx.is_empty() {
+            return Err(MailleError::EmptySelection {
+                name: "corners".into(),
+                hint: format!(
+                    "no node lies within {radius} m of a corner; use a radius of at least the node spacing"
+                ),
+            });
+        }
+        NodeSelection::from_indices("corners", idx)
+    }
+}
+
+/// Where a sheet is placed: the grid's own frame (x–y plane, normal +z,
+/// centred on the origin) carried by the rotation `rotation` and then to
+/// `centre`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SheetPose {
+    /// Where the grid's centre goes, m (default: the origin).
+    pub centre: DVec3,
+    /// The grid's orientation (default: identity, the x–y plane).
+    pub rotation: DQuat,
+}
+
+impl Default for SheetPose {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl SheetPose {
+    /// The grid where [`SquareGrid::build`] puts it.
+    pub const IDENTITY: SheetPose = SheetPose {
+        centre: DVec3::ZERO,
+        rotation: DQuat::IDENTITY,
+    };
+
+    /// The sheet centred at `centre` (m), in the plane of unit normal
+    /// `normal`, its grid x axis along `x_axis` projected into the plane
+    /// (e.g. a vertical sheet facing +x: normal `X`, x axis `Y`; a sheet
+    /// lying flat in a y-up rapier world: normal `Y`, x axis `X`).
+    ///
+    /// # Errors
+    /// If `normal` is zero or `x_axis` has no part in the plane.
+    pub fn in_plane(centre: DVec3, normal: DVec3, x_axis: DVec3) -> Result<Self> {
+        let z = normal.normalize_or_zero();
+        let x = (x_axis - x_axis.dot(z) * z).normalize_or_zero();
+        if z == DVec3::ZERO || x == DVec3::ZERO {
+            return Err(MailleError::InvalidParameter {
+                name: "sheet plane".into(),
+                value: format!("normal {normal}, x axis {x_axis}"),
+                allowed: "a non-zero normal and an x axis not along it",
+            });
+        }
+        let y = z.cross(x);
+        let rotation = DQuat::from_mat3(&glam::DMat3::from_cols(x, y, z));
+        Ok(Self { centre, rotation })
     }
 }

@@ -12,7 +12,7 @@ mod node_selection;
 mod nodes;
 mod vec3s;
 
-pub use grid::{LinkArea, SquareGrid};
+pub use grid::{LinkArea, SheetPose, SquareGrid};
 pub use links::Links;
 pub use network::Network;
 pub use node_selection::NodeSelection;

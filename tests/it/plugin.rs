@@ -509,3 +509,76 @@ fn a_node_past_the_melting_point_is_a_warning() {
     let summary = Simulation::new(&s).unwrap().run().unwrap().summary;
     assert!(summary.warnings.is_empty(), "{:?}", summary.warnings);
 }
+
+/// A sheet built at any pose behaves as the same sheet in the x–y plane,
+/// rotated: a sheet lying flat in rapier's y-up world (normal +y), hung by
+/// its grid edges, struck from above against gravity along −y, gives the
+/// rotated velocities of the x–y sheet struck along +z. And a sheet's own
+/// gravity is not overwritten by the world's.
+#[test]
+fn a_sheet_at_any_pose_is_the_rotated_sheet() {
+    use maille::network::SheetPose;
+    let grid = SquareGrid {
+        side: 0.015,
+        ..SquareGrid::paper().nodes_per_side(21)
+    };
+    let run = |pose: SheetPose, gravity: Vector| {
+        let r = pose.rotation;
+        let mut w = world();
+        w.gravity = gravity;
+        w.integration_parameters.dt = 5e-7;
+        let network = grid.build_at(pose).unwrap();
+        let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
+        let frame = w.insert_body(RigidBodyBuilder::fixed());
+        let mut chain_mail = ChainMailSheet::new(sheet);
+        chain_mail.attach(&grid.edges(), frame, &w.bodies).unwrap();
+        let mut sheets = SheetSet::new();
+        sheets.insert(chain_mail);
+        let start = pose.centre + r * DVec3::new(0.0, 0.0, -3.35e-3);
+        let (ball, collider) = w.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(start)
+                .linvel(r * DVec3::new(0.0, 0.0, 300.0)),
+            ColliderBuilder::ball(3.35e-3).mass(4.4e-3),
+        );
+        let mut pipeline = ChainMailPipeline::new();
+        pipeline.couple(collider, &w.colliders).unwrap();
+        for _ in 0..16 {
+            pipeline.step_world(&mut w, &mut sheets).unwrap();
+        }
+        r.inverse() * w.bodies[ball].linvel()
+    };
+    let flat = run(SheetPose::IDENTITY, Vector::new(0.0, 0.0, -9.81));
+    // Normal +y, grid x along +x: the grid's +z is the world's +y, so the
+    // ball rises into the sheet against the world's gravity −y, as the flat
+    // case's ball rises along +z against gravity −z.
+    let pose = SheetPose::in_plane(DVec3::new(0.1, 0.5, -0.2), DVec3::Y, DVec3::X).unwrap();
+    let posed = run(pose, Vector::new(0.0, -9.81, 0.0));
+    assert!(flat.z < 299.0, "the sheet did not slow the ball: {flat}");
+    assert!(
+        (posed - flat).length() < 1e-6 * flat.length(),
+        "posed {posed} against flat {flat}"
+    );
+
+    // The sheet's own gravity stays: zero here, in a world pulling at 9.81.
+    let mut w = world();
+    w.gravity = Vector::new(0.0, -9.81, 0.0);
+    w.integration_parameters.dt = 1e-6;
+    let sheet = Sheet::new(
+        grid.build().unwrap(),
+        Material::aluminium(),
+        ModelSwitches::default(),
+    )
+    .unwrap();
+    let mut sheets = SheetSet::new();
+    let h = sheets.insert(ChainMailSheet::new(sheet).with_gravity(DVec3::ZERO));
+    let mut pipeline = ChainMailPipeline::new();
+    for _ in 0..3 {
+        pipeline.step_world(&mut w, &mut sheets).unwrap();
+    }
+    let v = sheets[h].sheet().network().nodes().velocities();
+    assert!(
+        v.iter().all(|v| v == DVec3::ZERO),
+        "the world's gravity moved the sheet"
+    );
+}

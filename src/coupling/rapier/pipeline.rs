@@ -223,7 +223,8 @@ impl ChainMailPipeline {
         // 1. Where the sheets are, and how far their nodes can go.
         let mut boxes = Vec::new();
         for s in sheets.sheets_mut() {
-            s.sheet_mut().set_gravity(gravity);
+            let g = s.gravity.unwrap_or(gravity);
+            s.sheet_mut().set_gravity(g);
             let nodes = s.sheet().network().nodes();
             let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
             let mut speed: f64 = 0.0;
@@ -232,7 +233,7 @@ impl ChainMailPipeline {
                 hi = hi.max(x);
                 speed = speed.max(v.length());
             }
-            let reach = DVec3::splat(speed * dt + 0.5 * gravity.length() * dt * dt);
+            let reach = DVec3::splat(speed * dt + 0.5 * g.length() * dt * dt);
             boxes.push((lo - reach, hi + reach));
         }
         let (mut all_lo, mut all_hi) =

@@ -37,6 +37,9 @@ pub struct ChainMailSheet {
     /// Coulomb friction coefficient between this sheet and every body,
     /// dimensionless (default: `0`, frictionless as in the paper).
     pub friction: f64,
+    /// The sheet's own gravity, m/s² (default: `None`, the world's, taken
+    /// every step); set, the pipeline leaves it as it is.
+    pub gravity: Option<DVec3>,
 }
 
 impl ChainMailSheet {
@@ -47,6 +50,7 @@ impl ChainMailSheet {
             integrator: IntegratorSettings::CentralDifference {}.build(TimeStep::default()),
             attachments: Vec::new(),
             friction: 0.0,
+            gravity: None,
         }
     }
 
@@ -54,6 +58,15 @@ impl ChainMailSheet {
     #[must_use]
     pub fn with_integrator(mut self, settings: &IntegratorSettings, time_step: TimeStep) -> Self {
         self.integrator = settings.build(time_step);
+        self
+    }
+
+    /// Gives the sheet its own gravity `g` (m/s²) instead of the world's
+    /// (e.g. zero for a sheet on a frame whose sag does not matter over an
+    /// impact's microseconds).
+    #[must_use]
+    pub fn with_gravity(mut self, g: DVec3) -> Self {
+        self.gravity = Some(g);
         self
     }
 
