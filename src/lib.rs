@@ -11,14 +11,25 @@
 //! projection ([`contact`]), fed by parry's point queries through the
 //! [`coupling`] to rapier. SI units throughout.
 //!
-//! ```no_run
+//! The paper's fixed-edge case at 600 m/s, on a coarser sheet of the same
+//! spacing (31 × 31 nodes over 22.5 mm) for 20 µs:
+//!
+//! ```
 //! use maille::scenario::{Scenario, SupportCase};
 //! use maille::simulation::Simulation;
 //!
-//! let run = Simulation::new(&Scenario::paper(SupportCase::Edges, 600.0))?.run()?;
-//! assert!(run.summary.energy_balance_error < 1e-3);
+//! let mut scenario = Scenario::paper(SupportCase::Edges, 600.0);
+//! scenario.sheet.nodes_per_side = 31;
+//! scenario.sheet.side = 0.0225; // m
+//! scenario.end.t_end = 20e-6; // s
+//! let run = Simulation::new(&scenario)?.run()?;
+//! assert!(run.summary.energy_balance_error.abs() < 1e-3);
+//! assert!(run.summary.final_velocity_m_s < 600.0);
 //! # Ok::<(), maille::MailleError>(())
 //! ```
+//!
+//! A sheet in a rapier scene is [`coupling::rapier::ChainMailPipeline`]'s
+//! example (README's plugin section).
 //!
 //! Map of the crate (see ARCHITECTURE.md): [`network`] (nodes, links,
 //! builders, supports), [`material`] (the link law), [`sheet`] (the state and

@@ -36,6 +36,9 @@ pub fn sheet_bytes(nodes: u64, links: u64) -> u64 {
 /// Refuses a sheet of `nodes` and `links` (described as `what`) that would
 /// not fit in the memory available now, before anything is allocated: the
 /// error gives both figures.
+///
+/// # Errors
+/// [`MailleError::TooLarge`] with the sheet's estimated bytes and the memory available.
 pub fn check_sheet_memory(what: &str, nodes: u64, links: u64) -> Result<()> {
     let needed = sheet_bytes(nodes, links);
     match available_memory() {

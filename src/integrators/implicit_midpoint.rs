@@ -66,6 +66,9 @@ impl Default for ImplicitMidpointSettings {
 impl ImplicitMidpointSettings {
     /// Checks the settings: φ in [0.5, 1], positive tolerance, orders and
     /// bounds, at least one iteration and pass.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] naming the first setting out of its range.
     pub fn validate(&self) -> Result<()> {
         if !(0.5..=1.0).contains(&self.phi) {
             return Err(MailleError::InvalidParameter {

@@ -117,6 +117,9 @@ impl IntegratorSettings {
     }
 
     /// Checks the settings.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) naming the first setting out of its range.
     pub fn validate(&self) -> Result<()> {
         match self {
             IntegratorSettings::CentralDifference {} => Ok(()),

@@ -30,6 +30,9 @@ impl Default for TimeStep {
 
 impl TimeStep {
     /// Checks the rule's parameter.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] for a safety factor outside (0, 100] or a fixed step not above zero.
     pub fn validate(&self) -> Result<()> {
         match *self {
             TimeStep::Stable { safety } if !(safety > 0.0 && safety <= 100.0) => {

@@ -72,6 +72,9 @@ impl Material {
     /// Checks every parameter: moduli, yield stress, flow rate, specific
     /// heat, rupture strain, density and temperature strictly positive and
     /// finite; softening modulus and conductivity finite and not negative.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] naming the first parameter out of its range.
     pub fn validate(&self) -> Result<()> {
         positive("density", self.density)?;
         positive("youngs_modulus", self.youngs_modulus)?;

@@ -91,6 +91,9 @@ impl SquareGrid {
     /// Checks the parameters: at least 2 nodes per side, and a positive
     /// finite length, thickness, mass, density, area and temperature. Errors
     /// name the field (`node_mass`).
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) naming the first value out of its range.
     pub fn validate(&self) -> Result<()> {
         let n = self.nodes_per_side;
         if !(2..=46_000).contains(&n) {

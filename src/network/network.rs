@@ -22,6 +22,9 @@ impl Network {
     /// Errors: an empty node list, a non-finite position, a mass, area or
     /// temperature that is not finite and positive, a link to a node that
     /// does not exist, a link of zero length.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) (or a network error) for fewer than two nodes or one link, a link to a missing node, a self-link, a duplicate link, or a value out of bounds.
     pub fn new(nodes: Nodes, mut links: Links) -> Result<Self> {
         if nodes.is_empty() {
             return Err(MailleError::EmptyNetwork);

@@ -18,6 +18,9 @@ pub struct NodeSelection {
 impl NodeSelection {
     /// A selection of the given node indices (sorted and de-duplicated).
     /// Errors if `indices` is empty.
+    ///
+    /// # Errors
+    /// [`MailleError::EmptySelection`](crate::MailleError::EmptySelection) for no index.
     pub fn from_indices(name: impl Into<String>, mut indices: Vec<u32>) -> Result<Self> {
         let name = name.into();
         indices.sort_unstable();
@@ -58,6 +61,9 @@ impl NodeSelection {
 
     /// The nodes lying exactly on the four edges of the bounding rectangle of
     /// the reference positions in the x–y plane ("fixed edges" of the paper).
+    ///
+    /// # Errors
+    /// [`MailleError::EmptySelection`] if the network has no node (an empty selection).
     pub fn edges(network: &Network) -> Result<Self> {
         let p = &network.nodes.reference_position;
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
@@ -77,6 +83,9 @@ impl NodeSelection {
     /// The nodes whose reference position lies within `radius` (m, inclusive)
     /// of a corner of the x–y bounding rectangle ("fixed corners" of the
     /// paper, radius 2.7 mm). Errors if no node is that close.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) for a radius not above zero; [`MailleError::EmptySelection`](crate::MailleError::EmptySelection) if no node lies that close to a corner.
     pub fn corners(network: &Network, radius: f64) -> Result<Self> {
         crate::error::positive("corner radius", radius)?;
         let p = &network.nodes.reference_position;
@@ -111,6 +120,9 @@ impl NodeSelection {
     /// of the line through `point` along `direction`: the paper's contact
     /// region is this selection about the impact axis with the projectile's
     /// radius.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] for a radius not above zero or a zero direction; [`MailleError::EmptySelection`] if no node lies that close to the axis.
     pub fn within_axis(
         name: impl Into<String>,
         network: &Network,

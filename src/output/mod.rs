@@ -10,6 +10,9 @@ use serde::Serialize;
 use std::path::Path;
 
 /// Writes `value` as pretty JSON to `path`, creating the parent folder.
+///
+/// # Errors
+/// [`MailleError::Io`] if the folder or file cannot be written; [`MailleError::Json`] if the value does not serialize.
 pub fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|source| MailleError::Io {

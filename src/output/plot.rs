@@ -43,6 +43,9 @@ fn decade(v: f64) -> String {
 
 /// Writes the work–precision plot: velocity-history error against wall
 /// time, log–log, one line per integrator family, one panel per problem.
+///
+/// # Errors
+/// [`MailleError::Io`] if the picture cannot be drawn or written.
 pub fn work_precision_png(report: &AccuracyReport, path: &Path) -> Result<()> {
     register_font();
     let problems: Vec<Problem> = {
@@ -170,6 +173,9 @@ fn line_colour(k: usize) -> RGBColor {
 
 /// Draws curves against time (µs) on one axis: `y_desc` names the value.
 /// Curves whose label starts with `~` are dashed (their label without it).
+///
+/// # Errors
+/// [`MailleError::Io`] if the picture cannot be drawn or written.
 pub fn history_png(
     path: &Path,
     title: &str,
@@ -286,6 +292,9 @@ pub struct MapInfo {
 /// Draws the temperature map of `snapshot` (positions, temperatures, intact
 /// links at one instant) of the sheet `network`, with a colour scale in
 /// kelvin, into a `size` PNG.
+///
+/// # Errors
+/// [`MailleError::Io`] if the picture cannot be drawn or written.
 pub fn temperature_map_png(
     path: &Path,
     title: &str,

@@ -46,6 +46,9 @@ fn export(vtk: Vtk, path: &Path) -> Result<()> {
 
 impl VtkSeries {
     /// A series in `dir` (created).
+    ///
+    /// # Errors
+    /// [`MailleError::Io`] if the folder cannot be created.
     pub fn new(dir: &Path) -> Result<Self> {
         std::fs::create_dir_all(dir).map_err(|source| MailleError::Io {
             path: dir.to_path_buf(),
@@ -63,6 +66,9 @@ impl VtkSeries {
     /// `plastic_strain`, Cauchy `stress` Pa, `intact` 0/1); and the
     /// projectiles as points (velocity, radius) at their centres; then the
     /// collections.
+    ///
+    /// # Errors
+    /// [`MailleError::Io`] if a frame or the series index cannot be written.
     pub fn write(&mut self, sheet: &Sheet, projectiles: &[(DVec3, DVec3, f64)]) -> Result<()> {
         let k = self.sheet.len();
         let time = sheet.time();

@@ -18,6 +18,9 @@ pub const TEMPLATE: &str = include_str!("template.toml");
 #[cfg(feature = "scenario-files")]
 /// Reads and checks a scenario file. Errors name the file, and the key with
 /// its line and column when the file has them.
+///
+/// # Errors
+/// [`MailleError::Read`](crate::MailleError::Read) if the file cannot be read; then as [`parse`].
 pub fn load(path: &Path) -> Result<Scenario> {
     let text = std::fs::read_to_string(path).map_err(|source| MailleError::Read {
         path: path.to_path_buf(),
@@ -29,6 +32,9 @@ pub fn load(path: &Path) -> Result<Scenario> {
 #[cfg(feature = "scenario-files")]
 /// Parses and checks the text of a scenario file named `file` (used in
 /// messages, and to resolve a relative `network_file`).
+///
+/// # Errors
+/// [`MailleError::Scenario`] naming the file, key, line and column of what is wrong (syntax, an unknown key, a value out of range).
 pub fn parse(text: &str, file: &Path) -> Result<Scenario> {
     let mut scenario: Scenario = toml::from_str(text).map_err(|e| {
         let (line, column) = e.span().map_or((None, None), |s| {
@@ -284,6 +290,9 @@ pub struct LinkEntry {
 
 /// Reads a network file (`.json`, else TOML); masses and areas left out
 /// take the grid's, temperatures `temperature` (K).
+///
+/// # Errors
+/// [`MailleError::Read`] if the file cannot be read; [`MailleError::Scenario`] for a file that is not a network file or whose links are wrong (duplicates, self-links, missing nodes).
 pub fn load_network(path: &Path, grid: &SquareGrid, temperature: f64) -> Result<Network> {
     let text = std::fs::read_to_string(path).map_err(|source| MailleError::Read {
         path: path.to_path_buf(),

@@ -323,6 +323,9 @@ impl Scenario {
 
     /// Checks every parameter that the builders downstream do not check;
     /// errors name the parameter by its key in a scenario file.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) naming the first key out of its range (and what is allowed).
     pub fn validate(&self) -> Result<()> {
         if self.network_file.is_none() {
             self.sheet.validate().map_err(|e| prefix("sheet.", e))?;

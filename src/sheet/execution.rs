@@ -171,6 +171,9 @@ impl Execution {
     /// Sets the threads (1 to [`MAX_MEMBERS`]; no more than the machine's
     /// cores are started). Errors if the count is out of range or the
     /// system cannot start them.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) for 0 or more than 256 threads, or a count the system cannot start.
     pub fn set_threads(&mut self, threads: usize) -> Result<()> {
         if !(1..=MAX_MEMBERS).contains(&threads) {
             return Err(MailleError::InvalidParameter {

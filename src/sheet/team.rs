@@ -57,6 +57,9 @@ impl std::fmt::Debug for Team {
 impl Team {
     /// A team of `threads` (at least 1) members. Errors if the system
     /// cannot start a thread (the threads started are stopped again).
+    ///
+    /// # Errors
+    /// the system's error if a thread cannot be started.
     pub fn new(threads: usize) -> std::io::Result<Self> {
         let shared = Arc::new(Shared {
             generation: AtomicU64::new(0),

@@ -10,6 +10,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// one); results come back in the order of `scenarios`. Each run is
 /// single-threaded and deterministic, so the thread count never changes a
 /// result.
+///
+/// # Errors
+/// per case, as [`Simulation::run`](crate::simulation::Simulation::run).
 pub fn run_batch(scenarios: &[Scenario], threads: usize) -> Vec<Result<RunOutput>> {
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Result<RunOutput>>>> =

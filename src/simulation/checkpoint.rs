@@ -98,6 +98,9 @@ mod scenario_as_json {
 impl Checkpoint {
     /// Writes the checkpoint to `path` atomically: to `path` with `.tmp`
     /// appended, flushed to disk, then renamed over `path`.
+    ///
+    /// # Errors
+    /// [`MailleError::Io`] if the file cannot be written or renamed; [`MailleError::Checkpoint`] if the state does not serialize.
     pub fn write(&self, path: &Path) -> Result<()> {
         use std::io::Write;
         let tmp = path.with_extension("tmp");
@@ -123,6 +126,9 @@ impl Checkpoint {
     /// Reads a checkpoint written by [`Self::write`]; an error names the
     /// file and what is wrong with it (not a checkpoint, another format,
     /// cut short).
+    ///
+    /// # Errors
+    /// [`MailleError::Checkpoint`](crate::MailleError::Checkpoint) naming the file and what is wrong: unreadable, not a checkpoint, cut short, another format.
     pub fn read(path: &Path) -> Result<Self> {
         use std::io::Read;
         let bad = |reason: String| MailleError::Checkpoint {
@@ -154,6 +160,9 @@ impl Checkpoint {
 
 impl Simulation {
     /// The run's full state now, to resume from later.
+    ///
+    /// # Errors
+    /// [`MailleError::Checkpoint`] if the rapier world does not serialize.
     pub fn checkpoint(&self) -> Result<Checkpoint> {
         let world = bincode::serialize(&self.world).map_err(|e| MailleError::Checkpoint {
             path: "(memory)".into(),
@@ -195,6 +204,9 @@ impl Simulation {
     /// the checkpoint's scenario (its network file, if any, is read again),
     /// then given the checkpoint's state. Errors when the scenario no
     /// longer builds the sheet the checkpoint holds.
+    ///
+    /// # Errors
+    /// what [`Simulation::new`] refuses of the checkpoint's scenario; [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) if it no longer builds the checkpoint's sheet; [`MailleError::Checkpoint`](crate::MailleError::Checkpoint) if its rapier world cannot be read back.
     pub fn resume(checkpoint: Checkpoint) -> Result<Self> {
         let mut sim = Simulation::new(&checkpoint.scenario)?;
         if !sim.sheet.restore(checkpoint.sheet) {

@@ -40,6 +40,9 @@ mean_temperature_k,mean_temperature_contact_k,kinetic_nodes_j,kinetic_bodies_j,e
 released_at_rupture_j,contact_dissipation_j,damping_j,external_work_j,initial_energy_j,balance_error";
 
     /// Writes the history as CSV (header with units, one row per line).
+    ///
+    /// # Errors
+    /// the writer's I/O error.
     pub fn write_csv(&self, mut out: impl std::io::Write) -> std::io::Result<()> {
         writeln!(out, "{}", Self::CSV_HEADER)?;
         for r in &self.rows {
@@ -49,6 +52,9 @@ released_at_rupture_j,contact_dissipation_j,damping_j,external_work_j,initial_en
     }
 
     /// Writes one row of the CSV.
+    ///
+    /// # Errors
+    /// the writer's I/O error.
     pub fn write_row(mut out: impl std::io::Write, r: &HistoryRow) -> std::io::Result<()> {
         let (p, v, l) = (r.projectile_position, r.projectile_velocity, &r.ledger);
         writeln!(

@@ -129,6 +129,9 @@ pub struct RunOutput {
 
 impl RunOutput {
     /// Writes `history.csv` and `summary.json` into `dir` (created if needed).
+    ///
+    /// # Errors
+    /// [`MailleError::Io`] or [`MailleError::Json`] if a file cannot be written.
     pub fn write(&self, dir: &Path) -> Result<()> {
         let io = |path: &Path| {
             let path = path.to_path_buf();
@@ -152,6 +155,9 @@ impl StepRecord {
         "time_s,dt_s,iterations,staggered_passes,rejected,force_evaluations";
 
     /// Writes the step as one row of `steps.csv`.
+    ///
+    /// # Errors
+    /// the writer's I/O error.
     pub fn write_row(&self, w: &mut impl std::io::Write) -> std::io::Result<()> {
         writeln!(
             w,
@@ -168,6 +174,9 @@ impl StepRecord {
 
 /// Writes `steps.csv`: one row per step (time, step, iterations, passes,
 /// rejections, force evaluations).
+///
+/// # Errors
+/// [`MailleError::Io`] if the file cannot be written.
 pub fn write_steps(path: &Path, steps: &[StepRecord]) -> Result<()> {
     use std::io::Write;
     let err = |source| MailleError::Io {
@@ -223,6 +232,9 @@ pub struct Simulation {
 
 impl Simulation {
     /// Builds the sheet, its supports and the rapier world of `scenario`.
+    ///
+    /// # Errors
+    /// what [`Scenario::validate`](crate::scenario::Scenario::validate) refuses; [`MailleError::TooLarge`] for a sheet the machine cannot hold; [`MailleError::InvalidParameter`] for supports, an aim or a start that select or overlap nothing they should, a fixed step above the critical step, or an initial state that is not finite; a network file's errors.
     pub fn new(scenario: &Scenario) -> Result<Self> {
         scenario.validate()?;
         let mut network = match &scenario.network_file {
@@ -501,6 +513,9 @@ impl Simulation {
 
     /// One step of sheet and rapier on the shared clock; also checks the end
     /// conditions. Errors when the run goes unstable.
+    ///
+    /// # Errors
+    /// [`MailleError::Unstable`](crate::MailleError::Unstable) for a step size or a state that is not finite; the contact errors ([`MailleError::ContactNotConverged`](crate::MailleError::ContactNotConverged), [`MailleError::ContactGainedEnergy`](crate::MailleError::ContactGainedEnergy), [`MailleError::Tunnelled`](crate::MailleError::Tunnelled)); the ledger limit.
     pub fn step(&mut self) -> Result<StepReport> {
         let start = Instant::now();
         let t = self.sheet.time();
@@ -618,6 +633,9 @@ impl Simulation {
     }
 
     /// Steps until an end condition holds, then summarises.
+    ///
+    /// # Errors
+    /// the error that stopped the run (a step gone unstable, a contact failure, the ledger limit); [`Self::run_until`] gives the output up to it instead.
     pub fn run(self) -> Result<RunOutput> {
         let mut out = self.run_until(&AtomicBool::new(false));
         match out.failure.take() {

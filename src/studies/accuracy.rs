@@ -357,6 +357,9 @@ fn slope(points: &[(f64, f64)]) -> f64 {
 
 /// Runs the study. `progress` hears a line before each run (the library
 /// never prints).
+///
+/// # Errors
+/// what a run of the study refuses or fails with.
 pub fn run_accuracy(
     settings: &AccuracySettings,
     progress: &mut dyn FnMut(&str),
@@ -507,6 +510,9 @@ pub fn run_accuracy(
 
 impl AccuracyReport {
     /// `work_precision.csv`: one row per run, header with units.
+    ///
+    /// # Errors
+    /// the writer's I/O error.
     pub fn write_csv(&self, mut out: impl std::io::Write) -> std::io::Result<()> {
         writeln!(
             out,

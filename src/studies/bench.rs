@@ -443,6 +443,9 @@ fn batch_steps(state: &mut ImpactState, target: f64) -> Result<usize> {
 }
 
 /// Runs the measurements; `progress` hears what is being timed.
+///
+/// # Errors
+/// what building a benchmark sheet or stepping it refuses.
 pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Result<BenchReport> {
     let vector_path = crate::simd::vector_path().name().to_string();
     let rounds = settings.rounds.max(1);

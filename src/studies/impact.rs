@@ -79,6 +79,9 @@ impl GridImpact {
     /// 3.35 mm and mass 4.4 g, touching the sheet's centre from below), with
     /// the step `0.4 ×` the sheet's critical step. Errors if the sheet
     /// cannot be built.
+    ///
+    /// # Errors
+    /// what building the sheet refuses.
     pub fn start(&self) -> Result<ImpactState> {
         let mut network = self.grid().build()?;
         let edges = NodeSelection::edges(&network)?;
@@ -119,6 +122,9 @@ pub struct ImpactState {
 impl ImpactState {
     /// One step of the sheet and the sphere. Errors if the sheet goes
     /// unstable.
+    ///
+    /// # Errors
+    /// [`MailleError::Unstable`](crate::MailleError::Unstable) or a contact error from the step.
     pub fn step(&mut self) -> Result<()> {
         self.integrator.step(
             &mut self.sheet,
@@ -130,6 +136,9 @@ impl ImpactState {
     }
 
     /// `steps` steps.
+    ///
+    /// # Errors
+    /// [`MailleError::Unstable`](crate::MailleError::Unstable) (or a contact error) from a step.
     pub fn steps(&mut self, steps: usize) -> Result<()> {
         for _ in 0..steps {
             self.step()?;
@@ -138,6 +147,9 @@ impl ImpactState {
     }
 
     /// Steps until the sheet's clock reaches `time` (s).
+    ///
+    /// # Errors
+    /// [`MailleError::Unstable`](crate::MailleError::Unstable) (or a contact error) from a step.
     pub fn run_to(&mut self, time: f64) -> Result<()> {
         while self.sheet.time() < time {
             self.step()?;

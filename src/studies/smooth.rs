@@ -47,6 +47,9 @@ impl Default for SmoothImpulse {
 impl SmoothImpulse {
     /// The sheet at `t = 0`: the paper's grid at `nodes_per_side`, stretched
     /// uniformly to the pre-strain, edges fixed there, elastic links.
+    ///
+    /// # Errors
+    /// what [`Sheet::new`](crate::sheet::Sheet::new) refuses.
     pub fn sheet(&self) -> Result<Sheet> {
         let mut network = SquareGrid::paper()
             .nodes_per_side(self.nodes_per_side)

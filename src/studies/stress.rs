@@ -226,6 +226,9 @@ pub fn stability_scenario(integrator: &IntegratorSettings, safety: f64) -> Scena
 }
 
 /// Runs the stability sweep of `integrator` over `safeties`.
+///
+/// # Errors
+/// what a case's set-up refuses (a run that goes unstable is a row of the sweep, not an error).
 pub fn stability_sweep(
     integrator: &IntegratorSettings,
     safeties: &[f64],

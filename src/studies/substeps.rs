@@ -48,6 +48,9 @@ pub struct SubstepStudy {
 
 /// Runs the paper case at 600 m/s (edges) to `t_end` (s) on the shared clock
 /// and through the plugin with each substep count and pose mode.
+///
+/// # Errors
+/// what the reference run or a pipeline step refuses (e.g. more substeps than allowed).
 pub fn substep_study(counts: &[u32], modes: &[PoseMode], t_end: f64) -> Result<SubstepStudy> {
     let mut scenario = Scenario::paper(SupportCase::Edges, 600.0);
     scenario.end.t_end = t_end;

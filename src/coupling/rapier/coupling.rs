@@ -70,6 +70,9 @@ impl CouplingManager for RapierCoupling<'_> {
 /// Refuses a scene whose speed cap would clip a body faster than it:
 /// rapier's `normalized_max_linear_velocity` (400 m/s by default) silently
 /// slows a ballistic projectile. Returns an error naming the speed and cap.
+///
+/// # Errors
+/// [`MailleError::Body`](crate::MailleError::Body) if `speed` reaches the cap.
 pub fn check_speed_cap(params: &IntegrationParameters, speed: f64) -> Result<()> {
     let cap = real_in(params.max_linear_velocity());
     if speed >= cap {

@@ -120,6 +120,13 @@ struct Pending {
 /// bodies take the reversed contact impulses at the contact points (so
 /// off-centre hits spin them), kinematic and fixed ones push and take
 /// nothing back.
+///
+/// # Example
+///
+/// README's scene, `examples/quickstart.rs` as it is: a 41 × 41 sheet hung
+/// by its edges on a fixed frame, a 4.4 g sphere at 600 m/s.
+///
+#[doc = concat!("```\n", include_str!("../../../examples/quickstart.rs"), "```")]
 #[derive(Default)]
 pub struct ChainMailPipeline {
     /// The settings.
@@ -147,6 +154,9 @@ impl ChainMailPipeline {
     /// exist, or if its shape cannot touch a sheet ([`check_shape`]: height
     /// fields, unoriented meshes, shapes without volume) — here, at
     /// insertion, never mid-run.
+    ///
+    /// # Errors
+    /// [`MailleError::Body`](crate::MailleError::Body) if the collider is not in the set or its shape cannot touch a sheet.
     pub fn couple(&mut self, handle: ColliderHandle, colliders: &ColliderSet) -> Result<()> {
         let collider = colliders.get(handle).ok_or_else(|| {
             MailleError::Body(format!("collider {handle:?} is not in the collider set"))
@@ -181,6 +191,9 @@ impl ChainMailPipeline {
 
     /// [`Self::step`], rapier's step, and [`Self::finish`], for a
     /// [`PhysicsWorld`].
+    ///
+    /// # Errors
+    /// as [`Self::step`].
     pub fn step_world(
         &mut self,
         world: &mut PhysicsWorld,
@@ -203,6 +216,9 @@ impl ChainMailPipeline {
     /// Advances every sheet over the rapier step `params.dt`, before rapier's
     /// own step; call [`Self::finish`] after it.
     #[allow(clippy::too_many_arguments)]
+    ///
+    /// # Errors
+    /// [`MailleError::Body`] for a coupled dynamic body at or past rapier's speed cap; [`MailleError::Unstable`] if one rapier step needs more than `max_substeps` substeps or a sheet goes unstable; the contact errors of a substep ([`MailleError::ContactNotConverged`], [`MailleError::ContactGainedEnergy`], [`MailleError::Tunnelled`]).
     pub fn step(
         &mut self,
         gravity: DVec3,

@@ -37,6 +37,9 @@ impl ContactShape for ParryShape {
 /// built with `TriMeshFlags::ORIENTED` (parry then never reports a point
 /// inside), and the shapes without volume (segments, triangles, polylines).
 /// A compound is checked part by part.
+///
+/// # Errors
+/// [`MailleError::Body`] for a shape the projection cannot use (a height field, an unoriented mesh, a shape without volume), saying why.
 pub fn check_shape(shape: &dyn Shape) -> Result<()> {
     let refuse = |what: &str, how: &str| {
         Err(MailleError::Body(format!(

@@ -104,6 +104,9 @@ impl ChainMailSheet {
     /// Attaches the nodes of `selection` to `body`: from now on they follow
     /// it (their positions in its frame are fixed as they are now) and pull
     /// on it. Errors if the body does not exist or a node is already held.
+    ///
+    /// # Errors
+    /// [`MailleError::Body`](crate::MailleError::Body) if the body is not in the set; [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) for a node index outside the sheet.
     pub fn attach(
         &mut self,
         selection: &NodeSelection,
