@@ -180,9 +180,9 @@ fn key_on_line(text: &str, line: usize) -> Option<String> {
 
 #[cfg(feature = "scenario-files")]
 /// Where the key `path` (`projectiles[0].shape.radius`, `end.t_end`) is
-/// written in `text`: its 1-based line, and the column of its value. Keys
-/// inside inline tables (`shape = { kind = "ball", radius = 0.003 }`) are
-/// found on their line; a key not written out gives the place of the
+/// written in `text`: its 1-based line, and the column of its value, from
+/// toml's spanned parse of the text (dotted keys, quoted keys, inline and
+/// multi-line tables alike); a key not written out gives the place of the
 /// nearest enclosing key that is (`time_step = { fixed = 1e-5 }`).
 pub fn locate(text: &str, path: &str) -> Option<(usize, usize)> {
     locate_exact(text, path).or_else(|| {
@@ -193,65 +193,45 @@ pub fn locate(text: &str, path: &str) -> Option<(usize, usize)> {
 
 #[cfg(feature = "scenario-files")]
 fn locate_exact(text: &str, path: &str) -> Option<(usize, usize)> {
-    let segments: Vec<(&str, usize)> = path
-        .split('.')
-        .map(|p| match p.find('[') {
-            Some(i) => (&p[..i], p[i + 1..p.len() - 1].parse().unwrap_or(0)),
-            None => (p, 0),
-        })
-        .collect();
-    let (leaf, _) = *segments.last()?;
-    let table: Vec<&str> = segments[..segments.len() - 1].iter().map(|s| s.0).collect();
-    let element = segments.first().map_or(0, |s| s.1);
-    let mut header: Vec<String> = Vec::new();
-    // How many `[[name]]` headers of the root table have been seen.
-    let mut root_elements = 0usize;
-    for (n, raw) in text.lines().enumerate() {
-        let line = raw.split('#').next().unwrap_or("").trim();
-        if line.starts_with('[') {
-            let array = line.starts_with("[[");
-            header = line
-                .trim_matches(|c| c == '[' || c == ']')
-                .split('.')
-                .map(|s| s.trim().to_string())
-                .collect();
-            if array && header.len() == 1 && table.first() == Some(&header[0].as_str()) {
-                root_elements += 1;
-            }
-            // The key may be a table itself (`time_step.stable`).
-            let full: Vec<&str> = table.iter().copied().chain([leaf]).collect();
-            if header.iter().map(String::as_str).eq(full.iter().copied())
-                && root_elements.max(1) == element + 1
-            {
-                return Some((n + 1, 1));
-            }
-            continue;
-        }
-        // Lines of the right table (or of a parent, for an inline table).
-        let depth = header.len();
-        let in_table = depth <= table.len()
-            && header
-                .iter()
-                .map(String::as_str)
-                .eq(table[..depth].iter().copied())
-            && (table.is_empty() || root_elements.max(1) == element + 1);
-        if !in_table || (depth == 0 && !table.is_empty()) {
-            continue;
-        }
-        let bytes = line.as_bytes();
-        for (at, _) in line.match_indices(leaf) {
-            let starts =
-                at == 0 || !(bytes[at - 1].is_ascii_alphanumeric() || bytes[at - 1] == b'_');
-            let rest = &line[at + leaf.len()..];
-            if starts && rest.trim_start().starts_with('=') {
-                let offset = raw.find(line).unwrap_or(0);
-                let eq = rest.find('=').unwrap_or(0);
-                let value = rest[eq + 1..].len() - rest[eq + 1..].trim_start().len();
-                return Some((n + 1, offset + at + leaf.len() + eq + 1 + value + 1));
-            }
-        }
+    use toml::de::{DeTable, DeValue};
+    // toml's own parse of the document, every key and value with its span:
+    // dotted and quoted keys, inline and multi-line tables all found.
+    let doc = DeTable::parse(text).ok()?;
+    let mut span = doc.span();
+    let mut value: Option<&toml::Spanned<DeValue>> = None;
+    for segment in path.split('.') {
+        let (name, element) = match segment.find('[') {
+            Some(i) => (
+                &segment[..i],
+                segment[i + 1..segment.len() - 1].parse::<usize>().ok(),
+            ),
+            None => (segment, None),
+        };
+        let table = match value {
+            None => doc.get_ref(),
+            Some(v) => match v.get_ref() {
+                DeValue::Table(t) => t,
+                _ => return None,
+            },
+        };
+        let (_, found) = table.iter().find(|(k, _)| k.get_ref() == name)?;
+        let found = match (element, found.get_ref()) {
+            (Some(k), DeValue::Array(items)) => items.get(k)?,
+            (Some(_), _) => return None,
+            (None, _) => found,
+        };
+        span = found.span();
+        value = Some(found);
     }
-    None
+    let (line, column) = line_column(text, span.start);
+    // A table opened by a header (`[time_step.stable]`): its header's line.
+    let header = text[..span.start.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    if text[header..].trim_start().starts_with('[') && value.is_some_and(|v| matches!(v.get_ref(), DeValue::Table(_))) {
+        return Some((line, 1));
+    }
+    Some((line, column))
 }
 
 /// A general network in a file: nodes and links.

@@ -569,3 +569,20 @@ fn ctrl_c_stops_the_run_leaving_a_readable_history() {
     assert!(summary["final_velocity_m_s"].as_f64().unwrap().is_finite());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The key is found where toml says it is: a dotted key at the top level,
+/// a quoted key, a key inside a multi-line inline table.
+#[test]
+fn errors_point_at_dotted_quoted_and_inline_keys() {
+    for (text, at) in [
+        ("name = \"d\"\nsheet.node_mass = -1\n", "line 2, column 19"),
+        ("name = \"d\"\n[sheet]\n\"node_mass\" = -1\n", "line 3, column 15"),
+        (
+            "name = \"d\"\n[[projectiles]]\nshape = {\n  kind = \"ball\",\n  radius = -3.0,\n}\n",
+            "line 5, column 12",
+        ),
+    ] {
+        let e = parse(text, Path::new("d.toml")).unwrap_err().to_string();
+        assert!(e.contains(at), "{text}: {e}");
+    }
+}
