@@ -228,7 +228,9 @@ fn locate_exact(text: &str, path: &str) -> Option<(usize, usize)> {
     let header = text[..span.start.min(text.len())]
         .rfind('\n')
         .map_or(0, |i| i + 1);
-    if text[header..].trim_start().starts_with('[') && value.is_some_and(|v| matches!(v.get_ref(), DeValue::Table(_))) {
+    if text[header..].trim_start().starts_with('[')
+        && value.is_some_and(|v| matches!(v.get_ref(), DeValue::Table(_)))
+    {
         return Some((line, 1));
     }
     Some((line, column))

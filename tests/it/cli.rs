@@ -145,3 +145,33 @@ fn exit_statuses_json_version_and_completions() {
     assert!(String::from_utf8_lossy(&completions.stdout).contains("_maille"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `run` without `--out` writes into a folder named after the case and
+/// every override that changes its results.
+#[test]
+fn the_default_folder_names_every_override() {
+    let dir = temp_dir("default-out");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = maille()
+        .current_dir(&dir)
+        .args([
+            "run",
+            "--speed",
+            "650",
+            "--nodes",
+            "15",
+            "--dt-safety",
+            "0.2",
+            "--t-end",
+            "2e-6",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    assert!(
+        dir.join("results/edges-650-n15-dt0.2-t2e-6/summary.json")
+            .exists()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

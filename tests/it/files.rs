@@ -576,7 +576,10 @@ fn ctrl_c_stops_the_run_leaving_a_readable_history() {
 fn errors_point_at_dotted_quoted_and_inline_keys() {
     for (text, at) in [
         ("name = \"d\"\nsheet.node_mass = -1\n", "line 2, column 19"),
-        ("name = \"d\"\n[sheet]\n\"node_mass\" = -1\n", "line 3, column 15"),
+        (
+            "name = \"d\"\n[sheet]\n\"node_mass\" = -1\n",
+            "line 3, column 15",
+        ),
         (
             "name = \"d\"\n[[projectiles]]\nshape = {\n  kind = \"ball\",\n  radius = -3.0,\n}\n",
             "line 5, column 12",

@@ -55,7 +55,9 @@ struct Cli {
 /// Settings that override a scenario's (or the paper's) values.
 #[derive(clap::Args, Clone, Default)]
 struct Overrides {
-    /// Output folder (default: `results` for `paper`, `results/<name>` for `run`).
+    /// Output folder (default: `results` for `paper`; for `run`,
+    /// `results/<name>` followed by the overrides that change results, e.g.
+    /// `results/edges-650-n41-dt0.2`).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Nodes per side of the square sheet (paper: 105).
@@ -91,6 +93,29 @@ enum IntegratorArg {
 }
 
 impl Overrides {
+    /// The overrides that change results, as a folder-name suffix:
+    /// `-n41-dt0.2-t5e-5-implicit` (threads, VTK and the progress bar
+    /// change no result and are left out).
+    fn tag(&self) -> String {
+        let mut t = String::new();
+        if let Some(n) = self.nodes {
+            t += &format!("-n{n}");
+        }
+        if let Some(k) = self.dt_safety {
+            t += &format!("-dt{k}");
+        }
+        if let Some(e) = self.t_end {
+            t += &format!("-t{e:e}");
+        }
+        if let Some(i) = self.integrator {
+            t += match i {
+                IntegratorArg::CentralDifference => "-central",
+                IntegratorArg::ImplicitMidpoint => "-implicit",
+            };
+        }
+        t
+    }
+
     fn apply(&self, mut s: Scenario) -> Result<Scenario> {
         if let Some(k) = self.dt_safety {
             if !(k > 0.0 && k <= 1.0) {
@@ -419,10 +444,12 @@ fn real_main() -> Result<Ended> {
                 print!("{}", maille::scenario::to_toml(&s));
                 return Ok(Ended::Done);
             }
-            let dir = overrides
-                .out
-                .clone()
-                .unwrap_or_else(|| Path::new("results").join(&s.name));
+            // The default folder names the case and every override that
+            // changes its results (`results/edges-650-n41-dt0.2`), so runs
+            // of one scenario with different settings never share one.
+            let dir = overrides.out.clone().unwrap_or_else(|| {
+                Path::new("results").join(format!("{}{}", s.name, overrides.tag()))
+            });
             let options = RunOptions {
                 quiet: overrides.quiet,
                 vtk_every: s.output.vtk_every,
