@@ -267,10 +267,20 @@ impl Sheet {
         self.state.gravity = gravity;
     }
 
-    /// The fixed and prescribed nodes (inverse mass zero), sorted.
-    pub fn supports(&mut self) -> &[u32] {
-        self.state.refresh_supports();
-        &self.state.supports.nodes
+    /// The fixed and prescribed nodes (inverse mass zero), sorted: the
+    /// list the sheet keeps, or, after [`Self::network_mut`] and before the
+    /// next step refreshes it, counted afresh.
+    pub fn supports(&self) -> std::borrow::Cow<'_, [u32]> {
+        let s = &self.state;
+        if s.supports.stale {
+            let m = &s.network.nodes.inv_mass;
+            (0..m.len() as u32)
+                .filter(|&i| m[i as usize] == 0.0)
+                .collect::<Vec<_>>()
+                .into()
+        } else {
+            s.supports.nodes.as_slice().into()
+        }
     }
 
     /// Keeps the impulse of each support over each step (default: off), for

@@ -582,3 +582,44 @@ fn a_sheet_at_any_pose_is_the_rotated_sheet() {
         "the world's gravity moved the sheet"
     );
 }
+
+/// The three-call form cannot be misused silently: a `step` after a rapier
+/// step that was not `finish`ed is an error naming `finish`.
+#[test]
+fn a_step_without_finish_is_an_error() {
+    let mut w = world();
+    w.integration_parameters.dt = 1e-6;
+    let sheet = Sheet::new(
+        grid(15, 0.0102),
+        Material::aluminium(),
+        ModelSwitches::default(),
+    )
+    .unwrap();
+    let mut sheets = SheetSet::new();
+    sheets.insert(ChainMailSheet::new(sheet));
+    let (_, collider) = w.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(0.0, 0.0, -3.35e-3))
+            .linvel(Vector::new(0.0, 0.0, 300.0)),
+        ColliderBuilder::ball(3.35e-3).mass(4.4e-3),
+    );
+    let mut pipeline = ChainMailPipeline::new();
+    pipeline.couple(collider, &w.colliders).unwrap();
+    let mut step = |p: &mut ChainMailPipeline, w: &mut PhysicsWorld| {
+        p.step(
+            w.gravity,
+            &w.integration_parameters,
+            &mut sheets,
+            &mut w.bodies,
+            &w.colliders,
+            &w.broad_phase,
+            &w.narrow_phase,
+        )
+    };
+    step(&mut pipeline, &mut w).unwrap();
+    w.step();
+    let e = step(&mut pipeline, &mut w).unwrap_err().to_string();
+    assert!(e.contains("finish"), "{e}");
+    pipeline.finish(&mut w.bodies);
+    step(&mut pipeline, &mut w).unwrap();
+}

@@ -1,14 +1,13 @@
 //! The per-step coupling of the paper cases: rapier and the sheet on one
 //! clock.
 
-use super::ParryShape;
-use super::convert::{quat_in, real_in, sdp_in, vec_in};
-use crate::contact::{BodyShape, ContactBody, ContactShape};
+use super::convert::real_in;
+use super::shape::{contact_body_of, immovable_body_at, shape_in_body};
+use crate::contact::ContactBody;
 use crate::coupling::CouplingManager;
 use crate::error::{MailleError, Result};
 use crate::rapier::prelude::{ColliderHandle, ColliderSet, IntegrationParameters, RigidBodySet};
-use glam::{DMat3, DVec3};
-use std::sync::Arc;
+use glam::DVec3;
 
 /// The coupling of one step between a sheet and the rapier colliders in
 /// `coupled` (borrowed for the step, as salva does). Each collider is its
@@ -29,25 +28,12 @@ impl CouplingManager for RapierCoupling<'_> {
             let collider = self.colliders.get(handle).ok_or_else(|| {
                 MailleError::Body(format!("collider {handle:?} is not in the collider set"))
             })?;
-            let pose = collider.position();
-            let shape: Arc<dyn ContactShape> =
-                Arc::new(ParryShape(collider.shared_shape().clone()));
-            let mut body =
-                ContactBody::new(shape, vec_in(pose.translation), f64::INFINITY, DMat3::ZERO);
-            body.shapes = vec![BodyShape::at_origin(body.shapes[0].shape.clone())];
-            body.rotation = quat_in(pose.rotation);
-            if let Some(parent) = collider.parent().and_then(|h| self.bodies.get(h)) {
-                body.center_of_mass = vec_in(parent.center_of_mass());
-                body.linvel = vec_in(parent.linvel());
-                body.angvel = vec_in(parent.angvel());
-                if parent.is_dynamic() {
-                    let mp = parent.mass_properties();
-                    body.inv_mass = vec_in(mp.effective_inv_mass);
-                    body.inv_inertia = sdp_in(mp.effective_world_inv_inertia);
-                }
-            } else {
-                body.inv_mass = DVec3::ZERO;
-            }
+            let mut body = match collider.parent().and_then(|h| self.bodies.get(h)) {
+                Some(rb) => contact_body_of(rb),
+                None => immovable_body_at(collider),
+            };
+            let shape = shape_in_body(collider, &body);
+            body.shapes.push(shape);
             out.push(body);
         }
         Ok(())

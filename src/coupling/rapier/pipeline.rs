@@ -1,17 +1,16 @@
 //! Stepping chain-mail sheets against a rapier world.
 
-use super::convert::{quat_in, real_in, sdp_in, vec_in, vec_out};
-use super::{ParryShape, SheetSet, check_shape};
-use crate::contact::{BodyShape, ContactBody, ContactShape};
+use super::convert::{real_in, vec_in, vec_out};
+use super::{SheetSet, check_shape};
+use crate::contact::ContactBody;
 use crate::error::{MailleError, Result};
 use crate::rapier::geometry::Aabb;
 use crate::rapier::prelude::{
     BroadPhaseBvh, ColliderHandle, ColliderSet, IntegrationParameters, NarrowPhase, PhysicsWorld,
     QueryFilter, RigidBodyHandle, RigidBodySet,
 };
-use glam::{DMat3, DQuat, DVec3};
+use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
 
 /// How the bodies touching a sheet move during the sheet's substeps inside
 /// one rapier step.
@@ -230,7 +229,13 @@ impl ChainMailPipeline {
         narrow_phase: &NarrowPhase,
     ) -> Result<PipelineReport> {
         let mut report = PipelineReport::default();
-        self.pending.clear();
+        if !self.pending.is_empty() {
+            return Err(MailleError::Body(
+                "the last rapier step was not finished: call ChainMailPipeline::finish(&mut bodies) \
+                 after rapier's step (or use step_world, which does all three)"
+                    .into(),
+            ));
+        }
         let dt = real_in(params.dt);
         if dt.is_nan() || dt <= 0.0 || sheets.is_empty() {
             return Ok(report);
@@ -360,10 +365,6 @@ impl ChainMailPipeline {
             if near.is_empty() {
                 continue;
             }
-            let shape: Arc<dyn ContactShape> =
-                Arc::new(ParryShape(collider.shared_shape().clone()));
-            let pose = collider.position();
-            let (c_rot, c_trans) = (quat_in(pose.rotation), vec_in(pose.translation));
             let track = match parent {
                 Some((h, rb)) => {
                     let at = match self.tracks.iter().position(|t| t.handle == Some(h)) {
@@ -376,11 +377,7 @@ impl ChainMailPipeline {
                     &mut self.tracks[at]
                 }
                 None => {
-                    let mut body =
-                        ContactBody::new(shape.clone(), c_trans, f64::INFINITY, DMat3::ZERO);
-                    body.shapes.clear();
-                    body.rotation = c_rot;
-                    body.inv_mass = DVec3::ZERO;
+                    let body = super::shape::immovable_body_at(collider);
                     self.tracks.push(Track {
                         handle: None,
                         dynamic: false,
@@ -396,12 +393,8 @@ impl ChainMailPipeline {
                     self.tracks.last_mut().expect("just pushed")
                 }
             };
-            let inverse = track.body.rotation.inverse();
-            track.body.shapes.push(BodyShape {
-                shape,
-                rotation: inverse * c_rot,
-                translation: inverse * (c_trans - track.body.translation),
-            });
+            let shape = super::shape::shape_in_body(collider, &track.body);
+            track.body.shapes.push(shape);
             for k in near {
                 if !track.sheets.contains(&k) {
                     track.sheets.push(k);
@@ -652,25 +645,8 @@ fn track_of(
     rb: &crate::rapier::prelude::RigidBody,
     gravity: DVec3,
 ) -> Track {
-    let pose = rb.position();
-    let mut body = ContactBody::new(
-        Arc::new(crate::contact::Ball { radius: 0.0 }),
-        vec_in(pose.translation),
-        f64::INFINITY,
-        DMat3::ZERO,
-    );
-    body.shapes.clear();
-    body.rotation = quat_in(pose.rotation);
-    body.center_of_mass = vec_in(rb.center_of_mass());
-    body.linvel = vec_in(rb.linvel());
-    body.angvel = vec_in(rb.angvel());
-    body.inv_mass = DVec3::ZERO;
+    let body = super::shape::contact_body_of(rb);
     let dynamic = rb.is_dynamic();
-    if dynamic {
-        let mp = rb.mass_properties();
-        body.inv_mass = vec_in(mp.effective_inv_mass);
-        body.inv_inertia = sdp_in(mp.effective_world_inv_inertia);
-    }
     Track {
         handle: Some(handle),
         dynamic,

@@ -86,3 +86,64 @@ pub fn check_shape(shape: &dyn Shape) -> Result<()> {
         _ => Ok(()),
     }
 }
+
+/// The contact body a rigid body is to the sheets, without shapes: its
+/// pose, centre of mass and velocities and, dynamic, its mass properties;
+/// immovable (infinite mass) otherwise. With [`immovable_body_at`] and
+/// [`shape_in_body`], the one conversion of rapier bodies for the sheets
+/// (the pipeline and [`super::RapierCoupling`] both use it).
+pub(crate) fn contact_body_of(
+    rb: &crate::rapier::prelude::RigidBody,
+) -> crate::contact::ContactBody {
+    use super::convert::{quat_in, sdp_in, vec_in};
+    let pose = rb.position();
+    let mut body = shapeless(vec_in(pose.translation), quat_in(pose.rotation));
+    body.center_of_mass = vec_in(rb.center_of_mass());
+    body.linvel = vec_in(rb.linvel());
+    body.angvel = vec_in(rb.angvel());
+    if rb.is_dynamic() {
+        let mp = rb.mass_properties();
+        body.inv_mass = vec_in(mp.effective_inv_mass);
+        body.inv_inertia = sdp_in(mp.effective_world_inv_inertia);
+    }
+    body
+}
+
+/// The immovable contact body of a collider without a rigid body, at the
+/// collider's pose, without shapes.
+pub(crate) fn immovable_body_at(
+    collider: &crate::rapier::prelude::Collider,
+) -> crate::contact::ContactBody {
+    use super::convert::{quat_in, vec_in};
+    let pose = collider.position();
+    shapeless(vec_in(pose.translation), quat_in(pose.rotation))
+}
+
+/// An immovable body at rest at `(translation, rotation)`, no shapes.
+fn shapeless(translation: glam::DVec3, rotation: glam::DQuat) -> crate::contact::ContactBody {
+    let mut body = crate::contact::ContactBody::new(
+        std::sync::Arc::new(crate::contact::Ball { radius: 0.0 }),
+        translation,
+        f64::INFINITY,
+        glam::DMat3::ZERO,
+    );
+    body.shapes.clear();
+    body.rotation = rotation;
+    body.inv_mass = glam::DVec3::ZERO;
+    body
+}
+
+/// `collider`'s shape placed in `body`'s frame.
+pub(crate) fn shape_in_body(
+    collider: &crate::rapier::prelude::Collider,
+    body: &crate::contact::ContactBody,
+) -> crate::contact::BodyShape {
+    use super::convert::{quat_in, vec_in};
+    let pose = collider.position();
+    let inverse = body.rotation.inverse();
+    crate::contact::BodyShape {
+        shape: std::sync::Arc::new(ParryShape(collider.shared_shape().clone())),
+        rotation: inverse * quat_in(pose.rotation),
+        translation: inverse * (vec_in(pose.translation) - body.translation),
+    }
+}
