@@ -32,7 +32,11 @@ fn main() -> Result<(), maille::MailleError> {
     // aimed 10 mm off the sheet's centre.
     let rotation = Rotation::from_rotation_x(0.35)
         * Rotation::from_rotation_y(std::f64::consts::FRAC_PI_4 as Real);
-    let lowest = half * (2.0 as Real).sqrt();
+    // The cube's lowest corner below its centre: half its extent along z.
+    let lowest = half
+        * ((rotation * Vector::X).z.abs()
+            + (rotation * Vector::Y).z.abs()
+            + (rotation * Vector::Z).z.abs());
     let (cube, collider) = world.insert(
         RigidBodyBuilder::dynamic()
             .pose(Pose::from_parts(

@@ -382,6 +382,10 @@ impl Sheet {
 
     /// Sets the velocity of node `i` (m/s) between steps and wakes it: a
     /// prescribed node following a body. Panics if `i` is not a node.
+    #[cfg_attr(
+        not(any(feature = "rapier-f64", feature = "rapier-f32")),
+        allow(dead_code)
+    )]
     pub(crate) fn set_node_velocity(&mut self, i: usize, v: DVec3) {
         self.state.network.nodes.velocity.set(i, v);
         self.execution.rest.wake(i, i);

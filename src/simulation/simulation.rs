@@ -2,10 +2,8 @@
 
 use super::perforation::supported_nodes;
 use super::{History, HistoryRow, Summary};
-use crate::contact::ContactBody;
-use crate::coupling::CouplingManager;
+use crate::coupling::rapier::check_speed_cap;
 use crate::coupling::rapier::convert::{quat_in, real_in, real_out, vec_in, vec_out};
-use crate::coupling::rapier::{RapierCoupling, check_speed_cap};
 use crate::error::{MailleError, Result};
 use crate::integrators::{Integrator, StepReport, TimeStep};
 use crate::network::NodeSelection;
@@ -207,7 +205,8 @@ pub struct Simulation {
     pub(super) projectile: RigidBodyHandle,
     pub(super) projectiles: Vec<RigidBodyHandle>,
     pub(super) coupled: Vec<ColliderHandle>,
-    pub(super) bodies: Vec<ContactBody>,
+    pub(super) tracks: Vec<crate::coupling::substeps::Track<RigidBodyHandle>>,
+    pub(super) substep_scratch: crate::coupling::substeps::SubstepScratch,
     pub(super) contact_region: NodeSelection,
     pub(super) supports: Option<NodeSelection>,
     pub(super) direction: DVec3,
@@ -359,7 +358,8 @@ impl Simulation {
             projectile,
             projectiles,
             coupled,
-            bodies: Vec::new(),
+            tracks: Vec::new(),
+            substep_scratch: Default::default(),
             contact_region,
             supports,
             direction,
@@ -511,6 +511,38 @@ impl Simulation {
         self.outcome
     }
 
+    /// The coupled colliders as the substep loop's tracks (one per
+    /// collider, in the order they were coupled).
+    fn gather_tracks(&mut self) -> Result<()> {
+        use crate::coupling::rapier::shape::{contact_body_of, immovable_body_at, shape_in_body};
+        self.tracks.clear();
+        for &handle in &self.coupled {
+            let collider = self.world.colliders.get(handle).ok_or_else(|| {
+                MailleError::Body(format!("collider {handle:?} is not in the collider set"))
+            })?;
+            let parent = collider.parent().and_then(|h| self.world.bodies.get(h));
+            let mut body = match parent {
+                Some(rb) => contact_body_of(rb),
+                None => immovable_body_at(collider),
+            };
+            let shape = shape_in_body(collider, &body);
+            body.shapes.push(shape);
+            self.tracks.push(crate::coupling::substeps::Track {
+                handle: collider.parent(),
+                dynamic: parent.is_some_and(|rb| rb.is_dynamic()),
+                holds: false,
+                gravity: DVec3::ZERO,
+                start_com: body.center_of_mass,
+                start_rotation: body.rotation,
+                impulse: DVec3::ZERO,
+                angular_impulse: DVec3::ZERO,
+                sheets: vec![0],
+                body,
+            });
+        }
+        Ok(())
+    }
+
     /// One step of sheet and rapier on the shared clock; also checks the end
     /// conditions. Errors when the run goes unstable.
     ///
@@ -520,19 +552,14 @@ impl Simulation {
         let start = Instant::now();
         let t = self.sheet.time();
         let end = self.scenario.end.clone();
-        let mut coupling = RapierCoupling {
-            bodies: &mut self.world.bodies,
-            colliders: &self.world.colliders,
-            coupled: &self.coupled,
-        };
-        coupling.gather(&mut self.bodies)?;
+        self.gather_tracks()?;
         // Equal steps up to the next record time, none above the rule's step
         // nor long enough for a body to cross a node unseen: rows land on
         // exact times and the step never jumps.
         let dt_rule = self
-            .bodies
+            .tracks
             .iter()
-            .map(ContactBody::crossing_step)
+            .map(|t| t.body.crossing_step())
             .fold(self.integrator.preferred_step(&self.sheet), f64::min);
         let to_record = self.next_record.min(end.t_end) - t;
         let dt = to_record / (to_record / dt_rule).ceil().max(1.0);
@@ -545,15 +572,33 @@ impl Simulation {
             });
         }
 
-        let mut coupling = RapierCoupling {
-            bodies: &mut self.world.bodies,
-            colliders: &self.world.colliders,
-            coupled: &self.coupled,
-        };
-        let report = self
-            .integrator
-            .step(&mut self.sheet, &mut self.bodies, dt)?;
-        coupling.scatter(&self.bodies);
+        // The coupling loop every scene runs (`coupling/substeps.rs`), here
+        // with one substep on the shared clock and the bodies where rapier
+        // has them; rapier then takes the impulses and moves them.
+        let mut sheets = [crate::coupling::substeps::SubstepSheet {
+            sheet: &mut self.sheet,
+            integrator: self.integrator.as_mut(),
+            friction: 0.0,
+            attachments: &[],
+        }];
+        let outcome = crate::coupling::substeps::run_substeps(
+            &mut self.tracks,
+            &mut sheets,
+            1,
+            dt,
+            false,
+            &mut self.substep_scratch,
+        )?;
+        let report = outcome.last.expect("one substep was taken");
+        for t in &self.tracks {
+            if let Some(rb) = t.handle.and_then(|h| self.world.bodies.get_mut(h))
+                && rb.is_dynamic()
+                && (t.impulse != DVec3::ZERO || t.angular_impulse != DVec3::ZERO)
+            {
+                rb.apply_impulse(vec_out(t.impulse), true);
+                rb.apply_torque_impulse(vec_out(t.angular_impulse), true);
+            }
+        }
         // The integrator may have taken less than asked (an adaptive one cuts).
         let dt = report.dt;
         self.world.integration_parameters.dt = real_out(dt);

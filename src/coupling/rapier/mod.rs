@@ -9,19 +9,19 @@
 //!   and hands rapier a consistent state;
 //! - [`ParryShape`] makes a parry shape a [`crate::contact::ContactShape`];
 //!   [`check_shape`] refuses the shapes the sheet cannot touch;
-//! - [`RapierCoupling`] is the plain per-step coupling of the paper cases
-//!   ([`crate::simulation`]), where rapier and the sheet share one clock.
+//! - the paper cases ([`crate::simulation`]), where rapier and the sheet
+//!   share one clock, run the same substep loop with one substep.
 //!
 //! The sheet is always f64; rapier's scalar (f32 or f64) appears only in
 //! `convert.rs`.
 
 pub(crate) mod convert;
-mod coupling;
 mod pipeline;
-mod shape;
+pub(crate) mod shape;
 mod sheet_set;
 
-pub use coupling::{RapierCoupling, check_speed_cap};
-pub use pipeline::{ChainMailPipeline, PipelineParameters, PipelineReport, PoseMode};
+pub use pipeline::{
+    ChainMailPipeline, PipelineParameters, PipelineReport, PoseMode, check_speed_cap,
+};
 pub use shape::{ParryShape, check_shape};
 pub use sheet_set::{Attachment, ChainMailSheet, SheetHandle, SheetSet};

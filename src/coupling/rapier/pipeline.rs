@@ -2,14 +2,16 @@
 
 use super::convert::{real_in, vec_in, vec_out};
 use super::{SheetSet, check_shape};
-use crate::contact::ContactBody;
+use crate::coupling::substeps::{
+    SubstepScratch, SubstepSheet, Track, TrackAttachment, run_substeps,
+};
 use crate::error::{MailleError, Result};
 use crate::rapier::geometry::Aabb;
 use crate::rapier::prelude::{
     BroadPhaseBvh, ColliderHandle, ColliderSet, IntegrationParameters, NarrowPhase, PhysicsWorld,
     QueryFilter, RigidBodyHandle, RigidBodySet,
 };
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 /// How the bodies touching a sheet move during the sheet's substeps inside
@@ -68,23 +70,6 @@ pub struct PipelineReport {
     pub warnings: Vec<crate::Warning>,
 }
 
-/// A rigid body the sheets may touch or hold during one rapier step, as the
-/// pipeline tracks it through the substeps.
-struct Track {
-    handle: Option<RigidBodyHandle>,
-    dynamic: bool,
-    /// Holds attached nodes.
-    holds: bool,
-    body: ContactBody,
-    gravity: DVec3,
-    start_com: DVec3,
-    start_rotation: DQuat,
-    impulse: DVec3,
-    angular_impulse: DVec3,
-    /// Which sheets (by position in the set) it may touch.
-    sheets: Vec<usize>,
-}
-
 /// What [`ChainMailPipeline::finish`] restores after rapier's step.
 struct Pending {
     handle: RigidBodyHandle,
@@ -131,11 +116,9 @@ pub struct ChainMailPipeline {
     /// The settings.
     pub params: PipelineParameters,
     coupled: Vec<ColliderHandle>,
-    tracks: Vec<Track>,
+    tracks: Vec<Track<RigidBodyHandle>>,
     pending: Vec<Pending>,
-    scratch: Vec<ContactBody>,
-    scratch_track: Vec<usize>,
-    attached_start: Vec<DVec3>,
+    substep_scratch: SubstepScratch,
     warned_cap: bool,
     /// The sheets whose melting warning was given.
     warned_melting: Vec<bool>,
@@ -450,125 +433,45 @@ impl ChainMailPipeline {
         report.substeps = n;
         report.substep = h;
         let advanced = self.params.pose_mode == PoseMode::Advanced;
-        for _ in 0..n {
-            for t in &mut self.tracks {
-                if t.dynamic {
-                    t.body.linvel += h * t.gravity;
-                }
-            }
-            // The pose each holding body reaches at the substep's end, at its
-            // current velocity: the attached nodes are aimed there.
-            let aims: Vec<(DQuat, DVec3)> = self
-                .tracks
-                .iter()
-                .map(|t| {
-                    let (r, x, _) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
-                    if advanced {
-                        (r, x)
-                    } else {
-                        (t.body.rotation, t.body.translation)
-                    }
-                })
-                .collect();
-            for (k, s) in sheets.sheets_mut().enumerate() {
-                // Attached nodes: velocity that lands them on their body point.
-                // The body gives them that change of momentum, and feels its
-                // opposite.
-                self.attached_start.clear();
-                let attachments = s.attachments.clone();
-                {
-                    // Only the attached nodes change: the rest of the sheet
-                    // keeps its resting nodes asleep.
-                    let sheet = s.sheet_mut();
-                    for a in &attachments {
-                        let at = track_index(&self.tracks, a.body).expect("tracked above");
-                        let (r, x) = aims[at];
-                        let t = &mut self.tracks[at];
-                        for (&i, local) in a.nodes.iter().zip(&a.local) {
-                            let i = i as usize;
-                            let nodes = sheet.network().nodes();
-                            let start = nodes.position(i);
-                            self.attached_start.push(start);
-                            let v = ((r * *local + x) - start) / h;
-                            let push = -nodes.masses()[i] * (v - nodes.velocity(i));
-                            let torque = (start - t.body.center_of_mass).cross(push);
-                            t.impulse += push;
-                            t.angular_impulse += torque;
-                            if t.dynamic {
-                                t.body.linvel += t.body.inv_mass * push;
-                                t.body.angvel += t.body.inv_inertia * torque;
-                            }
-                            sheet.set_node_velocity(i, v);
-                        }
-                    }
-                }
-                // The bodies this sheet may touch.
-                self.scratch.clear();
-                self.scratch_track.clear();
-                for (ti, t) in self.tracks.iter().enumerate() {
-                    if t.sheets.contains(&k) && !t.body.shapes.is_empty() {
-                        let mut b = t.body.clone();
-                        b.friction = s.friction;
-                        b.impulse = DVec3::ZERO;
-                        b.angular_impulse = DVec3::ZERO;
-                        self.scratch.push(b);
-                        self.scratch_track.push(ti);
-                    }
-                }
+        // The sheets, their attachments resolved to tracks.
+        let attachments: Vec<Vec<TrackAttachment>> = sheets
+            .sheets_mut()
+            .map(|s| {
+                s.attachments
+                    .iter()
+                    .map(|a| TrackAttachment {
+                        track: track_index(&self.tracks, a.body).expect("tracked above"),
+                        nodes: a.nodes.clone(),
+                        local: a.local.clone(),
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut views: Vec<SubstepSheet<'_>> = sheets
+            .sheets_mut()
+            .zip(&attachments)
+            .map(|(s, a)| {
+                let friction = s.friction;
                 let (sheet, integrator) = s.parts();
-                let step = integrator.step(sheet, &mut self.scratch, h)?;
-                report.ruptures += step.ruptures;
-                report.nodes_in_contact =
-                    report.nodes_in_contact.max(step.contact.nodes_in_contact);
-                for (b, &ti) in self.scratch.iter().zip(&self.scratch_track) {
-                    let t = &mut self.tracks[ti];
-                    t.body.linvel = b.linvel;
-                    t.body.angvel = b.angvel;
-                    t.impulse += b.impulse;
-                    t.angular_impulse += b.angular_impulse;
+                SubstepSheet {
+                    sheet,
+                    integrator,
+                    friction,
+                    attachments: a,
                 }
-                // The attached nodes' links pull on their bodies, at the nodes.
-                let supports = sheet.supports().to_vec();
-                let reactions = sheet.support_step_impulses();
-                let mut start = self.attached_start.iter();
-                for a in &attachments {
-                    let at = track_index(&self.tracks, a.body).expect("tracked above");
-                    let t = &mut self.tracks[at];
-                    for &i in &a.nodes {
-                        let x = *start.next().expect("one start per attached node");
-                        let Ok(at) = supports.binary_search(&i) else {
-                            continue;
-                        };
-                        let pull = -reactions[at];
-                        let torque = (x - t.body.center_of_mass).cross(pull);
-                        t.impulse += pull;
-                        t.angular_impulse += torque;
-                        if t.dynamic {
-                            t.body.linvel += t.body.inv_mass * pull;
-                            t.body.angvel += t.body.inv_inertia * torque;
-                        }
-                    }
-                }
-            }
-            // Move the bodies over the substep.
-            if advanced {
-                for (t, &(r, x)) in self.tracks.iter_mut().zip(&aims) {
-                    if t.holds {
-                        // where its attached nodes were aimed
-                        let offset = t.body.rotation.inverse()
-                            * (t.body.center_of_mass - t.body.translation);
-                        t.body.rotation = r;
-                        t.body.translation = x;
-                        t.body.center_of_mass = x + r * offset;
-                    } else if t.handle.is_some() {
-                        let (r, x, c) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
-                        t.body.rotation = r;
-                        t.body.translation = x;
-                        t.body.center_of_mass = c;
-                    }
-                }
-            }
-        }
+            })
+            .collect();
+        let outcome = run_substeps(
+            &mut self.tracks,
+            &mut views,
+            n,
+            h,
+            advanced,
+            &mut self.substep_scratch,
+        )?;
+        drop(views);
+        report.ruptures = outcome.ruptures;
+        report.nodes_in_contact = outcome.nodes_in_contact;
 
         // 4. Hand rapier the result.
         for t in &self.tracks {
@@ -635,7 +538,7 @@ fn key(handle: ColliderHandle) -> (u32, u32) {
 }
 
 /// Which of `tracks` follows `body`.
-fn track_index(tracks: &[Track], body: RigidBodyHandle) -> Option<usize> {
+fn track_index(tracks: &[Track<RigidBodyHandle>], body: RigidBodyHandle) -> Option<usize> {
     tracks.iter().position(|t| t.handle == Some(body))
 }
 
@@ -644,7 +547,7 @@ fn track_of(
     handle: RigidBodyHandle,
     rb: &crate::rapier::prelude::RigidBody,
     gravity: DVec3,
-) -> Track {
+) -> Track<RigidBodyHandle> {
     let body = super::shape::contact_body_of(rb);
     let dynamic = rb.is_dynamic();
     Track {
@@ -663,4 +566,21 @@ fn track_of(
         angular_impulse: DVec3::ZERO,
         sheets: Vec::new(),
     }
+}
+
+/// Refuses a scene whose speed cap would clip a body faster than it:
+/// rapier's `normalized_max_linear_velocity` (400 m/s by default) silently
+/// slows a ballistic projectile. Returns an error naming the speed and cap.
+///
+/// # Errors
+/// [`MailleError::Body`](crate::MailleError::Body) if `speed` reaches the cap.
+pub fn check_speed_cap(params: &IntegrationParameters, speed: f64) -> Result<()> {
+    let cap = real_in(params.max_linear_velocity());
+    if speed >= cap {
+        return Err(MailleError::Body(format!(
+            "a body moves at {speed} m/s but rapier caps linear speeds at {cap} m/s; raise \
+             IntegrationParameters::normalized_max_linear_velocity (e.g. to Real::MAX)"
+        )));
+    }
+    Ok(())
 }

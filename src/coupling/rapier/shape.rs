@@ -91,7 +91,7 @@ pub fn check_shape(shape: &dyn Shape) -> Result<()> {
 /// pose, centre of mass and velocities and, dynamic, its mass properties;
 /// immovable (infinite mass) otherwise. With [`immovable_body_at`] and
 /// [`shape_in_body`], the one conversion of rapier bodies for the sheets
-/// (the pipeline and [`super::RapierCoupling`] both use it).
+/// (the pipeline and [`crate::simulation::Simulation`] both use it).
 pub(crate) fn contact_body_of(
     rb: &crate::rapier::prelude::RigidBody,
 ) -> crate::contact::ContactBody {

@@ -1,0 +1,231 @@
+//! The substep loop every coupling runs: within one step of the rigid-body
+//! engine, `n` sheet substeps of `h`, with the bodies near the sheets as
+//! [`Track`]s. Rapier-free: the rapier pipeline gathers the tracks from its
+//! world and hands their results back, and a [`Simulation`]'s shared
+//! clock is the same loop with one substep and frozen poses.
+//!
+//! One substep:
+//!
+//! ```text
+//! dynamic bodies:  V += h·g
+//! attached nodes:  v = (aim − x)/h          aim: the body point at the substep's end
+//!                  the body takes −m·Δv at the node
+//! each sheet:      integrator step of h against the bodies near it
+//!                  (contact impulses to the bodies)
+//!                  the attached nodes' links pull on their bodies
+//! advanced poses:  each body moved over h (holders to where their nodes were aimed)
+//! ```
+//!
+//! [`Simulation`]: crate::simulation::Simulation
+
+use crate::contact::ContactBody;
+use crate::error::Result;
+use crate::integrators::{Integrator, StepReport};
+use crate::sheet::Sheet;
+use glam::{DQuat, DVec3};
+
+/// A body the sheets may touch or hold during one engine step, as the
+/// substeps see it. `H` is the engine's handle of the body.
+#[derive(Clone, Debug)]
+pub(crate) struct Track<H> {
+    /// The engine's body (`None`: a collider without a body, immovable).
+    pub handle: Option<H>,
+    /// Whether it moves under impulses.
+    pub dynamic: bool,
+    /// Holds attached nodes.
+    pub holds: bool,
+    /// The snapshot the substeps move.
+    pub body: ContactBody,
+    /// Its gravity, m/s² (zero unless dynamic).
+    pub gravity: DVec3,
+    /// Centre of mass at the engine step's start, m.
+    pub start_com: DVec3,
+    /// Rotation at the engine step's start.
+    pub start_rotation: DQuat,
+    /// Impulse the sheets gave it over the engine step, N·s.
+    pub impulse: DVec3,
+    /// Angular impulse about its centre of mass, N·m·s.
+    pub angular_impulse: DVec3,
+    /// Which sheets (by position) it may touch.
+    pub sheets: Vec<usize>,
+}
+
+/// Nodes attached to a tracked body.
+#[derive(Clone, Debug)]
+pub(crate) struct TrackAttachment {
+    /// The holding body's position in the tracks.
+    pub track: usize,
+    /// The attached nodes.
+    pub nodes: Vec<u32>,
+    /// Each node's position in the body's frame, m.
+    pub local: Vec<DVec3>,
+}
+
+/// One sheet as the substeps advance it.
+pub(crate) struct SubstepSheet<'a> {
+    /// The sheet.
+    pub sheet: &'a mut Sheet,
+    /// Its integrator.
+    pub integrator: &'a mut (dyn Integrator + Send),
+    /// Coulomb friction with every body.
+    pub friction: f64,
+    /// Its attached nodes, by track.
+    pub attachments: &'a [TrackAttachment],
+}
+
+/// Scratch memory of the loop (no allocation per substep once warm).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct SubstepScratch {
+    bodies: Vec<ContactBody>,
+    track: Vec<usize>,
+    attached_start: Vec<DVec3>,
+}
+
+/// What the substeps did.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct SubstepOutcome {
+    /// Links that ruptured.
+    pub ruptures: u32,
+    /// Largest number of nodes in contact in one substep.
+    pub nodes_in_contact: u32,
+    /// The last sheet step's report (a shared clock's only one).
+    pub last: Option<StepReport>,
+}
+
+impl SubstepOutcome {
+    fn add(&mut self, step: &StepReport) {
+        self.ruptures += step.ruptures;
+        self.nodes_in_contact = self.nodes_in_contact.max(step.contact.nodes_in_contact);
+        self.last = Some(*step);
+    }
+}
+
+/// Runs `n` substeps of `h` (s) of `sheets` against `tracks`; with
+/// `advanced`, the bodies are moved over each substep (else they stay where
+/// the engine has them, only their velocities reacting).
+pub(crate) fn run_substeps<H>(
+    tracks: &mut [Track<H>],
+    sheets: &mut [SubstepSheet<'_>],
+    n: u32,
+    h: f64,
+    advanced: bool,
+    scratch: &mut SubstepScratch,
+) -> Result<SubstepOutcome> {
+    let mut outcome = SubstepOutcome::default();
+    for _ in 0..n {
+        for t in tracks.iter_mut() {
+            if t.dynamic {
+                t.body.linvel += h * t.gravity;
+            }
+        }
+        // The pose each holding body reaches at the substep's end, at its
+        // current velocity: the attached nodes are aimed there.
+        let aims: Vec<(DQuat, DVec3)> = tracks
+            .iter()
+            .map(|t| {
+                let (r, x, _) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
+                if advanced {
+                    (r, x)
+                } else {
+                    (t.body.rotation, t.body.translation)
+                }
+            })
+            .collect();
+        for (k, s) in sheets.iter_mut().enumerate() {
+            // Attached nodes: velocity that lands them on their body point.
+            // The body gives them that change of momentum, and feels its
+            // opposite.
+            scratch.attached_start.clear();
+            let attachments = s.attachments;
+            {
+                // Only the attached nodes change: the rest of the sheet
+                // keeps its resting nodes asleep.
+                let sheet = &mut *s.sheet;
+                for a in attachments {
+                    let at = a.track;
+                    let (r, x) = aims[at];
+                    let t = &mut tracks[at];
+                    for (&i, local) in a.nodes.iter().zip(&a.local) {
+                        let i = i as usize;
+                        let nodes = sheet.network().nodes();
+                        let start = nodes.position(i);
+                        scratch.attached_start.push(start);
+                        let v = ((r * *local + x) - start) / h;
+                        let push = -nodes.masses()[i] * (v - nodes.velocity(i));
+                        let torque = (start - t.body.center_of_mass).cross(push);
+                        t.impulse += push;
+                        t.angular_impulse += torque;
+                        if t.dynamic {
+                            t.body.linvel += t.body.inv_mass * push;
+                            t.body.angvel += t.body.inv_inertia * torque;
+                        }
+                        sheet.set_node_velocity(i, v);
+                    }
+                }
+            }
+            // The bodies this sheet may touch.
+            scratch.bodies.clear();
+            scratch.track.clear();
+            for (ti, t) in tracks.iter().enumerate() {
+                if t.sheets.contains(&k) && !t.body.shapes.is_empty() {
+                    let mut b = t.body.clone();
+                    b.friction = s.friction;
+                    b.impulse = DVec3::ZERO;
+                    b.angular_impulse = DVec3::ZERO;
+                    scratch.bodies.push(b);
+                    scratch.track.push(ti);
+                }
+            }
+            let sheet = &mut *s.sheet;
+            let step = s.integrator.step(sheet, &mut scratch.bodies, h)?;
+            outcome.add(&step);
+            for (b, &ti) in scratch.bodies.iter().zip(&scratch.track) {
+                let t = &mut tracks[ti];
+                t.body.linvel = b.linvel;
+                t.body.angvel = b.angvel;
+                t.impulse += b.impulse;
+                t.angular_impulse += b.angular_impulse;
+            }
+            // The attached nodes' links pull on their bodies, at the nodes.
+            let supports = sheet.supports().to_vec();
+            let reactions = sheet.support_step_impulses();
+            let mut start = scratch.attached_start.iter();
+            for a in attachments {
+                let t = &mut tracks[a.track];
+                for &i in &a.nodes {
+                    let x = *start.next().expect("one start per attached node");
+                    let Ok(at) = supports.binary_search(&i) else {
+                        continue;
+                    };
+                    let pull = -reactions[at];
+                    let torque = (x - t.body.center_of_mass).cross(pull);
+                    t.impulse += pull;
+                    t.angular_impulse += torque;
+                    if t.dynamic {
+                        t.body.linvel += t.body.inv_mass * pull;
+                        t.body.angvel += t.body.inv_inertia * torque;
+                    }
+                }
+            }
+        }
+        // Move the bodies over the substep.
+        if advanced {
+            for (t, &(r, x)) in tracks.iter_mut().zip(&aims) {
+                if t.holds {
+                    // where its attached nodes were aimed
+                    let offset =
+                        t.body.rotation.inverse() * (t.body.center_of_mass - t.body.translation);
+                    t.body.rotation = r;
+                    t.body.translation = x;
+                    t.body.center_of_mass = x + r * offset;
+                } else if t.handle.is_some() {
+                    let (r, x, c) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
+                    t.body.rotation = r;
+                    t.body.translation = x;
+                    t.body.center_of_mass = c;
+                }
+            }
+        }
+    }
+    Ok(outcome)
+}
