@@ -98,7 +98,7 @@ pub enum MailleError {
     /// The projection out of a body created kinetic energy instead of
     /// dissipating it: its iteration settled on a spurious root.
     #[error(
-        "contact created {energy:.3e} J at t = {time:.6e} s (step {step}, dt = {dt:.3e} s): the projection out of a body settled on a twist that gains energy, which a capture cannot; lower the step (`dt_safety`)"
+        "contact created {energy:.3e} J at t = {time:.6e} s (step {step}, dt = {dt:.3e} s): the projection out of a body settled on a twist that gains energy, which a capture cannot; a body that started overlapping the sheet does this (start it clear of every node), else lower the step (`dt_safety`)"
     )]
     ContactGainedEnergy {
         /// Simulated time at the start of the step, s.
