@@ -85,6 +85,43 @@ pub enum ProjectileShape {
 }
 
 impl ProjectileShape {
+    /// Checks every length is above 0 and at most 1 km; `key` names the
+    /// shape in messages (`projectiles[0].shape`).
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] naming the length out of range.
+    pub fn validate(&self, key: &str) -> Result<()> {
+        match self {
+            ProjectileShape::Ball { radius } => {
+                length(format!("{key}.radius"), *radius)?;
+            }
+            ProjectileShape::Cuboid { half_extents } => {
+                for c in half_extents.to_array() {
+                    length(format!("{key}.half_extents"), c)?;
+                }
+            }
+            ProjectileShape::Cylinder {
+                radius,
+                half_length,
+            }
+            | ProjectileShape::Capsule {
+                radius,
+                half_length,
+            } => {
+                length(format!("{key}.radius"), *radius)?;
+                length(format!("{key}.half_length"), *half_length)?;
+            }
+            ProjectileShape::Cone {
+                radius,
+                half_height,
+            } => {
+                length(format!("{key}.radius"), *radius)?;
+                length(format!("{key}.half_height"), *half_height)?;
+            }
+        }
+        Ok(())
+    }
+
     /// The radius of the projectile across its direction of flight, m: the
     /// contact region of the summaries is the nodes within it of the axis.
     pub fn radius(&self) -> f64 {
@@ -94,6 +131,55 @@ impl ProjectileShape {
             | ProjectileShape::Capsule { radius, .. }
             | ProjectileShape::Cone { radius, .. } => *radius,
             ProjectileShape::Cuboid { half_extents } => half_extents.x.max(half_extents.y),
+        }
+    }
+}
+
+/// How a scene body moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BodyKind {
+    /// Never moves (a backing plate, a frame, the ground).
+    Fixed,
+    /// Moves at its given velocity whatever touches it.
+    Kinematic,
+    /// Moves under the sheet's impulses, with its mass.
+    Dynamic,
+}
+
+/// A rigid body of the scene besides the projectiles: an obstacle the sheet
+/// can touch (a backing plate behind it, a block it is pushed onto). Rapier
+/// steps it; the sheet meets it through the same projection as the
+/// projectiles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SceneBody {
+    /// How it moves (default: `fixed`).
+    pub kind: BodyKind,
+    /// Its shape (default: a 5 mm ball).
+    pub shape: ProjectileShape,
+    /// Position of its centre, m (default: the origin).
+    pub position: DVec3,
+    /// Orientation as a rotation vector, rad (default: none).
+    pub orientation: DVec3,
+    /// Linear velocity, m/s (default: at rest; `kinematic` and `dynamic`).
+    pub velocity: DVec3,
+    /// Angular velocity, rad/s (default: none).
+    pub angular_velocity: DVec3,
+    /// Mass, kg (default: `1`; `dynamic` only).
+    pub mass: f64,
+}
+
+impl Default for SceneBody {
+    fn default() -> Self {
+        Self {
+            kind: BodyKind::Fixed,
+            shape: ProjectileShape::Ball { radius: 5e-3 },
+            position: DVec3::ZERO,
+            orientation: DVec3::ZERO,
+            velocity: DVec3::ZERO,
+            angular_velocity: DVec3::ZERO,
+            mass: 1.0,
         }
     }
 }
@@ -229,6 +315,8 @@ pub struct Scenario {
     /// The projectiles (default: the paper's sphere at 600 m/s). The first
     /// is *the* projectile of the history and summary.
     pub projectiles: Vec<Projectile>,
+    /// Other rigid bodies the sheet can touch (default: none), at most 64.
+    pub bodies: Vec<SceneBody>,
     /// The integrator (default: central differences).
     pub integrator: IntegratorSettings,
     /// The step rule (default: `0.4 ×` the critical step, every step); the
@@ -262,6 +350,7 @@ impl Default for Scenario {
             switches: ModelSwitches::default(),
             supports: vec![Supports::Edges {}],
             projectiles: vec![Projectile::default()],
+            bodies: Vec::new(),
             integrator: IntegratorSettings::default(),
             time_step: TimeStep::default(),
             contact: ContactParameters::default(),
@@ -349,34 +438,7 @@ impl Scenario {
         }
         for (k, p) in self.projectiles.iter().enumerate() {
             let key = |f: &str| format!("projectiles[{k}].{f}");
-            match &p.shape {
-                ProjectileShape::Ball { radius } => {
-                    length(key("shape.radius"), *radius)?;
-                }
-                ProjectileShape::Cuboid { half_extents } => {
-                    for c in half_extents.to_array() {
-                        length(key("shape.half_extents"), c)?;
-                    }
-                }
-                ProjectileShape::Cylinder {
-                    radius,
-                    half_length,
-                }
-                | ProjectileShape::Capsule {
-                    radius,
-                    half_length,
-                } => {
-                    length(key("shape.radius"), *radius)?;
-                    length(key("shape.half_length"), *half_length)?;
-                }
-                ProjectileShape::Cone {
-                    radius,
-                    half_height,
-                } => {
-                    length(key("shape.radius"), *radius)?;
-                    length(key("shape.half_height"), *half_height)?;
-                }
-            }
+            p.shape.validate(&key("shape"))?;
             positive_at_most(
                 key("mass"),
                 p.mass,
@@ -414,6 +476,47 @@ impl Scenario {
                     allowed: "a non-zero vector, with a component normal to the sheet (z) unless `position` is given",
                 });
             }
+        }
+        if self.bodies.len() > 64 {
+            return Err(MailleError::InvalidParameter {
+                name: "bodies".into(),
+                value: self.bodies.len().to_string(),
+                allowed: "at most 64 scene bodies",
+            });
+        }
+        for (k, b) in self.bodies.iter().enumerate() {
+            let key = |f: &str| format!("bodies[{k}].{f}");
+            b.shape.validate(&key("shape"))?;
+            bounded_vector(
+                key("position"),
+                b.position,
+                1e3,
+                "a position within 1 km, m",
+            )?;
+            bounded_vector(
+                key("orientation"),
+                b.orientation,
+                1e3,
+                "a rotation vector of finite components, each at most 1e3 rad",
+            )?;
+            bounded_vector(
+                key("velocity"),
+                b.velocity,
+                1e8,
+                "finite components, each at most 1e8 m/s",
+            )?;
+            bounded_vector(
+                key("angular_velocity"),
+                b.angular_velocity,
+                1e9,
+                "finite components, each at most 1e9 rad/s",
+            )?;
+            positive_at_most(
+                key("mass"),
+                b.mass,
+                1e9,
+                "a mass above 0 and at most 1e9 kg",
+            )?;
         }
         if self.projectiles[0].speed == 0.0 {
             return Err(MailleError::InvalidParameter {

@@ -59,6 +59,7 @@ pub struct Checkpoint {
 #[derive(Clone, Serialize, Deserialize)]
 struct RunState {
     initial_energy: f64,
+    rigid_contact_loss: f64,
     history: History,
     next_record: f64,
     largest_balance_error: f64,
@@ -180,6 +181,7 @@ impl Simulation {
             integrator: self.integrator.memory(),
             run: RunState {
                 initial_energy: self.initial_energy,
+                rigid_contact_loss: self.rigid_contact_loss,
                 history: self.history.clone(),
                 next_record: self.next_record,
                 largest_balance_error: self.largest_balance_error,
@@ -228,6 +230,7 @@ impl Simulation {
         sim.integrator.restore_memory(checkpoint.integrator);
         let r = checkpoint.run;
         sim.initial_energy = r.initial_energy;
+        sim.rigid_contact_loss = r.rigid_contact_loss;
         sim.history = r.history;
         sim.next_record = r.next_record;
         sim.largest_balance_error = r.largest_balance_error;

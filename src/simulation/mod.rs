@@ -12,7 +12,7 @@ mod summary;
 pub use batch::run_batch;
 pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint};
 pub use history::{History, HistoryRow};
-pub use projectiles::{initial_pose, projectile_body, projectile_shape};
+pub use projectiles::{body_shape, initial_pose, projectile_body, projectile_shape, scene_body};
 pub use simulation::{
     Outcome, RunOutput, RunStatus, SheetSnapshot, Simulation, StepRecord, write_steps,
 };

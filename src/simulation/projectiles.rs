@@ -8,8 +8,14 @@ use glam::{DQuat, DVec3};
 
 /// The parry shape of a projectile, in its own frame (axis along z).
 pub fn projectile_shape(p: &Projectile) -> SharedShape {
+    body_shape(&p.shape)
+}
+
+/// The parry shape of a scenario shape (a cylinder's and a cone's axis
+/// along z, as in the scenario).
+pub fn body_shape(shape: &ProjectileShape) -> SharedShape {
     let r = real_out;
-    match p.shape {
+    match *shape {
         ProjectileShape::Ball { radius } => SharedShape::ball(r(radius)),
         ProjectileShape::Cuboid { half_extents } => {
             SharedShape::cuboid(r(half_extents.x), r(half_extents.y), r(half_extents.z))
@@ -80,5 +86,33 @@ pub fn projectile_body(p: &Projectile) -> (RigidBodyBuilder, ColliderBuilder) {
         .angvel(vec_out(p.angular_velocity))
         .can_sleep(false);
     let collider = ColliderBuilder::new(projectile_shape(p)).mass(real_out(p.mass));
+    (body, collider)
+}
+
+/// The rigid body and collider of a scene body, ready to insert.
+pub fn scene_body(b: &crate::scenario::SceneBody) -> (RigidBodyBuilder, ColliderBuilder) {
+    use crate::scenario::BodyKind;
+    let rotation = DQuat::from_scaled_axis(b.orientation);
+    let builder = match b.kind {
+        BodyKind::Fixed => RigidBodyBuilder::fixed(),
+        BodyKind::Kinematic => RigidBodyBuilder::kinematic_velocity_based(),
+        BodyKind::Dynamic => RigidBodyBuilder::dynamic().can_sleep(false),
+    };
+    let moving = b.kind != BodyKind::Fixed;
+    let body = builder
+        .pose(Pose::from_parts(
+            vec_out(b.position),
+            crate::coupling::rapier::convert::quat_out(rotation),
+        ))
+        .linvel(vec_out(if moving { b.velocity } else { DVec3::ZERO }))
+        .angvel(vec_out(if moving {
+            b.angular_velocity
+        } else {
+            DVec3::ZERO
+        }));
+    let mut collider = ColliderBuilder::new(body_shape(&b.shape));
+    if b.kind == BodyKind::Dynamic {
+        collider = collider.mass(real_out(b.mass));
+    }
     (body, collider)
 }

@@ -204,6 +204,11 @@ pub struct Simulation {
     pub(super) world: PhysicsWorld,
     pub(super) projectile: RigidBodyHandle,
     pub(super) projectiles: Vec<RigidBodyHandle>,
+    /// The scene's dynamic bodies besides the projectiles (their kinetic
+    /// energy is in the ledger).
+    pub(super) scene_dynamic: Vec<RigidBodyHandle>,
+    /// Kinetic energy rapier's own contacts between bodies removed, J.
+    pub(super) rigid_contact_loss: f64,
     pub(super) coupled: Vec<ColliderHandle>,
     pub(super) tracks: Vec<crate::coupling::substeps::Track<RigidBodyHandle>>,
     pub(super) substep_scratch: crate::coupling::substeps::SubstepScratch,
@@ -338,9 +343,37 @@ impl Simulation {
             coupled.push(c);
         }
         let projectile = projectiles[0];
+        // The scene's other bodies: coupled like the projectiles, the
+        // dynamic ones' kinetic energy in the ledger.
+        let mut scene_dynamic = Vec::new();
+        for (k, sb) in scenario.bodies.iter().enumerate() {
+            let speed = sb.velocity.length();
+            check_speed_cap(&world.integration_parameters, speed)?;
+            let (body, collider) = super::scene_body(sb);
+            let (b, c) = world.insert(body, collider);
+            let co = &world.colliders[c];
+            for (i, x) in sheet.network().nodes().positions().iter().enumerate() {
+                let proj = co.shape().project_point(co.position(), vec_out(x), false);
+                if proj.is_inside && (vec_in(proj.point) - x).length() > 1e-12 {
+                    return Err(MailleError::InvalidParameter {
+                        name: format!("bodies[{k}].position"),
+                        value: format!(
+                            "{} (node {i} inside)",
+                            crate::error::shown_vector(sb.position)
+                        ),
+                        allowed: "a place with no node of the sheet inside the body",
+                    });
+                }
+            }
+            if sb.kind == crate::scenario::BodyKind::Dynamic {
+                scene_dynamic.push(b);
+            }
+            coupled.push(c);
+        }
 
         let kinetic_body: f64 = projectiles
             .iter()
+            .chain(&scene_dynamic)
             .map(|&b| real_in(world.bodies[b].kinetic_energy()))
             .sum();
         let initial_energy = sheet.ledger(kinetic_body, 0.0).total();
@@ -357,6 +390,8 @@ impl Simulation {
             world,
             projectile,
             projectiles,
+            scene_dynamic,
+            rigid_contact_loss: 0.0,
             coupled,
             tracks: Vec::new(),
             substep_scratch: Default::default(),
@@ -476,9 +511,12 @@ impl Simulation {
         let kinetic_body: f64 = self
             .projectiles
             .iter()
+            .chain(&self.scene_dynamic)
             .map(|&b| real_in(self.world.bodies[b].kinetic_energy()))
             .sum();
-        self.sheet.ledger(kinetic_body, self.initial_energy)
+        let mut ledger = self.sheet.ledger(kinetic_body, self.initial_energy);
+        ledger.contact_dissipation += self.rigid_contact_loss;
+        ledger
     }
 
     /// The first quantity of the run that is not a finite number, named
@@ -602,7 +640,25 @@ impl Simulation {
         // The integrator may have taken less than asked (an adaptive one cuts).
         let dt = report.dt;
         self.world.integration_parameters.dt = real_out(dt);
+        // Rapier's own contacts between the bodies (a projectile meeting a
+        // backing plate) change their kinetic energy inside its step: booked
+        // as contact dissipation (free flight changes nothing).
+        let body_energy = |sim: &Self| -> f64 {
+            sim.projectiles
+                .iter()
+                .chain(&sim.scene_dynamic)
+                .map(|&b| real_in(sim.world.bodies[b].kinetic_energy()))
+                .sum()
+        };
+        let before = if self.scenario.bodies.is_empty() && self.projectiles.len() == 1 {
+            None
+        } else {
+            Some(body_energy(self))
+        };
         self.world.step();
+        if let Some(before) = before {
+            self.rigid_contact_loss += before - body_energy(self);
+        }
         self.step_totals.add(&report);
         self.step_log.push(StepRecord {
             time: self.sheet.time(),

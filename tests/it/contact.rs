@@ -302,3 +302,69 @@ fn a_projection_never_creates_energy() {
         assert!(s.energy_balance_error.abs() < 1e-3, "{file}");
     }
 }
+
+/// A scene body from a scenario file: a fixed backing plate 1 mm behind
+/// the sheet. The sheet is pressed onto it and stops there (no node passes
+/// its face), the projectile is stopped instead of perforating, and the
+/// ledger closes; without the plate the same impact deflects the sheet far
+/// past 1 mm.
+#[test]
+fn a_backing_plate_from_a_scenario_file_stops_the_sheet() {
+    let text = "name = \"plate\"\n[sheet]\nnodes_per_side = 31\nside = 0.0225\n\
+                [end]\nt_end = 3e-5\nstop_on_rebound = false\n\
+                [[projectiles]]\nspeed = 300.0\n\
+                [[bodies]]\nkind = \"fixed\"\nposition = [0.0, 0.0, 0.003]\n\
+                [bodies.shape]\nkind = \"cuboid\"\nhalf_extents = [0.02, 0.02, 0.002]\n";
+    let scenario = maille::scenario::parse(text, std::path::Path::new("plate.toml")).unwrap();
+    assert_eq!(scenario.bodies.len(), 1);
+    let mut sim = Simulation::new(&scenario).unwrap();
+    let mut deepest = f64::NEG_INFINITY;
+    while sim.outcome().is_none() {
+        sim.step().unwrap();
+        for x in sim.sheet().network().nodes().positions().iter() {
+            deepest = deepest.max(x.z);
+        }
+    }
+    let s = sim.summary();
+    assert!(
+        deepest < 1e-3 + 1e-6,
+        "a node reached z = {deepest} past the plate at 1 mm"
+    );
+    assert!(
+        deepest > 0.9e-3,
+        "the sheet never reached the plate: {deepest}"
+    );
+    assert!(s.outcome != Some(Outcome::Perforated), "{s:?}");
+    assert!(s.final_velocity_m_s < 100.0, "{}", s.final_velocity_m_s);
+    assert!(
+        s.energy_balance_error.abs() < 1e-2,
+        "{}",
+        s.energy_balance_error
+    );
+
+    let mut free = scenario.clone();
+    free.bodies.clear();
+    let mut sim = Simulation::new(&free).unwrap();
+    let mut deepest = f64::NEG_INFINITY;
+    while sim.outcome().is_none() {
+        sim.step().unwrap();
+        for x in sim.sheet().network().nodes().positions().iter() {
+            deepest = deepest.max(x.z);
+        }
+    }
+    assert!(
+        deepest > 3e-3,
+        "without the plate the sheet only went to {deepest}"
+    );
+
+    // A body placed over the sheet's nodes is refused, naming it.
+    let bad = text.replace(
+        "position = [0.0, 0.0, 0.003]",
+        "position = [0.0, 0.0, 0.0015]",
+    );
+    let e = maille::scenario::parse(&bad, std::path::Path::new("plate.toml"))
+        .and_then(|s| Simulation::new(&s).map(|_| ()))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bodies[0].position"), "{e}");
+}
