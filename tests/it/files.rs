@@ -589,3 +589,17 @@ fn errors_point_at_dotted_quoted_and_inline_keys() {
         assert!(e.contains(at), "{text}: {e}");
     }
 }
+
+/// The shipped scene files (`scenarios/scenes/`) read and build.
+#[test]
+fn the_shipped_scenes_build() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/scenes");
+    let mut count = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let scenario = maille::scenario::load(&path).unwrap();
+        Simulation::new(&scenario).unwrap();
+        count += 1;
+    }
+    assert!(count >= 1);
+}
