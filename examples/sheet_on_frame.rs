@@ -54,6 +54,14 @@ fn main() -> Result<(), maille::MailleError> {
     );
     let mut pipeline = ChainMailPipeline::new();
     pipeline.couple(collider, &world.colliders)?;
+    // The energy ledger of sheet and bodies (rapier's kinetic energies).
+    let kinetic = |w: &PhysicsWorld| -> f64 {
+        w.bodies
+            .iter()
+            .map(|(_, rb)| rb.kinetic_energy() as f64)
+            .sum()
+    };
+    let initial = sheets[sheet].sheet().ledger(kinetic(&world), 0.0).total();
     println!("  t µs  sphere m/s  frame m/s   broken");
     for step in 1..=200 {
         pipeline.step_world(&mut world, &mut sheets)?;
@@ -78,13 +86,15 @@ fn main() -> Result<(), maille::MailleError> {
     };
     let total =
         m_ball * world.bodies[ball].linvel().z + m_frame * world.bodies[frame].linvel().z + sheet_p;
+    let ledger = sheets[sheet].sheet().ledger(kinetic(&world), initial);
     println!(
-        "\nafter 100 µs: sphere {:.1} m/s, frame ({:.0} g) recoiling at {:.3} m/s; momentum along z {:.6} N·s of {:.6} at the start",
+        "\nafter 100 µs: sphere {:.1} m/s, frame ({:.0} g) recoiling at {:.3} m/s; momentum along z {:.6} N·s of {:.6} at the start; energy ledger error {:.1} %",
         world.bodies[ball].linvel().z,
         m_frame * 1e3,
         world.bodies[frame].linvel().z,
         total,
-        m_ball * 400.0
+        m_ball * 400.0,
+        100.0 * ledger.balance_error()
     );
     Ok(())
 }

@@ -184,8 +184,9 @@ impl ContactSolver {
         let (lo_now, hi_now) = body.world_aabb(body.rotation, body.translation);
         let extent = 0.5 * (hi_now - lo_now).length();
         let speed_scale = v0.length() + w0.length() * extent;
+        let (box_lo, box_hi) = body.swept_box(dt);
         let (lo, hi) = if params.aabb_filter {
-            body.swept_box(dt)
+            (box_lo, box_hi)
         } else {
             (DVec3::splat(f64::NEG_INFINITY), DVec3::splat(f64::INFINITY))
         };
@@ -218,7 +219,6 @@ impl ContactSolver {
         let n = self.near.len();
         // The speeds, energy and mass in play: the nodes in the body's swept
         // box, whether or not the box filter is on (the same solve either way).
-        let (box_lo, box_hi) = body.swept_box(dt);
         let (mut node_speed, mut node_energy, mut near_mass) = (0.0_f64, 0.0, 0.0);
         for &k in &self.near {
             let c = &candidates[k as usize];

@@ -50,6 +50,20 @@ pub(crate) struct Track<H> {
     pub sheets: Vec<usize>,
 }
 
+impl<H> Track<H> {
+    /// Gives the body `impulse` (N·s) at the point `at` (m): its impulse
+    /// and angular impulse grow, and a dynamic body's velocities change.
+    fn take(&mut self, impulse: DVec3, at: DVec3) {
+        let torque = (at - self.body.center_of_mass).cross(impulse);
+        self.impulse += impulse;
+        self.angular_impulse += torque;
+        if self.dynamic {
+            self.body.linvel += self.body.inv_mass * impulse;
+            self.body.angvel += self.body.inv_inertia * torque;
+        }
+    }
+}
+
 /// Nodes attached to a tracked body.
 #[derive(Clone, Debug)]
 pub(crate) struct TrackAttachment {
@@ -76,6 +90,8 @@ pub(crate) struct SubstepSheet<'a> {
 /// Scratch memory of the loop (no allocation per substep once warm).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct SubstepScratch {
+    /// The pose each track's attached nodes are aimed at, this substep.
+    aims: Vec<(DQuat, DVec3)>,
     bodies: Vec<ContactBody>,
     track: Vec<usize>,
     attached_start: Vec<DVec3>,
@@ -120,17 +136,15 @@ pub(crate) fn run_substeps<H>(
         }
         // The pose each holding body reaches at the substep's end, at its
         // current velocity: the attached nodes are aimed there.
-        let aims: Vec<(DQuat, DVec3)> = tracks
-            .iter()
-            .map(|t| {
+        scratch.aims.clear();
+        scratch.aims.extend(tracks.iter().map(|t| {
+            if advanced {
                 let (r, x, _) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
-                if advanced {
-                    (r, x)
-                } else {
-                    (t.body.rotation, t.body.translation)
-                }
-            })
-            .collect();
+                (r, x)
+            } else {
+                (t.body.rotation, t.body.translation)
+            }
+        }));
         for (k, s) in sheets.iter_mut().enumerate() {
             // Attached nodes: velocity that lands them on their body point.
             // The body gives them that change of momentum, and feels its
@@ -143,7 +157,7 @@ pub(crate) fn run_substeps<H>(
                 let sheet = &mut *s.sheet;
                 for a in attachments {
                     let at = a.track;
-                    let (r, x) = aims[at];
+                    let (r, x) = scratch.aims[at];
                     let t = &mut tracks[at];
                     for (&i, local) in a.nodes.iter().zip(&a.local) {
                         let i = i as usize;
@@ -151,30 +165,36 @@ pub(crate) fn run_substeps<H>(
                         let start = nodes.position(i);
                         scratch.attached_start.push(start);
                         let v = ((r * *local + x) - start) / h;
-                        let push = -nodes.masses()[i] * (v - nodes.velocity(i));
-                        let torque = (start - t.body.center_of_mass).cross(push);
-                        t.impulse += push;
-                        t.angular_impulse += torque;
-                        if t.dynamic {
-                            t.body.linvel += t.body.inv_mass * push;
-                            t.body.angvel += t.body.inv_inertia * torque;
-                        }
+                        t.take(-nodes.masses()[i] * (v - nodes.velocity(i)), start);
                         sheet.set_node_velocity(i, v);
                     }
                 }
             }
             // The bodies this sheet may touch.
-            scratch.bodies.clear();
+            // (Each copy reuses the scratch body's shape list: no
+            // allocation per substep once warm.)
             scratch.track.clear();
             for (ti, t) in tracks.iter().enumerate() {
                 if t.sheets.contains(&k) && !t.body.shapes.is_empty() {
-                    let mut b = t.body.clone();
-                    b.friction = s.friction;
-                    b.impulse = DVec3::ZERO;
-                    b.angular_impulse = DVec3::ZERO;
-                    scratch.bodies.push(b);
                     scratch.track.push(ti);
                 }
+            }
+            scratch.bodies.truncate(scratch.track.len());
+            for (n, &ti) in scratch.track.iter().enumerate() {
+                let t = &tracks[ti].body;
+                if n == scratch.bodies.len() {
+                    scratch.bodies.push(t.clone());
+                }
+                let b = &mut scratch.bodies[n];
+                let mut shapes = std::mem::take(&mut b.shapes);
+                shapes.clone_from(&t.shapes);
+                *b = ContactBody {
+                    shapes,
+                    friction: s.friction,
+                    impulse: DVec3::ZERO,
+                    angular_impulse: DVec3::ZERO,
+                    ..*t
+                };
             }
             let sheet = &mut *s.sheet;
             let step = s.integrator.step(sheet, &mut scratch.bodies, h)?;
@@ -187,30 +207,24 @@ pub(crate) fn run_substeps<H>(
                 t.angular_impulse += b.angular_impulse;
             }
             // The attached nodes' links pull on their bodies, at the nodes.
-            let supports = sheet.supports().to_vec();
-            let reactions = sheet.support_step_impulses();
-            let mut start = scratch.attached_start.iter();
-            for a in attachments {
-                let t = &mut tracks[a.track];
-                for &i in &a.nodes {
-                    let x = *start.next().expect("one start per attached node");
-                    let Ok(at) = supports.binary_search(&i) else {
-                        continue;
-                    };
-                    let pull = -reactions[at];
-                    let torque = (x - t.body.center_of_mass).cross(pull);
-                    t.impulse += pull;
-                    t.angular_impulse += torque;
-                    if t.dynamic {
-                        t.body.linvel += t.body.inv_mass * pull;
-                        t.body.angvel += t.body.inv_inertia * torque;
+            if !attachments.is_empty() {
+                let supports = sheet.supports();
+                let reactions = sheet.support_step_impulses();
+                let mut start = scratch.attached_start.iter();
+                for a in attachments {
+                    let t = &mut tracks[a.track];
+                    for &i in &a.nodes {
+                        let x = *start.next().expect("one start per attached node");
+                        if let Ok(at) = supports.binary_search(&i) {
+                            t.take(-reactions[at], x);
+                        }
                     }
                 }
             }
         }
         // Move the bodies over the substep.
         if advanced {
-            for (t, &(r, x)) in tracks.iter_mut().zip(&aims) {
+            for (t, &(r, x)) in tracks.iter_mut().zip(&scratch.aims) {
                 if t.holds {
                     // where its attached nodes were aimed
                     let offset =

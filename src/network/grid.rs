@@ -227,12 +227,7 @@ impl SquareGrid {
             })
             .collect();
         if idx.is_empty() {
-            return Err(MailleError::EmptySelection {
-                name: "corners".into(),
-                hint: format!(
-                    "no node lies within {radius} m of a corner; use a radius of at least the node spacing"
-                ),
-            });
+            return Err(super::node_selection::no_corner_node(radius));
         }
         NodeSelection::from_indices("corners", idx)
     }

@@ -106,12 +106,7 @@ impl NodeSelection {
             })
             .collect();
         if idx.is_empty() {
-            return Err(MailleError::EmptySelection {
-                name: "corners".into(),
-                hint: format!(
-                    "no node lies within {radius} m of a corner; use a radius of at least the node spacing"
-                ),
-            });
+            return Err(no_corner_node(radius));
         }
         Self::from_indices("corners", idx)
     }
@@ -154,5 +149,15 @@ impl NodeSelection {
             });
         }
         Self::from_indices(name, idx)
+    }
+}
+
+/// The error of a corner selection that finds no node within `radius` (m).
+pub(crate) fn no_corner_node(radius: f64) -> MailleError {
+    MailleError::EmptySelection {
+        name: "corners".into(),
+        hint: format!(
+            "no node lies within {radius} m of a corner; use a radius of at least the node spacing"
+        ),
     }
 }

@@ -552,13 +552,39 @@ impl Simulation {
     /// The coupled colliders as the substep loop's tracks (one per
     /// collider, in the order they were coupled).
     fn gather_tracks(&mut self) -> Result<()> {
-        use crate::coupling::rapier::shape::{contact_body_of, immovable_body_at, shape_in_body};
-        self.tracks.clear();
-        for &handle in &self.coupled {
+        use crate::coupling::rapier::shape::{
+            contact_body_of, immovable_body_at, place_shape, refresh_body, shape_in_body,
+        };
+        // The same colliders every step: the tracks are refreshed in place
+        // (no allocation per step), built once.
+        let built = self.tracks.len() == self.coupled.len();
+        if !built {
+            self.tracks.clear();
+        }
+        for (k, &handle) in self.coupled.iter().enumerate() {
             let collider = self.world.colliders.get(handle).ok_or_else(|| {
                 MailleError::Body(format!("collider {handle:?} is not in the collider set"))
             })?;
             let parent = collider.parent().and_then(|h| self.world.bodies.get(h));
+            if built {
+                let t = &mut self.tracks[k];
+                match parent {
+                    Some(rb) => refresh_body(&mut t.body, rb),
+                    None => {
+                        let shapes = std::mem::take(&mut t.body.shapes);
+                        t.body = immovable_body_at(collider);
+                        t.body.shapes = shapes;
+                    }
+                }
+                let mut shape = t.body.shapes.pop().expect("one shape a track");
+                place_shape(&mut shape, collider, &t.body);
+                t.body.shapes.push(shape);
+                t.start_com = t.body.center_of_mass;
+                t.start_rotation = t.body.rotation;
+                t.impulse = DVec3::ZERO;
+                t.angular_impulse = DVec3::ZERO;
+                continue;
+            }
             let mut body = match parent {
                 Some(rb) => contact_body_of(rb),
                 None => immovable_body_at(collider),

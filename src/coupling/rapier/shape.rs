@@ -95,9 +95,21 @@ pub fn check_shape(shape: &dyn Shape) -> Result<()> {
 pub(crate) fn contact_body_of(
     rb: &crate::rapier::prelude::RigidBody,
 ) -> crate::contact::ContactBody {
+    let mut body = shapeless(glam::DVec3::ZERO, glam::DQuat::IDENTITY);
+    refresh_body(&mut body, rb);
+    body
+}
+
+/// Brings `body` (shapes kept) to `rb`'s pose, velocities and mass
+/// properties now: a track refreshed each step without allocating.
+pub(crate) fn refresh_body(
+    body: &mut crate::contact::ContactBody,
+    rb: &crate::rapier::prelude::RigidBody,
+) {
     use super::convert::{quat_in, sdp_in, vec_in};
     let pose = rb.position();
-    let mut body = shapeless(vec_in(pose.translation), quat_in(pose.rotation));
+    body.translation = vec_in(pose.translation);
+    body.rotation = quat_in(pose.rotation);
     body.center_of_mass = vec_in(rb.center_of_mass());
     body.linvel = vec_in(rb.linvel());
     body.angvel = vec_in(rb.angvel());
@@ -105,8 +117,10 @@ pub(crate) fn contact_body_of(
         let mp = rb.mass_properties();
         body.inv_mass = vec_in(mp.effective_inv_mass);
         body.inv_inertia = sdp_in(mp.effective_world_inv_inertia);
+    } else {
+        body.inv_mass = glam::DVec3::ZERO;
+        body.inv_inertia = glam::DMat3::ZERO;
     }
-    body
 }
 
 /// The immovable contact body of a collider without a rigid body, at the
@@ -121,16 +135,21 @@ pub(crate) fn immovable_body_at(
 
 /// An immovable body at rest at `(translation, rotation)`, no shapes.
 fn shapeless(translation: glam::DVec3, rotation: glam::DQuat) -> crate::contact::ContactBody {
-    let mut body = crate::contact::ContactBody::new(
-        std::sync::Arc::new(crate::contact::Ball { radius: 0.0 }),
+    use glam::{DMat3, DVec3};
+    crate::contact::ContactBody {
+        shapes: Vec::with_capacity(1),
+        rotation,
         translation,
-        f64::INFINITY,
-        glam::DMat3::ZERO,
-    );
-    body.shapes.clear();
-    body.rotation = rotation;
-    body.inv_mass = glam::DVec3::ZERO;
-    body
+        center_of_mass: translation,
+        linvel: DVec3::ZERO,
+        angvel: DVec3::ZERO,
+        inv_mass: DVec3::ZERO,
+        inv_inertia: DMat3::ZERO,
+        friction: 0.0,
+        impulse: DVec3::ZERO,
+        angular_impulse: DVec3::ZERO,
+        nodes_in_contact: 0,
+    }
 }
 
 /// `collider`'s shape placed in `body`'s frame.
@@ -138,12 +157,22 @@ pub(crate) fn shape_in_body(
     collider: &crate::rapier::prelude::Collider,
     body: &crate::contact::ContactBody,
 ) -> crate::contact::BodyShape {
+    let mut shape = crate::contact::BodyShape::at_origin(std::sync::Arc::new(ParryShape(
+        collider.shared_shape().clone(),
+    )));
+    place_shape(&mut shape, collider, body);
+    shape
+}
+
+/// Puts `shape` where `collider` is in `body`'s frame now.
+pub(crate) fn place_shape(
+    shape: &mut crate::contact::BodyShape,
+    collider: &crate::rapier::prelude::Collider,
+    body: &crate::contact::ContactBody,
+) {
     use super::convert::{quat_in, vec_in};
     let pose = collider.position();
     let inverse = body.rotation.inverse();
-    crate::contact::BodyShape {
-        shape: std::sync::Arc::new(ParryShape(collider.shared_shape().clone())),
-        rotation: inverse * quat_in(pose.rotation),
-        translation: inverse * (vec_in(pose.translation) - body.translation),
-    }
+    shape.rotation = inverse * quat_in(pose.rotation);
+    shape.translation = inverse * (vec_in(pose.translation) - body.translation);
 }
