@@ -88,13 +88,13 @@ fn main() -> Result<(), maille::MailleError> {
         m_ball * world.bodies[ball].linvel().z + m_frame * world.bodies[frame].linvel().z + sheet_p;
     let ledger = sheets[sheet].sheet().ledger(kinetic(&world), initial);
     println!(
-        "\nafter 100 µs: sphere {:.1} m/s, frame ({:.0} g) recoiling at {:.3} m/s; momentum along z {:.6} N·s of {:.6} at the start; energy ledger error {:.1} %",
+        "\nafter 100 µs: sphere {:.1} m/s, frame ({:.0} g) recoiling at {:.3} m/s; momentum along z {:.6} N·s of {:.6} at the start; energy ledger error {:.1e}",
         world.bodies[ball].linvel().z,
         m_frame * 1e3,
         world.bodies[frame].linvel().z,
         total,
         m_ball * 400.0,
-        100.0 * ledger.balance_error()
+        ledger.balance_error()
     );
     Ok(())
 }

@@ -12,7 +12,9 @@
 //!                  the body takes −m·Δv at the node
 //! each sheet:      integrator step of h against the bodies near it
 //!                  (contact impulses to the bodies)
-//!                  the attached nodes' links pull on their bodies
+//!                  the attached nodes' links pull on their bodies (the
+//!                  work a dynamic holder does through them is internal:
+//!                  it leaves the sheet's external work)
 //! advanced poses:  each body moved over h (holders to where their nodes were aimed)
 //! ```
 //!
@@ -207,9 +209,13 @@ pub(crate) fn run_substeps<H>(
                 t.angular_impulse += b.angular_impulse;
             }
             // The attached nodes' links pull on their bodies, at the nodes.
+            // What a dynamic holder did on its nodes is not external work:
+            // it is the body's own kinetic energy, which the ledger counts.
             if !attachments.is_empty() {
                 let supports = sheet.supports();
                 let reactions = sheet.support_step_impulses();
+                let velocities = sheet.network().nodes().velocities();
+                let mut held_work = 0.0;
                 let mut start = scratch.attached_start.iter();
                 for a in attachments {
                     let t = &mut tracks[a.track];
@@ -217,9 +223,13 @@ pub(crate) fn run_substeps<H>(
                         let x = *start.next().expect("one start per attached node");
                         if let Ok(at) = supports.binary_search(&i) {
                             t.take(-reactions[at], x);
+                            if t.dynamic {
+                                held_work += reactions[at].dot(velocities.get(i as usize));
+                            }
                         }
                     }
                 }
+                sheet.book_held_work(held_work);
             }
         }
         // Move the bodies over the substep.

@@ -12,6 +12,6 @@ pub use file::{in_file, load, locate, parse, to_toml};
 pub use paper::paper_cases;
 pub use paper::{PAPER_FILES, PAPER_SPEEDS, SupportCase};
 pub use scenario::{
-    BodyKind, EndConditions, OutputSettings, Projectile, ProjectileShape, Scenario, SceneBody,
-    Supports,
+    AttachmentSpec, BodyKind, EndConditions, OutputSettings, Projectile, ProjectileShape, Scenario,
+    SceneBody, Supports,
 };

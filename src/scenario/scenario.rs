@@ -184,6 +184,27 @@ impl Default for SceneBody {
     }
 }
 
+/// Nodes of the sheet attached to a scene body: they follow the body
+/// rigidly (their places in its frame fixed as they are at the start) and
+/// pull on it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AttachmentSpec {
+    /// The body, by its index in `bodies` (default: `0`).
+    pub body: usize,
+    /// The nodes, selected as a support set is (default: the edges).
+    pub nodes: Supports,
+}
+
+impl Default for AttachmentSpec {
+    fn default() -> Self {
+        Self {
+            body: 0,
+            nodes: Supports::Edges {},
+        }
+    }
+}
+
 /// A rigid projectile. By default it starts touching the sheet's plane
 /// `z = 0` at `aim`, coming from the side its direction points away from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -317,6 +338,8 @@ pub struct Scenario {
     pub projectiles: Vec<Projectile>,
     /// Other rigid bodies the sheet can touch (default: none), at most 64.
     pub bodies: Vec<SceneBody>,
+    /// Node sets attached to scene bodies (default: none), at most 1024.
+    pub attachments: Vec<AttachmentSpec>,
     /// The integrator (default: central differences).
     pub integrator: IntegratorSettings,
     /// The step rule (default: `0.4 ×` the critical step, every step); the
@@ -351,6 +374,7 @@ impl Default for Scenario {
             supports: vec![Supports::Edges {}],
             projectiles: vec![Projectile::default()],
             bodies: Vec::new(),
+            attachments: Vec::new(),
             integrator: IntegratorSettings::default(),
             time_step: TimeStep::default(),
             contact: ContactParameters::default(),
@@ -517,6 +541,22 @@ impl Scenario {
                 1e9,
                 "a mass above 0 and at most 1e9 kg",
             )?;
+        }
+        if self.attachments.len() > 1024 {
+            return Err(MailleError::InvalidParameter {
+                name: "attachments".into(),
+                value: self.attachments.len().to_string(),
+                allowed: "at most 1024 attachments",
+            });
+        }
+        for (k, a) in self.attachments.iter().enumerate() {
+            if a.body >= self.bodies.len() {
+                return Err(MailleError::InvalidParameter {
+                    name: format!("attachments[{k}].body"),
+                    value: a.body.to_string(),
+                    allowed: "the index of one of `bodies`",
+                });
+            }
         }
         if self.projectiles[0].speed == 0.0 {
             return Err(MailleError::InvalidParameter {

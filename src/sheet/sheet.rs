@@ -386,6 +386,14 @@ impl Sheet {
         not(any(feature = "rapier-f64", feature = "rapier-f32")),
         allow(dead_code)
     )]
+    /// Takes `work` (J), done on the sheet by the supports of nodes
+    /// attached to a dynamic body, out of the external work: it is an
+    /// exchange with that body's kinetic energy, which a ledger of the
+    /// sheet and its bodies counts.
+    pub(crate) fn book_held_work(&mut self, work: f64) {
+        self.state.totals.external_work -= work;
+    }
+
     pub(crate) fn set_node_velocity(&mut self, i: usize, v: DVec3) {
         self.state.network.nodes.velocity.set(i, v);
         self.execution.rest.wake(i, i);

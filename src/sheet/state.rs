@@ -34,7 +34,9 @@ pub struct SheetTotals {
     pub released_at_rupture: f64,
     /// Kinetic energy removed by the contact projections, J.
     pub contact_dissipation: f64,
-    /// Work done by prescribed nodes, immovable bodies and gravity, J.
+    /// Work done by prescribed nodes, immovable bodies and gravity, J; not
+    /// the work of nodes attached to a dynamic body (an exchange with that
+    /// body's kinetic energy, inside a ledger of sheet and bodies).
     pub external_work: f64,
     /// Energy dissipated by link damping, J.
     pub damping_dissipation: f64,

@@ -209,6 +209,11 @@ pub struct Simulation {
     pub(super) scene_dynamic: Vec<RigidBodyHandle>,
     /// Kinetic energy rapier's own contacts between bodies removed, J.
     pub(super) rigid_contact_loss: f64,
+    /// Attached node sets: their nodes and places in their body's frame
+    /// (the track filled in each step) ...
+    pub(super) attachments: Vec<crate::coupling::substeps::TrackAttachment>,
+    /// ... and their bodies.
+    pub(super) attachment_bodies: Vec<RigidBodyHandle>,
     pub(super) coupled: Vec<ColliderHandle>,
     pub(super) tracks: Vec<crate::coupling::substeps::Track<RigidBodyHandle>>,
     pub(super) substep_scratch: crate::coupling::substeps::SubstepScratch,
@@ -251,23 +256,7 @@ impl Simulation {
         };
         let mut fixed: Vec<u32> = Vec::new();
         for (k, s) in scenario.supports.iter().enumerate() {
-            let selection = match s {
-                Supports::Edges {} => NodeSelection::edges(&network)?,
-                Supports::Corners { radius } => NodeSelection::corners(&network, *radius)?,
-                Supports::Nodes { name, indices } => {
-                    if let Some(&bad) = indices
-                        .iter()
-                        .find(|&&i| i as usize >= network.nodes().len())
-                    {
-                        return Err(MailleError::InvalidParameter {
-                            name: format!("supports[{k}].indices"),
-                            value: bad.to_string(),
-                            allowed: "indices of nodes of the sheet",
-                        });
-                    }
-                    NodeSelection::from_indices(name.clone(), indices.clone())?
-                }
-            };
+            let selection = select(&network, s, &format!("supports[{k}]"))?;
             fixed.extend_from_slice(selection.indices());
         }
         let supports = if fixed.is_empty() {
@@ -346,11 +335,13 @@ impl Simulation {
         // The scene's other bodies: coupled like the projectiles, the
         // dynamic ones' kinetic energy in the ledger.
         let mut scene_dynamic = Vec::new();
+        let mut scene_handles = Vec::new();
         for (k, sb) in scenario.bodies.iter().enumerate() {
             let speed = sb.velocity.length();
             check_speed_cap(&world.integration_parameters, speed)?;
             let (body, collider) = super::scene_body(sb);
             let (b, c) = world.insert(body, collider);
+            scene_handles.push(b);
             let co = &world.colliders[c];
             for (i, x) in sheet.network().nodes().positions().iter().enumerate() {
                 let proj = co.shape().project_point(co.position(), vec_out(x), false);
@@ -369,6 +360,45 @@ impl Simulation {
                 scene_dynamic.push(b);
             }
             coupled.push(c);
+        }
+        // Node sets attached to scene bodies: prescribed nodes that follow
+        // their body, their places in its frame taken now.
+        let mut sheet = sheet;
+        let mut attachments = Vec::new();
+        let mut attachment_bodies = Vec::new();
+        for (k, a) in scenario.attachments.iter().enumerate() {
+            let handle = scene_handles[a.body];
+            let selection = select(
+                sheet.network(),
+                &a.nodes,
+                &format!("attachments[{k}].nodes"),
+            )?;
+            let rb = &world.bodies[handle];
+            let (rotation, translation) = (quat_in(*rb.rotation()), vec_in(rb.translation()));
+            let inverse = rotation.inverse();
+            let nodes = sheet.network_mut().nodes_mut();
+            let mut local = Vec::with_capacity(selection.len());
+            for &i in selection.indices() {
+                if nodes.fixed()[i as usize] {
+                    return Err(MailleError::InvalidParameter {
+                        name: format!("attachments[{k}].nodes"),
+                        value: format!("node {i}"),
+                        allowed: "nodes not fixed by a support set nor attached already",
+                    });
+                }
+                local.push(inverse * (nodes.position(i as usize) - translation));
+                let v = nodes.velocity(i as usize);
+                nodes.prescribe_velocity(i as usize, v);
+            }
+            attachment_bodies.push(handle);
+            attachments.push(crate::coupling::substeps::TrackAttachment {
+                track: 0,
+                nodes: selection.indices().to_vec(),
+                local,
+            });
+        }
+        if !attachments.is_empty() {
+            sheet.track_support_impulses(true);
         }
 
         let kinetic_body: f64 = projectiles
@@ -392,6 +422,8 @@ impl Simulation {
             projectiles,
             scene_dynamic,
             rigid_contact_loss: 0.0,
+            attachments,
+            attachment_bodies,
             coupled,
             tracks: Vec::new(),
             substep_scratch: Default::default(),
@@ -639,26 +671,51 @@ impl Simulation {
         // The coupling loop every scene runs (`coupling/substeps.rs`), here
         // with one substep on the shared clock and the bodies where rapier
         // has them; rapier then takes the impulses and moves them.
+        for (held, handle) in self.attachments.iter_mut().zip(&self.attachment_bodies) {
+            let track = self
+                .tracks
+                .iter()
+                .position(|t| t.handle == Some(*handle))
+                .expect("scene bodies are coupled");
+            self.tracks[track].holds = true;
+            held.track = track;
+        }
         let mut sheets = [crate::coupling::substeps::SubstepSheet {
             sheet: &mut self.sheet,
             integrator: self.integrator.as_mut(),
             friction: 0.0,
-            attachments: &[],
+            attachments: &self.attachments,
         }];
+        // Attached nodes are aimed where their body will be (advanced
+        // poses); without attachments the bodies stay where rapier has them.
+        let advanced = !self.attachments.is_empty();
         let outcome = crate::coupling::substeps::run_substeps(
             &mut self.tracks,
             &mut sheets,
             1,
             dt,
-            false,
+            advanced,
             &mut self.substep_scratch,
         )?;
         let report = outcome.last.expect("one substep was taken");
+        // What rapier is handed, to restore after its step (advanced poses:
+        // the velocity that lands each body where the sheet saw it, then
+        // the body's own velocity back).
+        let mut pending: Vec<Handed> = Vec::new();
         for t in &self.tracks {
-            if let Some(rb) = t.handle.and_then(|h| self.world.bodies.get_mut(h))
-                && rb.is_dynamic()
-                && (t.impulse != DVec3::ZERO || t.angular_impulse != DVec3::ZERO)
-            {
+            let Some(rb) = t.handle.and_then(|h| self.world.bodies.get_mut(h)) else {
+                continue;
+            };
+            if !rb.is_dynamic() {
+                continue;
+            }
+            if advanced {
+                let linvel = (t.body.center_of_mass - t.start_com) / dt;
+                let angvel = (t.body.rotation * t.start_rotation.inverse()).to_scaled_axis() / dt;
+                rb.set_linvel(vec_out(linvel), true);
+                rb.set_angvel(vec_out(angvel), true);
+                pending.push((t.handle, linvel, angvel, t.body.linvel, t.body.angvel));
+            } else if t.impulse != DVec3::ZERO || t.angular_impulse != DVec3::ZERO {
                 rb.apply_impulse(vec_out(t.impulse), true);
                 rb.apply_torque_impulse(vec_out(t.angular_impulse), true);
             }
@@ -676,12 +733,36 @@ impl Simulation {
                 .map(|&b| real_in(sim.world.bodies[b].kinetic_energy()))
                 .sum()
         };
+        // (With advanced poses the bodies' own velocities are the ones
+        // restored after rapier's step: measured with those.)
+        let set = |sim: &mut Self, pick: fn(&Handed) -> (DVec3, DVec3)| {
+            for p in &pending {
+                if let Some(rb) = p.0.and_then(|h| sim.world.bodies.get_mut(h)) {
+                    let (v, w) = pick(p);
+                    rb.set_linvel(vec_out(v), true);
+                    rb.set_angvel(vec_out(w), true);
+                }
+            }
+        };
         let before = if self.scenario.bodies.is_empty() && self.projectiles.len() == 1 {
             None
-        } else {
+        } else if pending.is_empty() {
             Some(body_energy(self))
+        } else {
+            set(self, |p| (p.3, p.4));
+            let e = body_energy(self);
+            set(self, |p| (p.1, p.2));
+            Some(e)
         };
         self.world.step();
+        for (handle, linvel, angvel, v, w) in pending {
+            if let Some(rb) = handle.and_then(|h| self.world.bodies.get_mut(h)) {
+                let extra = vec_in(rb.linvel()) - linvel;
+                let extra_spin = vec_in(rb.angvel()) - angvel;
+                rb.set_linvel(vec_out(v + extra), true);
+                rb.set_angvel(vec_out(w + extra_spin), true);
+            }
+        }
         if let Some(before) = before {
             self.rigid_contact_loss += before - body_energy(self);
         }
@@ -1012,3 +1093,29 @@ fn fraction(flags: &[bool]) -> f64 {
     }
     flags.iter().filter(|&&s| s).count() as f64 / flags.len() as f64
 }
+
+/// The nodes a support set (or an attachment's `nodes`) selects; `key`
+/// names it in errors.
+fn select(network: &crate::network::Network, s: &Supports, key: &str) -> Result<NodeSelection> {
+    Ok(match s {
+        Supports::Edges {} => NodeSelection::edges(network)?,
+        Supports::Corners { radius } => NodeSelection::corners(network, *radius)?,
+        Supports::Nodes { name, indices } => {
+            if let Some(&bad) = indices
+                .iter()
+                .find(|&&i| i as usize >= network.nodes().len())
+            {
+                return Err(MailleError::InvalidParameter {
+                    name: format!("{key}.indices"),
+                    value: bad.to_string(),
+                    allowed: "indices of nodes of the sheet",
+                });
+            }
+            NodeSelection::from_indices(name.clone(), indices.clone())?
+        }
+    })
+}
+
+/// A body handed to rapier with advanced poses: its handle, the velocity
+/// and spin handed, and its own velocity and spin to restore.
+type Handed = (Option<RigidBodyHandle>, DVec3, DVec3, DVec3, DVec3);

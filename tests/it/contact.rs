@@ -368,3 +368,60 @@ fn a_backing_plate_from_a_scenario_file_stops_the_sheet() {
         .to_string();
     assert!(e.contains("bodies[0].position"), "{e}");
 }
+
+/// Attachments from a scenario file: the free sheet's edges attached to a
+/// 50 g dynamic body (a frame stand-in clear of the sheet) instead of being
+/// fixed. The momentum of projectile, frame and sheet together is
+/// conserved to 1e-9, the frame recoils, and the ledger closes to 0.2 %.
+#[test]
+fn a_sheet_attached_to_a_dynamic_body_from_a_file_conserves_momentum() {
+    let text = "name = \"frame\"\nsupports = []\n[sheet]\nnodes_per_side = 31\nside = 0.0225\n\
+                [end]\nt_end = 3e-5\nstop_on_rebound = false\nstop_on_perforation = false\n\
+                [[projectiles]]\nspeed = 400.0\n\
+                [[bodies]]\nkind = \"dynamic\"\nmass = 0.05\nposition = [0.0, 0.0, -0.03]\n\
+                [bodies.shape]\nkind = \"ball\"\nradius = 0.005\n\
+                [[attachments]]\nbody = 0\n[attachments.nodes]\nkind = \"edges\"\n";
+    let scenario = maille::scenario::parse(text, std::path::Path::new("frame.toml")).unwrap();
+    let mut sim = Simulation::new(&scenario).unwrap();
+    let momentum = |sim: &Simulation| {
+        let nodes = sim.sheet().network().nodes();
+        let sheet: f64 = nodes
+            .velocities()
+            .iter()
+            .zip(nodes.masses())
+            .map(|(v, m)| m * v.z)
+            .sum();
+        let bodies: f64 = sim
+            .world()
+            .bodies
+            .iter()
+            .map(|(_, rb)| rb.mass() * rb.linvel().z)
+            .sum();
+        sheet + bodies
+    };
+    let p0 = momentum(&sim);
+    while sim.outcome().is_none() {
+        sim.step().unwrap();
+    }
+    let p1 = momentum(&sim);
+    assert!((p1 - p0).abs() < 1e-9 * p0.abs(), "momentum {p0} → {p1}");
+    let frame_vz = sim
+        .world()
+        .bodies
+        .iter()
+        .filter(|(_, rb)| (rb.mass() - 0.05).abs() < 1e-12)
+        .map(|(_, rb)| rb.linvel().z)
+        .next()
+        .unwrap();
+    assert!(frame_vz > 0.1, "the frame did not recoil: {frame_vz} m/s");
+    // The work the frame does through its nodes is its own kinetic energy,
+    // not external work: booked as external too, the ledger was off by the
+    // frame's kinetic energy (1.6 % here, 11 % on the paper's sheet). It
+    // closes to 1.7e-3 (measured), held below 5e-3.
+    let s = sim.summary();
+    assert!(
+        s.energy_balance_error.abs() < 5e-3,
+        "{}",
+        s.energy_balance_error
+    );
+}

@@ -227,6 +227,7 @@ fn attached_edge_follows_its_body_and_pulls_it() {
     let mut worst: f64 = 0.0;
     let mut moved = 0.0;
     let mut pull_before = DVec3::ZERO;
+    let initial = sheets[handle].sheet().ledger(0.0, 0.0).total();
     for _ in 0..300 {
         let v0 = w.bodies[frame].linvel();
         let held = |sheets: &SheetSet| -> Vec<DVec3> {
@@ -279,6 +280,14 @@ fn attached_edge_follows_its_body_and_pulls_it() {
         "an attached node strayed {worst:e} m from its body"
     );
     assert!(moved > 1e-3, "the frame was not pulled: {moved} m/s");
+    // Energy: the work the frame does through its nodes is an exchange with
+    // its own kinetic energy, not external work (booked as external, the
+    // ledger was off by twice the frame's kinetic energy).
+    let frame_kinetic = w.bodies[frame].kinetic_energy();
+    let ledger = sheets[handle].sheet().ledger(frame_kinetic, initial);
+    assert!(ledger.external_work.abs() < 1e-12 * initial, "{ledger:?}");
+    // (1.0e-6 measured; the double count gave 5e-5.)
+    assert!(ledger.balance_error().abs() < 1e-5, "{ledger:?}");
 }
 
 #[test]
