@@ -11,7 +11,8 @@
 //! attached nodes:  v = (aim − x)/h          aim: the body point at the substep's end
 //!                  the body takes −m·Δv at the node
 //! each sheet:      integrator step of h against the bodies near it
-//!                  (contact impulses to the bodies)
+//!                  (contact impulses to the bodies; an adaptive
+//!                  integrator that cuts its step steps again to h)
 //!                  the attached nodes' links pull on their bodies (the
 //!                  work a dynamic holder does through them is internal:
 //!                  it leaves the sheet's external work)
@@ -108,6 +109,9 @@ pub(crate) struct SubstepOutcome {
     pub nodes_in_contact: u32,
     /// The last sheet step's report (a shared clock's only one).
     pub last: Option<StepReport>,
+    /// Time the sheets advanced in the last substep, s: the substep, or
+    /// less when an adaptive integrator cut its step and `fill` was off.
+    pub taken: f64,
 }
 
 impl SubstepOutcome {
@@ -120,13 +124,19 @@ impl SubstepOutcome {
 
 /// Runs `n` substeps of `h` (s) of `sheets` against `tracks`; with
 /// `advanced`, the bodies are moved over each substep (else they stay where
-/// the engine has them, only their velocities reacting).
+/// the engine has them, only their velocities reacting). With `fill`, a
+/// sheet whose adaptive integrator cuts its step takes more steps until it
+/// reaches the substep's end (the engine's clock is fixed); without, it
+/// stops short and [`SubstepOutcome::taken`] says where (a shared clock
+/// that follows the sheet).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn run_substeps<H>(
     tracks: &mut [Track<H>],
     sheets: &mut [SubstepSheet<'_>],
     n: u32,
     h: f64,
     advanced: bool,
+    fill: bool,
     scratch: &mut SubstepScratch,
 ) -> Result<SubstepOutcome> {
     let mut outcome = SubstepOutcome::default();
@@ -173,63 +183,82 @@ pub(crate) fn run_substeps<H>(
                 }
             }
             // The bodies this sheet may touch.
-            // (Each copy reuses the scratch body's shape list: no
-            // allocation per substep once warm.)
             scratch.track.clear();
             for (ti, t) in tracks.iter().enumerate() {
                 if t.sheets.contains(&k) && !t.body.shapes.is_empty() {
                     scratch.track.push(ti);
                 }
             }
-            scratch.bodies.truncate(scratch.track.len());
-            for (n, &ti) in scratch.track.iter().enumerate() {
-                let t = &tracks[ti].body;
-                if n == scratch.bodies.len() {
-                    scratch.bodies.push(t.clone());
+            // The sheet's steps filling the substep: one, unless an
+            // adaptive integrator cuts its step (then, with `fill`, more
+            // until the sheet reaches the substep's end).
+            let mut done = 0.0;
+            loop {
+                // Each body as the sheet meets it, `done` into the substep.
+                // (Each copy reuses the scratch body's shape list: no
+                // allocation per substep once warm.)
+                scratch.bodies.truncate(scratch.track.len());
+                for (n, &ti) in scratch.track.iter().enumerate() {
+                    let t = &tracks[ti].body;
+                    if n == scratch.bodies.len() {
+                        scratch.bodies.push(t.clone());
+                    }
+                    let b = &mut scratch.bodies[n];
+                    let mut shapes = std::mem::take(&mut b.shapes);
+                    shapes.clone_from(&t.shapes);
+                    *b = ContactBody {
+                        shapes,
+                        friction: s.friction,
+                        impulse: DVec3::ZERO,
+                        angular_impulse: DVec3::ZERO,
+                        ..*t
+                    };
+                    if advanced && done > 0.0 && tracks[ti].handle.is_some() {
+                        let (r, x, c) = b.predicted_pose(b.linvel, b.angvel, done);
+                        b.rotation = r;
+                        b.translation = x;
+                        b.center_of_mass = c;
+                    }
                 }
-                let b = &mut scratch.bodies[n];
-                let mut shapes = std::mem::take(&mut b.shapes);
-                shapes.clone_from(&t.shapes);
-                *b = ContactBody {
-                    shapes,
-                    friction: s.friction,
-                    impulse: DVec3::ZERO,
-                    angular_impulse: DVec3::ZERO,
-                    ..*t
-                };
-            }
-            let sheet = &mut *s.sheet;
-            let step = s.integrator.step(sheet, &mut scratch.bodies, h)?;
-            outcome.add(&step);
-            for (b, &ti) in scratch.bodies.iter().zip(&scratch.track) {
-                let t = &mut tracks[ti];
-                t.body.linvel = b.linvel;
-                t.body.angvel = b.angvel;
-                t.impulse += b.impulse;
-                t.angular_impulse += b.angular_impulse;
-            }
-            // The attached nodes' links pull on their bodies, at the nodes.
-            // What a dynamic holder did on its nodes is not external work:
-            // it is the body's own kinetic energy, which the ledger counts.
-            if !attachments.is_empty() {
-                let supports = sheet.supports();
-                let reactions = sheet.support_step_impulses();
-                let velocities = sheet.network().nodes().velocities();
-                let mut held_work = 0.0;
-                let mut start = scratch.attached_start.iter();
-                for a in attachments {
-                    let t = &mut tracks[a.track];
-                    for &i in &a.nodes {
-                        let x = *start.next().expect("one start per attached node");
-                        if let Ok(at) = supports.binary_search(&i) {
-                            t.take(-reactions[at], x);
-                            if t.dynamic {
-                                held_work += reactions[at].dot(velocities.get(i as usize));
+                let sheet = &mut *s.sheet;
+                let step = s.integrator.step(sheet, &mut scratch.bodies, h - done)?;
+                outcome.add(&step);
+                for (b, &ti) in scratch.bodies.iter().zip(&scratch.track) {
+                    let t = &mut tracks[ti];
+                    t.body.linvel = b.linvel;
+                    t.body.angvel = b.angvel;
+                    t.impulse += b.impulse;
+                    t.angular_impulse += b.angular_impulse;
+                }
+                // The attached nodes' links pull on their bodies, at the
+                // nodes. What a dynamic holder did on its nodes is not
+                // external work: it is the body's own kinetic energy, which
+                // the ledger counts.
+                if !attachments.is_empty() {
+                    let supports = sheet.supports();
+                    let reactions = sheet.support_step_impulses();
+                    let velocities = sheet.network().nodes().velocities();
+                    let mut held_work = 0.0;
+                    let mut start = scratch.attached_start.iter();
+                    for a in attachments {
+                        let t = &mut tracks[a.track];
+                        for &i in &a.nodes {
+                            let x = *start.next().expect("one start per attached node");
+                            if let Ok(at) = supports.binary_search(&i) {
+                                t.take(-reactions[at], x);
+                                if t.dynamic {
+                                    held_work += reactions[at].dot(velocities.get(i as usize));
+                                }
                             }
                         }
                     }
+                    sheet.book_held_work(held_work);
                 }
-                sheet.book_held_work(held_work);
+                done += step.dt;
+                outcome.taken = outcome.taken.max(done);
+                if !fill || step.dt <= 0.0 || done >= h * (1.0 - 1e-12) {
+                    break;
+                }
             }
         }
         // Move the bodies over the substep.

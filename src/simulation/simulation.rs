@@ -695,6 +695,7 @@ impl Simulation {
             1,
             dt,
             advanced,
+            advanced,
             &mut self.substep_scratch,
         )?;
         let report = outcome.last.expect("one substep was taken");
@@ -720,8 +721,10 @@ impl Simulation {
                 rb.apply_torque_impulse(vec_out(t.angular_impulse), true);
             }
         }
-        // The integrator may have taken less than asked (an adaptive one cuts).
-        let dt = report.dt;
+        // The integrator may have taken less than asked (an adaptive one
+        // cuts): rapier follows. (With attached nodes the sheet fills the
+        // step instead: their bodies were moved over all of it.)
+        let dt = outcome.taken;
         self.world.integration_parameters.dt = real_out(dt);
         // Rapier's own contacts between the bodies (a projectile meeting a
         // backing plate) change their kinetic energy inside its step: booked

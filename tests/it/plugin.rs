@@ -632,3 +632,50 @@ fn a_step_without_finish_is_an_error() {
     pipeline.finish(&mut w.bodies);
     step(&mut pipeline, &mut w).unwrap();
 }
+
+/// An adaptive integrator that cuts its step inside a substep steps again
+/// to the substep's end: the sheet's clock stays rapier's. (Before, the
+/// sheet fell behind by every cut, silently, while rapier moved its bodies
+/// over the whole step.)
+#[test]
+fn an_adaptive_sheet_keeps_rapier_s_clock_through_its_cuts() {
+    let mut network = grid(21, 0.015);
+    let edges = NodeSelection::edges(&network).unwrap();
+    network.fix(&edges);
+    let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
+    let settings = maille::integrators::ImplicitMidpointSettings {
+        max_iterations: 4,
+        target_iterations: 3,
+        ..Default::default()
+    };
+    let mut sheets = SheetSet::new();
+    let handle = sheets.insert(ChainMailSheet::new(sheet).with_integrator(
+        &maille::integrators::IntegratorSettings::ImplicitMidpoint(settings),
+        TimeStep::default(),
+    ));
+    let mut w = world();
+    w.integration_parameters.dt = 1e-6;
+    let (_, collider) = w.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(0.0, 0.0, -3.35e-3))
+            .linvel(Vector::new(0.0, 0.0, 300.0)),
+        ColliderBuilder::ball(3.35e-3).mass(4.4e-3),
+    );
+    let mut pipeline = ChainMailPipeline::new();
+    pipeline.couple(collider, &w.colliders).unwrap();
+    let mut substeps = 0u64;
+    for _ in 0..20 {
+        substeps += pipeline.step_world(&mut w, &mut sheets).unwrap().substeps as u64;
+    }
+    let totals = sheets[handle].sheet().totals();
+    assert!(
+        totals.steps > substeps,
+        "no cut to test: {} sheet steps in {substeps} substeps",
+        totals.steps
+    );
+    assert!(
+        (totals.time - 20e-6).abs() < 1e-15,
+        "the sheet is at {} s, rapier at 2e-5 s",
+        totals.time
+    );
+}

@@ -467,6 +467,7 @@ impl ChainMailPipeline {
             n,
             h,
             advanced,
+            true,
             &mut self.substep_scratch,
         )?;
         drop(views);
