@@ -340,6 +340,10 @@ pub struct Scenario {
     pub bodies: Vec<SceneBody>,
     /// Node sets attached to scene bodies (default: none), at most 1024.
     pub attachments: Vec<AttachmentSpec>,
+    /// Gravity on the sheet's free nodes and on the dynamic bodies, m/s²
+    /// (default: none, as in the paper: over an impact's microseconds it
+    /// moves nothing). Each component at most 1e9 in size.
+    pub gravity: DVec3,
     /// The integrator (default: central differences).
     pub integrator: IntegratorSettings,
     /// The step rule (default: `0.4 ×` the critical step, every step); the
@@ -375,6 +379,7 @@ impl Default for Scenario {
             projectiles: vec![Projectile::default()],
             bodies: Vec::new(),
             attachments: Vec::new(),
+            gravity: DVec3::ZERO,
             integrator: IntegratorSettings::default(),
             time_step: TimeStep::default(),
             contact: ContactParameters::default(),
@@ -453,6 +458,12 @@ impl Scenario {
             .validate()
             .map_err(|e| prefix("integrator.", e))?;
         check_name(&self.name)?;
+        bounded_vector(
+            "gravity".into(),
+            self.gravity,
+            1e9,
+            "three finite numbers, each at most 1e9 m/s² in size",
+        )?;
         if self.projectiles.is_empty() {
             return Err(MailleError::InvalidParameter {
                 name: "projectiles".into(),

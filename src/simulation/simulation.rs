@@ -209,6 +209,10 @@ pub struct Simulation {
     pub(super) scene_dynamic: Vec<RigidBodyHandle>,
     /// Kinetic energy rapier's own contacts between bodies removed, J.
     pub(super) rigid_contact_loss: f64,
+    /// Where the dynamic bodies' centres of mass started (projectiles, then
+    /// the scene's dynamic bodies), m: gravity's work on them is
+    /// `m·g·(x − x0)`.
+    pub(super) body_start: Vec<DVec3>,
     /// Attached node sets: their nodes and places in their body's frame
     /// (the track filled in each step) ...
     pub(super) attachments: Vec<crate::coupling::substeps::TrackAttachment>,
@@ -284,6 +288,8 @@ impl Simulation {
             .with_contact_parameters(scenario.contact)
             .with_threads(scenario.threads)?
             .with_rest_skipping(scenario.rest_skipping);
+        let mut sheet = sheet;
+        sheet.set_gravity(scenario.gravity);
         let mut warnings = Vec::new();
         if sheet.threads() < scenario.threads {
             warnings.push(crate::Warning::ThreadsClamped {
@@ -306,7 +312,7 @@ impl Simulation {
         }
 
         let mut world = PhysicsWorld::new();
-        world.gravity = vec_out(DVec3::ZERO);
+        world.gravity = vec_out(scenario.gravity);
         world.integration_parameters.normalized_max_linear_velocity =
             crate::rapier::math::Real::MAX;
         let mut projectiles = Vec::new();
@@ -363,7 +369,6 @@ impl Simulation {
         }
         // Node sets attached to scene bodies: prescribed nodes that follow
         // their body, their places in its frame taken now.
-        let mut sheet = sheet;
         let mut attachments = Vec::new();
         let mut attachment_bodies = Vec::new();
         for (k, a) in scenario.attachments.iter().enumerate() {
@@ -407,6 +412,11 @@ impl Simulation {
             .map(|&b| real_in(world.bodies[b].kinetic_energy()))
             .sum();
         let initial_energy = sheet.ledger(kinetic_body, 0.0).total();
+        let body_start = projectiles
+            .iter()
+            .chain(&scene_dynamic)
+            .map(|&b| vec_in(world.bodies[b].center_of_mass()))
+            .collect();
         let max_temperature = sheet.totals().max_temperature;
         let mut sim = Self {
             scenario: scenario.clone(),
@@ -422,6 +432,7 @@ impl Simulation {
             projectiles,
             scene_dynamic,
             rigid_contact_loss: 0.0,
+            body_start,
             attachments,
             attachment_bodies,
             coupled,
@@ -548,6 +559,20 @@ impl Simulation {
             .sum();
         let mut ledger = self.sheet.ledger(kinetic_body, self.initial_energy);
         ledger.contact_dissipation += self.rigid_contact_loss;
+        // Gravity's work on the dynamic bodies (exact for a uniform field).
+        let g = self.scenario.gravity;
+        if g != DVec3::ZERO {
+            ledger.external_work += self
+                .projectiles
+                .iter()
+                .chain(&self.scene_dynamic)
+                .zip(&self.body_start)
+                .map(|(&b, x0)| {
+                    let rb = &self.world.bodies[b];
+                    real_in(rb.mass()) * g.dot(vec_in(rb.center_of_mass()) - *x0)
+                })
+                .sum::<f64>();
+        }
         ledger
     }
 
@@ -687,8 +712,18 @@ impl Simulation {
             attachments: &self.attachments,
         }];
         // Attached nodes are aimed where their body will be (advanced
-        // poses); without attachments the bodies stay where rapier has them.
+        // poses, gravity on the dynamic bodies within the loop); without
+        // attachments the bodies stay where rapier has them (rapier then
+        // applies gravity).
         let advanced = !self.attachments.is_empty();
+        let g = self.scenario.gravity;
+        for t in &mut self.tracks {
+            t.gravity = if advanced && t.dynamic {
+                g
+            } else {
+                DVec3::ZERO
+            };
+        }
         let outcome = crate::coupling::substeps::run_substeps(
             &mut self.tracks,
             &mut sheets,
@@ -711,11 +746,19 @@ impl Simulation {
                 continue;
             }
             if advanced {
-                let linvel = (t.body.center_of_mass - t.start_com) / dt;
+                // rapier adds gravity before it moves the body
+                let linvel = (t.body.center_of_mass - t.start_com) / dt - t.gravity * dt;
                 let angvel = (t.body.rotation * t.start_rotation.inverse()).to_scaled_axis() / dt;
                 rb.set_linvel(vec_out(linvel), true);
                 rb.set_angvel(vec_out(angvel), true);
-                pending.push((t.handle, linvel, angvel, t.body.linvel, t.body.angvel));
+                pending.push((
+                    t.handle,
+                    linvel,
+                    angvel,
+                    t.body.linvel,
+                    t.body.angvel,
+                    t.gravity * dt,
+                ));
             } else if t.impulse != DVec3::ZERO || t.angular_impulse != DVec3::ZERO {
                 rb.apply_impulse(vec_out(t.impulse), true);
                 rb.apply_torque_impulse(vec_out(t.angular_impulse), true);
@@ -728,12 +771,18 @@ impl Simulation {
         self.world.integration_parameters.dt = real_out(dt);
         // Rapier's own contacts between the bodies (a projectile meeting a
         // backing plate) change their kinetic energy inside its step: booked
-        // as contact dissipation (free flight changes nothing).
+        // as contact dissipation (free flight changes nothing: the energy
+        // measured is kinetic plus gravity's potential, `−m·g·x`).
+        let g = self.scenario.gravity;
         let body_energy = |sim: &Self| -> f64 {
             sim.projectiles
                 .iter()
                 .chain(&sim.scene_dynamic)
-                .map(|&b| real_in(sim.world.bodies[b].kinetic_energy()))
+                .map(|&b| {
+                    let rb = &sim.world.bodies[b];
+                    real_in(rb.kinetic_energy())
+                        - real_in(rb.mass()) * g.dot(vec_in(rb.center_of_mass()))
+                })
                 .sum()
         };
         // (With advanced poses the bodies' own velocities are the ones
@@ -758,9 +807,10 @@ impl Simulation {
             Some(e)
         };
         self.world.step();
-        for (handle, linvel, angvel, v, w) in pending {
+        for (handle, linvel, angvel, v, w, kick) in pending {
             if let Some(rb) = handle.and_then(|h| self.world.bodies.get_mut(h)) {
-                let extra = vec_in(rb.linvel()) - linvel;
+                // (what rapier changed beyond its own gravity kick)
+                let extra = vec_in(rb.linvel()) - linvel - kick;
                 let extra_spin = vec_in(rb.angvel()) - angvel;
                 rb.set_linvel(vec_out(v + extra), true);
                 rb.set_angvel(vec_out(w + extra_spin), true);
@@ -1120,5 +1170,6 @@ fn select(network: &crate::network::Network, s: &Supports, key: &str) -> Result<
 }
 
 /// A body handed to rapier with advanced poses: its handle, the velocity
-/// and spin handed, and its own velocity and spin to restore.
-type Handed = (Option<RigidBodyHandle>, DVec3, DVec3, DVec3, DVec3);
+/// and spin handed, its own velocity and spin to restore, and the gravity
+/// kick rapier adds in its step.
+type Handed = (Option<RigidBodyHandle>, DVec3, DVec3, DVec3, DVec3, DVec3);

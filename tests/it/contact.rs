@@ -425,3 +425,46 @@ fn a_sheet_attached_to_a_dynamic_body_from_a_file_conserves_momentum() {
         s.energy_balance_error
     );
 }
+
+/// Gravity from a scenario file pulls the free nodes and the dynamic
+/// bodies, and its work on both is in the ledger: a ball falling clear of
+/// the sheet gains `g·t` (rapier's free flight) while the projectile hits
+/// the sheet. Gravity is made strong (2e5 m/s² along −z) so that its work
+/// is a tenth of the energy in play: without the bodies' share the ledger
+/// is off by about 11 % (it closes to 3e-5).
+#[test]
+fn gravity_from_a_file_is_in_the_ledger() {
+    let text = "name = \"heavy\"\ngravity = [0.0, 0.0, -2e5]\n[sheet]\nnodes_per_side = 21\nside = 0.015\n\
+                [end]\nt_end = 3e-5\nstop_on_rebound = false\nstop_on_perforation = false\n\
+                [[projectiles]]\nspeed = 100.0\n\
+                [[bodies]]\nkind = \"dynamic\"\nmass = 0.01\nposition = [0.05, 0.0, 0.0]\n\
+                [bodies.shape]\nkind = \"ball\"\nradius = 0.002\n";
+    let scenario = maille::scenario::parse(text, std::path::Path::new("heavy.toml")).unwrap();
+    let mut sim = Simulation::new(&scenario).unwrap();
+    while sim.outcome().is_none() {
+        sim.step().unwrap();
+    }
+    let t = sim.sheet().totals().time;
+    let falling = sim
+        .world()
+        .bodies
+        .iter()
+        .find(|(_, rb)| (rb.mass() - 0.01).abs() < 1e-12)
+        .map(|(_, rb)| rb.linvel().z)
+        .unwrap();
+    assert!(
+        (falling + 2e5 * t).abs() < 1e-9 * 2e5 * t,
+        "the free ball moves at {falling} m/s, not {}",
+        -2e5 * t
+    );
+    let ledger = sim.ledger();
+    assert!(
+        ledger.external_work < -0.05 * ledger.initial,
+        "gravity did little: {ledger:?}"
+    );
+    assert!(
+        ledger.balance_error().abs() < 5e-3,
+        "{}: {ledger:?}",
+        ledger.balance_error()
+    );
+}
