@@ -513,34 +513,44 @@ impl AccuracyReport {
     ///
     /// # Errors
     /// the writer's I/O error.
-    pub fn write_csv(&self, mut out: impl std::io::Write) -> std::io::Result<()> {
-        writeln!(
-            out,
-            "problem,integrator,safety,mean_dt_s,tolerance,wall_time_s,force_evaluations,steps,\
-velocity_l2_error,velocity_end_error,first_rupture_error_s,max_temperature_error_k,broken_links_error,ledger_drift"
-        )?;
+    pub fn write_csv(&self, out: impl std::io::Write) -> std::io::Result<()> {
+        let mut w = csv::Writer::from_writer(out);
+        w.write_record([
+            "problem",
+            "integrator",
+            "safety",
+            "mean_dt_s",
+            "tolerance",
+            "wall_time_s",
+            "force_evaluations",
+            "steps",
+            "velocity_l2_error",
+            "velocity_end_error",
+            "first_rupture_error_s",
+            "max_temperature_error_k",
+            "broken_links_error",
+            "ledger_drift",
+        ])?;
         let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
         for r in &self.rows {
-            writeln!(
-                out,
-                "{},{},{},{:e},{},{:e},{},{},{:e},{:e},{},{},{},{:e}",
-                r.problem.label(),
-                r.integrator.label(),
-                r.safety,
-                r.mean_dt_s,
+            w.write_record([
+                r.problem.label().to_string(),
+                r.integrator.label().to_string(),
+                r.safety.to_string(),
+                format!("{:e}", r.mean_dt_s),
                 opt(r.tolerance),
-                r.wall_time_s,
-                r.force_evaluations,
-                r.steps,
-                r.velocity_l2_error,
-                r.velocity_end_error,
+                format!("{:e}", r.wall_time_s),
+                r.force_evaluations.to_string(),
+                r.steps.to_string(),
+                format!("{:e}", r.velocity_l2_error),
+                format!("{:e}", r.velocity_end_error),
                 opt(r.first_rupture_error_s),
                 opt(r.max_temperature_error_k),
                 r.broken_links_error
                     .map_or(String::new(), |v| v.to_string()),
-                r.ledger_drift
-            )?;
+                format!("{:e}", r.ledger_drift),
+            ])?;
         }
-        Ok(())
+        w.flush()
     }
 }

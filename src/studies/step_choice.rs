@@ -289,34 +289,43 @@ impl StepChoiceReport {
     ///
     /// # Errors
     /// Writing fails.
-    pub fn write_csv(&self, mut out: impl std::io::Write) -> std::io::Result<()> {
-        writeln!(
-            out,
-            "case,safety,steps,wall_s,final_velocity_m_s,final_velocity_error,first_rupture_s,\
-first_rupture_error_steps,broken_links,broken_links_error,max_temperature_k,\
-max_temperature_error_k,ledger_error,pass"
-        )?;
+    pub fn write_csv(&self, out: impl std::io::Write) -> std::io::Result<()> {
+        let mut w = csv::Writer::from_writer(out);
+        w.write_record([
+            "case",
+            "safety",
+            "steps",
+            "wall_s",
+            "final_velocity_m_s",
+            "final_velocity_error",
+            "first_rupture_s",
+            "first_rupture_error_steps",
+            "broken_links",
+            "broken_links_error",
+            "max_temperature_k",
+            "max_temperature_error_k",
+            "ledger_error",
+            "pass",
+        ])?;
         let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
         for r in self.references.iter().chain(&self.rows) {
-            writeln!(
-                out,
-                "{},{},{},{:e},{:e},{:e},{},{},{},{},{:e},{:e},{:e},{}",
-                r.case,
-                r.safety,
-                r.steps,
-                r.wall_s,
-                r.final_velocity_m_s,
-                r.final_velocity_error,
+            w.write_record([
+                r.case.to_string(),
+                r.safety.to_string(),
+                r.steps.to_string(),
+                format!("{:e}", r.wall_s),
+                format!("{:e}", r.final_velocity_m_s),
+                format!("{:e}", r.final_velocity_error),
                 opt(r.first_rupture_s),
                 opt(r.first_rupture_error_steps),
-                r.broken_links,
-                r.broken_links_error,
-                r.max_temperature_k,
-                r.max_temperature_error_k,
-                r.ledger_error,
-                r.pass
-            )?;
+                r.broken_links.to_string(),
+                r.broken_links_error.to_string(),
+                format!("{:e}", r.max_temperature_k),
+                format!("{:e}", r.max_temperature_error_k),
+                format!("{:e}", r.ledger_error),
+                r.pass.to_string(),
+            ])?;
         }
-        Ok(())
+        w.flush()
     }
 }

@@ -603,3 +603,48 @@ fn the_shipped_scenes_build() {
     }
     assert!(count >= 1);
 }
+
+/// The studies' tables are CSV by the `csv` crate: a case name holding a
+/// comma and a quote reads back as one field, every row as long as the
+/// header.
+#[cfg(feature = "studies")]
+#[test]
+fn study_tables_are_csv_that_reads_back() {
+    use maille::studies::step_choice::{StepChoiceReport, StepChoiceRow, StepChoiceSettings};
+    let row = StepChoiceRow {
+        case: "edges, \"600\"".into(),
+        safety: 0.4,
+        steps: 12,
+        wall_s: 0.5,
+        final_velocity_m_s: 440.1,
+        final_velocity_error: 1e-5,
+        first_rupture_s: None,
+        first_rupture_error_steps: Some(0.5),
+        broken_links: 44,
+        broken_links_error: -1,
+        max_temperature_k: 480.2,
+        max_temperature_error_k: 0.1,
+        ledger_error: 1e-4,
+        pass: true,
+        outside: Vec::new(),
+    };
+    let report = StepChoiceReport {
+        settings: StepChoiceSettings::default(),
+        references: vec![row.clone()],
+        rows: vec![row],
+        chosen: Some(0.4),
+    };
+    let mut out = Vec::new();
+    report.write_csv(&mut out).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 14, "{text}");
+    // The quoted case keeps its comma and its quotes (doubled).
+    let first = lines.next().unwrap();
+    assert!(
+        first.starts_with("\"edges, \"\"600\"\"\",0.4,12,"),
+        "{first}"
+    );
+    assert_eq!(text.lines().count(), 3);
+}

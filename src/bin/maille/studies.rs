@@ -201,26 +201,37 @@ fn short(f: Family) -> &'static str {
 }
 
 fn write_outcomes(path: &Path, rows: &[(Option<f64>, &StressOutcome)]) -> Result<()> {
-    let mut w = create(path)?;
+    let w = create(path)?;
     (|| -> std::io::Result<()> {
-        writeln!(w, "case,integrator,nodes_per_side,dt_safety,stable,outcome,ledger_error,final_velocity_m_s,broken_links,steps,wall_time_s")?;
+        let mut w = csv::Writer::from_writer(w);
+        w.write_record([
+            "case",
+            "integrator",
+            "nodes_per_side",
+            "dt_safety",
+            "stable",
+            "outcome",
+            "ledger_error",
+            "final_velocity_m_s",
+            "broken_links",
+            "steps",
+            "wall_time_s",
+        ])?;
         for (safety, o) in rows {
             let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
-            writeln!(
-                w,
-                "\"{}\",{},{},{},{},\"{}\",{},{},{},{},{:e}",
-                o.case,
-                o.integrator,
-                o.nodes_per_side,
+            w.write_record([
+                o.case.to_string(),
+                o.integrator.to_string(),
+                o.nodes_per_side.to_string(),
                 safety.map_or(String::new(), |s| s.to_string()),
-                o.stable,
-                o.outcome.replace('"', "'"),
+                o.stable.to_string(),
+                o.outcome.to_string(),
                 opt(o.ledger_error),
                 opt(o.final_velocity_m_s),
                 o.broken_links.map_or(String::new(), |b| b.to_string()),
                 o.steps.map_or(String::new(), |s| s.to_string()),
-                o.wall_time_s
-            )?;
+                format!("{:e}", o.wall_time_s),
+            ])?;
         }
         w.flush()
     })()
