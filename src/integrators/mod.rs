@@ -3,12 +3,17 @@
 //!
 //! - [`CentralDifference`]: explicit, kick–drift–kick, the default;
 //! - [`ImplicitMidpoint`]: the paper's staggered generalised-midpoint scheme,
-//!   fixed-point iterated, with Zohdi's adaptive step.
+//!   fixed-point iterated, with Zohdi's adaptive step;
+//! - [`BackwardEuler`]: large steps (a rigid-body engine's 1/60–1/240 s)
+//!   for slow scenes, Newton on the step's incremental potential with a
+//!   sparse Cholesky factorisation.
 
+mod backward_euler;
 mod central_difference;
 mod implicit_midpoint;
 mod time_step;
 
+pub use backward_euler::{BackwardEuler, BackwardEulerSettings};
 pub use central_difference::CentralDifference;
 pub use implicit_midpoint::{ImplicitMidpoint, ImplicitMidpointSettings};
 pub use time_step::TimeStep;
@@ -94,6 +99,9 @@ pub enum IntegratorSettings {
     CentralDifference {},
     /// The paper's staggered implicit midpoint rule.
     ImplicitMidpoint(ImplicitMidpointSettings),
+    /// Backward Euler at large steps, for slow scenes (drapes, sheets at
+    /// rest); dissipative, so not for impacts.
+    BackwardEuler(BackwardEulerSettings),
 }
 
 impl Default for IntegratorSettings {
@@ -113,6 +121,7 @@ impl IntegratorSettings {
         match self {
             IntegratorSettings::CentralDifference {} => "central-difference",
             IntegratorSettings::ImplicitMidpoint(_) => "implicit-midpoint",
+            IntegratorSettings::BackwardEuler(_) => "backward-euler",
         }
     }
 
@@ -124,6 +133,7 @@ impl IntegratorSettings {
         match self {
             IntegratorSettings::CentralDifference {} => Ok(()),
             IntegratorSettings::ImplicitMidpoint(s) => s.validate(),
+            IntegratorSettings::BackwardEuler(s) => s.validate(),
         }
     }
 
@@ -135,6 +145,8 @@ impl IntegratorSettings {
             IntegratorSettings::ImplicitMidpoint(s) => {
                 Box::new(ImplicitMidpoint::new(s.clone(), time_step))
             }
+            // (its step is its own `max_step`, not the stable-step rule)
+            IntegratorSettings::BackwardEuler(s) => Box::new(BackwardEuler::new(s.clone())),
         }
     }
 }

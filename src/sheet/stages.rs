@@ -391,6 +391,132 @@ impl Sheet {
         t.broken_links += pass.ruptures;
     }
 
+    /// **Contact after a large implicit step**: the nodes have moved from
+    /// `start` to their current positions at their current velocities over
+    /// `dt` (s); those that land in a body's swept box are candidates, and
+    /// the predictor–corrector projection puts them back on its surface
+    /// (velocities and positions changed, the bodies' impulses and the
+    /// energy terms booked as in an explicit step).
+    pub(crate) fn large_step_contact(
+        &mut self,
+        start: &[DVec3],
+        bodies: &mut [ContactBody],
+        dt: f64,
+    ) -> ContactReport {
+        self.candidates.clear();
+        if bodies.is_empty() {
+            self.state.totals.nodes_in_contact = 0;
+            return ContactReport::default();
+        }
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for b in bodies.iter() {
+            let (l, u) = if self.contact_parameters.aabb_filter {
+                b.swept_box(dt)
+            } else {
+                (DVec3::splat(f64::NEG_INFINITY), DVec3::splat(f64::INFINITY))
+            };
+            lo = lo.min(l);
+            hi = hi.max(u);
+        }
+        let n = &self.state.network.nodes;
+        for (i, &x0) in start.iter().enumerate() {
+            let (p, v) = (n.position.get(i), n.velocity.get(i));
+            if p.cmpge(lo).all() && p.cmple(hi).all() {
+                let fixed = n.inv_mass[i] == 0.0;
+                self.candidates.push(Candidate::new(
+                    i as u32,
+                    [x0, p, v, DVec3::ZERO],
+                    n.mass[i],
+                    fixed,
+                ));
+            }
+        }
+        self.project_contacts(bodies, dt)
+    }
+
+    /// Books a large implicit step's exchange with the world: gravity's
+    /// work on the free nodes' move (J), and each support's impulse
+    /// `−Δt·f(xⁿ⁺¹)` and work `−Δt·f·v` at its prescribed velocity `v0`
+    /// (added to what contact already gave its step impulse).
+    pub(crate) fn book_large_step(&mut self, gravity_work: f64, dt: f64, v0: &[DVec3]) {
+        let s = &mut self.state;
+        let mut support_impulse = DVec3::ZERO;
+        let mut support_work = 0.0;
+        for (k, &i) in s.supports.nodes.iter().enumerate() {
+            let f = s.force.get(i as usize);
+            support_impulse -= dt * f;
+            support_work -= dt * f.dot(v0[i as usize]);
+            if s.supports.track_impulses {
+                s.supports.step_impulse[k] -= dt * f;
+            }
+        }
+        s.book(ExternalTerms {
+            support_impulse,
+            support_work,
+            gravity_work,
+            ..ExternalTerms::default()
+        });
+    }
+
+    /// Books energy a large implicit step dissipated numerically, J (in the
+    /// ledger's damping column).
+    pub(crate) fn book_numerical_dissipation(&mut self, energy: f64) {
+        self.state.book(ExternalTerms {
+            damping_dissipation: energy,
+            ..ExternalTerms::default()
+        });
+    }
+
+    /// **Links after a large implicit step**: the mechanical solve has put
+    /// the nodes at `x^{n+1}` with `v^{n+1}`; every link is updated for
+    /// the step `dt` as the explicit pass does it (the flow rule from the
+    /// start strain to the end strain, plastic heat, rupture, the forces at
+    /// `x^{n+1}`), the heat goes to the nodes (`θ += Q/(m·c)`), and then
+    /// conduction is solved implicitly over `dt`
+    /// ([`crate::material::heat::implicit_conduction`]), since the
+    /// explicit one is unstable at such steps. The node totals are measured
+    /// after. Returns the pass and the conduction's iterations.
+    pub(crate) fn large_step_links(&mut self, dt: f64) -> (LinkPass, u32) {
+        self.execution.rest.wake_all();
+        self.step_dt = dt;
+        let conduction = self.switches.conduction;
+        self.switches.conduction = false;
+        let pass = self.link_pass(dt, true, 1.0, self.state.hottest, None);
+        self.switches.conduction = conduction;
+        let t = &mut self.state.totals;
+        t.elastic_energy = pass.elastic_energy;
+        t.plastic_work += pass.plastic_work;
+        t.released_at_rupture += pass.released;
+        t.max_tangent_stiffness = pass.max_stiffness;
+        t.broken_links += pass.ruptures;
+        self.heat_kick(0.0);
+        let mut iterations = 0;
+        let m = &self.material;
+        if self.switches.thermal && conduction && m.conductivity > 0.0 && dt > 0.0 {
+            let nodes = &mut self.state.network.nodes;
+            let links = &self.state.network.links;
+            let c = m.specific_heat;
+            let thermal_mass: Vec<f64> = nodes.mass.iter().map(|&mi| mi * c).collect();
+            let conductance: Vec<f64> = self
+                .state
+                .constants
+                .area_over_length
+                .iter()
+                .map(|&a| m.conductivity * a)
+                .collect();
+            iterations = crate::material::heat::implicit_conduction(
+                &thermal_mass,
+                links.ends(),
+                &conductance,
+                dt,
+                &mut nodes.temperature,
+            );
+            self.state.temperature_next_synced = false;
+            self.measure_nodes(0.0, false);
+        }
+        (pass, iterations)
+    }
+
     /// The state measured at the current positions and velocities, after an
     /// iterating integrator's step: forces, stored energy and stiffness of
     /// the links (the strains of the step's end becoming the next step's

@@ -298,6 +298,7 @@ pub fn stress(out: &Path, threads: usize, nodes: usize, explicit_only: bool) -> 
                         format!("{:.2} x critical on average (adaptive)", dt / critical)
                     })
             }
+            IntegratorSettings::BackwardEuler(b) => format!("its max_step, {:e} s", b.max_step),
         };
         println!(
             "  => {}: largest stable step {largest} x critical; the program chooses {chosen} by itself\n",

@@ -1,0 +1,729 @@
+//! Backward Euler for large steps: a sheet at a rigid-body engine's time
+//! scale (1/60–1/240 s), far past the explicit step's stability limit.
+//!
+//! One step of `Δt` minimises the step's incremental potential over the
+//! free nodes' end positions `x` (Baraff–Witkin; Martin et al. 2011):
+//!
+//! ```text
+//! Φ(x) = Σ_i ½·m_i·|x_i − x̂_i|² + Δt²·Σ_links ψ(x)     x̂ = xⁿ + Δt·vⁿ + Δt²·g
+//! ∇Φ   = M·(x − x̂) − Δt²·f(x)                            (f: the links' forces)
+//! ∇²Φ  = M + Δt²·K(x)
+//! vⁿ⁺¹ = (xⁿ⁺¹ − xⁿ)/Δt
+//! ```
+//!
+//! whose stationary point is backward Euler, `M·(vⁿ⁺¹ − vⁿ) = Δt·(f(xⁿ⁺¹) +
+//! M·g)`. The link's energy `ψ = A0·L0·½𝔼(E − Ep)²` (zero when slack) is
+//! taken at the step's start plastic strain; its stiffness is
+//!
+//! ```text
+//! K_link = k·n⊗n + (T/ℓ)·(I − n⊗n)     k = (A0/L0)·(𝔼λ² + S) along the link,  T/ℓ = (A0/L0)·S across
+//! ```
+//!
+//! (Green–Lagrange; `k = A0𝔼/L0`, `T/ℓ = A0·S/ℓ` for the Hookean link),
+//! positive semi-definite while the link is taut and zero when slack, so
+//! `M + Δt²K` is positive definite and Newton's direction always descends.
+//! Each Newton step is solved by a sparse Cholesky factorisation (faer,
+//! supernodal, AMD ordering) whose symbolic analysis is done once per
+//! sheet (the pattern is the links'); a backtracking line search on `Φ`
+//! guarantees decrease across the tension-only kinks. At 1/60 s the
+//! system's condition number is near `(Δt/Δt_crit)² ≈ 10¹⁰` for the
+//! paper's aluminium: a direct factorisation does not mind, an iterative
+//! solver would.
+//!
+//! Then, staggered as the paper staggers its fields: contact (the same
+//! predictor–corrector projection as the explicit step, from `xⁿ` to
+//! `xⁿ⁺¹`), the flow rule, plastic heat and rupture over the step
+//! (`Sheet::large_step_links`), and conduction, solved implicitly.
+//!
+//! Backward Euler dissipates: per step exactly
+//!
+//! ```text
+//! D = ½·|vⁿ⁺¹ − vⁿ|²_M + Σ_links [ψ(xⁿ) − ψ(xⁿ⁺¹) − ∇ψ(xⁿ⁺¹)·(xⁿ − xⁿ⁺¹)]  ≥ 0
+//! ```
+//!
+//! (the kinetic jump and the links' Bregman divergence), which is booked in
+//! the ledger's damping column, so the ledger still closes only if Newton
+//! converged. The dissipation removes vibration faster than a period of
+//! the step: right for a drape or a sheet at rest, wrong for an impact,
+//! which the explicit step is for.
+
+// The assembly walks parallel arrays (nodes, their unknowns, slots) by index.
+#![allow(clippy::needless_range_loop)]
+
+use super::{Integrator, StepReport};
+use crate::contact::ContactBody;
+use crate::error::{MailleError, Result};
+use crate::material::LinkLawKind;
+use crate::sheet::Sheet;
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{MatMut, Side};
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// Settings of [`BackwardEuler`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BackwardEulerSettings {
+    /// The step, s (default: `1/240`); a rapier pipeline takes one step a
+    /// rapier step when this is at least rapier's.
+    pub max_step: f64,
+    /// Newton has converged when no node moves by more than this fraction
+    /// of the shortest link in an iteration (default: `1e-6`).
+    pub tolerance: f64,
+    /// Newton iterations before the step is halved and tried again
+    /// (default: `25`).
+    pub max_iterations: u32,
+    /// Smallest step, s (default: `1e-7`): a step that would have to be
+    /// halved below it is an error.
+    pub min_step: f64,
+}
+
+impl Default for BackwardEulerSettings {
+    fn default() -> Self {
+        Self {
+            max_step: 1.0 / 240.0,
+            tolerance: 1e-6,
+            max_iterations: 25,
+            min_step: 1e-7,
+        }
+    }
+}
+
+impl BackwardEulerSettings {
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] naming the first setting out of range.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &str, value: f64, allowed: &'static str| {
+            Err(MailleError::InvalidParameter {
+                name: name.into(),
+                value: value.to_string(),
+                allowed,
+            })
+        };
+        if !(self.max_step > 0.0 && self.max_step <= 10.0) {
+            return bad("max_step", self.max_step, "a step above 0 and at most 10 s");
+        }
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return bad(
+                "tolerance",
+                self.tolerance,
+                "a fraction above 0 and below 1",
+            );
+        }
+        if !(self.min_step > 0.0 && self.min_step <= self.max_step) {
+            return bad(
+                "min_step",
+                self.min_step,
+                "a step above 0 and at most max_step",
+            );
+        }
+        if self.max_iterations == 0 || self.max_iterations > 10_000 {
+            return bad(
+                "max_iterations",
+                self.max_iterations as f64,
+                "1 to 10000 iterations",
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The backward Euler integrator for large steps (see the module's docs).
+pub struct BackwardEuler {
+    settings: BackwardEulerSettings,
+    system: Option<System>,
+    /// Newton iterations of the last step.
+    last_iterations: u32,
+    /// The step the next one tries, s.
+    next_step: f64,
+}
+
+impl BackwardEuler {
+    /// A backward Euler integrator with `settings`.
+    pub fn new(settings: BackwardEulerSettings) -> Self {
+        Self {
+            next_step: settings.max_step,
+            settings,
+            system: None,
+            last_iterations: 0,
+        }
+    }
+}
+
+/// The linear system's fixed part: which nodes are free, the pattern of
+/// `M + Δt²K` (lower triangle, by columns) and its symbolic factorisation.
+struct System {
+    /// The free nodes' index among the unknowns (`u32::MAX`: constrained).
+    dof: Vec<u32>,
+    /// The sorted supports the system was built for.
+    supports: Vec<u32>,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    values: Vec<f64>,
+    /// Per free node, the slots of its diagonal block's lower part
+    /// `(0,0) (1,0) (2,0) (1,1) (2,1) (2,2)`.
+    diagonal: Vec<[usize; 6]>,
+    /// Per link with both ends free, the slots of its off-diagonal block
+    /// `[r][c]` (row in the later node, column in the earlier one).
+    off: Vec<Option<[[usize; 3]; 3]>>,
+    symbolic: SymbolicLlt<usize>,
+}
+
+impl System {
+    fn new(sheet: &Sheet) -> Result<Self> {
+        let nodes = sheet.network().nodes();
+        let links = sheet.network().links();
+        let n = nodes.len();
+        let supports = sheet.supports().into_owned();
+        let mut dof = vec![u32::MAX; n];
+        let mut k = 0u32;
+        for (i, &w) in nodes.inv_masses().iter().enumerate() {
+            if w > 0.0 {
+                dof[i] = k;
+                k += 1;
+            }
+        }
+        let unknowns = 3 * k as usize;
+        // Columns of the lower triangle: each node's own block, and for a
+        // link between free nodes p < q the block at rows of q, columns of p.
+        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); unknowns];
+        for i in 0..n {
+            let p = dof[i];
+            if p == u32::MAX {
+                continue;
+            }
+            let p = 3 * p as usize;
+            for c in 0..3 {
+                for r in c..3 {
+                    rows[p + c].push(p + r);
+                }
+            }
+        }
+        for &[a, b] in links.ends() {
+            let (da, db) = (dof[a as usize], dof[b as usize]);
+            if da == u32::MAX || db == u32::MAX || da == db {
+                continue;
+            }
+            let (p, q) = (3 * da.min(db) as usize, 3 * da.max(db) as usize);
+            for c in 0..3 {
+                for r in 0..3 {
+                    rows[p + c].push(q + r);
+                }
+            }
+        }
+        let mut col_ptr = Vec::with_capacity(unknowns + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for r in &mut rows {
+            r.sort_unstable();
+            r.dedup();
+            row_idx.extend_from_slice(r);
+            col_ptr.push(row_idx.len());
+        }
+        let slot = |row: usize, col: usize| -> usize {
+            let range = col_ptr[col]..col_ptr[col + 1];
+            col_ptr[col]
+                + row_idx[range]
+                    .binary_search(&row)
+                    .expect("the pattern holds every block")
+        };
+        let mut diagonal = Vec::with_capacity(k as usize);
+        for &p in dof.iter().filter(|&&p| p != u32::MAX) {
+            let p = 3 * p as usize;
+            diagonal.push([
+                slot(p, p),
+                slot(p + 1, p),
+                slot(p + 2, p),
+                slot(p + 1, p + 1),
+                slot(p + 2, p + 1),
+                slot(p + 2, p + 2),
+            ]);
+        }
+        let off = links
+            .ends()
+            .iter()
+            .map(|&[a, b]| {
+                let (da, db) = (dof[a as usize], dof[b as usize]);
+                if da == u32::MAX || db == u32::MAX || da == db {
+                    return None;
+                }
+                let (p, q) = (3 * da.min(db) as usize, 3 * da.max(db) as usize);
+                let mut s = [[0; 3]; 3];
+                for (r, row) in s.iter_mut().enumerate() {
+                    for (c, v) in row.iter_mut().enumerate() {
+                        *v = slot(q + r, p + c);
+                    }
+                }
+                Some(s)
+            })
+            .collect();
+        let values = vec![0.0; row_idx.len()];
+        let symbolic = {
+            let pattern =
+                SymbolicSparseColMatRef::new_checked(unknowns, unknowns, &col_ptr, None, &row_idx);
+            SymbolicLlt::try_new(pattern, Side::Lower).map_err(|e| MailleError::Unstable {
+                time: sheet.time(),
+                step: sheet.totals().steps,
+                dt: 0.0,
+                quantity: format!("the large step's symbolic factorisation failed: {e:?}"),
+            })?
+        };
+        Ok(Self {
+            dof,
+            supports,
+            col_ptr,
+            row_idx,
+            values,
+            diagonal,
+            off,
+            symbolic,
+        })
+    }
+}
+
+/// One link's state at some positions: its energy, the force on `a`
+/// (towards `b` when taut), and its stiffness block.
+struct LinkState {
+    energy: f64,
+    force_on_a: DVec3,
+    stiffness: [[f64; 3]; 3],
+}
+
+/// The link `l` between positions `xa`, `xb`: energy, force, stiffness.
+#[inline]
+fn link_state(
+    law: LinkLawKind,
+    youngs: f64,
+    rest_length: f64,
+    area: f64,
+    plastic_strain: f64,
+    xa: DVec3,
+    xb: DVec3,
+) -> LinkState {
+    let d = xb - xa;
+    let l2 = d.length_squared();
+    let l0 = rest_length;
+    let stretch_sq = l2 / (l0 * l0);
+    let volume = area * l0;
+    let (strain, stretch) = match law {
+        LinkLawKind::GreenLagrange => (0.5 * (stretch_sq - 1.0), stretch_sq.sqrt()),
+        LinkLawKind::Hookean => {
+            let s = stretch_sq.sqrt();
+            (s - 1.0, s)
+        }
+    };
+    let elastic = strain - plastic_strain;
+    if elastic <= 0.0 || l2 == 0.0 {
+        return LinkState {
+            energy: 0.0,
+            force_on_a: DVec3::ZERO,
+            stiffness: [[0.0; 3]; 3],
+        };
+    }
+    let s = youngs * elastic;
+    let l = l2.sqrt();
+    let n = d / l;
+    // T: axial force; k: dT/dℓ.
+    let (tension, k) = match law {
+        LinkLawKind::GreenLagrange => (area * stretch * s, area / l0 * (youngs * stretch_sq + s)),
+        LinkLawKind::Hookean => (area * s, area * youngs / l0),
+    };
+    let across = tension / l;
+    let mut stiffness = [[0.0; 3]; 3];
+    let nn = [n.x, n.y, n.z];
+    for (r, row) in stiffness.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            let delta = if r == c { 1.0 } else { 0.0 };
+            *v = k * nn[r] * nn[c] + across * (delta - nn[r] * nn[c]);
+        }
+    }
+    LinkState {
+        energy: volume * 0.5 * youngs * elastic * elastic,
+        force_on_a: tension * n,
+        stiffness,
+    }
+}
+
+/// What Newton needs of the links, gathered once a step.
+struct LinkData<'a> {
+    law: LinkLawKind,
+    youngs: f64,
+    ends: &'a [[u32; 2]],
+    rest: &'a [f64],
+    area: &'a [f64],
+    plastic: &'a [f64],
+    intact: &'a [bool],
+}
+
+impl LinkData<'_> {
+    fn state(&self, l: usize, x: &[DVec3]) -> LinkState {
+        let [a, b] = self.ends[l];
+        link_state(
+            self.law,
+            self.youngs,
+            self.rest[l],
+            self.area[l],
+            self.plastic[l],
+            x[a as usize],
+            x[b as usize],
+        )
+    }
+
+    /// `Σ ψ` and the link forces on every node at `x`.
+    fn energy_and_forces(&self, x: &[DVec3], force: &mut [DVec3]) -> f64 {
+        force.fill(DVec3::ZERO);
+        let mut energy = 0.0;
+        for l in 0..self.ends.len() {
+            if !self.intact[l] {
+                continue;
+            }
+            let s = self.state(l, x);
+            let [a, b] = self.ends[l];
+            force[a as usize] += s.force_on_a;
+            force[b as usize] -= s.force_on_a;
+            energy += s.energy;
+        }
+        energy
+    }
+
+    fn energy(&self, x: &[DVec3]) -> f64 {
+        (0..self.ends.len())
+            .filter(|&l| self.intact[l])
+            .map(|l| self.state(l, x).energy)
+            .sum()
+    }
+}
+
+impl Integrator for BackwardEuler {
+    fn name(&self) -> &'static str {
+        "backward-euler"
+    }
+
+    fn preferred_step(&self, _sheet: &Sheet) -> f64 {
+        self.settings.max_step
+    }
+
+    fn step(
+        &mut self,
+        sheet: &mut Sheet,
+        bodies: &mut [ContactBody],
+        dt_max: f64,
+    ) -> Result<StepReport> {
+        let dt = dt_max.min(self.settings.max_step);
+        sheet.begin_step();
+        let rebuild = match &self.system {
+            None => true,
+            Some(s) => {
+                s.dof.len() != sheet.network().nodes().len() || *s.supports != *sheet.supports()
+            }
+        };
+        if rebuild {
+            self.system = Some(System::new(sheet)?);
+        }
+        let system = self.system.as_mut().expect("built above");
+        let g = sheet.gravity();
+        let material = sheet.material().clone();
+        let nodes = sheet.network().nodes();
+        let n = nodes.len();
+        let x0: Vec<DVec3> = nodes.positions().iter().collect();
+        let v0: Vec<DVec3> = nodes.velocities().iter().collect();
+        let mass = nodes.masses().to_vec();
+        let free: Vec<bool> = nodes.inv_masses().iter().map(|&w| w > 0.0).collect();
+        let links = sheet.network().links();
+        let data = LinkData {
+            law: material.law,
+            youngs: material.youngs_modulus,
+            ends: links.ends(),
+            rest: links.rest_lengths(),
+            area: links.areas(),
+            plastic: links.plastic_strains(),
+            intact: links.intact(),
+        };
+        let shortest = data
+            .rest
+            .iter()
+            .zip(data.intact)
+            .filter(|(_, ok)| **ok)
+            .map(|(l, _)| *l)
+            .fold(f64::INFINITY, f64::min);
+        let tolerance = self.settings.tolerance * shortest.min(1.0);
+        // Attempts: a Newton iteration that does not converge within
+        // max_iterations halves the step (a slack sheet's first step under
+        // gravity is the hard one: the membrane stiffens as the cube of its
+        // sag); a converged one lets the next step grow back.
+        let mut dt = dt.min(self.next_step);
+        let mut rejected = 0;
+        let mut force_evaluations = 0;
+        let (x, iterations, dt2) = loop {
+            let dt2 = dt * dt;
+            // x̂ for the free nodes; the constrained ones move at their velocity.
+            let target: Vec<DVec3> = (0..n)
+                .map(|i| {
+                    if free[i] {
+                        x0[i] + dt * v0[i] + dt2 * g
+                    } else {
+                        x0[i] + dt * v0[i]
+                    }
+                })
+                .collect();
+            // Newton starts from the inertial move without gravity's: a sheet at
+            // rest under gravity is then already at its solution.
+            let mut x: Vec<DVec3> = (0..n).map(|i| x0[i] + dt * v0[i]).collect();
+            let mut force = vec![DVec3::ZERO; n];
+            let objective = |x: &[DVec3], links: f64| -> f64 {
+                let inertia: f64 = (0..n)
+                    .filter(|&i| free[i])
+                    .map(|i| 0.5 * mass[i] * (x[i] - target[i]).length_squared())
+                    .sum();
+                inertia + dt2 * links
+            };
+            let unknowns = system.col_ptr.len() - 1;
+            let mut rhs = vec![0.0; unknowns];
+            let mut trial = x.clone();
+            let mut iterations = 0;
+            let mut converged = unknowns == 0;
+            while !converged {
+                if iterations == self.settings.max_iterations {
+                    break;
+                }
+                iterations += 1;
+                // Gradient and Hessian at x.
+                let psi = data.energy_and_forces(&x, &mut force);
+                force_evaluations += 1;
+                let phi = objective(&x, psi);
+                system.values.fill(0.0);
+                for i in 0..n {
+                    let p = system.dof[i];
+                    if p == u32::MAX {
+                        continue;
+                    }
+                    let p = p as usize;
+                    let grad = mass[i] * (x[i] - target[i]) - dt2 * force[i];
+                    rhs[3 * p] = -grad.x;
+                    rhs[3 * p + 1] = -grad.y;
+                    rhs[3 * p + 2] = -grad.z;
+                    let d = &system.diagonal[p];
+                    system.values[d[0]] += mass[i];
+                    system.values[d[3]] += mass[i];
+                    system.values[d[5]] += mass[i];
+                }
+                for l in 0..data.ends.len() {
+                    if !data.intact[l] {
+                        continue;
+                    }
+                    let s = data.state(l, &x);
+                    if s.energy == 0.0 {
+                        continue;
+                    }
+                    let [a, b] = data.ends[l];
+                    for node in [a, b] {
+                        let p = system.dof[node as usize];
+                        if p == u32::MAX {
+                            continue;
+                        }
+                        let d = &system.diagonal[p as usize];
+                        let k = &s.stiffness;
+                        system.values[d[0]] += dt2 * k[0][0];
+                        system.values[d[1]] += dt2 * k[1][0];
+                        system.values[d[2]] += dt2 * k[2][0];
+                        system.values[d[3]] += dt2 * k[1][1];
+                        system.values[d[4]] += dt2 * k[2][1];
+                        system.values[d[5]] += dt2 * k[2][2];
+                    }
+                    if let Some(o) = &system.off[l] {
+                        for r in 0..3 {
+                            for c in 0..3 {
+                                system.values[o[r][c]] -= dt2 * s.stiffness[r][c];
+                            }
+                        }
+                    }
+                }
+                let matrix = SparseColMatRef::new(
+                    SymbolicSparseColMatRef::new_checked(
+                        unknowns,
+                        unknowns,
+                        &system.col_ptr,
+                        None,
+                        &system.row_idx,
+                    ),
+                    &system.values,
+                );
+                let llt = Llt::try_new_with_symbolic(system.symbolic.clone(), matrix, Side::Lower)
+                    .map_err(|e| MailleError::Unstable {
+                        time: sheet.time(),
+                        step: sheet.totals().steps,
+                        dt,
+                        quantity: format!(
+                            "the large step's matrix M + Δt²K is not positive definite: {e:?}"
+                        ),
+                    })?;
+                let slope: f64 = -rhs.iter().map(|r| r * r).sum::<f64>();
+                let mut delta = rhs.clone();
+                llt.solve_in_place(MatMut::from_column_major_slice_mut(&mut delta, unknowns, 1));
+                // gᵀδ (< 0: a descent direction).
+                let descent: f64 = -rhs.iter().zip(&delta).map(|(r, d)| r * d).sum::<f64>();
+                let _ = slope;
+                // Line search on Φ along δ. Φ is convex (inertia plus taut
+                // links' energies, each convex in its end positions), so
+                // φ'(α) = ∇Φ(x + αδ)·δ grows with α: the full step is taken
+                // when it still descends, else the root of φ' in (0, 1) is found
+                // by safeguarded secant (Illinois) steps to |φ'| ≤ ¼|φ'(0)|.
+                // A plain backtracking search crawls here: from a slack
+                // sheet the Newton step is free fall, which overshoots by far.
+                let slope_at = |alpha: f64, trial: &mut [DVec3], f: &mut [DVec3]| -> (f64, f64) {
+                    let mut largest = 0.0f64;
+                    for i in 0..n {
+                        let p = system.dof[i];
+                        trial[i] = if p == u32::MAX {
+                            x[i]
+                        } else {
+                            let p = 3 * p as usize;
+                            let step = alpha * DVec3::new(delta[p], delta[p + 1], delta[p + 2]);
+                            largest = largest.max(step.abs().max_element());
+                            x[i] + step
+                        };
+                    }
+                    data.energy_and_forces(trial, f);
+                    let mut slope = 0.0;
+                    for i in 0..n {
+                        let p = system.dof[i];
+                        if p == u32::MAX {
+                            continue;
+                        }
+                        let p = 3 * p as usize;
+                        let grad = mass[i] * (trial[i] - target[i]) - dt2 * f[i];
+                        slope += grad.dot(DVec3::new(delta[p], delta[p + 1], delta[p + 2]));
+                    }
+                    (slope, largest)
+                };
+                let (mut alpha, mut largest) = (1.0, 0.0);
+                let (slope_one, largest_one) = slope_at(1.0, &mut trial, &mut force);
+                force_evaluations += 1;
+                if slope_one <= 0.25 * descent.abs() {
+                    largest = largest_one;
+                } else {
+                    let (mut lo, mut d_lo) = (0.0f64, descent);
+                    let (mut hi, mut d_hi) = (1.0f64, slope_one);
+                    let mut side = 0i8;
+                    for _ in 0..60 {
+                        let mut a = lo - d_lo * (hi - lo) / (d_hi - d_lo);
+                        let width = hi - lo;
+                        a = a.clamp(lo + 1e-3 * width, hi - 1e-3 * width);
+                        let (d, big) = slope_at(a, &mut trial, &mut force);
+                        force_evaluations += 1;
+                        alpha = a;
+                        largest = big;
+                        if d.abs() <= 0.25 * descent.abs() {
+                            break;
+                        }
+                        if d < 0.0 {
+                            lo = a;
+                            d_lo = d;
+                            if side == -1 {
+                                d_hi *= 0.5;
+                            }
+                            side = -1;
+                        } else {
+                            hi = a;
+                            d_hi = d;
+                            if side == 1 {
+                                d_lo *= 0.5;
+                            }
+                            side = 1;
+                        }
+                    }
+                }
+                if std::env::var("MAILLE_BE_DEBUG").is_ok() {
+                    eprintln!(
+                        "it {iterations} alpha {alpha:e} largest {largest:e} phi {phi:e} descent {descent:e}"
+                    );
+                }
+                std::mem::swap(&mut x, &mut trial);
+                if largest < tolerance {
+                    converged = true;
+                }
+                if !x.iter().all(|p| p.is_finite()) {
+                    return Err(MailleError::Unstable {
+                        time: sheet.time(),
+                        step: sheet.totals().steps,
+                        dt,
+                        quantity: "backward Euler's Newton iterate is not finite".into(),
+                    });
+                }
+            }
+            if converged {
+                break (x, iterations, dt2);
+            }
+            rejected += 1;
+            dt *= 0.5;
+            if dt < self.settings.min_step {
+                return Err(MailleError::Unstable {
+                    time: sheet.time(),
+                    step: sheet.totals().steps,
+                    dt,
+                    quantity: format!(
+                        "backward Euler's Newton iteration did not converge in {} iterations \
+                         even at a step of {:.3e} s (integrator.min_step)",
+                        self.settings.max_iterations, self.settings.min_step
+                    ),
+                });
+            }
+        };
+        let _ = dt2;
+        // The next step grows back towards max_step once Newton converges
+        // easily.
+        self.next_step = if iterations <= self.settings.max_iterations / 2 {
+            (2.0 * dt).min(self.settings.max_step)
+        } else {
+            dt
+        };
+        self.last_iterations = iterations;
+
+        // Numerical dissipation (module docs), at the step's start plastic
+        // strains; the supports' impulse and work at the end forces.
+        let psi_start = data.energy(&x0);
+        let mut force = vec![DVec3::ZERO; n];
+        let psi_end = data.energy_and_forces(&x, &mut force);
+        let mut bregman = psi_start - psi_end;
+        let mut kinetic_jump = 0.0;
+        let mut gravity_work = 0.0;
+        let mut v1 = vec![DVec3::ZERO; n];
+        for i in 0..n {
+            // ∇ψ(x¹)·(x⁰ − x¹) = −f·(x⁰ − x¹)
+            bregman += force[i].dot(x0[i] - x[i]);
+            if free[i] {
+                v1[i] = (x[i] - x0[i]) / dt;
+                kinetic_jump += 0.5 * mass[i] * (v1[i] - v0[i]).length_squared();
+                gravity_work += mass[i] * g.dot(x[i] - x0[i]);
+            } else {
+                v1[i] = v0[i];
+            }
+        }
+        {
+            let nodes = sheet.nodes_mut();
+            for i in 0..n {
+                nodes.position.set(i, x[i]);
+                nodes.velocity.set(i, v1[i]);
+            }
+        }
+        sheet.book_numerical_dissipation(kinetic_jump + bregman.max(0.0));
+        let contact = sheet.large_step_contact(&x0, bodies, dt);
+        let (pass, _conduction) = sheet.large_step_links(dt);
+        // The supports held their nodes against the end forces.
+        sheet.book_large_step(gravity_work, dt, &v0);
+        sheet.advance_clock(dt);
+        Ok(StepReport {
+            dt,
+            force_evaluations,
+            ruptures: pass.ruptures as u32,
+            iterations,
+            staggered_passes: 1,
+            rejected,
+            contact,
+        })
+    }
+}
