@@ -164,6 +164,37 @@ impl ContactBody {
         })
     }
 
+    /// The smallest half-side of the shapes' local boxes, m (infinite
+    /// without shapes).
+    pub fn thinnest_half_size(&self) -> f64 {
+        self.shapes
+            .iter()
+            .map(|s| {
+                let (lo, hi) = s.shape.local_aabb();
+                0.5 * (hi - lo).min_element()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The first point of the straight path `start → end` (world, m; the
+    /// body at its current pose) inside one of its shapes, sampled at most
+    /// an eighth of its thinnest half-size apart (at most 256 samples), or
+    /// `None`: a node that a large step would carry through the body is
+    /// stopped where it enters it.
+    pub fn first_inside(&self, start: DVec3, end: DVec3) -> Option<DVec3> {
+        if self.shapes.is_empty() {
+            return None;
+        }
+        let thinnest = self.thinnest_half_size();
+        let length = (end - start).length();
+        let samples = ((8.0 * length / thinnest).ceil() as usize).clamp(1, 256);
+        (1..=samples).find_map(|k| {
+            let x = start + (k as f64 / samples as f64) * (end - start);
+            self.surface_point(x, self.rotation, self.translation)
+                .map(|_| x)
+        })
+    }
+
     /// The longest step over which the body moves no more than a quarter of
     /// its thinnest half-size (the smallest half-side of its shapes' local
     /// boxes), at its speed `|V| + |Ω|·extent`, s: a step the contact can see

@@ -348,6 +348,54 @@ fn link_state(
     }
 }
 
+/// Contact inside the solve: each body at its pose at the step's end, and
+/// a penalty `½κ·d²` on a node `d` deep in it (frictionless; `κ` a
+/// thousand times the stiffest link's, so a node sinks about
+/// `load/κ`). Convex for convex shapes, so the line search's argument
+/// holds.
+struct Penalty<'a> {
+    bodies: &'a [ContactBody],
+    /// Each body's end pose (rotation, translation).
+    poses: Vec<(glam::DQuat, DVec3)>,
+    /// The nodes whose path may meet a body.
+    nodes: Vec<u32>,
+    stiffness: f64,
+    /// Per body, the deepest a Newton iterate may take a node into it, m.
+    max_depth: Vec<f64>,
+}
+
+impl Penalty<'_> {
+    /// The deepest surface point of any body for `x`, if inside one.
+    fn surface(&self, x: DVec3) -> Option<DVec3> {
+        self.surface_of(x).map(|(_, s)| s)
+    }
+
+    /// [`Self::surface`] with the body's index.
+    fn surface_of(&self, x: DVec3) -> Option<(usize, DVec3)> {
+        self.bodies
+            .iter()
+            .zip(&self.poses)
+            .enumerate()
+            .filter_map(|(k, (b, &(r, t)))| b.surface_point(x, r, t).map(|s| (k, s)))
+            .max_by(|a, b| {
+                (a.1 - x)
+                    .length_squared()
+                    .total_cmp(&(b.1 - x).length_squared())
+            })
+    }
+
+    /// The penalty's energy at `x`, J.
+    fn energy(&self, x: &[DVec3]) -> f64 {
+        self.nodes
+            .iter()
+            .filter_map(|&i| {
+                self.surface(x[i as usize])
+                    .map(|s| 0.5 * self.stiffness * (s - x[i as usize]).length_squared())
+            })
+            .sum()
+    }
+}
+
 /// What Newton needs of the links, gathered once a step.
 struct LinkData<'a> {
     law: LinkLawKind,
@@ -357,6 +405,7 @@ struct LinkData<'a> {
     area: &'a [f64],
     plastic: &'a [f64],
     intact: &'a [bool],
+    penalty: Option<Penalty<'a>>,
 }
 
 impl LinkData<'_> {
@@ -373,8 +422,9 @@ impl LinkData<'_> {
         )
     }
 
-    /// `Σ ψ` and the link forces on every node at `x`.
-    fn energy_and_forces(&self, x: &[DVec3], force: &mut [DVec3]) -> f64 {
+    /// `Σ ψ` and the link forces on every node at `x` (with the contact
+    /// penalty's, when `contact`).
+    fn energy_and_forces(&self, x: &[DVec3], force: &mut [DVec3], contact: bool) -> f64 {
         force.fill(DVec3::ZERO);
         let mut energy = 0.0;
         for l in 0..self.ends.len() {
@@ -387,14 +437,36 @@ impl LinkData<'_> {
             force[b as usize] -= s.force_on_a;
             energy += s.energy;
         }
+        if contact && let Some(p) = &self.penalty {
+            for &i in &p.nodes {
+                let i = i as usize;
+                if let Some(surface) = p.surface(x[i]) {
+                    let d = surface - x[i];
+                    force[i] += p.stiffness * d;
+                    energy += 0.5 * p.stiffness * d.length_squared();
+                }
+            }
+        }
         energy
     }
 
-    fn energy(&self, x: &[DVec3]) -> f64 {
-        (0..self.ends.len())
+    fn energy(&self, x: &[DVec3], contact: bool) -> f64 {
+        let links: f64 = (0..self.ends.len())
             .filter(|&l| self.intact[l])
             .map(|l| self.state(l, x).energy)
-            .sum()
+            .sum();
+        let penalty = match (&self.penalty, contact) {
+            (Some(p), true) => p
+                .nodes
+                .iter()
+                .filter_map(|&i| {
+                    p.surface(x[i as usize])
+                        .map(|s| 0.5 * p.stiffness * (s - x[i as usize]).length_squared())
+                })
+                .sum(),
+            _ => 0.0,
+        };
+        links + penalty
     }
 }
 
@@ -434,7 +506,7 @@ impl Integrator for BackwardEuler {
         let mass = nodes.masses().to_vec();
         let free: Vec<bool> = nodes.inv_masses().iter().map(|&w| w > 0.0).collect();
         let links = sheet.network().links();
-        let data = LinkData {
+        let mut data = LinkData {
             law: material.law,
             youngs: material.youngs_modulus,
             ends: links.ends(),
@@ -442,7 +514,12 @@ impl Integrator for BackwardEuler {
             area: links.areas(),
             plastic: links.plastic_strains(),
             intact: links.intact(),
+            penalty: None,
         };
+        // The penalty's stiffness: ten times the stiffest link's axial one.
+        let link_stiffness = (0..data.ends.len())
+            .map(|l| data.youngs * data.area[l] / data.rest[l])
+            .fold(0.0, f64::max);
         let shortest = data
             .rest
             .iter()
@@ -458,8 +535,50 @@ impl Integrator for BackwardEuler {
         let mut dt = dt.min(self.next_step);
         let mut rejected = 0;
         let mut force_evaluations = 0;
+        let bodies_seen: &[ContactBody] = bodies;
         let (x, iterations, dt2) = loop {
             let dt2 = dt * dt;
+            // The bodies where they will be at the step's end, and the nodes
+            // that may reach them.
+            data.penalty = if bodies_seen.is_empty() {
+                None
+            } else {
+                let poses: Vec<_> = bodies_seen
+                    .iter()
+                    .map(|b| {
+                        let (r, t, _) = b.predicted_pose(b.linvel, b.angvel, dt);
+                        (r, t)
+                    })
+                    .collect();
+                let (mut lo, mut hi) =
+                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+                for (b, &(r, t)) in bodies_seen.iter().zip(&poses) {
+                    let (l0, h0) = b.world_aabb(b.rotation, b.translation);
+                    let (l1, h1) = b.world_aabb(r, t);
+                    lo = lo.min(l0).min(l1);
+                    hi = hi.max(h0).max(h1);
+                }
+                let nodes: Vec<u32> = (0..n)
+                    .filter(|&i| free[i])
+                    .filter(|&i| {
+                        let reach =
+                            DVec3::splat(dt * v0[i].length() + dt2 * g.length() + 0.5 * shortest);
+                        (x0[i] + reach).cmpge(lo).all() && (x0[i] - reach).cmple(hi).all()
+                    })
+                    .map(|i| i as u32)
+                    .collect();
+                let max_depth = bodies_seen
+                    .iter()
+                    .map(|b| 0.25 * b.thinnest_half_size())
+                    .collect();
+                Some(Penalty {
+                    bodies: bodies_seen,
+                    poses,
+                    nodes,
+                    stiffness: 10.0 * link_stiffness,
+                    max_depth,
+                })
+            };
             // x̂ for the free nodes; the constrained ones move at their velocity.
             let target: Vec<DVec3> = (0..n)
                 .map(|i| {
@@ -471,8 +590,26 @@ impl Integrator for BackwardEuler {
                 })
                 .collect();
             // Newton starts from the inertial move without gravity's: a sheet at
-            // rest under gravity is then already at its solution.
+            // rest under gravity is then already at its solution. A node
+            // whose move would carry it through a body starts where it
+            // enters it.
             let mut x: Vec<DVec3> = (0..n).map(|i| x0[i] + dt * v0[i]).collect();
+            if let Some(p) = &data.penalty {
+                for &i in &p.nodes {
+                    let i = i as usize;
+                    if let Some(entry) = bodies_seen
+                        .iter()
+                        .filter_map(|b| b.first_inside(x0[i], x[i]))
+                        .min_by(|a, b| {
+                            (*a - x0[i])
+                                .length_squared()
+                                .total_cmp(&(*b - x0[i]).length_squared())
+                        })
+                    {
+                        x[i] = entry;
+                    }
+                }
+            }
             let mut force = vec![DVec3::ZERO; n];
             let objective = |x: &[DVec3], links: f64| -> f64 {
                 let inertia: f64 = (0..n)
@@ -492,7 +629,7 @@ impl Integrator for BackwardEuler {
                 }
                 iterations += 1;
                 // Gradient and Hessian at x.
-                let psi = data.energy_and_forces(&x, &mut force);
+                let psi = data.energy_and_forces(&x, &mut force, true);
                 force_evaluations += 1;
                 let phi = objective(&x, psi);
                 system.values.fill(0.0);
@@ -542,6 +679,29 @@ impl Integrator for BackwardEuler {
                         }
                     }
                 }
+                // The contact penalty's stiffness κ·n⊗n on the nodes inside.
+                if let Some(p) = &data.penalty {
+                    for &i in &p.nodes {
+                        let i = i as usize;
+                        let (Some(surface), dof) = (p.surface(x[i]), system.dof[i]) else {
+                            continue;
+                        };
+                        let d = surface - x[i];
+                        let depth = d.length();
+                        if depth == 0.0 || dof == u32::MAX {
+                            continue;
+                        }
+                        let nn = d / depth;
+                        let k = dt2 * p.stiffness;
+                        let slot = &system.diagonal[dof as usize];
+                        system.values[slot[0]] += k * nn.x * nn.x;
+                        system.values[slot[1]] += k * nn.y * nn.x;
+                        system.values[slot[2]] += k * nn.z * nn.x;
+                        system.values[slot[3]] += k * nn.y * nn.y;
+                        system.values[slot[4]] += k * nn.z * nn.y;
+                        system.values[slot[5]] += k * nn.z * nn.z;
+                    }
+                }
                 let matrix = SparseColMatRef::new(
                     SymbolicSparseColMatRef::new_checked(
                         unknowns,
@@ -567,6 +727,21 @@ impl Integrator for BackwardEuler {
                 // gᵀδ (< 0: a descent direction).
                 let descent: f64 = -rhs.iter().zip(&delta).map(|(r, d)| r * d).sum::<f64>();
                 let _ = slope;
+                // Converged when the full Newton step is below the
+                // tolerance (it measures the distance to the solution; a
+                // step the line search shortened does not).
+                let newton_step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+                if newton_step < tolerance {
+                    for i in 0..n {
+                        let p = system.dof[i];
+                        if p != u32::MAX {
+                            let p = 3 * p as usize;
+                            x[i] += DVec3::new(delta[p], delta[p + 1], delta[p + 2]);
+                        }
+                    }
+                    converged = true;
+                    continue;
+                }
                 // Line search on Φ along δ. Φ is convex (inertia plus taut
                 // links' energies, each convex in its end positions), so
                 // φ'(α) = ∇Φ(x + αδ)·δ grows with α: the full step is taken
@@ -587,7 +762,7 @@ impl Integrator for BackwardEuler {
                             x[i] + step
                         };
                     }
-                    data.energy_and_forces(trial, f);
+                    data.energy_and_forces(trial, f, true);
                     let mut slope = 0.0;
                     for i in 0..n {
                         let p = system.dof[i];
@@ -600,14 +775,38 @@ impl Integrator for BackwardEuler {
                     }
                     (slope, largest)
                 };
-                let (mut alpha, mut largest) = (1.0, 0.0);
-                let (slope_one, largest_one) = slope_at(1.0, &mut trial, &mut force);
+                // The longest step that takes no node deeper into a body
+                // than a quarter of its thinnest half-size: the penalty is
+                // convex only near the surface (deep inside, the nearest
+                // surface point jumps).
+                let mut top = 1.0f64;
+                if let Some(p) = &data.penalty {
+                    for _ in 0..40 {
+                        let deep = p.nodes.iter().any(|&i| {
+                            let i = i as usize;
+                            let d = system.dof[i];
+                            if d == u32::MAX {
+                                return false;
+                            }
+                            let d = 3 * d as usize;
+                            let y = x[i] + top * DVec3::new(delta[d], delta[d + 1], delta[d + 2]);
+                            p.surface_of(y)
+                                .is_some_and(|(k, s)| (s - y).length() > p.max_depth[k])
+                        });
+                        if !deep {
+                            break;
+                        }
+                        top *= 0.5;
+                    }
+                }
+                let (mut alpha, mut largest) = (top, 0.0);
+                let (slope_one, largest_one) = slope_at(top, &mut trial, &mut force);
                 force_evaluations += 1;
-                if slope_one <= 0.25 * descent.abs() {
+                if slope_one <= 0.25 * descent.abs() * top {
                     largest = largest_one;
                 } else {
                     let (mut lo, mut d_lo) = (0.0f64, descent);
-                    let (mut hi, mut d_hi) = (1.0f64, slope_one);
+                    let (mut hi, mut d_hi) = (top, slope_one);
                     let mut side = 0i8;
                     for _ in 0..60 {
                         let mut a = lo - d_lo * (hi - lo) / (d_hi - d_lo);
@@ -637,15 +836,24 @@ impl Integrator for BackwardEuler {
                         }
                     }
                 }
+                // Never an increase of Φ (Armijo), whatever the slope said.
+                for _ in 0..40 {
+                    let phi_trial = objective(&trial, data.energy(&trial, true));
+                    force_evaluations += 1;
+                    if phi_trial <= phi + 1e-4 * alpha * descent {
+                        break;
+                    }
+                    alpha *= 0.5;
+                    let (_, big) = slope_at(alpha, &mut trial, &mut force);
+                    largest = big;
+                }
                 if std::env::var("MAILLE_BE_DEBUG").is_ok() {
                     eprintln!(
                         "it {iterations} alpha {alpha:e} largest {largest:e} phi {phi:e} descent {descent:e}"
                     );
                 }
                 std::mem::swap(&mut x, &mut trial);
-                if largest < tolerance {
-                    converged = true;
-                }
+                let _ = largest;
                 if !x.iter().all(|p| p.is_finite()) {
                     return Err(MailleError::Unstable {
                         time: sheet.time(),
@@ -685,9 +893,9 @@ impl Integrator for BackwardEuler {
 
         // Numerical dissipation (module docs), at the step's start plastic
         // strains; the supports' impulse and work at the end forces.
-        let psi_start = data.energy(&x0);
+        let psi_start = data.energy(&x0, true);
         let mut force = vec![DVec3::ZERO; n];
-        let psi_end = data.energy_and_forces(&x, &mut force);
+        let psi_end = data.energy_and_forces(&x, &mut force, true);
         let mut bregman = psi_start - psi_end;
         let mut kinetic_jump = 0.0;
         let mut gravity_work = 0.0;
@@ -703,6 +911,36 @@ impl Integrator for BackwardEuler {
                 v1[i] = v0[i];
             }
         }
+        // Contact: the penalty's forces on the nodes inside, their opposite
+        // to the bodies; what the penalty holds at the end against the
+        // start is booked with the contact (a node's sinking load/κ).
+        let mut contact = crate::contact::ContactReport::default();
+        let mut penalty_change = 0.0;
+        let mut pushes = Vec::new();
+        if let Some(p) = &data.penalty {
+            penalty_change = p.energy(&x) - p.energy(&x0);
+            for &i in &p.nodes {
+                let i = i as usize;
+                if let Some((k, surface)) = p.surface_of(x[i]) {
+                    pushes.push((k, surface, -dt * p.stiffness * (surface - x[i])));
+                }
+            }
+        }
+        drop(data);
+        {
+            for (k, surface, j) in pushes {
+                {
+                    contact.nodes_in_contact += 1;
+                    let b = &mut bodies[k];
+                    let torque = (surface - b.center_of_mass).cross(j);
+                    b.impulse += j;
+                    b.angular_impulse += torque;
+                    b.linvel += b.inv_mass * j;
+                    b.angvel += b.inv_inertia * torque;
+                    b.nodes_in_contact += 1;
+                }
+            }
+        }
         {
             let nodes = sheet.nodes_mut();
             for i in 0..n {
@@ -710,8 +948,13 @@ impl Integrator for BackwardEuler {
                 nodes.velocity.set(i, v1[i]);
             }
         }
+        if std::env::var("MAILLE_BE_DEBUG").is_ok() {
+            eprintln!(
+                "D: jump {kinetic_jump:e} bregman {bregman:e} psi0 {psi_start:e} psi1 {psi_end:e} penalty change {penalty_change:e}"
+            );
+        }
         sheet.book_numerical_dissipation(kinetic_jump + bregman.max(0.0));
-        let contact = sheet.large_step_contact(&x0, bodies, dt);
+        sheet.book_contact_hold(penalty_change, contact.nodes_in_contact);
         let (pass, _conduction) = sheet.large_step_links(dt);
         // The supports held their nodes against the end forces.
         sheet.book_large_step(gravity_work, dt, &v0);

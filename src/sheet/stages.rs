@@ -391,47 +391,15 @@ impl Sheet {
         t.broken_links += pass.ruptures;
     }
 
-    /// **Contact after a large implicit step**: the nodes have moved from
-    /// `start` to their current positions at their current velocities over
-    /// `dt` (s); those that land in a body's swept box are candidates, and
-    /// the predictor–corrector projection puts them back on its surface
-    /// (velocities and positions changed, the bodies' impulses and the
-    /// energy terms booked as in an explicit step).
-    pub(crate) fn large_step_contact(
-        &mut self,
-        start: &[DVec3],
-        bodies: &mut [ContactBody],
-        dt: f64,
-    ) -> ContactReport {
-        self.candidates.clear();
-        if bodies.is_empty() {
-            self.state.totals.nodes_in_contact = 0;
-            return ContactReport::default();
-        }
-        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for b in bodies.iter() {
-            let (l, u) = if self.contact_parameters.aabb_filter {
-                b.swept_box(dt)
-            } else {
-                (DVec3::splat(f64::NEG_INFINITY), DVec3::splat(f64::INFINITY))
-            };
-            lo = lo.min(l);
-            hi = hi.max(u);
-        }
-        let n = &self.state.network.nodes;
-        for (i, &x0) in start.iter().enumerate() {
-            let (p, v) = (n.position.get(i), n.velocity.get(i));
-            if p.cmpge(lo).all() && p.cmple(hi).all() {
-                let fixed = n.inv_mass[i] == 0.0;
-                self.candidates.push(Candidate::new(
-                    i as u32,
-                    [x0, p, v, DVec3::ZERO],
-                    n.mass[i],
-                    fixed,
-                ));
-            }
-        }
-        self.project_contacts(bodies, dt)
+    /// Books the energy a large implicit step's contact penalty holds (its
+    /// change over the step, J, in the contact column) and the nodes it
+    /// holds.
+    pub(crate) fn book_contact_hold(&mut self, energy: f64, nodes: u32) {
+        self.state.book(ExternalTerms {
+            contact_dissipation: energy,
+            ..ExternalTerms::default()
+        });
+        self.state.totals.nodes_in_contact = nodes;
     }
 
     /// Books a large implicit step's exchange with the world: gravity's

@@ -1,0 +1,232 @@
+//! The large implicit step (backward Euler): closed forms at steps far past
+//! the explicit limit, energy that decays and never grows, the ledger
+//! closing with the numerical dissipation booked, the static sag of the
+//! explicit solver's long-time solution, tension only, contact.
+
+use crate::common::{AREA, NODE_MASS, SPACING, chain, rel};
+use maille::contact::{Ball, ContactBody};
+use maille::glam::DVec3;
+use maille::integrators::{
+    BackwardEuler, BackwardEulerSettings, CentralDifference, Integrator, TimeStep,
+};
+use maille::material::{LinkLawKind, Material, ModelSwitches};
+use maille::network::{NodeSelection, SquareGrid};
+use maille::sheet::Sheet;
+
+fn backward_euler(dt: f64) -> BackwardEuler {
+    BackwardEuler::new(BackwardEulerSettings {
+        max_step: dt,
+        tolerance: 1e-10,
+        ..Default::default()
+    })
+}
+
+/// One Hookean spring, one end fixed, the other pulled along it by a
+/// strong field (5e5 m/s², a static stretch `u* = m·g/k` of 1e-8 m) from
+/// rest at the reference length, stepped at 100 periods a step: backward
+/// Euler's closed form `e₁ = (e₀ + Δt·v₀)/(1 + ω²Δt²)`, `v₁ = (e₁ − e₀)/Δt`
+/// for `e = u − u*` to 1e-9, every step (the link stays taut); the energy
+/// only decays; the ledger closes to 1e-9 with the dissipation booked.
+#[test]
+fn a_spring_at_a_hundred_periods_a_step_follows_backward_euler_s_closed_form() {
+    let mut network = chain(2);
+    network.nodes_mut().fix(0);
+    let material = Material {
+        law: LinkLawKind::Hookean,
+        ..Material::aluminium()
+    };
+    let youngs = material.youngs_modulus;
+    let field = 5e5;
+    let mut sheet = Sheet::new(network, material, ModelSwitches::elastic())
+        .unwrap()
+        .with_gravity(DVec3::new(field, 0.0, 0.0));
+    let k = youngs * AREA / SPACING;
+    let omega = (k / NODE_MASS).sqrt();
+    let rest = NODE_MASS * field / k;
+    let period = std::f64::consts::TAU / omega;
+    let dt = 100.0 * period;
+    let mut be = backward_euler(dt);
+    let initial = sheet.ledger(0.0, 0.0).total();
+    let (mut e, mut v) = (-rest, 0.0);
+    for step in 0..10 {
+        let r = be.step(&mut sheet, &mut [], dt).unwrap();
+        assert_eq!(r.dt, dt);
+        let e1 = (e + dt * v) / (1.0 + omega * omega * dt * dt);
+        v = (e1 - e) / dt;
+        e = e1;
+        let node = sheet.network().nodes();
+        let got = node.position(1).x - SPACING - rest;
+        assert!(
+            (got - e).abs() < 1e-9 * rest,
+            "step {step}: e = {got:e}, closed form {e:e}"
+        );
+        assert!(
+            (node.velocity(1).x - v).abs() < 1e-9 * rest / dt,
+            "step {step}: v = {:e}, closed form {v:e}",
+            node.velocity(1).x
+        );
+        let l = sheet.ledger(0.0, initial);
+        assert!(l.balance_error().abs() < 1e-9, "step {step}: {l:?}");
+    }
+    // The mechanical energy about the equilibrium only decays: at rest there.
+    assert!(sheet.totals().kinetic_energy < 1e-20, "not at rest");
+}
+
+/// A sheet held at its edges sags under gravity: backward Euler at 1/240 s
+/// (29 000 explicit steps a step) comes to rest at the static sag that the
+/// explicit solver, damped and run for long, settles to — within 0.5 % at
+/// the centre. Gravity 2000 m/s², so that the 11 × 11 sheet's sag is large
+/// against roundoff.
+#[test]
+fn the_static_sag_at_rapier_s_step_is_the_explicit_solver_s() {
+    let build = |damping: f64| {
+        let grid = SquareGrid {
+            side: 0.01,
+            ..SquareGrid::paper().nodes_per_side(11)
+        };
+        let mut network = grid.build().unwrap();
+        let edges = NodeSelection::edges(&network).unwrap();
+        network.fix(&edges);
+        let material = Material {
+            link_damping: damping,
+            ..Material::aluminium()
+        };
+        Sheet::new(network, material, ModelSwitches::elastic())
+            .unwrap()
+            .with_gravity(DVec3::new(0.0, 0.0, -2000.0))
+    };
+    let centre = 60;
+    // Explicit reference by dynamic relaxation: central differences with
+    // every velocity zeroed at each peak of the kinetic energy, which
+    // settles on the explicit force field's static equilibrium.
+    let mut explicit = build(0.0);
+    let mut cd = CentralDifference::new(TimeStep::default());
+    let mut last = 0.0;
+    let mut kinetic = 0.0;
+    for _ in 0..400 {
+        for _ in 0..500 {
+            let dt = cd.preferred_step(&explicit);
+            cd.step(&mut explicit, &mut [], dt).unwrap();
+            let k = explicit.totals().kinetic_energy;
+            if k < kinetic {
+                let nodes = explicit.network_mut().nodes_mut();
+                for i in 0..nodes.len() {
+                    nodes.velocities_mut().set(i, DVec3::ZERO);
+                }
+                kinetic = 0.0;
+            } else {
+                kinetic = k;
+            }
+        }
+        let z = explicit.network().nodes().position(centre).z;
+        if (z - last).abs() < 1e-7 * z.abs() {
+            break;
+        }
+        last = z;
+    }
+    let reference = explicit.network().nodes().position(centre).z;
+    // Backward Euler at 1/240 s, undamped: its own dissipation settles it.
+    let mut implicit = build(0.0);
+    let mut be = BackwardEuler::new(BackwardEulerSettings::default());
+    let dt = 1.0 / 240.0;
+    for _ in 0..60 {
+        let mut done = 0.0;
+        while done < dt * (1.0 - 1e-12) {
+            done += be.step(&mut implicit, &mut [], dt - done).unwrap().dt;
+        }
+    }
+    let sag = implicit.network().nodes().position(centre).z;
+    assert!(reference < -1e-5, "no sag: {reference:e}");
+    assert!(
+        rel(sag, reference) < 5e-3,
+        "backward Euler {sag:e} m, explicit {reference:e} m"
+    );
+    assert!(implicit.totals().kinetic_energy < 1e-12, "not at rest");
+}
+
+/// Tension only: a sheet squeezed to 99 % of its size carries nothing, so
+/// a large step leaves every node where it was, with no force and no
+/// stored energy.
+#[test]
+fn a_compressed_sheet_carries_nothing_in_a_large_step() {
+    let mut network = SquareGrid::paper().nodes_per_side(9).build().unwrap();
+    for p in network.nodes_mut().positions_mut().components_mut() {
+        for c in p.iter_mut() {
+            *c *= 0.99;
+        }
+    }
+    let start: Vec<DVec3> = network.nodes().positions().iter().collect();
+    let mut sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
+    let mut be = backward_euler(1.0 / 60.0);
+    be.step(&mut sheet, &mut [], 1.0 / 60.0).unwrap();
+    let nodes = sheet.network().nodes();
+    for (i, x) in start.iter().enumerate() {
+        assert_eq!(nodes.position(i), *x, "node {i} moved");
+    }
+    assert_eq!(sheet.totals().elastic_energy, 0.0);
+    assert!(sheet.link_forces().iter().all(|f| f == DVec3::ZERO));
+}
+
+/// Contact at the large step: a free sheet falling at 2 m/s onto a fixed
+/// sphere, stepped at 1/240 s, never leaves a node inside it, drapes over
+/// it (the centre held on top, the edges below) and the ledger closes,
+/// the impact's loss booked as backward Euler's dissipation.
+#[test]
+fn a_sheet_falling_on_a_sphere_at_a_large_step_stays_outside_it() {
+    let grid = SquareGrid {
+        side: 0.016,
+        ..SquareGrid::paper().nodes_per_side(11)
+    };
+    let mut network = grid.build().unwrap();
+    for i in 0..network.nodes().len() {
+        network
+            .nodes_mut()
+            .velocities_mut()
+            .set(i, DVec3::new(0.0, 0.0, -2.0));
+    }
+    let mut sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::elastic())
+        .unwrap()
+        .with_gravity(DVec3::new(0.0, 0.0, -9.81));
+    let radius = 0.004;
+    let centre = DVec3::new(0.0, 0.0, -radius - 1e-3);
+    let mut sphere = ContactBody::new(
+        std::sync::Arc::new(Ball { radius }),
+        centre,
+        f64::INFINITY,
+        maille::glam::DMat3::ZERO,
+    );
+    let initial = sheet.ledger(0.0, 0.0).total();
+    let mut be = BackwardEuler::new(BackwardEulerSettings::default());
+    let dt = 1.0 / 240.0;
+    for step in 0..8 {
+        let mut done = 0.0;
+        while done < dt * (1.0 - 1e-12) {
+            done += be
+                .step(&mut sheet, std::slice::from_mut(&mut sphere), dt - done)
+                .unwrap()
+                .dt;
+        }
+        for (i, x) in sheet.network().nodes().positions().iter().enumerate() {
+            let d = (x - centre).length();
+            assert!(
+                d > radius - 1e-9,
+                "step {step}: node {i} is {:e} m inside",
+                radius - d
+            );
+        }
+    }
+    let nodes = sheet.network().nodes();
+    let middle = nodes.position(nodes.len() / 2);
+    assert!(
+        (middle.z - (centre.z + radius)).abs() < 1e-4,
+        "the centre is not on top: {middle}"
+    );
+    assert!(
+        nodes.position(0).z < middle.z - 1e-3,
+        "the corner did not fall past"
+    );
+    // (1.9e-5 measured: the contact penalty is solved to the Newton
+    // tolerance, not exactly)
+    let l = sheet.ledger(0.0, initial);
+    assert!(l.balance_error().abs() < 1e-4, "{l:?}");
+}
