@@ -8,14 +8,18 @@
 //!   for slow scenes, Newton on the step's incremental potential with a
 //!   sparse Cholesky factorisation.
 
+#[cfg(feature = "large-step")]
 mod backward_euler;
 mod central_difference;
 mod implicit_midpoint;
+mod large_step_settings;
 mod time_step;
 
-pub use backward_euler::{BackwardEuler, BackwardEulerSettings};
+#[cfg(feature = "large-step")]
+pub use backward_euler::BackwardEuler;
 pub use central_difference::CentralDifference;
 pub use implicit_midpoint::{ImplicitMidpoint, ImplicitMidpointSettings};
+pub use large_step_settings::BackwardEulerSettings;
 pub use time_step::TimeStep;
 
 use crate::contact::{ContactBody, ContactReport};
@@ -133,7 +137,18 @@ impl IntegratorSettings {
         match self {
             IntegratorSettings::CentralDifference {} => Ok(()),
             IntegratorSettings::ImplicitMidpoint(s) => s.validate(),
-            IntegratorSettings::BackwardEuler(s) => s.validate(),
+            IntegratorSettings::BackwardEuler(s) => {
+                if cfg!(feature = "large-step") {
+                    s.validate()
+                } else {
+                    Err(crate::MailleError::InvalidParameter {
+                        name: "kind".into(),
+                        value: "backward-euler".into(),
+                        allowed: "central-difference or implicit-midpoint: this build of maille \
+                                  has no large-step feature (add it to use backward-euler)",
+                    })
+                }
+            }
         }
     }
 
@@ -146,7 +161,12 @@ impl IntegratorSettings {
                 Box::new(ImplicitMidpoint::new(s.clone(), time_step))
             }
             // (its step is its own `max_step`, not the stable-step rule)
+            #[cfg(feature = "large-step")]
             IntegratorSettings::BackwardEuler(s) => Box::new(BackwardEuler::new(s.clone())),
+            // Refused by `validate` without the feature; built anyway, the
+            // explicit step at least does not go wrong.
+            #[cfg(not(feature = "large-step"))]
+            IntegratorSettings::BackwardEuler(_) => Box::new(CentralDifference::new(time_step)),
         }
     }
 }

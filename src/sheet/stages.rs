@@ -394,6 +394,7 @@ impl Sheet {
     /// Books the energy a large implicit step's contact penalty holds (its
     /// change over the step, J, in the contact column) and the nodes it
     /// holds.
+    #[cfg_attr(not(feature = "large-step"), allow(dead_code))]
     pub(crate) fn book_contact_hold(&mut self, energy: f64, nodes: u32) {
         self.state.book(ExternalTerms {
             contact_dissipation: energy,
@@ -406,6 +407,7 @@ impl Sheet {
     /// work on the free nodes' move (J), and each support's impulse
     /// `−Δt·f(xⁿ⁺¹)` and work `−Δt·f·v` at its prescribed velocity `v0`
     /// (added to what contact already gave its step impulse).
+    #[cfg_attr(not(feature = "large-step"), allow(dead_code))]
     pub(crate) fn book_large_step(&mut self, gravity_work: f64, dt: f64, v0: &[DVec3]) {
         let s = &mut self.state;
         let mut support_impulse = DVec3::ZERO;
@@ -428,6 +430,7 @@ impl Sheet {
 
     /// Books energy a large implicit step dissipated numerically, J (in the
     /// ledger's damping column).
+    #[cfg_attr(not(feature = "large-step"), allow(dead_code))]
     pub(crate) fn book_numerical_dissipation(&mut self, energy: f64) {
         self.state.book(ExternalTerms {
             damping_dissipation: energy,
@@ -444,6 +447,7 @@ impl Sheet {
     /// ([`crate::material::heat::implicit_conduction`]), since the
     /// explicit one is unstable at such steps. The node totals are measured
     /// after. Returns the pass and the conduction's iterations.
+    #[cfg_attr(not(feature = "large-step"), allow(dead_code))]
     pub(crate) fn large_step_links(&mut self, dt: f64) -> (LinkPass, u32) {
         self.execution.rest.wake_all();
         self.step_dt = dt;

@@ -12,6 +12,7 @@ mod files;
 mod folders;
 mod fuzz;
 mod implicit;
+#[cfg(feature = "large-step")]
 mod large_step;
 mod link_law;
 mod momentum;

@@ -1,0 +1,77 @@
+//! The settings of the large implicit step ([`super::BackwardEuler`],
+//! feature `large-step`), which exist without the feature so that a
+//! scenario naming it is read and then refused with the reason.
+
+use crate::error::{MailleError, Result};
+use serde::{Deserialize, Serialize};
+
+/// Settings of the backward Euler integrator (`BackwardEuler`, feature
+/// `large-step`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BackwardEulerSettings {
+    /// The step, s (default: `1/240`); a rapier pipeline takes one step a
+    /// rapier step when this is at least rapier's.
+    pub max_step: f64,
+    /// Newton has converged when no node moves by more than this fraction
+    /// of the shortest link in an iteration (default: `1e-6`).
+    pub tolerance: f64,
+    /// Newton iterations before the step is halved and tried again
+    /// (default: `25`).
+    pub max_iterations: u32,
+    /// Smallest step, s (default: `1e-7`): a step that would have to be
+    /// halved below it is an error.
+    pub min_step: f64,
+}
+
+impl Default for BackwardEulerSettings {
+    fn default() -> Self {
+        Self {
+            max_step: 1.0 / 240.0,
+            tolerance: 1e-6,
+            max_iterations: 25,
+            min_step: 1e-7,
+        }
+    }
+}
+
+impl BackwardEulerSettings {
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] naming the first setting out of range.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &str, value: f64, allowed: &'static str| {
+            Err(MailleError::InvalidParameter {
+                name: name.into(),
+                value: value.to_string(),
+                allowed,
+            })
+        };
+        if !(self.max_step > 0.0 && self.max_step <= 10.0) {
+            return bad("max_step", self.max_step, "a step above 0 and at most 10 s");
+        }
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return bad(
+                "tolerance",
+                self.tolerance,
+                "a fraction above 0 and below 1",
+            );
+        }
+        if !(self.min_step > 0.0 && self.min_step <= self.max_step) {
+            return bad(
+                "min_step",
+                self.min_step,
+                "a step above 0 and at most max_step",
+            );
+        }
+        if self.max_iterations == 0 || self.max_iterations > 10_000 {
+            return bad(
+                "max_iterations",
+                self.max_iterations as f64,
+                "1 to 10000 iterations",
+            );
+        }
+        Ok(())
+    }
+}
