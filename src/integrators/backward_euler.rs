@@ -66,8 +66,6 @@ use glam::DVec3;
 pub struct BackwardEuler {
     settings: BackwardEulerSettings,
     system: Option<System>,
-    /// Newton iterations of the last step.
-    last_iterations: u32,
     /// The step the next one tries, s.
     next_step: f64,
 }
@@ -79,7 +77,6 @@ impl BackwardEuler {
             next_step: settings.max_step,
             settings,
             system: None,
-            last_iterations: 0,
         }
     }
 }
@@ -409,6 +406,19 @@ impl Integrator for BackwardEuler {
         self.settings.max_step
     }
 
+    fn memory(&self) -> super::IntegratorMemory {
+        super::IntegratorMemory {
+            next_dt: Some(self.next_step),
+            ..Default::default()
+        }
+    }
+
+    fn restore_memory(&mut self, memory: super::IntegratorMemory) {
+        if let Some(dt) = memory.next_dt {
+            self.next_step = dt;
+        }
+    }
+
     fn step(
         &mut self,
         sheet: &mut Sheet,
@@ -466,7 +476,7 @@ impl Integrator for BackwardEuler {
         let mut rejected = 0;
         let mut force_evaluations = 0;
         let bodies_seen: &[ContactBody] = bodies;
-        let (x, iterations, dt2) = loop {
+        let (x, iterations) = loop {
             let dt2 = dt * dt;
             // The bodies where they will be at the step's end, and the nodes
             // that may reach them.
@@ -652,12 +662,10 @@ impl Integrator for BackwardEuler {
                             "the large step's matrix M + Δt²K is not positive definite: {e:?}"
                         ),
                     })?;
-                let slope: f64 = -rhs.iter().map(|r| r * r).sum::<f64>();
                 let mut delta = rhs.clone();
                 llt.solve_in_place(MatMut::from_column_major_slice_mut(&mut delta, unknowns, 1));
                 // gᵀδ (< 0: a descent direction).
                 let descent: f64 = -rhs.iter().zip(&delta).map(|(r, d)| r * d).sum::<f64>();
-                let _ = slope;
                 // Converged when the full Newton step is below the
                 // tolerance (it measures the distance to the solution; a
                 // step the line search shortened does not).
@@ -680,8 +688,7 @@ impl Integrator for BackwardEuler {
                 // by safeguarded secant (Illinois) steps to |φ'| ≤ ¼|φ'(0)|.
                 // A plain backtracking search crawls here: from a slack
                 // sheet the Newton step is free fall, which overshoots by far.
-                let slope_at = |alpha: f64, trial: &mut [DVec3], f: &mut [DVec3]| -> (f64, f64) {
-                    let mut largest = 0.0f64;
+                let slope_at = |alpha: f64, trial: &mut [DVec3], f: &mut [DVec3]| -> f64 {
                     for i in 0..n {
                         let p = system.dof[i];
                         trial[i] = if p == u32::MAX {
@@ -689,7 +696,6 @@ impl Integrator for BackwardEuler {
                         } else {
                             let p = 3 * p as usize;
                             let step = alpha * DVec3::new(delta[p], delta[p + 1], delta[p + 2]);
-                            largest = largest.max(step.abs().max_element());
                             x[i] + step
                         };
                     }
@@ -704,7 +710,7 @@ impl Integrator for BackwardEuler {
                         let grad = mass[i] * (trial[i] - target[i]) - dt2 * f[i];
                         slope += grad.dot(DVec3::new(delta[p], delta[p + 1], delta[p + 2]));
                     }
-                    (slope, largest)
+                    slope
                 };
                 // The longest step that takes no node deeper into a body
                 // than a quarter of its thinnest half-size: the penalty is
@@ -730,12 +736,10 @@ impl Integrator for BackwardEuler {
                         top *= 0.5;
                     }
                 }
-                let (mut alpha, mut largest) = (top, 0.0);
-                let (slope_one, largest_one) = slope_at(top, &mut trial, &mut force);
+                let mut alpha = top;
+                let slope_one = slope_at(top, &mut trial, &mut force);
                 force_evaluations += 1;
-                if slope_one <= 0.25 * descent.abs() * top {
-                    largest = largest_one;
-                } else {
+                if slope_one > 0.25 * descent.abs() * top {
                     let (mut lo, mut d_lo) = (0.0f64, descent);
                     let (mut hi, mut d_hi) = (top, slope_one);
                     let mut side = 0i8;
@@ -743,10 +747,9 @@ impl Integrator for BackwardEuler {
                         let mut a = lo - d_lo * (hi - lo) / (d_hi - d_lo);
                         let width = hi - lo;
                         a = a.clamp(lo + 1e-3 * width, hi - 1e-3 * width);
-                        let (d, big) = slope_at(a, &mut trial, &mut force);
+                        let d = slope_at(a, &mut trial, &mut force);
                         force_evaluations += 1;
                         alpha = a;
-                        largest = big;
                         if d.abs() <= 0.25 * descent.abs() {
                             break;
                         }
@@ -775,16 +778,9 @@ impl Integrator for BackwardEuler {
                         break;
                     }
                     alpha *= 0.5;
-                    let (_, big) = slope_at(alpha, &mut trial, &mut force);
-                    largest = big;
-                }
-                if std::env::var("MAILLE_BE_DEBUG").is_ok() {
-                    eprintln!(
-                        "it {iterations} alpha {alpha:e} largest {largest:e} phi {phi:e} descent {descent:e}"
-                    );
+                    slope_at(alpha, &mut trial, &mut force);
                 }
                 std::mem::swap(&mut x, &mut trial);
-                let _ = largest;
                 if !x.iter().all(|p| p.is_finite()) {
                     return Err(MailleError::Unstable {
                         time: sheet.time(),
@@ -795,7 +791,7 @@ impl Integrator for BackwardEuler {
                 }
             }
             if converged {
-                break (x, iterations, dt2);
+                break (x, iterations);
             }
             rejected += 1;
             dt *= 0.5;
@@ -812,7 +808,6 @@ impl Integrator for BackwardEuler {
                 });
             }
         };
-        let _ = dt2;
         // The next step grows back towards max_step once Newton converges
         // easily.
         self.next_step = if iterations <= self.settings.max_iterations / 2 {
@@ -820,7 +815,6 @@ impl Integrator for BackwardEuler {
         } else {
             dt
         };
-        self.last_iterations = iterations;
 
         // Numerical dissipation (module docs), at the step's start plastic
         // strains; the supports' impulse and work at the end forces.
@@ -878,11 +872,6 @@ impl Integrator for BackwardEuler {
                 nodes.position.set(i, x[i]);
                 nodes.velocity.set(i, v1[i]);
             }
-        }
-        if std::env::var("MAILLE_BE_DEBUG").is_ok() {
-            eprintln!(
-                "D: jump {kinetic_jump:e} bregman {bregman:e} psi0 {psi_start:e} psi1 {psi_end:e} penalty change {penalty_change:e}"
-            );
         }
         sheet.book_numerical_dissipation(kinetic_jump + bregman.max(0.0));
         sheet.book_contact_hold(penalty_change, contact.nodes_in_contact);
