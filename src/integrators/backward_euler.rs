@@ -311,6 +311,21 @@ impl Penalty<'_> {
             })
     }
 
+    /// The penalty's energy at `x` with the bodies where they start, J.
+    fn energy_at_start(&self, x: &[DVec3]) -> f64 {
+        self.nodes
+            .iter()
+            .filter_map(|&i| {
+                let y = x[i as usize];
+                self.bodies
+                    .iter()
+                    .filter_map(|b| b.surface_point(y, b.rotation, b.translation))
+                    .map(|s| 0.5 * self.stiffness * (s - y).length_squared())
+                    .reduce(f64::max)
+            })
+            .sum()
+    }
+
     /// The penalty's energy at `x`, J.
     fn energy(&self, x: &[DVec3]) -> f64 {
         self.nodes
@@ -818,7 +833,14 @@ impl Integrator for BackwardEuler {
 
         // Numerical dissipation (module docs), at the step's start plastic
         // strains; the supports' impulse and work at the end forces.
-        let psi_start = data.energy(&x0, true);
+        // (The penalty at the start with the bodies where they start: a
+        // moving body's end pose would count the nodes it is about to meet
+        // as already deep inside it.)
+        let psi_start = data.energy(&x0, false)
+            + data
+                .penalty
+                .as_ref()
+                .map_or(0.0, |p| p.energy_at_start(&x0));
         let mut force = vec![DVec3::ZERO; n];
         let psi_end = data.energy_and_forces(&x, &mut force, true);
         let mut bregman = psi_start - psi_end;
@@ -843,7 +865,7 @@ impl Integrator for BackwardEuler {
         let mut penalty_change = 0.0;
         let mut pushes = Vec::new();
         if let Some(p) = &data.penalty {
-            penalty_change = p.energy(&x) - p.energy(&x0);
+            penalty_change = p.energy(&x) - p.energy_at_start(&x0);
             for &i in &p.nodes {
                 let i = i as usize;
                 if let Some((k, surface)) = p.surface_of(x[i]) {

@@ -391,9 +391,8 @@ impl Sheet {
         t.broken_links += pass.ruptures;
     }
 
-    /// Books the energy a large implicit step's contact penalty holds (its
-    /// change over the step, J, in the contact column) and the nodes it
-    /// holds.
+    /// Books the energy a large implicit step's contact removed (J, in the
+    /// contact column) and the nodes it held.
     #[cfg_attr(not(feature = "large-step"), allow(dead_code))]
     pub(crate) fn book_contact_hold(&mut self, energy: f64, nodes: u32) {
         self.state.book(ExternalTerms {

@@ -230,3 +230,41 @@ fn a_sheet_falling_on_a_sphere_at_a_large_step_stays_outside_it() {
     let l = sheet.ledger(0.0, initial);
     assert!(l.balance_error().abs() < 1e-4, "{l:?}");
 }
+
+/// The large step from a scenario file: `kind = "backward-euler"` with its
+/// keys reads, a bad value is refused naming it, and a `Simulation` steps
+/// the sheet with it (a few steps for 5 ms, far past the explicit limit),
+/// the projectile resting on the sheet. (Its ledger is not asserted: with
+/// a *dynamic* body the large step's contact does not yet book the energy
+/// its inelastic capture removes — README, "Large steps".)
+#[test]
+fn backward_euler_from_a_scenario_file() {
+    let text = "name = \"slow\"\nrecord_interval = 1e-3\ngravity = [0.0, 0.0, -9.81]\n\
+                [sheet]\nnodes_per_side = 15\n[end]\nt_end = 5e-3\nstop_on_rebound = false\nmax_balance_error = 100.0\n\
+                [[projectiles]]\nspeed = 1.0\n\
+                [integrator]\nkind = \"backward-euler\"\nmax_step = 1e-3\n";
+    let scenario = maille::scenario::parse(text, std::path::Path::new("slow.toml")).unwrap();
+    let mut sim = maille::simulation::Simulation::new(&scenario).unwrap();
+    let critical = sim.sheet().critical_time_step();
+    while sim.outcome().is_none() {
+        sim.step().unwrap();
+    }
+    let steps = sim.sheet().totals().steps;
+    assert!(steps <= 20, "{steps} steps for 5 ms");
+    assert!(1e-3 / critical > 1e3, "not a large step");
+    assert!(
+        sim.sheet()
+            .network()
+            .nodes()
+            .positions()
+            .iter()
+            .all(|p| p.is_finite()),
+        "not finite"
+    );
+    let bad = text.replace("max_step = 1e-3", "max_step = -1.0");
+    let e = maille::scenario::parse(&bad, std::path::Path::new("slow.toml"))
+        .and_then(|s| s.validate().map(|_| s))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("max_step"), "{e}");
+}
