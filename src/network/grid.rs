@@ -40,8 +40,18 @@ pub struct SquareGrid {
     pub side: f64,
     /// Sheet thickness `t`, m (default: `0.5e-3`).
     pub thickness: f64,
-    /// Lumped mass of every node, kg (default: `7.0748e-7`).
+    /// Lumped mass of every node, kg (default: `7.0748e-7`, the paper's);
+    /// not used when `density` is set.
     pub node_mass: f64,
+    /// Density of the sheet's material, kg/m³ (default: none). When set,
+    /// each node carries `ρ·t·(side/n)²` — the sheet's areal mass `ρ·t`
+    /// shared by its `n²` nodes — instead of `node_mass`, so a sheet of
+    /// any resolution has the same mass (and, with the default `t·h`
+    /// links, the same membrane stiffness `𝔼·t`): the paper's aluminium,
+    /// 2700, gives its 105² sheet 7.0727e-7 kg a node (the paper's
+    /// 7.0748e-7 to 0.03 %) and a 41² sheet 4.64e-6 kg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density: Option<f64>,
     /// Link cross-section rule (default: [`LinkArea::SheetSection`], `t·h`).
     pub link_area: LinkArea,
     /// Initial temperature of every node, K (default: `300`).
@@ -55,6 +65,7 @@ impl Default for SquareGrid {
             side: 0.076,
             thickness: 0.5e-3,
             node_mass: 7.0748e-7,
+            density: None,
             link_area: LinkArea::SheetSection,
             temperature: 300.0,
         }
@@ -78,12 +89,34 @@ impl SquareGrid {
         self.side / (self.nodes_per_side as f64 - 1.0)
     }
 
+    /// The mass of every node, kg: `ρ·t·(side/n)²` when `density` is set,
+    /// else `node_mass`.
+    pub fn mass_per_node(&self) -> f64 {
+        match self.density {
+            Some(rho) => {
+                let cell = self.side / self.nodes_per_side as f64;
+                rho * self.thickness * cell * cell
+            }
+            None => self.node_mass,
+        }
+    }
+
+    /// The paper's sheet material at another resolution: the same side,
+    /// thickness and areal mass (aluminium's 2700 kg/m³) at `n` nodes a
+    /// side.
+    pub fn paper_at(n: usize) -> Self {
+        Self {
+            density: Some(2700.0),
+            ..Self::paper().nodes_per_side(n)
+        }
+    }
+
     /// The link cross-section `A0` this builder gives, m².
     pub fn area(&self) -> f64 {
         let h = self.spacing();
         match self.link_area {
             LinkArea::SheetSection => self.thickness * h,
-            LinkArea::FromNodeMass { density } => self.node_mass / (2.0 * density * h),
+            LinkArea::FromNodeMass { density } => self.mass_per_node() / (2.0 * density * h),
             LinkArea::Explicit(a) => a,
         }
     }
@@ -124,6 +157,20 @@ impl SquareGrid {
             1e5,
             "a temperature above 0 and at most 1e5 K",
         )?;
+        if let Some(rho) = self.density {
+            positive_at_most(
+                "density",
+                rho,
+                1e6,
+                "a density above 0 and at most 1e6 kg/m³",
+            )?;
+            positive_at_most(
+                "density",
+                self.mass_per_node(),
+                1e9,
+                "a density giving each node a mass above 0 and at most 1e9 kg",
+            )?;
+        }
         if let LinkArea::FromNodeMass { density } = self.link_area {
             positive("link_area.from_node_mass.density", density)?;
         }
@@ -166,13 +213,14 @@ impl SquareGrid {
             (2 * n * (n - 1)) as u64,
         )?;
         let area = self.area();
+        let mass = self.mass_per_node();
         let h = self.spacing();
         let c = (n as f64 - 1.0) / 2.0;
         let mut nodes = Nodes::default();
         for j in 0..n {
             for i in 0..n {
                 let p = DVec3::new((i as f64 - c) * h, (j as f64 - c) * h, 0.0);
-                nodes.push(rotation * p + pose.centre, self.node_mass, self.temperature);
+                nodes.push(rotation * p + pose.centre, mass, self.temperature);
             }
         }
         let mut links = Links::default();

@@ -319,7 +319,11 @@ pub fn load_network(path: &Path, grid: &SquareGrid, temperature: f64) -> Result<
     };
     let mut nodes = Nodes::default();
     for n in &file.nodes {
-        nodes.push(n.position, n.mass.unwrap_or(grid.node_mass), temperature);
+        nodes.push(
+            n.position,
+            n.mass.unwrap_or(grid.mass_per_node()),
+            temperature,
+        );
     }
     let mut links = Links::default();
     for l in &file.links {

@@ -737,7 +737,7 @@ fn rapier_soft_body(n: usize, rounds: usize) -> Result<RapierTiming> {
     let body = SoftBodyBuilder::new(positions)
         .edges(network.links().ends().to_vec())
         .tension_only()
-        .particle_mass(grid.node_mass)
+        .particle_mass(grid.mass_per_node())
         .particle_radius(0.25 * h)
         .pinned_particles(edges.indices().iter().copied());
     world.insert_soft_body(body);

@@ -24,6 +24,7 @@ mod plugin;
 #[cfg(feature = "rapier-f64")]
 mod readme;
 mod reference;
+mod resolution;
 mod rest;
 mod robustness;
 mod smith1958;
