@@ -185,6 +185,11 @@ impl ContactBody {
         if self.shapes.is_empty() {
             return None;
         }
+        // A path whose box misses the body's is not sampled.
+        let (lo, hi) = self.world_aabb(self.rotation, self.translation);
+        if start.min(end).cmpgt(hi).any() || start.max(end).cmplt(lo).any() {
+            return None;
+        }
         let thinnest = self.thinnest_half_size();
         let length = (end - start).length();
         let samples = ((8.0 * length / thinnest).ceil() as usize).clamp(1, 256);

@@ -289,6 +289,8 @@ struct Penalty<'a> {
     stiffness: f64,
     /// Per body, the deepest a Newton iterate may take a node into it, m.
     max_depth: Vec<f64>,
+    /// Per body, its world box at the end pose.
+    boxes: Vec<(DVec3, DVec3)>,
 }
 
 impl Penalty<'_> {
@@ -297,13 +299,16 @@ impl Penalty<'_> {
         self.surface_of(x).map(|(_, s)| s)
     }
 
-    /// [`Self::surface`] with the body's index.
+    /// [`Self::surface`] with the body's index (a body whose end box
+    /// misses `x` is not queried).
     fn surface_of(&self, x: DVec3) -> Option<(usize, DVec3)> {
         self.bodies
             .iter()
             .zip(&self.poses)
+            .zip(&self.boxes)
             .enumerate()
-            .filter_map(|(k, (b, &(r, t)))| b.surface_point(x, r, t).map(|s| (k, s)))
+            .filter(|(_, (_, (lo, hi)))| x.cmpge(*lo).all() && x.cmple(*hi).all())
+            .filter_map(|(k, ((b, &(r, t)), _))| b.surface_point(x, r, t).map(|s| (k, s)))
             .max_by(|a, b| {
                 (a.1 - x)
                     .length_squared()
@@ -398,14 +403,7 @@ impl LinkData<'_> {
             .map(|l| self.state(l, x).energy)
             .sum();
         let penalty = match (&self.penalty, contact) {
-            (Some(p), true) => p
-                .nodes
-                .iter()
-                .filter_map(|&i| {
-                    p.surface(x[i as usize])
-                        .map(|s| 0.5 * p.stiffness * (s - x[i as usize]).length_squared())
-                })
-                .sum(),
+            (Some(p), true) => p.energy(x),
             _ => 0.0,
         };
         links + penalty
@@ -526,8 +524,14 @@ impl Integrator for BackwardEuler {
                     .iter()
                     .map(|b| 0.25 * b.thinnest_half_size())
                     .collect();
+                let boxes = bodies_seen
+                    .iter()
+                    .zip(&poses)
+                    .map(|(b, &(r, t))| b.world_aabb(r, t))
+                    .collect();
                 Some(Penalty {
                     bodies: bodies_seen,
+                    boxes,
                     poses,
                     nodes,
                     stiffness: 10.0 * link_stiffness,
@@ -874,19 +878,15 @@ impl Integrator for BackwardEuler {
             }
         }
         drop(data);
-        {
-            for (k, surface, j) in pushes {
-                {
-                    contact.nodes_in_contact += 1;
-                    let b = &mut bodies[k];
-                    let torque = (surface - b.center_of_mass).cross(j);
-                    b.impulse += j;
-                    b.angular_impulse += torque;
-                    b.linvel += b.inv_mass * j;
-                    b.angvel += b.inv_inertia * torque;
-                    b.nodes_in_contact += 1;
-                }
-            }
+        for (k, surface, j) in pushes {
+            contact.nodes_in_contact += 1;
+            let b = &mut bodies[k];
+            let torque = (surface - b.center_of_mass).cross(j);
+            b.impulse += j;
+            b.angular_impulse += torque;
+            b.linvel += b.inv_mass * j;
+            b.angvel += b.inv_inertia * torque;
+            b.nodes_in_contact += 1;
         }
         {
             let nodes = sheet.nodes_mut();
@@ -897,7 +897,7 @@ impl Integrator for BackwardEuler {
         }
         sheet.book_numerical_dissipation(kinetic_jump + bregman.max(0.0));
         sheet.book_contact_hold(penalty_change, contact.nodes_in_contact);
-        let (pass, _conduction) = sheet.large_step_links(dt);
+        let pass = sheet.large_step_links(dt);
         // The supports held their nodes against the end forces.
         sheet.book_large_step(gravity_work, dt, &v0);
         sheet.advance_clock(dt);

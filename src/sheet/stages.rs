@@ -66,6 +66,17 @@ fn intersect(a: &Range<usize>, b: &Range<usize>) -> Range<usize> {
     start..a.end.min(b.end).max(start)
 }
 
+/// A committed link pass into the totals: the stored energy and the
+/// largest stiffness it measured, the plastic work, released energy and
+/// ruptures it added.
+fn book_link_pass(t: &mut super::SheetTotals, pass: &LinkPass) {
+    t.elastic_energy = pass.elastic_energy;
+    t.plastic_work += pass.plastic_work;
+    t.released_at_rupture += pass.released;
+    t.max_tangent_stiffness = pass.max_stiffness;
+    t.broken_links += pass.ruptures;
+}
+
 impl Sheet {
     /// Starts a step: the supports listed afresh if they changed, every
     /// node awake under gravity, the per-support impulses cleared.
@@ -324,12 +335,7 @@ impl Sheet {
         let fused = !(self.material.link_damping > 0.0 && dt > 0.0);
         let kick = fused.then_some(h);
         let pass = self.link_pass(dt, true, 1.0, self.state.hottest, kick);
-        let t = &mut self.state.totals;
-        t.elastic_energy = pass.elastic_energy;
-        t.plastic_work += pass.plastic_work;
-        t.released_at_rupture += pass.released;
-        t.max_tangent_stiffness = pass.max_stiffness;
-        t.broken_links += pass.ruptures;
+        book_link_pass(&mut self.state.totals, &pass);
         if fused {
             self.state.track_support_kick(h);
             self.book_measure(h);
@@ -383,12 +389,7 @@ impl Sheet {
         for (ep, &t) in links.plastic_strain.iter_mut().zip(&s.trial_plastic_strain) {
             *ep = t;
         }
-        let t = &mut s.totals;
-        t.elastic_energy = pass.elastic_energy;
-        t.plastic_work += pass.plastic_work;
-        t.released_at_rupture += pass.released;
-        t.max_tangent_stiffness = pass.max_stiffness;
-        t.broken_links += pass.ruptures;
+        book_link_pass(&mut s.totals, pass);
     }
 
     /// Books the energy a large implicit step's contact removed (J, in the
@@ -445,23 +446,17 @@ impl Sheet {
     /// conduction is solved implicitly over `dt`
     /// ([`crate::material::heat::implicit_conduction`]), since the
     /// explicit one is unstable at such steps. The node totals are measured
-    /// after. Returns the pass and the conduction's iterations.
+    /// after.
     #[cfg_attr(not(feature = "large-step"), allow(dead_code))]
-    pub(crate) fn large_step_links(&mut self, dt: f64) -> (LinkPass, u32) {
+    pub(crate) fn large_step_links(&mut self, dt: f64) -> LinkPass {
         self.execution.rest.wake_all();
         self.step_dt = dt;
         let conduction = self.switches.conduction;
         self.switches.conduction = false;
         let pass = self.link_pass(dt, true, 1.0, self.state.hottest, None);
         self.switches.conduction = conduction;
-        let t = &mut self.state.totals;
-        t.elastic_energy = pass.elastic_energy;
-        t.plastic_work += pass.plastic_work;
-        t.released_at_rupture += pass.released;
-        t.max_tangent_stiffness = pass.max_stiffness;
-        t.broken_links += pass.ruptures;
+        book_link_pass(&mut self.state.totals, &pass);
         self.heat_kick(0.0);
-        let mut iterations = 0;
         let m = &self.material;
         if self.switches.thermal && conduction && m.conductivity > 0.0 && dt > 0.0 {
             let nodes = &mut self.state.network.nodes;
@@ -475,7 +470,7 @@ impl Sheet {
                 .iter()
                 .map(|&a| m.conductivity * a)
                 .collect();
-            iterations = crate::material::heat::implicit_conduction(
+            crate::material::heat::implicit_conduction(
                 &thermal_mass,
                 links.ends(),
                 &conductance,
@@ -485,7 +480,7 @@ impl Sheet {
             self.state.temperature_next_synced = false;
             self.measure_nodes(0.0, false);
         }
-        (pass, iterations)
+        pass
     }
 
     /// The state measured at the current positions and velocities, after an

@@ -228,6 +228,10 @@ fn a_sheet_falling_on_a_sphere_at_a_large_step_stays_outside_it() {
     // (1.9e-5 measured: the contact penalty is solved to the Newton
     // tolerance, not exactly)
     let l = sheet.ledger(0.0, initial);
+    eprintln!(
+        "falling sheet on a sphere: ledger error {:.2e}",
+        l.balance_error()
+    );
     assert!(l.balance_error().abs() < 1e-4, "{l:?}");
 }
 
@@ -246,6 +250,13 @@ fn backward_euler_from_a_scenario_file() {
     let scenario = maille::scenario::parse(text, std::path::Path::new("slow.toml")).unwrap();
     let mut sim = maille::simulation::Simulation::new(&scenario).unwrap();
     let critical = sim.sheet().critical_time_step();
+    sim.step().unwrap();
+    // (README's figure: what the dynamic sphere's contact leaves unbooked.)
+    eprintln!(
+        "dynamic sphere, one large step of {:.1e} s: ledger error {:.3}",
+        sim.sheet().totals().time,
+        sim.ledger().balance_error()
+    );
     while sim.outcome().is_none() {
         sim.step().unwrap();
     }
