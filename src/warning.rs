@@ -39,6 +39,21 @@ pub enum Warning {
         /// Simulated time, s.
         time: f64,
     },
+    /// A sheet's explicit substeps in one rapier step would have needed more
+    /// link updates than the pipeline's `substep_budget`: the sheet takes
+    /// large implicit steps instead (dissipative: right for a sheet at
+    /// rest or moving slowly, wrong for an impact; for an impact, use
+    /// `StepMode::Auto` or raise the budget).
+    SubstepBudget {
+        /// The sheet (its index in the `SheetSet`).
+        sheet: usize,
+        /// Substeps the rapier step would have needed.
+        substeps: u64,
+        /// Link updates they would have needed.
+        needed: u64,
+        /// The budget, link updates.
+        budget: u64,
+    },
     /// More sheet threads were asked than the machine has cores: the sheet
     /// steps on the cores (the results are the same).
     ThreadsClamped {
@@ -73,6 +88,17 @@ impl std::fmt::Display for Warning {
                 f,
                 "sheet {sheet}: node {node} reached {temperature:.0} K at t = {time:.3e} s, above the \
                  material's melting point of {melting_point} K: past what the model describes"
+            ),
+            Warning::SubstepBudget {
+                sheet,
+                substeps,
+                needed,
+                budget,
+            } => write!(
+                f,
+                "sheet {sheet}: one rapier step needs {substeps} explicit substeps ({needed} link updates, \
+                 more than substep_budget = {budget}): the sheet takes large implicit steps instead \
+                 (StepMode::Auto switches back to explicit for impacts; substep_budget = None keeps it explicit)"
             ),
             Warning::ThreadsClamped { asked, cores, used } => write!(
                 f,

@@ -13,4 +13,9 @@
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub mod rapier;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
+pub mod step_mode;
+#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub(crate) mod substeps;
+
+#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
+pub use step_mode::{StepKind, StepMode, StepReason, SwitchRule};

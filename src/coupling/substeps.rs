@@ -88,6 +88,15 @@ pub(crate) struct SubstepSheet<'a> {
     pub friction: f64,
     /// Its attached nodes, by track.
     pub attachments: &'a [TrackAttachment],
+    /// Steps once, in the first substep, over all `n` of them (a large
+    /// implicit step), instead of once per substep.
+    pub once: bool,
+    /// Integrator steps taken (counted by the loop).
+    pub steps: u32,
+    /// The integrator's iterations summed over its steps (counted by the loop).
+    pub iterations: u32,
+    /// Links that ruptured (counted by the loop).
+    pub ruptures: u32,
 }
 
 /// Scratch memory of the loop (no allocation per substep once warm).
@@ -140,7 +149,7 @@ pub(crate) fn run_substeps<H>(
     scratch: &mut SubstepScratch,
 ) -> Result<SubstepOutcome> {
     let mut outcome = SubstepOutcome::default();
-    for _ in 0..n {
+    for substep in 0..n {
         for t in tracks.iter_mut() {
             if t.dynamic {
                 t.body.linvel += h * t.gravity;
@@ -158,6 +167,11 @@ pub(crate) fn run_substeps<H>(
             }
         }));
         for (k, s) in sheets.iter_mut().enumerate() {
+            if s.once && substep > 0 {
+                continue;
+            }
+            // This sheet's step: the substep, or all of them.
+            let hs = if s.once { n as f64 * h } else { h };
             // Attached nodes: velocity that lands them on their body point.
             // The body gives them that change of momentum, and feels its
             // opposite.
@@ -169,14 +183,19 @@ pub(crate) fn run_substeps<H>(
                 let sheet = &mut *s.sheet;
                 for a in attachments {
                     let at = a.track;
-                    let (r, x) = scratch.aims[at];
                     let t = &mut tracks[at];
+                    let (r, x) = if s.once && advanced && n > 1 {
+                        let (r, x, _) = t.body.predicted_pose(t.body.linvel, t.body.angvel, hs);
+                        (r, x)
+                    } else {
+                        scratch.aims[at]
+                    };
                     for (&i, local) in a.nodes.iter().zip(&a.local) {
                         let i = i as usize;
                         let nodes = sheet.network().nodes();
                         let start = nodes.position(i);
                         scratch.attached_start.push(start);
-                        let v = ((r * *local + x) - start) / h;
+                        let v = ((r * *local + x) - start) / hs;
                         t.take(-nodes.masses()[i] * (v - nodes.velocity(i)), start);
                         sheet.set_node_velocity(i, v);
                     }
@@ -221,8 +240,11 @@ pub(crate) fn run_substeps<H>(
                     }
                 }
                 let sheet = &mut *s.sheet;
-                let step = s.integrator.step(sheet, &mut scratch.bodies, h - done)?;
+                let step = s.integrator.step(sheet, &mut scratch.bodies, hs - done)?;
                 outcome.add(&step);
+                s.steps += 1;
+                s.iterations += step.iterations;
+                s.ruptures += step.ruptures;
                 for (b, &ti) in scratch.bodies.iter().zip(&scratch.track) {
                     let t = &mut tracks[ti];
                     t.body.linvel = b.linvel;
@@ -255,8 +277,10 @@ pub(crate) fn run_substeps<H>(
                     sheet.book_held_work(held_work);
                 }
                 done += step.dt;
-                outcome.taken = outcome.taken.max(done);
-                if !fill || step.dt <= 0.0 || done >= h * (1.0 - 1e-12) {
+                if !s.once {
+                    outcome.taken = outcome.taken.max(done);
+                }
+                if !fill || step.dt <= 0.0 || done >= hs * (1.0 - 1e-12) {
                     break;
                 }
             }

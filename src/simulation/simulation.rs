@@ -710,6 +710,10 @@ impl Simulation {
             integrator: self.integrator.as_mut(),
             friction: 0.0,
             attachments: &self.attachments,
+            once: false,
+            steps: 0,
+            iterations: 0,
+            ruptures: 0,
         }];
         // Attached nodes are aimed where their body will be (advanced
         // poses, gravity on the dynamic bodies within the loop); without

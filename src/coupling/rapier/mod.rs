@@ -21,7 +21,8 @@ pub(crate) mod shape;
 mod sheet_set;
 
 pub use pipeline::{
-    ChainMailPipeline, PipelineParameters, PipelineReport, PoseMode, check_speed_cap,
+    ChainMailPipeline, PipelineParameters, PipelineReport, PoseMode, SheetStepReport,
+    check_speed_cap,
 };
 pub use shape::{ParryShape, check_shape};
 pub use sheet_set::{Attachment, ChainMailSheet, SheetHandle, SheetSet};

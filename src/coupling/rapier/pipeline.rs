@@ -5,6 +5,7 @@ use super::{SheetSet, check_shape};
 use crate::coupling::substeps::{
     SubstepScratch, SubstepSheet, Track, TrackAttachment, run_substeps,
 };
+use crate::coupling::step_mode::{StepKind, StepMode, StepReason};
 use crate::error::{MailleError, Result};
 use crate::rapier::geometry::Aabb;
 use crate::rapier::prelude::{
@@ -41,6 +42,16 @@ pub struct PipelineParameters {
     /// Most substeps in one rapier step (default: `1_000_000`); beyond, the
     /// step is an error naming the substep it would need.
     pub max_substeps: u32,
+    /// Most link updates (links × substeps) one rapier step may spend on a
+    /// [`StepMode::Explicit`] sheet (default: `Some(20_000_000)`, about
+    /// half a second of one core at the measured ~25 ns a link update);
+    /// beyond, that sheet's rapier step is taken by large implicit steps
+    /// (feature `large-step`) and [`Warning::SubstepBudget`] says so once.
+    /// `None`: no budget (explicit whatever it costs). [`StepMode::Auto`]'s
+    /// explicit steps through an event are not held to it.
+    ///
+    /// [`Warning::SubstepBudget`]: crate::Warning::SubstepBudget
+    pub substep_budget: Option<u64>,
 }
 
 impl Default for PipelineParameters {
@@ -48,6 +59,7 @@ impl Default for PipelineParameters {
         Self {
             pose_mode: PoseMode::Advanced,
             max_substeps: 1_000_000,
+            substep_budget: Some(20_000_000),
         }
     }
 }
@@ -68,6 +80,23 @@ pub struct PipelineReport {
     /// Warnings, each given once per pipeline (a speed cap that clips a fast
     /// coupled body, …). The library never prints: show them.
     pub warnings: Vec<crate::Warning>,
+    /// How each sheet (in the set's order) was stepped, and why.
+    pub sheets: Vec<SheetStepReport>,
+}
+
+/// How one sheet was stepped in one [`ChainMailPipeline::step`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SheetStepReport {
+    /// Explicit substeps or large steps.
+    pub kind: StepKind,
+    /// Why ([`StepReason::Forced`] unless the mode is [`StepMode::Auto`] or
+    /// the substep budget was exceeded).
+    pub reason: StepReason,
+    /// The sheet's integrator steps (substeps, or large steps and their cuts).
+    pub steps: u32,
+    /// The integrator's iterations summed over the steps (Newton's for
+    /// large steps, zero for central differences).
+    pub iterations: u32,
 }
 
 /// What [`ChainMailPipeline::finish`] restores after rapier's step.
@@ -122,6 +151,8 @@ pub struct ChainMailPipeline {
     warned_cap: bool,
     /// The sheets whose melting warning was given.
     warned_melting: Vec<bool>,
+    /// The sheets whose substep-budget warning was given.
+    warned_budget: Vec<bool>,
     steps: u64,
     fastest: f64,
 }
@@ -294,6 +325,8 @@ impl ChainMailPipeline {
         }
         self.tracks.clear();
         self.fastest = 0.0;
+        // The fastest body near each sheet, m/s (the switching rule's input).
+        let mut fastest_near = vec![0.0_f64; boxes.len()];
         let cap = real_in(params.max_linear_velocity());
         for handle in candidates {
             let Some(collider) = colliders.get(handle) else {
@@ -347,6 +380,9 @@ impl ChainMailPipeline {
                 .collect();
             if near.is_empty() {
                 continue;
+            }
+            for &k in &near {
+                fastest_near[k] = fastest_near[k].max(speed);
             }
             let track = match parent {
                 Some((h, rb)) => {
@@ -405,30 +441,96 @@ impl ChainMailPipeline {
         }
         report.bodies_near = self.tracks.len();
 
-        // 3. The substeps.
-        let mut preferred = f64::INFINITY;
-        for s in sheets.sheets_mut() {
-            let (sheet, integrator) = s.parts();
-            preferred = preferred.min(integrator.preferred_step(sheet));
+        // 3. How each sheet steps: its mode, the switching rule, the budget.
+        let mut kinds: Vec<(StepKind, StepReason)> = Vec::with_capacity(boxes.len());
+        for (k, s) in sheets.sheets_mut().enumerate() {
+            match &s.mode {
+                StepMode::Explicit => {}
+                StepMode::LargeStep(settings) => settings.validate()?,
+                StepMode::Auto(rule) => rule.validate()?,
+            }
+            let choice = match &s.mode {
+                StepMode::Explicit => (StepKind::Explicit, StepReason::Forced),
+                StepMode::LargeStep(_) => (StepKind::LargeStep, StepReason::Forced),
+                StepMode::Auto(_) => s.choose_step(fastest_near[k], dt),
+            };
+            if choice.0 == StepKind::LargeStep && !cfg!(feature = "large-step") {
+                return Err(MailleError::InvalidParameter {
+                    name: "mode".into(),
+                    value: format!("{:?} of sheet {k}", s.mode),
+                    allowed: "StepMode::Explicit: this build of maille has no large-step feature",
+                });
+            }
+            kinds.push(choice);
         }
-        // No substep long enough for a body to cross a node unseen.
-        for t in &self.tracks {
-            preferred = preferred.min(t.body.crossing_step());
-        }
-        let wanted = (dt / preferred).ceil().max(1.0);
-        if wanted.is_nan() || wanted > self.params.max_substeps as f64 {
+        // The substep: the stable step of the explicit sheets, and no body
+        // near one crossing a node unseen. An explicit-mode sheet that would
+        // spend more than the budget takes large steps instead.
+        let (n, preferred) = loop {
+            let mut preferred = f64::INFINITY;
+            let mut any = false;
+            for (s, (kind, _)) in sheets.sheets_mut().zip(&kinds) {
+                if *kind == StepKind::Explicit {
+                    any = true;
+                    let (sheet, integrator) = s.parts();
+                    preferred = preferred.min(integrator.preferred_step(sheet));
+                }
+            }
+            for t in &self.tracks {
+                if t.sheets.iter().any(|&k| kinds[k].0 == StepKind::Explicit) {
+                    preferred = preferred.min(t.body.crossing_step());
+                }
+            }
+            if !any {
+                break (1.0, dt);
+            }
+            let wanted = (dt / preferred).ceil().max(1.0);
+            let mut over = false;
+            if let Some(budget) = self.params.substep_budget
+                && wanted.is_finite()
+            {
+                for (k, s) in sheets.sheets_mut().enumerate() {
+                    let needed = wanted * s.sheet().network().links().len() as f64;
+                    if kinds[k] == (StepKind::Explicit, StepReason::Forced)
+                        && matches!(s.mode, StepMode::Explicit)
+                        && needed > budget as f64
+                        && cfg!(feature = "large-step")
+                    {
+                        let needed = needed as u64;
+                        kinds[k] = (StepKind::LargeStep, StepReason::Budget { needed });
+                        if self.warned_budget.len() <= k {
+                            self.warned_budget.resize(k + 1, false);
+                        }
+                        if !self.warned_budget[k] {
+                            self.warned_budget[k] = true;
+                            report.warnings.push(crate::Warning::SubstepBudget {
+                                sheet: k,
+                                needed,
+                                budget,
+                                substeps: wanted as u64,
+                            });
+                        }
+                        over = true;
+                    }
+                }
+            }
+            if !over {
+                break (wanted, preferred);
+            }
+        };
+        if n.is_nan() || n > self.params.max_substeps as f64 {
             return Err(MailleError::Unstable {
                 time: 0.0,
                 step: self.steps,
                 dt: preferred,
                 quantity: format!(
-                    "one rapier step of {dt:.3e} s needs {wanted} sheet substeps of at most {preferred:.3e} s, \
+                    "one rapier step of {dt:.3e} s needs {n} sheet substeps of at most {preferred:.3e} s, \
                      more than max_substeps = {}",
                     self.params.max_substeps
                 ),
             });
         }
-        let n = wanted as u32;
+        let n = n as u32;
         let h = dt / n as f64;
         report.substeps = n;
         report.substep = h;
@@ -450,14 +552,19 @@ impl ChainMailPipeline {
         let mut views: Vec<SubstepSheet<'_>> = sheets
             .sheets_mut()
             .zip(&attachments)
-            .map(|(s, a)| {
+            .zip(&kinds)
+            .map(|((s, a), &(kind, _))| {
                 let friction = s.friction;
-                let (sheet, integrator) = s.parts();
+                let (sheet, integrator) = s.parts_for(kind);
                 SubstepSheet {
                     sheet,
                     integrator,
                     friction,
                     attachments: a,
+                    once: kind == StepKind::LargeStep,
+                    steps: 0,
+                    iterations: 0,
+                    ruptures: 0,
                 }
             })
             .collect();
@@ -470,7 +577,21 @@ impl ChainMailPipeline {
             true,
             &mut self.substep_scratch,
         )?;
+        report.sheets = views
+            .iter()
+            .zip(&kinds)
+            .map(|(v, &(kind, reason))| SheetStepReport {
+                kind,
+                reason,
+                steps: v.steps,
+                iterations: v.iterations,
+            })
+            .collect();
+        let ruptures: Vec<u32> = views.iter().map(|v| v.ruptures).collect();
         drop(views);
+        for (s, r) in sheets.sheets_mut().zip(ruptures) {
+            s.switch.last_ruptures = r;
+        }
         report.ruptures = outcome.ruptures;
         report.nodes_in_contact = outcome.nodes_in_contact;
 

@@ -2,7 +2,8 @@
 
 use super::convert::{quat_in, vec_in};
 use crate::error::{MailleError, Result};
-use crate::integrators::{Integrator, IntegratorSettings, TimeStep};
+use crate::coupling::step_mode::{StepKind, StepMode, SwitchState};
+use crate::integrators::{BackwardEulerSettings, Integrator, IntegratorSettings, TimeStep};
 use crate::network::NodeSelection;
 use crate::rapier::prelude::{RigidBodyHandle, RigidBodySet};
 use crate::sheet::Sheet;
@@ -29,10 +30,16 @@ pub struct Attachment {
 }
 
 /// A sheet in a rapier scene: the [`Sheet`], the integrator that advances
-/// it, its attachments and its friction with bodies.
+/// it, how the pipeline steps it ([`StepMode`]), its attachments and its
+/// friction with bodies.
 pub struct ChainMailSheet {
     sheet: Sheet,
     integrator: Box<dyn Integrator + Send>,
+    /// The large-step integrator, built when first used.
+    large: Option<Box<dyn Integrator + Send>>,
+    /// How the pipeline steps the sheet (default: [`StepMode::Explicit`]).
+    pub mode: StepMode,
+    pub(crate) switch: SwitchState,
     pub(crate) attachments: Vec<Attachment>,
     /// Coulomb friction coefficient between this sheet and every body,
     /// dimensionless (default: `0`, frictionless as in the paper).
@@ -48,6 +55,9 @@ impl ChainMailSheet {
         Self {
             sheet,
             integrator: IntegratorSettings::CentralDifference {}.build(TimeStep::default()),
+            large: None,
+            mode: StepMode::Explicit,
+            switch: SwitchState::default(),
             attachments: Vec::new(),
             friction: 0.0,
             gravity: None,
@@ -58,6 +68,22 @@ impl ChainMailSheet {
     #[must_use]
     pub fn with_integrator(mut self, settings: &IntegratorSettings, time_step: TimeStep) -> Self {
         self.integrator = settings.build(time_step);
+        self
+    }
+
+    /// Steps the sheet by `mode`: explicit substeps, large steps, or
+    /// switched between them ([`StepMode::Auto`]).
+    ///
+    /// ```
+    /// # use maille::coupling::rapier::ChainMailSheet;
+    /// # use maille::coupling::{StepMode, SwitchRule};
+    /// # fn f(sheet: maille::sheet::Sheet) -> ChainMailSheet {
+    /// ChainMailSheet::new(sheet).with_mode(StepMode::Auto(SwitchRule::default()))
+    /// # }
+    /// ```
+    #[must_use]
+    pub fn with_mode(mut self, mode: StepMode) -> Self {
+        self.mode = mode;
         self
     }
 
@@ -94,6 +120,42 @@ impl ChainMailSheet {
 
     pub(crate) fn parts(&mut self) -> (&mut Sheet, &mut (dyn Integrator + Send)) {
         (&mut self.sheet, self.integrator.as_mut())
+    }
+
+    /// The switching rule's choice for the next rapier step of `dt` (s),
+    /// with `fastest` the fastest body near the sheet (m/s).
+    pub(crate) fn choose_step(
+        &mut self,
+        fastest: f64,
+        dt: f64,
+    ) -> (StepKind, crate::coupling::StepReason) {
+        let StepMode::Auto(rule) = &self.mode else {
+            return (StepKind::Explicit, crate::coupling::StepReason::Forced);
+        };
+        let plastic = self.sheet.network().links().plastic_strains();
+        self.switch.choose(rule, fastest, plastic, dt)
+    }
+
+    /// The sheet and the integrator of `kind` (the large one built on
+    /// first use, with the mode's settings).
+    pub(crate) fn parts_for(
+        &mut self,
+        kind: StepKind,
+    ) -> (&mut Sheet, &mut (dyn Integrator + Send)) {
+        match kind {
+            StepKind::Explicit => (&mut self.sheet, self.integrator.as_mut()),
+            StepKind::LargeStep => {
+                let settings = match &self.mode {
+                    StepMode::LargeStep(s) => s.clone(),
+                    StepMode::Auto(rule) => rule.large_step.clone(),
+                    StepMode::Explicit => BackwardEulerSettings::default(),
+                };
+                let large = self.large.get_or_insert_with(|| {
+                    IntegratorSettings::BackwardEuler(settings).build(TimeStep::default())
+                });
+                (&mut self.sheet, large.as_mut())
+            }
+        }
     }
 
     /// The attachments.
