@@ -54,8 +54,12 @@ pub struct SwitchRule {
     /// ballistic speeds).
     pub fast_body_speed: f64,
     /// A link whose plastic strain grew faster than this over the last
-    /// engine step is an event, 1/s (default: `1`: at 1/240 s, 0.4 % of
-    /// plastic strain in one step).
+    /// engine step is an event, 1/s (default: `10`). Measured on the
+    /// paper's sphere at 600 m/s through a 21² paper sheet at rapier steps
+    /// of 1e-4 s (`tests/it/switching.rs`): 150 /s in the step after
+    /// perforation, then the torn sheet's ringing flaps at 2–12 /s for
+    /// milliseconds; an impact's own rates are far above (and its body is
+    /// near anyway).
     pub plastic_strain_rate: f64,
     /// Time without an event before explicit substeps give way to large
     /// steps again, s (default: `1e-3`: several wave transits of a
@@ -69,7 +73,7 @@ impl Default for SwitchRule {
     fn default() -> Self {
         Self {
             fast_body_speed: 50.0,
-            plastic_strain_rate: 1.0,
+            plastic_strain_rate: 10.0,
             calm_time: 1e-3,
             large_step: BackwardEulerSettings::default(),
         }
@@ -237,13 +241,16 @@ mod tests {
         let rule = SwitchRule::default();
         let mut s = SwitchState::default();
         s.choose(&rule, 0.0, &[0.0, 0.0], 1e-3);
-        // 0.002 of plastic strain in 1 ms: 2 /s > 1 /s
-        let (k, r) = s.choose(&rule, 0.0, &[0.0, 0.002], 1e-3);
+        // 0.02 of plastic strain in 1 ms: 20 /s > 10 /s
+        let (k, r) = s.choose(&rule, 0.0, &[0.0, 0.02], 1e-3);
         assert_eq!(k, StepKind::Explicit);
-        assert!(matches!(r, StepReason::Yielding { rate } if (rate - 2.0).abs() < 1e-9));
-        // 0.0005 in 1 ms: 0.5 /s is not
+        assert!(matches!(r, StepReason::Yielding { rate } if (rate - 20.0).abs() < 1e-9));
+        // 0.005 in 1 ms: 5 /s is not
         let mut s = SwitchState::default();
         s.choose(&rule, 0.0, &[0.0, 0.0], 1e-3);
-        assert_eq!(s.choose(&rule, 0.0, &[0.0, 0.0005], 1e-3).0, StepKind::LargeStep);
+        assert_eq!(
+            s.choose(&rule, 0.0, &[0.0, 0.005], 1e-3).0,
+            StepKind::LargeStep
+        );
     }
 }

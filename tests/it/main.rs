@@ -31,5 +31,7 @@ mod smith1958;
 mod stability;
 mod supports;
 mod switches;
+#[cfg(all(feature = "large-step", feature = "rapier-f64"))]
+mod switching;
 mod symmetry;
 mod waves;

@@ -2,10 +2,10 @@
 
 use super::convert::{real_in, vec_in, vec_out};
 use super::{SheetSet, check_shape};
+use crate::coupling::step_mode::{StepKind, StepMode, StepReason};
 use crate::coupling::substeps::{
     SubstepScratch, SubstepSheet, Track, TrackAttachment, run_substeps,
 };
-use crate::coupling::step_mode::{StepKind, StepMode, StepReason};
 use crate::error::{MailleError, Result};
 use crate::rapier::geometry::Aabb;
 use crate::rapier::prelude::{
@@ -257,19 +257,36 @@ impl ChainMailPipeline {
 
         // 1. Where the sheets are, and how far their nodes can go.
         let mut boxes = Vec::new();
+        // For the switching rule: the box of the nodes slower than its fast
+        // speed (a fragment carried off with a projectile is not the sheet
+        // the projectile is near).
+        let mut slow_boxes = Vec::new();
         for s in sheets.sheets_mut() {
             let g = s.gravity.unwrap_or(gravity);
             s.sheet_mut().set_gravity(g);
+            let fast = match &s.mode {
+                StepMode::Auto(rule) => rule.fast_body_speed,
+                _ => f64::INFINITY,
+            };
             let nodes = s.sheet().network().nodes();
             let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-            let mut speed: f64 = 0.0;
+            let (mut slo, mut shi) = (lo, hi);
+            let (mut speed, mut slow): (f64, f64) = (0.0, 0.0);
             for (x, v) in nodes.positions().iter().zip(nodes.velocities().iter()) {
                 lo = lo.min(x);
                 hi = hi.max(x);
-                speed = speed.max(v.length());
+                let vi = v.length();
+                speed = speed.max(vi);
+                if vi <= fast {
+                    slo = slo.min(x);
+                    shi = shi.max(x);
+                    slow = slow.max(vi);
+                }
             }
             let reach = DVec3::splat(speed * dt + 0.5 * g.length() * dt * dt);
             boxes.push((lo - reach, hi + reach));
+            let reach = DVec3::splat(slow * dt + 0.5 * g.length() * dt * dt);
+            slow_boxes.push((slo - reach, shi + reach));
         }
         let (mut all_lo, mut all_hi) =
             (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
@@ -382,7 +399,10 @@ impl ChainMailPipeline {
                 continue;
             }
             for &k in &near {
-                fastest_near[k] = fastest_near[k].max(speed);
+                let (slo, shi) = slow_boxes[k];
+                if (lo - reach).cmple(shi).all() && (hi + reach).cmpge(slo).all() {
+                    fastest_near[k] = fastest_near[k].max(speed);
+                }
             }
             let track = match parent {
                 Some((h, rb)) => {

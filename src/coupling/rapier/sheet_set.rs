@@ -1,8 +1,8 @@
 //! The sheets of a rapier scene, and their attachments to rigid bodies.
 
 use super::convert::{quat_in, vec_in};
-use crate::error::{MailleError, Result};
 use crate::coupling::step_mode::{StepKind, StepMode, SwitchState};
+use crate::error::{MailleError, Result};
 use crate::integrators::{BackwardEulerSettings, Integrator, IntegratorSettings, TimeStep};
 use crate::network::NodeSelection;
 use crate::rapier::prelude::{RigidBodyHandle, RigidBodySet};
