@@ -107,6 +107,9 @@ pub(crate) struct SubstepScratch {
     bodies: Vec<ContactBody>,
     track: Vec<usize>,
     attached_start: Vec<DVec3>,
+    /// Each attached node's distance from its body point at the engine
+    /// step's start, m (all sheets' attachments in order).
+    lags: Vec<DVec3>,
 }
 
 /// What the substeps did.
@@ -149,7 +152,25 @@ pub(crate) fn run_substeps<H>(
     scratch: &mut SubstepScratch,
 ) -> Result<SubstepOutcome> {
     let mut outcome = SubstepOutcome::default();
+    // Where the attached nodes are against their body points now: apart,
+    // when the engine's contacts or joints moved a holder otherwise than
+    // the last step's substeps predicted. The gap closes evenly over the
+    // engine step (a change of velocity gap/Δt), not in the first substep
+    // (gap/h, a shock of thousands of m/s for a frame landing on a box).
+    scratch.lags.clear();
+    for s in sheets.iter() {
+        for a in s.attachments {
+            let b = &tracks[a.track].body;
+            let nodes = s.sheet.network().nodes();
+            for (&i, local) in a.nodes.iter().zip(&a.local) {
+                scratch
+                    .lags
+                    .push(nodes.position(i as usize) - (b.rotation * *local + b.translation));
+            }
+        }
+    }
     for substep in 0..n {
+        let mut lag_at = 0;
         for t in tracks.iter_mut() {
             if t.dynamic {
                 t.body.linvel += h * t.gravity;
@@ -167,14 +188,21 @@ pub(crate) fn run_substeps<H>(
             }
         }));
         for (k, s) in sheets.iter_mut().enumerate() {
+            let mut lag_at_sheet = lag_at;
+            lag_at += s.attachments.iter().map(|a| a.nodes.len()).sum::<usize>();
             if s.once && substep > 0 {
                 continue;
             }
             // This sheet's step: the substep, or all of them.
             let hs = if s.once { n as f64 * h } else { h };
-            // Attached nodes: velocity that lands them on their body point.
-            // The body gives them that change of momentum, and feels its
-            // opposite.
+            // Attached nodes: velocity that lands them on their body point
+            // (less the part of their lag still to close). The body gives
+            // them that change of momentum, and feels its opposite.
+            let left = if s.once {
+                0.0
+            } else {
+                1.0 - (substep + 1) as f64 / n as f64
+            };
             scratch.attached_start.clear();
             let attachments = s.attachments;
             {
@@ -195,7 +223,9 @@ pub(crate) fn run_substeps<H>(
                         let nodes = sheet.network().nodes();
                         let start = nodes.position(i);
                         scratch.attached_start.push(start);
-                        let v = ((r * *local + x) - start) / hs;
+                        let lag = scratch.lags[lag_at_sheet];
+                        lag_at_sheet += 1;
+                        let v = ((r * *local + x + left * lag) - start) / hs;
                         t.take(-nodes.masses()[i] * (v - nodes.velocity(i)), start);
                         sheet.set_node_velocity(i, v);
                     }

@@ -56,10 +56,14 @@ use crate::contact::ContactBody;
 use crate::error::{MailleError, Result};
 use crate::material::LinkLawKind;
 use crate::sheet::Sheet;
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{MatMut, Side};
+use faer::{Conj, MatMut, Par, Side};
 use glam::DVec3;
 
 /// The backward Euler integrator for large steps (see the module's docs).
@@ -68,6 +72,8 @@ pub struct BackwardEuler {
     system: Option<System>,
     /// The step the next one tries, s.
     next_step: f64,
+    /// Steps in a row that converged easily at `next_step`.
+    easy: u32,
 }
 
 impl BackwardEuler {
@@ -75,6 +81,7 @@ impl BackwardEuler {
     pub fn new(settings: BackwardEulerSettings) -> Self {
         Self {
             next_step: settings.max_step,
+            easy: 0,
             settings,
             system: None,
         }
@@ -97,7 +104,11 @@ struct System {
     /// Per link with both ends free, the slots of its off-diagonal block
     /// `[r][c]` (row in the later node, column in the earlier one).
     off: Vec<Option<[[usize; 3]; 3]>>,
-    symbolic: SymbolicLlt<usize>,
+    /// The symbolic factorisation (supernodal, AMD ordering), once per sheet.
+    symbolic: SymbolicCholesky<usize>,
+    /// The factor's values and the factorisation's scratch, reused.
+    factor: Vec<f64>,
+    scratch: MemBuffer,
 }
 
 impl System {
@@ -192,13 +203,31 @@ impl System {
         let symbolic = {
             let pattern =
                 SymbolicSparseColMatRef::new_checked(unknowns, unknowns, &col_ptr, None, &row_idx);
-            SymbolicLlt::try_new(pattern, Side::Lower).map_err(|e| MailleError::Unstable {
+            // Supernodal: a grid's fill is dense enough for its blocked
+            // kernels to beat the simplicial one (faer's automatic choice
+            // took the simplicial for a 41² sheet, at 4 ms a factorisation).
+            factorize_symbolic_cholesky(
+                pattern,
+                Side::Lower,
+                SymmetricOrdering::Amd,
+                CholeskySymbolicParams {
+                    supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                    ..Default::default()
+                },
+            )
+            .map_err(|e| MailleError::Unstable {
                 time: sheet.time(),
                 step: sheet.totals().steps,
                 dt: 0.0,
                 quantity: format!("the large step's symbolic factorisation failed: {e:?}"),
             })?
         };
+        let factor = vec![0.0; symbolic.len_val()];
+        let scratch = MemBuffer::new(
+            symbolic
+                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+                .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq)),
+        );
         Ok(Self {
             dof,
             supports,
@@ -208,6 +237,8 @@ impl System {
             diagonal,
             off,
             symbolic,
+            factor,
+            scratch,
         })
     }
 }
@@ -274,6 +305,16 @@ fn link_state(
         stiffness,
     }
 }
+
+/// Elastic strain below zero within which a slack link keeps its axial
+/// stiffness in Newton's matrix ([`LinkData::newton_stiffness`]): about a
+/// sheet's strain when it sags under its own weight (a 76 mm aluminium
+/// sheet sags 70 µm: strains near 1e-6). Measured on
+/// `examples/drop_then_strike.rs` (0.3 s of settling): 752 Newton
+/// iterations with none, 648 with 1e-6, 657 with 1e-5, 3350 with 1e-4 (a
+/// band that wide holds links that stay slack at the solution, and Newton
+/// with their stiffness converges only linearly).
+const NEAR_SLACK: f64 = 1e-6;
 
 /// Contact inside the solve: each body at its pose at the step's end, and
 /// a penalty `½κ·d²` on a node `d` deep in it (frictionless; `κ` a
@@ -367,6 +408,54 @@ impl LinkData<'_> {
             x[a as usize],
             x[b as usize],
         )
+    }
+
+    /// The stiffness Newton's matrix gives link `l` at `x`: its own while
+    /// taut; while slack by less than `NEAR_SLACK` of elastic strain, the
+    /// axial stiffness it takes the moment it goes taut. (A slack link
+    /// with none sends the Newton step far through its kink, the line
+    /// search stops it there, still just slack, and the next iteration
+    /// does the same: Newton crawls at steps of `1/(k+1)`. With the
+    /// stiffness it reaches the kink's far side at once; the matrix stays
+    /// positive definite and the direction a descent one.)
+    ///
+    /// Returns the stiffness and whether it is the near-slack one; `near`
+    /// off gives the exact matrix.
+    fn newton_stiffness(&self, l: usize, x: &[DVec3], near: bool) -> Option<([[f64; 3]; 3], bool)> {
+        let s = self.state(l, x);
+        if s.energy != 0.0 {
+            return Some((s.stiffness, false));
+        }
+        if !near {
+            return None;
+        }
+        let [a, b] = self.ends[l];
+        let d = x[b as usize] - x[a as usize];
+        let l2 = d.length_squared();
+        let l0 = self.rest[l];
+        if l2 == 0.0 {
+            return None;
+        }
+        let stretch_sq = l2 / (l0 * l0);
+        let (strain, k) = match self.law {
+            LinkLawKind::GreenLagrange => (
+                0.5 * (stretch_sq - 1.0),
+                self.area[l] / l0 * self.youngs * stretch_sq,
+            ),
+            LinkLawKind::Hookean => (stretch_sq.sqrt() - 1.0, self.area[l] * self.youngs / l0),
+        };
+        if strain - self.plastic[l] < -NEAR_SLACK {
+            return None;
+        }
+        let n = d / l2.sqrt();
+        let nn = [n.x, n.y, n.z];
+        let mut stiffness = [[0.0; 3]; 3];
+        for (r, row) in stiffness.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = k * nn[r] * nn[c];
+            }
+        }
+        Some((stiffness, true))
     }
 
     /// `Σ ψ` and the link forces on every node at `x` (with the contact
@@ -582,6 +671,10 @@ impl Integrator for BackwardEuler {
             let mut trial = x.clone();
             let mut iterations = 0;
             let mut converged = unknowns == 0;
+            // The near-slack stiffness while far from the solution; the exact
+            // matrix near it, where the Newton step's length is the distance
+            // to the solution the convergence test takes it for.
+            let mut near_slack = true;
             while !converged {
                 if iterations == self.settings.max_iterations {
                     break;
@@ -592,6 +685,7 @@ impl Integrator for BackwardEuler {
                 force_evaluations += 1;
                 let phi = objective(&x, psi);
                 system.values.fill(0.0);
+                let mut modified = false;
                 for i in 0..n {
                     let p = system.dof[i];
                     if p == u32::MAX {
@@ -611,10 +705,10 @@ impl Integrator for BackwardEuler {
                     if !data.intact[l] {
                         continue;
                     }
-                    let s = data.state(l, &x);
-                    if s.energy == 0.0 {
+                    let Some((k, near)) = data.newton_stiffness(l, &x, near_slack) else {
                         continue;
-                    }
+                    };
+                    modified |= near;
                     let [a, b] = data.ends[l];
                     for node in [a, b] {
                         let p = system.dof[node as usize];
@@ -622,7 +716,6 @@ impl Integrator for BackwardEuler {
                             continue;
                         }
                         let d = &system.diagonal[p as usize];
-                        let k = &s.stiffness;
                         system.values[d[0]] += dt2 * k[0][0];
                         system.values[d[1]] += dt2 * k[1][0];
                         system.values[d[2]] += dt2 * k[2][0];
@@ -633,7 +726,7 @@ impl Integrator for BackwardEuler {
                     if let Some(o) = &system.off[l] {
                         for r in 0..3 {
                             for c in 0..3 {
-                                system.values[o[r][c]] -= dt2 * s.stiffness[r][c];
+                                system.values[o[r][c]] -= dt2 * k[r][c];
                             }
                         }
                     }
@@ -662,34 +755,58 @@ impl Integrator for BackwardEuler {
                         system.values[slot[5]] += k * nn.z * nn.z;
                     }
                 }
-                let matrix = SparseColMatRef::new(
-                    SymbolicSparseColMatRef::new_checked(
-                        unknowns,
-                        unknowns,
-                        &system.col_ptr,
-                        None,
-                        &system.row_idx,
-                    ),
-                    &system.values,
-                );
-                let llt = Llt::try_new_with_symbolic(system.symbolic.clone(), matrix, Side::Lower)
-                    .map_err(|e| MailleError::Unstable {
-                        time: sheet.time(),
-                        step: sheet.totals().steps,
-                        dt,
-                        quantity: format!(
-                            "the large step's matrix M + Δt²K is not positive definite: {e:?}"
-                        ),
-                    })?;
                 let mut delta = rhs.clone();
-                llt.solve_in_place(MatMut::from_column_major_slice_mut(&mut delta, unknowns, 1));
+                {
+                    let System {
+                        symbolic,
+                        factor,
+                        scratch,
+                        col_ptr,
+                        row_idx,
+                        values,
+                        ..
+                    } = &mut *system;
+                    let matrix = SparseColMatRef::new(
+                        SymbolicSparseColMatRef::new_checked(
+                            unknowns, unknowns, &*col_ptr, None, &*row_idx,
+                        ),
+                        &*values,
+                    );
+                    let llt = symbolic
+                        .factorize_numeric_llt::<f64>(
+                            factor,
+                            matrix,
+                            Side::Lower,
+                            LltRegularization::default(),
+                            Par::Seq,
+                            MemStack::new(scratch),
+                            Default::default(),
+                        )
+                        .map_err(|e| MailleError::Unstable {
+                            time: sheet.time(),
+                            step: sheet.totals().steps,
+                            dt,
+                            quantity: format!(
+                                "the large step's matrix M + Δt²K is not positive definite: {e:?}"
+                            ),
+                        })?;
+                    llt.solve_in_place_with_conj(
+                        Conj::No,
+                        MatMut::from_column_major_slice_mut(&mut delta, unknowns, 1),
+                        Par::Seq,
+                        MemStack::new(scratch),
+                    );
+                }
                 // gᵀδ (< 0: a descent direction).
                 let descent: f64 = -rhs.iter().zip(&delta).map(|(r, d)| r * d).sum::<f64>();
                 // Converged when the full Newton step is below the
                 // tolerance (it measures the distance to the solution; a
                 // step the line search shortened does not).
                 let newton_step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-                if newton_step < tolerance {
+                if newton_step < 1e3 * tolerance {
+                    near_slack = false;
+                }
+                if newton_step < tolerance && !modified {
                     for i in 0..n {
                         let p = system.dof[i];
                         if p != u32::MAX {
@@ -827,13 +944,23 @@ impl Integrator for BackwardEuler {
                 });
             }
         };
-        // The next step grows back towards max_step once Newton converges
-        // easily.
-        self.next_step = if iterations <= self.settings.max_iterations / 2 {
-            (2.0 * dt).min(self.settings.max_step)
+        // The next step grows back towards max_step once Newton has
+        // converged easily (in half its iterations) at this one for
+        // GROW_AFTER steps in a row: retrying the step that just failed
+        // at every step would waste a failed Newton solve each time.
+        const GROW_AFTER: u32 = 4;
+        if rejected > 0 || iterations > self.settings.max_iterations / 2 {
+            self.easy = 0;
+            self.next_step = dt;
         } else {
-            dt
-        };
+            self.easy += 1;
+            if self.easy >= GROW_AFTER {
+                self.easy = 0;
+                self.next_step = (2.0 * dt).min(self.settings.max_step);
+            } else {
+                self.next_step = self.next_step.max(dt);
+            }
+        }
 
         // Numerical dissipation (module docs), at the step's start plastic
         // strains; the supports' impulse and work at the end forces.

@@ -169,8 +169,9 @@ fn a_compressed_sheet_carries_nothing_in_a_large_step() {
 
 /// Contact at the large step: a free sheet falling at 2 m/s onto a fixed
 /// sphere, stepped at 1/240 s, never leaves a node inside it, drapes over
-/// it (the centre held on top, the edges below) and the ledger closes,
-/// the impact's loss booked as backward Euler's dissipation.
+/// it (the centre held on top, the edges below) and the ledger closes to
+/// 1e-6 with Newton solved to 1e-8, the impact's loss booked as backward
+/// Euler's dissipation.
 #[test]
 fn a_sheet_falling_on_a_sphere_at_a_large_step_stays_outside_it() {
     let grid = SquareGrid {
@@ -196,7 +197,12 @@ fn a_sheet_falling_on_a_sphere_at_a_large_step_stays_outside_it() {
         maille::glam::DMat3::ZERO,
     );
     let initial = sheet.ledger(0.0, 0.0).total();
-    let mut be = BackwardEuler::new(BackwardEulerSettings::default());
+    // Newton to 1e-8 of the shortest link: the ledger closes to what
+    // Newton leaves (at the default 1e-6, 2.1e-4 of the initial energy).
+    let mut be = BackwardEuler::new(BackwardEulerSettings {
+        tolerance: 1e-8,
+        ..Default::default()
+    });
     let dt = 1.0 / 240.0;
     for step in 0..8 {
         let mut done = 0.0;
@@ -225,14 +231,14 @@ fn a_sheet_falling_on_a_sphere_at_a_large_step_stays_outside_it() {
         nodes.position(0).z < middle.z - 1e-3,
         "the corner did not fall past"
     );
-    // (1.9e-5 measured: the contact penalty is solved to the Newton
+    // (4.5e-8 measured: the contact penalty is solved to the Newton
     // tolerance, not exactly)
     let l = sheet.ledger(0.0, initial);
     eprintln!(
         "falling sheet on a sphere: ledger error {:.2e}",
         l.balance_error()
     );
-    assert!(l.balance_error().abs() < 1e-4, "{l:?}");
+    assert!(l.balance_error().abs() < 1e-6, "{l:?}");
 }
 
 /// The large step from a scenario file: `kind = "backward-euler"` with its
