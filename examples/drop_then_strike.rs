@@ -9,9 +9,10 @@
 //! calm). The last lines compare rest shape, sheet energy, the sphere's
 //! residual velocity, broken links and wall time.
 //!
-//! `cargo run --release --example drop_then_strike` (about 5 minutes, the
-//! all-explicit run nearly all of it; `REST=0.1` shortens the settling
-//! from 0.5 s of scene time)
+//! `cargo run --release --example drop_then_strike` (about 2.5 minutes,
+//! the all-explicit run nearly all of it; `REST=0.1` shortens the
+//! settling from 0.5 s of scene time, `ONLY=switched` runs one of the two,
+//! `VERBOSE=1` prints every rapier step)
 
 // The casts to `Real` keep the example right for the f32 build too.
 #![allow(clippy::unnecessary_cast)]
@@ -98,9 +99,20 @@ fn run(mode: StepMode, rest: f64) -> Result<Outcome, maille::MailleError> {
         let report = pipeline.step_world(world, sheets)?;
         if std::env::var("VERBOSE").is_ok() {
             let r = &report.sheets[0];
+            let s = sheets.iter().next().expect("one sheet").1.sheet();
+            let l = s.ledger(0.0, 0.0);
             eprintln!(
-                "step {steps}: {:?} {:?}, {} sheet steps, {} iterations",
-                r.kind, r.reason, r.steps, r.iterations
+                "step {steps}: {:?} {:?}, {} sheet steps, {} iterations; broken {}, kinetic {:.3e} J, elastic {:.3e} J; frame z {:.6e} vz {:.3e} angvel {:.3e}",
+                r.kind,
+                r.reason,
+                r.steps,
+                r.iterations,
+                s.totals().broken_links,
+                l.kinetic_nodes,
+                l.elastic,
+                world.bodies[frame].translation().z,
+                world.bodies[frame].linvel().z,
+                world.bodies[frame].angvel().length()
             );
         }
         steps += 1;

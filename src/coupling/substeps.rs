@@ -37,6 +37,10 @@ pub(crate) struct Track<H> {
     pub dynamic: bool,
     /// Holds attached nodes.
     pub holds: bool,
+    /// A holder in contact with other bodies of the engine: its velocity
+    /// stays the engine's through the substeps (the impulses the sheets
+    /// give it are only summed, for the engine to apply with its contacts).
+    pub supported: bool,
     /// The snapshot the substeps move.
     pub body: ContactBody,
     /// Its gravity, m/s² (zero unless dynamic).
@@ -60,7 +64,7 @@ impl<H> Track<H> {
         let torque = (at - self.body.center_of_mass).cross(impulse);
         self.impulse += impulse;
         self.angular_impulse += torque;
-        if self.dynamic {
+        if self.dynamic && !self.supported {
             self.body.linvel += self.body.inv_mass * impulse;
             self.body.angvel += self.body.inv_inertia * torque;
         }
@@ -172,7 +176,7 @@ pub(crate) fn run_substeps<H>(
     for substep in 0..n {
         let mut lag_at = 0;
         for t in tracks.iter_mut() {
-            if t.dynamic {
+            if t.dynamic && !t.supported {
                 t.body.linvel += h * t.gravity;
             }
         }

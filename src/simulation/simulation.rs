@@ -652,6 +652,7 @@ impl Simulation {
                 handle: collider.parent(),
                 dynamic: parent.is_some_and(|rb| rb.is_dynamic()),
                 holds: false,
+                supported: false,
                 gravity: DVec3::ZERO,
                 start_com: body.center_of_mass,
                 start_rotation: body.rotation,

@@ -421,6 +421,7 @@ impl ChainMailPipeline {
                         handle: None,
                         dynamic: false,
                         holds: false,
+                        supported: false,
                         start_com: body.center_of_mass,
                         start_rotation: body.rotation,
                         body,
@@ -457,6 +458,26 @@ impl ChainMailPipeline {
                     }
                 };
                 self.tracks[at].holds = true;
+                // A holder resting on or pressed against other rapier bodies
+                // (in contact at rapier's last step) is *supported*: the
+                // substeps do not see its contacts, so moved by gravity and
+                // the sheet's pull alone it would sink into its support
+                // every rapier step and be put back by rapier's contact
+                // solve, a sawtooth at rapier's rate that drives the sheet
+                // (a 200 g frame resting on a box: the explicit sheet's
+                // energy grew tenfold a rapier step after 0.2 s). A
+                // supported holder keeps rapier's velocity through the
+                // substeps; the sheet's impulses on it are summed and
+                // handed to rapier, which solves them with its contacts
+                // and applies its gravity.
+                let touching = rb.colliders().iter().any(|&c| {
+                    narrow_phase
+                        .contact_pairs_with(c)
+                        .any(|pair| pair.has_any_active_contact())
+                });
+                if touching && self.tracks[at].dynamic {
+                    self.tracks[at].supported = true;
+                }
             }
         }
         report.bodies_near = self.tracks.len();
@@ -624,7 +645,10 @@ impl ChainMailPipeline {
             if !t.dynamic {
                 continue;
             }
-            if advanced {
+            if t.supported {
+                rb.apply_impulse(vec_out(t.impulse), true);
+                rb.apply_torque_impulse(vec_out(t.angular_impulse), true);
+            } else if advanced {
                 // The velocity that lands rapier's body where the substeps left
                 // it: rapier adds gravity before it moves the body.
                 let linvel = (t.body.center_of_mass - t.start_com) / dt - t.gravity * dt;
@@ -696,6 +720,7 @@ fn track_of(
         handle: Some(handle),
         dynamic,
         holds: false,
+        supported: false,
         start_com: body.center_of_mass,
         start_rotation: body.rotation,
         body,
