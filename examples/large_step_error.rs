@@ -1,14 +1,14 @@
 //! The large step's error, measured: a 21 × 21 sheet of the paper's
 //! aluminium (its areal mass, `SquareGrid::paper_at(21)`) held at its
-//! edges, loaded by gravity ramped from 0 to 9.81 m/s² over 50 ms and held
-//! for 50 ms more: a slow problem, whose explicit solution (central
+//! edges, loaded by gravity ramped smoothly from 0 to 9.81 m/s² over 0.5 s
+//! and held for 0.1 s more: a slow problem, whose explicit solution (central
 //! differences at `0.4 ×` the critical step) is the reference. Backward
-//! Euler at steps from 1e-5 s to 1/60 s against it, at 100 ms: the
+//! Euler at steps from 1e-5 s to 1/60 s against it, at 0.6 s: the
 //! centre's sag, the largest node distance from the reference (as a
 //! fraction of the reference sag), the steps and Newton iterations taken,
 //! and the wall time.
 //!
-//! `cargo run --release --example large_step_error` (about 30 s)
+//! `cargo run --release --example large_step_error` (about 2 minutes)
 
 use maille::glam::DVec3;
 use maille::integrators::{
@@ -19,14 +19,25 @@ use maille::network::SquareGrid;
 use maille::sheet::Sheet;
 use std::time::Instant;
 
-const RAMP: f64 = 0.05;
-const END: f64 = 0.1;
+const RAMP: f64 = 0.5;
+const END: f64 = 0.6;
 
 fn sheet() -> Result<Sheet, maille::MailleError> {
     let grid = SquareGrid::paper_at(21);
     let mut network = grid.build()?;
     network.fix(&grid.edges());
     Sheet::new(network, Material::aluminium(), ModelSwitches::default())
+}
+
+/// The load's share at `s` of the ramp: `(1 − cos πs)/2`, smooth at both
+/// ends (a linear ramp's kinks set the undamped explicit sheet ringing by
+/// 9 % of its sag, which is not the large step's error).
+fn load(s: f64) -> f64 {
+    if s >= 1.0 {
+        1.0
+    } else {
+        0.5 * (1.0 - (std::f64::consts::PI * s).cos())
+    }
 }
 
 /// Runs `integrator` to `END` in steps of at most `step` (s); returns the
@@ -41,7 +52,7 @@ fn run(
     while t < END * (1.0 - 1e-12) {
         let dt = step.min(END - t);
         // gravity at the step's middle: the same load history at any step
-        let g = 9.81 * ((t + 0.5 * dt) / RAMP).min(1.0);
+        let g = 9.81 * load((t + 0.5 * dt) / RAMP);
         s.set_gravity(DVec3::new(0.0, 0.0, -g));
         let report = integrator.step(&mut s, &mut [], dt)?;
         t += report.dt;
@@ -61,7 +72,7 @@ fn main() -> Result<(), maille::MailleError> {
     let (reference, steps, _, wall) = run(&mut explicit, explicit_step)?;
     let sag = -reference[centre].z;
     println!(
-        "gravity ramped over {RAMP} s, held to {END} s; 21² paper sheet on its edges\n\
+        "gravity ramped (1 − cos) over {RAMP} s, held to {END} s; 21² paper sheet on its edges\n\
          explicit reference: {steps} steps of {explicit_step:.2e} s, {wall:.2} s wall, centre sag {:.3} µm\n\n\
          step s      sag µm   error (of the sag)   steps   Newton iterations   wall s",
         sag * 1e6

@@ -671,10 +671,12 @@ impl Integrator for BackwardEuler {
             let mut trial = x.clone();
             let mut iterations = 0;
             let mut converged = unknowns == 0;
-            // The near-slack stiffness while far from the solution; the exact
-            // matrix near it, where the Newton step's length is the distance
-            // to the solution the convergence test takes it for.
-            let mut near_slack = true;
+            // The exact matrix, until the line search has to cut a Newton
+            // step short far from the solution (the crawl through slack
+            // links' kinks): then the near-slack stiffness, until the steps
+            // are small again and the exact matrix's step length is the
+            // distance to the solution the convergence test takes it for.
+            let mut near_slack = false;
             while !converged {
                 if iterations == self.settings.max_iterations {
                     break;
@@ -915,6 +917,9 @@ impl Integrator for BackwardEuler {
                     }
                     alpha *= 0.5;
                     slope_at(alpha, &mut trial, &mut force);
+                }
+                if alpha < 0.5 && newton_step > 1e3 * tolerance {
+                    near_slack = true;
                 }
                 std::mem::swap(&mut x, &mut trial);
                 if !x.iter().all(|p| p.is_finite()) {
