@@ -80,6 +80,13 @@ fn main() -> Result<(), maille::MailleError> {
                 wall
             );
         }
+        if std::env::var("VERBOSE").is_ok() {
+            let r = &report.sheets[0];
+            eprintln!(
+                "rapier step {step}: {} sheet steps, {} Newton iterations, {} nodes in contact, {wall:.0} ms",
+                r.steps, r.iterations, report.nodes_in_contact
+            );
+        }
         steps_before = steps;
     }
     let s = sheets[handle].sheet();
