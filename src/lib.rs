@@ -65,6 +65,11 @@ pub mod simulation;
     any(feature = "rapier-f64", feature = "rapier-f32")
 ))]
 pub mod studies;
+#[cfg(all(
+    feature = "scenario-files",
+    any(feature = "rapier-f64", feature = "rapier-f32")
+))]
+pub mod sweep;
 pub mod warning;
 
 pub use error::{MailleError, Result};

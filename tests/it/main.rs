@@ -30,6 +30,8 @@ mod robustness;
 mod smith1958;
 mod stability;
 mod supports;
+#[cfg(all(feature = "scenario-files", feature = "rapier-f64"))]
+mod sweep;
 mod switches;
 #[cfg(all(feature = "large-step", feature = "rapier-f64"))]
 mod switching;

@@ -15,6 +15,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 mod folder;
 mod run;
 mod studies;
+mod sweep;
 
 /// Raised by Ctrl-C, SIGTERM or SIGHUP: runs stop at their next step and
 /// write what they have.
@@ -196,6 +197,58 @@ enum Command {
         /// resume`; removed once the run reaches its end (default: 0, none).
         #[arg(long, value_name = "N", default_value_t = 0)]
         checkpoint_every: u64,
+    },
+    /// Run a sweep plan: its cases on the machine's cores, each in
+    /// OUT/cases/<hash>/, resumable (complete cases are not run again), then
+    /// OUT/results.csv and results.json over every case present.
+    Sweep {
+        /// The plan (TOML: `base` or `[scenario]`, `[[axes]]`, `combine`).
+        plan: PathBuf,
+        /// The result tree.
+        #[arg(long)]
+        out: PathBuf,
+        /// Run only shard I of N (`--shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT`):
+        /// every N-th case from the I-th, the same split on any machine.
+        #[arg(long, value_name = "I/N", value_parser = sweep::parse_shard)]
+        shard: Option<(usize, usize)>,
+        /// Cases run side by side (default: the machine's cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run nothing: gather the summaries already in OUT into the results
+        /// and list the missing cases (after a job array's shards).
+        #[arg(long)]
+        merge: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// The ballistic limit (V50) of a scenario's first projectile: bisection
+    /// on its speed between --from (stopped) and --to (through), then a
+    /// Lambert–Jonas fit v_r = a·(v^p − v_bl^p)^(1/p) over runs above it.
+    V50 {
+        /// A scenario file; without it, the paper's case of --supports.
+        scenario: Option<PathBuf>,
+        /// Support case, without a scenario file (default: edges).
+        #[arg(long, value_enum, conflicts_with = "scenario")]
+        supports: Option<SupportsArg>,
+        /// A speed the sheet stops, m/s.
+        #[arg(long, default_value_t = 200.0)]
+        from: f64,
+        /// A speed that goes through, m/s.
+        #[arg(long, default_value_t = 900.0)]
+        to: f64,
+        /// Bisect until the bracket is this narrow, m/s.
+        #[arg(long, default_value_t = 1.0)]
+        resolution: f64,
+        /// Runs above the bracket for the fit.
+        #[arg(long, default_value_t = 6)]
+        fit_points: usize,
+        /// Nodes per side of the sheet (default: the scenario's).
+        #[arg(long)]
+        nodes: Option<usize>,
+        /// Print the result as one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
     },
     /// Print a shell's completion script for maille (e.g. `maille
     /// completions bash > ~/.local/share/bash-completion/completions/maille`).
@@ -397,6 +450,83 @@ fn real_main() -> Result<Ended> {
                     "wrote {}: edit it, check it with `maille check {0}`, run it with `maille run {0}`",
                     file.display()
                 );
+            }
+        }
+        Command::Sweep {
+            plan,
+            out,
+            shard,
+            jobs,
+            merge,
+            quiet,
+        } => {
+            let end = sweep::sweep(
+                &plan,
+                &out,
+                shard,
+                threads_or_cores(jobs),
+                merge,
+                quiet,
+                &STOP,
+            )?;
+            if end.interrupted {
+                return Ok(Ended::Interrupted);
+            }
+            if end.failed > 0 {
+                return Ok(Ended::Failed);
+            }
+        }
+        Command::V50 {
+            scenario,
+            supports,
+            from,
+            to,
+            resolution,
+            fit_points,
+            nodes,
+            json,
+        } => {
+            let mut base = match &scenario {
+                Some(path) => load(path)?,
+                None => Scenario::paper(
+                    match supports.unwrap_or(SupportsArg::Edges) {
+                        SupportsArg::Edges => SupportCase::Edges,
+                        SupportsArg::Corners => SupportCase::Corners,
+                    },
+                    600.0,
+                ),
+            };
+            if let Some(n) = nodes {
+                base.sheet.nodes_per_side = n;
+                base.validate()?;
+            }
+            let limit =
+                maille::sweep::ballistic_limit(&base, from, to, resolution, fit_points, |r| {
+                    if !json {
+                        eprintln!(
+                            "maille v50: {:7.2} m/s: {:<10} residual {:8.2} m/s ({:.1} s)",
+                            r.speed_m_s, r.outcome, r.residual_m_s, r.wall_time_s
+                        );
+                    }
+                })?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&limit)?);
+            } else {
+                println!(
+                    "V50 = {:.2} m/s (bracket {:.2} to {:.2} m/s, {} runs, {:.1} s of runs)",
+                    limit.v50_m_s,
+                    limit.bracket_m_s.0,
+                    limit.bracket_m_s.1,
+                    limit.runs.len(),
+                    limit.wall_time_s
+                );
+                match limit.fit {
+                    Some(f) => println!(
+                        "Lambert–Jonas: v_bl = {:.2} m/s, a = {:.4}, p = {:.3}, rms residual {:.2} m/s",
+                        f.v_bl_m_s, f.a, f.p, f.rms_m_s
+                    ),
+                    None => println!("Lambert–Jonas: fewer than three runs through, no fit"),
+                }
             }
         }
         Command::Check { scenario } => {
