@@ -7,8 +7,14 @@
 //! ```
 //!
 //! A run counts as *through* when its outcome is `perforated` or
-//! `torn_off`; `stopped` and `time_limit` (the projectile caught in the
-//! sheet, or still pushing it, at the end time) count as not through.
+//! `torn_off`, and not through when `stopped`. A run that reaches its
+//! end time with the projectile still moving forward, pushing the sheet,
+//! is undecided: it is run again with the end time doubled, up to
+//! [`MAX_DOUBLINGS`] times (the paper's 150 µs window would otherwise make
+//! the "limit" the speed that perforates within 150 µs: 148.8 m/s for the
+//! paper's fixed-edge sheet, where runs at 137–148 m/s still moved at
+//! 6–16 m/s when their time ran out). Still undecided after that, or
+//! caught and at rest, it counts as not through.
 
 use crate::error::{MailleError, Result};
 use crate::scenario::Scenario;
@@ -34,6 +40,9 @@ pub struct LimitRun {
     pub outcome: String,
     /// The projectile's final speed along its flight, m/s.
     pub residual_m_s: f64,
+    /// Simulated time the decision took (the end time, doubled while
+    /// undecided), s.
+    pub end_time_s: f64,
     /// Wall time, s.
     pub wall_time_s: f64,
 }
@@ -146,8 +155,29 @@ pub struct BallisticLimit {
     pub wall_time_s: f64,
 }
 
-/// Runs `base` at its first projectile's `speed` (m/s).
+/// Times a run still undecided at its end is run again with its end time
+/// doubled.
+pub const MAX_DOUBLINGS: u32 = 3;
+
+/// Runs `base` at its first projectile's `speed` (m/s), again with its
+/// end time doubled while it ends undecided (see the module's docs).
 pub fn run_at(base: &Scenario, speed: f64) -> Result<LimitRun> {
+    let mut s = base.clone();
+    let mut wall = 0.0;
+    for doubling in 0..=MAX_DOUBLINGS {
+        let mut r = run_once(&s, speed)?;
+        wall += r.wall_time_s;
+        r.wall_time_s = wall;
+        let undecided = r.outcome == "time_limit" && r.residual_m_s > 0.0;
+        if !undecided || doubling == MAX_DOUBLINGS {
+            return Ok(r);
+        }
+        s.end.t_end *= 2.0;
+    }
+    unreachable!("the loop returns")
+}
+
+fn run_once(base: &Scenario, speed: f64) -> Result<LimitRun> {
     let mut s = base.clone();
     let Some(p) = s.projectiles.first_mut() else {
         return Err(MailleError::InvalidParameter {
@@ -164,6 +194,7 @@ pub fn run_at(base: &Scenario, speed: f64) -> Result<LimitRun> {
         through: through(sum),
         outcome: sum.outcome.map_or("none".into(), |o| o.label().into()),
         residual_m_s: sum.final_velocity_m_s,
+        end_time_s: sum.end_time_s,
         wall_time_s: sum.wall_time_s,
     })
 }

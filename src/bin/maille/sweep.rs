@@ -141,6 +141,7 @@ pub fn sweep(
         }
     }
     write_results(out, &rows)?;
+    let figure = figure(out, &sweep.keys, &rows)?;
     let interrupted = stop.load(Ordering::SeqCst);
     eprintln!(
         "maille sweep: {} cases in the plan{}; {} run now, {} already complete, {} failed; \
@@ -163,6 +164,9 @@ pub fn sweep(
     );
     for f in &failed {
         eprintln!("maille sweep: failed: {f}");
+    }
+    if let Some(f) = figure {
+        eprintln!("maille sweep: wrote {}", f.display());
     }
     if !missing.is_empty() && missing.len() <= 20 && (shard.is_none() || merge_only) {
         for c in &missing {
@@ -196,4 +200,57 @@ fn write_results(out: &Path, rows: &[Vec<(String, String)>]) -> Result<()> {
         .collect();
     maille::output::write_json(&out.join("results.json"), &json)?;
     Ok(())
+}
+
+/// `residual_velocity.png`: each case's final velocity against the first
+/// axis (when its values are numbers), one curve per value of the other
+/// axes together.
+fn figure(out: &Path, keys: &[String], rows: &[Vec<(String, String)>]) -> Result<Option<PathBuf>> {
+    let Some(first) = keys.first() else {
+        return Ok(None);
+    };
+    // The other axes that take more than one value name the curves.
+    let value =
+        |r: &Vec<(String, String)>, k: &str| r.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone());
+    let varied: Vec<&String> = keys[1..]
+        .iter()
+        .filter(|k| {
+            let mut seen: Vec<Option<String>> = rows.iter().map(|r| value(r, k)).collect();
+            seen.sort();
+            seen.dedup();
+            seen.len() > 1
+        })
+        .collect();
+    let mut curves: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for r in rows {
+        let get = |k: &str| r.iter().find(|(n, _)| n == k).map(|(_, v)| v.as_str());
+        let (Some(x), Some(y)) = (
+            get(first).and_then(|v| v.parse::<f64>().ok()),
+            get("final_velocity_m_s").and_then(|v| v.parse::<f64>().ok()),
+        ) else {
+            return Ok(None);
+        };
+        let label = varied
+            .iter()
+            .map(|k| format!("{k} = {}", get(k).unwrap_or("")))
+            .collect::<Vec<_>>()
+            .join(", ");
+        match curves.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, pts)) => pts.push((x, y)),
+            None => curves.push((label, vec![(x, y)])),
+        }
+    }
+    if curves.is_empty() {
+        return Ok(None);
+    }
+    let path = out.join("residual_velocity.png");
+    maille::output::plot::xy_png(
+        &path,
+        "final velocity against the first axis",
+        first,
+        "final velocity, m/s",
+        &curves,
+        (900, 600),
+    )?;
+    Ok(Some(path))
 }
