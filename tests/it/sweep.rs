@@ -294,3 +294,50 @@ fn the_bisection_s_limit_lies_in_a_brute_force_scan_s_bracket() {
         limit.runs.len()
     );
 }
+
+/// The shipped plans read; the readings plan is what README says: the
+/// six paper cases under each reading, every reading one choice away from
+/// the default case.
+#[test]
+fn the_shipped_plans_read_and_each_reading_changes_one_choice() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweeps");
+    let speeds = Sweep::load(&root.join("speed-by-support.toml")).unwrap();
+    assert_eq!(speeds.cases.len(), 16);
+    let readings = Sweep::load(&root.join("readings.toml")).unwrap();
+    assert_eq!(readings.cases.len(), 48);
+    let json = |s: &maille::scenario::Scenario| serde_json::to_value(s).unwrap();
+    for case in &readings.cases {
+        let s = &case.scenario;
+        let default = maille::scenario::Scenario::paper(
+            if s.supports[0].label() == "edges" {
+                maille::scenario::SupportCase::Edges
+            } else {
+                maille::scenario::SupportCase::Corners
+            },
+            s.projectiles[0].speed,
+        );
+        let (a, b) = (json(s), json(&default));
+        let mut changed = Vec::new();
+        for (section, value) in a.as_object().unwrap() {
+            if section == "name" {
+                continue;
+            }
+            if let (Some(x), Some(y)) = (value.as_object(), b[section].as_object()) {
+                for (k, v) in x {
+                    if y.get(k) != Some(v) {
+                        changed.push(format!("{section}.{k}"));
+                    }
+                }
+            } else if *value != b[section] {
+                changed.push(section.clone());
+            }
+        }
+        assert!(changed.len() <= 1, "{}: {changed:?}", s.name);
+        assert_eq!(
+            changed.is_empty(),
+            s.name == "default",
+            "{}: {changed:?}",
+            s.name
+        );
+    }
+}
