@@ -31,11 +31,15 @@ fn case_dir(out: &Path, case: &Case) -> PathBuf {
     out.join("cases").join(&case.hash)
 }
 
-/// The summary of a case that ran to its end, if its folder has one.
-fn complete(out: &Path, case: &Case) -> Option<Summary> {
+/// The summary in a case's folder, however its run ended.
+fn summary_of(out: &Path, case: &Case) -> Option<Summary> {
     let text = std::fs::read_to_string(case_dir(out, case).join("summary.json")).ok()?;
-    let s: Summary = serde_json::from_str(&text).ok()?;
-    (s.status == RunStatus::Complete).then_some(s)
+    serde_json::from_str(&text).ok()
+}
+
+/// The summary of a case that ran to its end (not run again).
+fn complete(out: &Path, case: &Case) -> Option<Summary> {
+    summary_of(out, case).filter(|s| s.status == RunStatus::Complete)
 }
 
 /// What a sweep did.
@@ -131,11 +135,13 @@ pub fn sweep(
         return Err(e);
     }
     let failed = failed.into_inner().expect("not poisoned");
-    // The table of every case of the plan whose summary is there.
+    // The table of every case of the plan whose summary is there (failed
+    // and interrupted ones too: their `status` says so; a rerun redoes
+    // them).
     let mut rows = Vec::new();
     let mut missing = Vec::new();
     for case in &sweep.cases {
-        match complete(out, case) {
+        match summary_of(out, case) {
             Some(s) => rows.push(results_row(&sweep.keys, case, &s)),
             None => missing.push(case),
         }
