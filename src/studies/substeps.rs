@@ -88,6 +88,8 @@ pub fn substep_study(counts: &[u32], modes: &[PoseMode], t_end: f64) -> Result<S
             let (ball, collider) = world.insert(body, collider);
             let mut pipeline = ChainMailPipeline::new();
             pipeline.params.pose_mode = mode;
+            // explicit substeps however many (the study measures them)
+            pipeline.params.substep_budget = None;
             pipeline.couple(collider, &world.colliders)?;
             let start = Instant::now();
             let (mut num, mut den, mut t) = (0.0, 0.0, 0.0);

@@ -170,3 +170,39 @@ fn a_switched_impact_matches_the_all_explicit_one() {
         "auto {v_auto} m/s, explicit {v_explicit} m/s"
     );
 }
+
+/// The budget never turns an impact into large steps: a 21² sheet with the
+/// paper's sphere at 600 m/s about to strike, a budget far below what the
+/// rapier step needs, stays explicit and warns nothing; the same sheet with
+/// no body near takes the large step.
+#[test]
+fn an_impact_over_the_budget_stays_explicit() {
+    let dt = 1e-4;
+    let run = |with_sphere: bool| {
+        let mut sheets = SheetSet::new();
+        sheets.insert(ChainMailSheet::new(paper_sheet(21)));
+        let mut w = PhysicsWorld::new();
+        w.gravity = Vector::ZERO;
+        w.integration_parameters.dt = dt;
+        ChainMailPipeline::lift_speed_cap(&mut w.integration_parameters);
+        let mut pipeline = ChainMailPipeline::new();
+        pipeline.params.substep_budget = Some(1000);
+        if with_sphere {
+            let (_, collider) = w.insert(
+                RigidBodyBuilder::dynamic()
+                    .translation(Vector::new(0.0, 0.0, -0.01))
+                    .linvel(Vector::new(0.0, 0.0, 600.0)),
+                ColliderBuilder::ball(3.35e-3).mass(4.4e-3),
+            );
+            pipeline.couple(collider, &w.colliders).unwrap();
+        }
+        pipeline.step_world(&mut w, &mut sheets).unwrap()
+    };
+    let impact = run(true);
+    assert_eq!(impact.sheets[0].kind, StepKind::Explicit);
+    assert!(impact.sheets[0].steps > 100, "{:?}", impact.sheets[0]);
+    assert!(impact.warnings.is_empty(), "{:?}", impact.warnings);
+    let calm = run(false);
+    assert_eq!(calm.sheets[0].kind, StepKind::LargeStep);
+    assert!(matches!(calm.sheets[0].reason, StepReason::Budget { .. }));
+}

@@ -2,7 +2,7 @@
 
 use super::convert::{real_in, vec_in, vec_out};
 use super::{SheetSet, check_shape};
-use crate::coupling::step_mode::{StepKind, StepMode, StepReason};
+use crate::coupling::step_mode::{StepKind, StepMode, StepReason, SwitchRule};
 use crate::coupling::substeps::{
     SubstepScratch, SubstepSheet, Track, TrackAttachment, run_substeps,
 };
@@ -47,8 +47,10 @@ pub struct PipelineParameters {
     /// half a second of one core at the measured ~25 ns a link update);
     /// beyond, that sheet's rapier step is taken by large implicit steps
     /// (feature `large-step`) and [`Warning::SubstepBudget`] says so once.
-    /// `None`: no budget (explicit whatever it costs). [`StepMode::Auto`]'s
-    /// explicit steps through an event are not held to it.
+    /// `None`: no budget (explicit whatever it costs). Not applied while a
+    /// body faster than [`SwitchRule`]'s default `fast_body_speed` (50 m/s)
+    /// is near the sheet (an impact, which a large step would get wrong),
+    /// nor to [`StepMode::Auto`]'s explicit steps through an event.
     ///
     /// [`Warning::SubstepBudget`]: crate::Warning::SubstepBudget
     pub substep_budget: Option<u64>,
@@ -532,8 +534,13 @@ impl ChainMailPipeline {
             {
                 for (k, s) in sheets.sheets_mut().enumerate() {
                     let needed = wanted * s.sheet().network().links().len() as f64;
+                    // Never for an impact: a large step would be wrong
+                    // there, so a sheet with a fast body near stays explicit
+                    // whatever it costs.
+                    let impact = fastest_near[k] > SwitchRule::default().fast_body_speed;
                     if kinds[k] == (StepKind::Explicit, StepReason::Forced)
                         && matches!(s.mode, StepMode::Explicit)
+                        && !impact
                         && needed > budget as f64
                         && cfg!(feature = "large-step")
                     {
