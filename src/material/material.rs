@@ -42,6 +42,13 @@ pub struct Material {
     /// no melting), and the run says so in its warnings; the physics is
     /// unchanged.
     pub melting_point: f64,
+    /// The share of a link's plastic heat each of its two end nodes gets,
+    /// dimensionless (default: `0.5`, MODEL.md's and the paper's "half to
+    /// each end"). `1.0` is the reading that gives the whole of it to each
+    /// end (README, "maille and the paper"): it creates heat, `(2s − 1)`
+    /// of the plastic work, which the ledger books as external work so it
+    /// still closes. In (0, 1].
+    pub plastic_heat_share: f64,
 }
 
 impl Default for Material {
@@ -66,6 +73,7 @@ impl Material {
             initial_temperature: 300.0,
             link_damping: 0.0,
             melting_point: 933.0,
+            plastic_heat_share: 0.5,
         }
     }
 
@@ -97,6 +105,13 @@ impl Material {
             1e5,
             "a temperature above 0 and at most 1e5 K",
         )?;
+        if !(self.plastic_heat_share > 0.0 && self.plastic_heat_share <= 1.0) {
+            return Err(MailleError::InvalidParameter {
+                name: "plastic_heat_share".into(),
+                value: self.plastic_heat_share.to_string(),
+                allowed: "a share in (0, 1]: 0.5 gives half to each end, 1 the whole to each",
+            });
+        }
         if self.thermal_softening > 0.0 && !(self.yield_stress / self.thermal_softening).is_finite()
         {
             return Err(MailleError::InvalidParameter {

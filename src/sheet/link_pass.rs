@@ -61,6 +61,8 @@ pub(crate) struct LinkParameters {
     pub conductivity_dt: f64,
     /// φ: the weight of the new plastic strain in a trial's forces.
     pub phi: f64,
+    /// The share of a link's plastic heat each end gets (0.5: half).
+    pub heat_share: f64,
 }
 
 /// What a segment's links add to the totals, in lanes (the tail's links
@@ -482,9 +484,9 @@ fn chunk<
                 * (p.conductivity_dt * c.area_over_length * (c.theta_b - c.theta_a)
                     / stretch_sq.sqrt());
         }
-        let half = 0.5 * heat;
-        heat_a = conducted + half;
-        heat_b = half - conducted;
+        let share = p.heat_share * heat;
+        heat_a = conducted + share;
+        heat_b = share - conducted;
     }
     ChunkOut {
         force,

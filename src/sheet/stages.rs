@@ -42,6 +42,9 @@ pub(crate) struct LinkPass {
     pub max_stiffness: f64,
     /// Links that rupture in the step.
     pub ruptures: usize,
+    /// Heat the step's plastic heat share created beyond the plastic work
+    /// (`(2s − 1)·W_p`; zero at the default half to each end), J.
+    pub heat_source: f64,
 }
 
 /// The blocks of `nodes` (node indices), as a range of block indices.
@@ -72,6 +75,7 @@ fn intersect(a: &Range<usize>, b: &Range<usize>) -> Range<usize> {
 fn book_link_pass(t: &mut super::SheetTotals, pass: &LinkPass) {
     t.elastic_energy = pass.elastic_energy;
     t.plastic_work += pass.plastic_work;
+    t.external_work += pass.heat_source;
     t.released_at_rupture += pass.released;
     t.max_tangent_stiffness = pass.max_stiffness;
     t.broken_links += pass.ruptures;
@@ -530,6 +534,7 @@ impl Sheet {
             },
             conductivity_dt: if conduct { m.conductivity * dt } else { 0.0 },
             phi,
+            heat_share: m.plastic_heat_share,
         };
         self.make_plan();
         // One compiled pass per case of the paper's law that the explicit
@@ -557,6 +562,10 @@ impl Sheet {
                     self.link_pass_with::<Hookean, false, true, true, true>(&p, explicit, kick)
                 }
             };
+        let mut pass = pass;
+        if thermal {
+            pass.heat_source = (2.0 * m.plastic_heat_share - 1.0) * pass.plastic_work;
+        }
         self.link_damping(dt);
         self.links_stale = false;
         pass

@@ -178,3 +178,57 @@ fn a_ruptured_link_never_carries_force_again() {
     );
     assert!(!sheet.network().links().intact()[0]);
 }
+
+/// The reading "the whole plastic heat to each end" (`plastic_heat_share =
+/// 1`): a held link heats each end by twice the half-share's rise over the
+/// first step (the same plastic work: the temperature has not yet softened
+/// it differently), the sheet's heat is twice the plastic work, and the
+/// ledger books the created half as external work, so it closes.
+#[test]
+fn the_whole_plastic_heat_to_each_end_doubles_the_rise_and_is_booked() {
+    let stretch = 1.02;
+    let run = |share: f64, steps: usize| {
+        let material = Material {
+            plastic_heat_share: share,
+            ..Material::aluminium()
+        };
+        let mut sheet = held_link(stretch, ModelSwitches::default(), material);
+        let initial = sheet.ledger(0.0, 0.0).total();
+        for _ in 0..steps {
+            step(&mut sheet, 1e-8);
+        }
+        let rise = sheet.network().nodes().temperatures()[0] - 300.0;
+        (
+            rise,
+            sheet.totals().plastic_work,
+            sheet.ledger(0.0, initial),
+        )
+    };
+    let (half, w_half, _) = run(0.5, 1);
+    let (whole, w_whole, _) = run(1.0, 1);
+    assert!(half > 0.0);
+    assert!(rel(w_whole, w_half) < 1e-12, "{w_whole} {w_half}");
+    assert!(
+        rel(whole, 2.0 * half) < 1e-9,
+        "whole {whole} K, half {half} K"
+    );
+    let (_, work, ledger) = run(1.0, 2000);
+    let heat = ledger.heat;
+    assert!(
+        rel(heat, 2.0 * work) < 1e-9,
+        "heat {heat:e} J, plastic work {work:e} J"
+    );
+    assert!(rel(ledger.external_work, work) < 1e-9);
+    assert!(ledger.balance_error().abs() < 1e-9, "{ledger:?}");
+    // a share outside (0, 1] is refused by name
+    let bad = Material {
+        plastic_heat_share: 1.5,
+        ..Material::aluminium()
+    };
+    assert!(
+        bad.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("plastic_heat_share")
+    );
+}

@@ -304,7 +304,7 @@ fn the_shipped_plans_read_and_each_reading_changes_one_choice() {
     let speeds = Sweep::load(&root.join("speed-by-support.toml")).unwrap();
     assert_eq!(speeds.cases.len(), 16);
     let readings = Sweep::load(&root.join("readings.toml")).unwrap();
-    assert_eq!(readings.cases.len(), 54);
+    assert_eq!(readings.cases.len(), 60);
     let json = |s: &maille::scenario::Scenario| serde_json::to_value(s).unwrap();
     for case in &readings.cases {
         let s = &case.scenario;
