@@ -30,8 +30,8 @@ fn sheet() -> Result<Sheet, maille::MailleError> {
 }
 
 /// The load's share at `s` of the ramp: `(1 − cos πs)/2`, smooth at both
-/// ends (a linear ramp's kinks set the undamped explicit sheet ringing by
-/// 9 % of its sag, which is not the large step's error).
+/// ends (a linear ramp's kinks set the undamped explicit sheet ringing far
+/// more, which is not the large step's error).
 fn load(s: f64) -> f64 {
     if s >= 1.0 {
         1.0

@@ -44,6 +44,10 @@ pub enum StepMode {
     Auto(SwitchRule),
 }
 
+/// [`SwitchRule::fast_body_speed`]'s default, m/s: also the speed above
+/// which the pipeline's substep budget never turns a step into large ones.
+pub const FAST_BODY_SPEED: f64 = 50.0;
+
 /// When [`StepMode::Auto`] steps explicitly (see the module's docs).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -72,7 +76,7 @@ pub struct SwitchRule {
 impl Default for SwitchRule {
     fn default() -> Self {
         Self {
-            fast_body_speed: 50.0,
+            fast_body_speed: FAST_BODY_SPEED,
             plastic_strain_rate: 10.0,
             calm_time: 1e-3,
             large_step: BackwardEulerSettings::default(),

@@ -310,10 +310,12 @@ fn link_state(
 /// stiffness in Newton's matrix ([`LinkData::newton_stiffness`]): about a
 /// sheet's strain when it sags under its own weight (a 76 mm aluminium
 /// sheet sags 70 µm: strains near 1e-6). Measured on
-/// `examples/drop_then_strike.rs` (0.3 s of settling): 752 Newton
-/// iterations with none, 648 with 1e-6, 657 with 1e-5, 3350 with 1e-4 (a
-/// band that wide holds links that stay slack at the solution, and Newton
-/// with their stiffness converges only linearly).
+/// `examples/drop_then_strike.rs` (0.3 s of settling) with the band read
+/// from a switch since removed (commit 7339dc2 had it on from the first
+/// iteration): 752 Newton iterations with none, 648 with 1e-6, 657 with
+/// 1e-5, 3350 with 1e-4 (a band that wide holds links that stay slack at
+/// the solution, and Newton with their stiffness converges only
+/// linearly).
 const NEAR_SLACK: f64 = 1e-6;
 
 /// Contact inside the solve: each body at its pose at the step's end, and

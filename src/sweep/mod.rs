@@ -59,9 +59,7 @@ pub fn results_row(keys: &[String], case: &Case, summary: &Summary) -> Vec<(Stri
         };
         row.push((k.clone(), text));
     }
-    let mut s = summary.clone();
-    s.scenario = None;
-    if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(&s) {
+    if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(summary) {
         for (k, v) in map {
             if k == "scenario" {
                 continue;

@@ -284,54 +284,46 @@ fn set_path(
     if parts.iter().any(|p| p.is_empty()) {
         return Err("an empty part".into());
     }
-    let mut here = toml::Value::Table(std::mem::take(table));
-    let result = (|| {
-        let mut node = &mut here;
-        for (d, part) in parts.iter().enumerate() {
-            let last = d + 1 == parts.len();
-            node = match node {
-                toml::Value::Table(t) => {
-                    if last {
-                        t.insert((*part).to_string(), value);
-                        return Ok(());
-                    }
-                    t.get_mut(*part)
-                        .ok_or_else(|| format!("no `{part}` under `{}`", parts[..d].join(".")))?
-                }
-                toml::Value::Array(a) => {
-                    let i: usize = part.parse().map_err(|_| {
-                        format!(
-                            "`{part}` is not an index of the array `{}`",
-                            parts[..d].join(".")
-                        )
-                    })?;
-                    let len = a.len();
-                    let slot = a.get_mut(i).ok_or_else(|| {
-                        format!(
-                            "index {i} past the {len} entries of `{}`",
-                            parts[..d].join(".")
-                        )
-                    })?;
-                    if last {
-                        *slot = value;
-                        return Ok(());
-                    }
-                    slot
-                }
-                _ => {
-                    return Err(format!(
-                        "`{}` is a value, not a table or array",
-                        parts[..d].join(".")
-                    ));
-                }
-            };
-        }
-        Ok(())
-    })();
-    if let toml::Value::Table(t) = here {
-        *table = t;
+    let (last, init) = parts.split_last().expect("split gives at least one part");
+    let Some((first, rest)) = init.split_first() else {
+        table.insert((*last).to_string(), value);
+        return Ok(());
+    };
+    let mut node = table
+        .get_mut(*first)
+        .ok_or_else(|| format!("no `{first}` in the scenario"))?;
+    for (d, part) in rest.iter().enumerate() {
+        node = entry(node, part, &parts[..=d].join("."))?;
     }
-    result
+    match node {
+        toml::Value::Table(t) => {
+            t.insert((*last).to_string(), value);
+        }
+        other => *entry(other, last, &init.join("."))? = value,
+    }
+    Ok(())
+}
+
+/// The entry `part` of the table or array `node` (at `at`).
+fn entry<'a>(
+    node: &'a mut toml::Value,
+    part: &str,
+    at: &str,
+) -> std::result::Result<&'a mut toml::Value, String> {
+    match node {
+        toml::Value::Table(t) => t
+            .get_mut(part)
+            .ok_or_else(|| format!("no `{part}` under `{at}`")),
+        toml::Value::Array(a) => {
+            let len = a.len();
+            let i: usize = part
+                .parse()
+                .map_err(|_| format!("`{part}` is not an index of the array `{at}`"))?;
+            a.get_mut(i)
+                .ok_or_else(|| format!("index {i} past the {len} entries of `{at}`"))
+        }
+        _ => Err(format!("`{at}` is a value, not a table or array")),
+    }
 }
 
 impl Sweep {

@@ -185,37 +185,26 @@ fn three_shards_merge_to_the_one_process_table_and_a_rerun_runs_only_what_is_mis
         plan("[[axes]]\nkey = \"projectiles.0.speed\"\nvalues = [150.0, 250.0, 350.0, 450.0, 550.0]\n[[axes]]\nkey = \"supports.0\"\nvalues = [{ kind = \"edges\" }, { kind = \"corners\", radius = 2.7e-3 }]"),
     )
     .unwrap();
-    let one = tmp.join("one");
-    let ok = maille()
-        .args(["sweep"])
-        .arg(&plan_path)
-        .arg("--out")
-        .arg(&one)
-        .arg("--quiet")
-        .output()
-        .unwrap();
-    assert!(ok.status.success());
-    let sharded = tmp.join("sharded");
-    for i in 0..3 {
-        let ok = maille()
+    // `maille sweep PLAN --out DIR ARGS…`
+    let sweep = |out: &Path, args: &[&str]| {
+        maille()
             .arg("sweep")
             .arg(&plan_path)
             .arg("--out")
-            .arg(&sharded)
-            .args(["--quiet", "--jobs", "1", "--shard", &format!("{i}/3")])
+            .arg(out)
+            .args(args)
             .output()
-            .unwrap();
+            .unwrap()
+    };
+    let one = tmp.join("one");
+    assert!(sweep(&one, &["--quiet"]).status.success());
+    let sharded = tmp.join("sharded");
+    for i in 0..3 {
+        let shard = format!("{i}/3");
+        let ok = sweep(&sharded, &["--quiet", "--jobs", "1", "--shard", &shard]);
         assert!(ok.status.success());
     }
-    let merged = maille()
-        .arg("sweep")
-        .arg(&plan_path)
-        .arg("--out")
-        .arg(&sharded)
-        .args(["--merge", "--quiet"])
-        .output()
-        .unwrap();
-    assert!(merged.status.success());
+    assert!(sweep(&sharded, &["--merge", "--quiet"]).status.success());
     let a = table(&one);
     assert_eq!(a.len(), 10);
     assert_eq!(
@@ -232,27 +221,13 @@ fn three_shards_merge_to_the_one_process_table_and_a_rerun_runs_only_what_is_mis
         .unwrap()
         .path();
     std::fs::remove_file(case.join("summary.json")).unwrap();
-    let rerun = maille()
-        .arg("sweep")
-        .arg(&plan_path)
-        .arg("--out")
-        .arg(&one)
-        .arg("--quiet")
-        .output()
-        .unwrap();
+    let rerun = sweep(&one, &["--quiet"]);
     let said = String::from_utf8_lossy(&rerun.stderr);
     assert!(said.contains("1 run now, 9 already complete"), "{said}");
     assert_eq!(table(&one), a);
 
     // A bad shard is refused with exit 2.
-    let bad = maille()
-        .arg("sweep")
-        .arg(&plan_path)
-        .arg("--out")
-        .arg(&one)
-        .args(["--shard", "3/3"])
-        .output()
-        .unwrap();
+    let bad = sweep(&one, &["--shard", "3/3"]);
     assert_eq!(bad.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&tmp);
 }

@@ -2,7 +2,7 @@
 
 use super::convert::{real_in, vec_in, vec_out};
 use super::{SheetSet, check_shape};
-use crate::coupling::step_mode::{StepKind, StepMode, StepReason, SwitchRule};
+use crate::coupling::step_mode::{FAST_BODY_SPEED, StepKind, StepMode, StepReason};
 use crate::coupling::substeps::{
     SubstepScratch, SubstepSheet, Track, TrackAttachment, run_substeps,
 };
@@ -48,7 +48,7 @@ pub struct PipelineParameters {
     /// beyond, that sheet's rapier step is taken by large implicit steps
     /// (feature `large-step`) and [`Warning::SubstepBudget`] says so once.
     /// `None`: no budget (explicit whatever it costs). Not applied while a
-    /// body faster than [`SwitchRule`]'s default `fast_body_speed` (50 m/s)
+    /// body faster than [`FAST_BODY_SPEED`] (50 m/s)
     /// is near the sheet (an impact, which a large step would get wrong),
     /// nor to [`StepMode::Auto`]'s explicit steps through an event.
     ///
@@ -537,7 +537,7 @@ impl ChainMailPipeline {
                     // Never for an impact: a large step would be wrong
                     // there, so a sheet with a fast body near stays explicit
                     // whatever it costs.
-                    let impact = fastest_near[k] > SwitchRule::default().fast_body_speed;
+                    let impact = fastest_near[k] > FAST_BODY_SPEED;
                     if kinds[k] == (StepKind::Explicit, StepReason::Forced)
                         && matches!(s.mode, StepMode::Explicit)
                         && !impact
