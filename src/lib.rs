@@ -44,6 +44,7 @@
 pub mod contact;
 pub mod coupling;
 pub mod error;
+pub mod fingerprint;
 pub mod integrators;
 pub mod ledger;
 pub mod machine;

@@ -54,6 +54,18 @@ pub enum Warning {
         /// The budget, link updates.
         budget: u64,
     },
+    /// A projectile's path cannot come near the sheet before the run's
+    /// time limit: it flies past (or away), and the run will only show the
+    /// sheet at rest. Checked at the start, against the sheet's box widened
+    /// by the projectile's bounding radius, gravity's drop and the nodes'
+    /// own motion over the run, so a path that could touch is never
+    /// flagged.
+    NoContact {
+        /// The projectile (its index in the scenario's `projectiles`).
+        projectile: usize,
+        /// The run's time limit, s.
+        t_end: f64,
+    },
     /// More sheet threads were asked than the machine has cores: the sheet
     /// steps on the cores (the results are the same).
     ThreadsClamped {
@@ -69,6 +81,11 @@ pub enum Warning {
 impl std::fmt::Display for Warning {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            Warning::NoContact { projectile, t_end } => write!(
+                f,
+                "projectiles[{projectile}] cannot reach the sheet within end.t_end = {t_end:e} s: \
+                 its path misses the sheet (check its `aim`, `direction`, `position` and speed)"
+            ),
             Warning::SpeedCap {
                 collider,
                 speed,

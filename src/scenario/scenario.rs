@@ -58,6 +58,7 @@ pub enum ProjectileShape {
     /// A box.
     Cuboid {
         /// Half the side along each local axis, m.
+        #[serde(with = "vector3")]
         half_extents: DVec3,
     },
     /// A cylinder along local z: a flat-nosed fragment-simulating
@@ -159,12 +160,16 @@ pub struct SceneBody {
     /// Its shape (default: a 5 mm ball).
     pub shape: ProjectileShape,
     /// Position of its centre, m (default: the origin).
+    #[serde(with = "vector3")]
     pub position: DVec3,
     /// Orientation as a rotation vector, rad (default: none).
+    #[serde(with = "vector3")]
     pub orientation: DVec3,
     /// Linear velocity, m/s (default: at rest; `kinematic` and `dynamic`).
+    #[serde(with = "vector3")]
     pub velocity: DVec3,
     /// Angular velocity, rad/s (default: none).
+    #[serde(with = "vector3")]
     pub angular_velocity: DVec3,
     /// Mass, kg (default: `1`; `dynamic` only).
     pub mass: f64,
@@ -218,18 +223,23 @@ pub struct Projectile {
     pub speed: f64,
     /// Direction of flight, normalised on use (default: `+z`, normal to the
     /// sheet).
+    #[serde(with = "vector3")]
     pub direction: DVec3,
     /// Point of the sheet's plane the projectile's axis goes through, m
     /// (default: the centre, the origin).
+    #[serde(with = "vector3")]
     pub aim: DVec3,
     /// Starting position of the centre of mass, m, instead of touching the
     /// sheet at `aim` (default: none).
+    #[serde(with = "vector3::option", default)]
     pub position: Option<DVec3>,
     /// Extra rotation of the shape about its centre, as a rotation vector
     /// (axis × angle), rad, applied after its axis is turned onto the
     /// direction of flight (default: none).
+    #[serde(with = "vector3")]
     pub orientation: DVec3,
     /// Angular velocity, rad/s (default: none).
+    #[serde(with = "vector3")]
     pub angular_velocity: DVec3,
 }
 
@@ -279,8 +289,10 @@ pub struct EndConditions {
     /// Stop once the projectile has been stopped and turned back
     /// (default: `true`).
     pub stop_on_rebound: bool,
-    /// Abort when the energy balance error exceeds this fraction of the
-    /// initial energy: the run has gone unstable (default: `0.1`).
+    /// Fail the run when the energy balance error exceeds this fraction of
+    /// the initial energy (default: `0.02`; the paper's cases close their
+    /// ledger to about 4e-4 and the longest soak to 6.7e-3, so 2 % is a
+    /// solver that went wrong, not roundoff).
     pub max_balance_error: f64,
     /// Stop after this many steps, as if interrupted (default: none).
     pub max_steps: Option<u64>,
@@ -292,7 +304,7 @@ impl Default for EndConditions {
             t_end: 150e-6,
             stop_on_perforation: true,
             stop_on_rebound: true,
-            max_balance_error: 0.1,
+            max_balance_error: 0.02,
             max_steps: None,
         }
     }
@@ -343,6 +355,7 @@ pub struct Scenario {
     /// Gravity on the sheet's free nodes and on the dynamic bodies, m/s²
     /// (default: none, as in the paper: over an impact's microseconds it
     /// moves nothing). Each component at most 1e9 in size.
+    #[serde(with = "vector3")]
     pub gravity: DVec3,
     /// The integrator (default: central differences).
     pub integrator: IntegratorSettings,
@@ -700,5 +713,44 @@ fn prefix(table: &str, e: MailleError) -> MailleError {
             allowed,
         },
         other => other,
+    }
+}
+
+/// A vector in a scenario file: exactly three numbers (`[x, y, z]`); a
+/// list of two or four is refused by key and line rather than cut or
+/// padded. Written as glam writes a `DVec3`.
+pub(crate) mod vector3 {
+    use glam::DVec3;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer, de::Error};
+
+    pub fn serialize<S: Serializer>(v: &DVec3, out: S) -> Result<S::Ok, S::Error> {
+        v.serialize(out)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(input: D) -> Result<DVec3, D::Error> {
+        let v = Vec::<f64>::deserialize(input)?;
+        match v[..] {
+            [x, y, z] => Ok(DVec3::new(x, y, z)),
+            _ => Err(D::Error::custom(format!(
+                "a vector of {} components: exactly three numbers, [x, y, z]",
+                v.len()
+            ))),
+        }
+    }
+
+    /// The same for an optional vector.
+    pub mod option {
+        use glam::DVec3;
+        use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+        pub fn serialize<S: Serializer>(v: &Option<DVec3>, out: S) -> Result<S::Ok, S::Error> {
+            v.serialize(out)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(input: D) -> Result<Option<DVec3>, D::Error> {
+            #[derive(Deserialize)]
+            struct Exact(#[serde(with = "super")] DVec3);
+            Ok(Option::<Exact>::deserialize(input)?.map(|e| e.0))
+        }
     }
 }

@@ -41,16 +41,17 @@ impl Sheet {
     }
 
     /// Puts back a state taken by [`Self::checkpoint`] from a sheet built
-    /// the same way (same network, material and settings); `false` if its
-    /// sizes do not match this sheet's.
-    pub(crate) fn restore(&mut self, c: SheetCheckpoint) -> bool {
-        let fits = c.state.network.nodes.len() == self.state.network.nodes.len()
-            && c.state.network.links.len() == self.state.network.links.len()
-            && c.kick_sums.len() == self.execution.kick_sums.len()
-            && c.measure_sums.len() == self.execution.measure_sums.len();
-        if !fits {
-            return false;
-        }
+    /// the same way (same network, material and settings). Everything a
+    /// step indexes by is checked against this sheet first, and nothing is
+    /// changed unless all of it holds: the network's topology, reference
+    /// geometry, masses and supports, the link schedule's segments, the
+    /// length of every per-node and per-link array, every node and link
+    /// index the state holds, and the awake range.
+    ///
+    /// # Errors
+    /// What does not match, in words.
+    pub(crate) fn restore(&mut self, c: SheetCheckpoint) -> Result<(), String> {
+        self.check_restore(&c)?;
         self.state = c.state;
         self.schedule = c.schedule;
         let e = &mut self.execution;
@@ -61,6 +62,108 @@ impl Sheet {
         e.plan = Default::default();
         self.step_dt = c.step_dt;
         self.links_stale = c.links_stale;
-        true
+        Ok(())
+    }
+
+    fn check_restore(&self, c: &SheetCheckpoint) -> Result<(), String> {
+        fn same<T: serde::Serialize>(what: &str, a: &T, b: &T) -> Result<(), String> {
+            let bytes = |x: &T| bincode::serialize(x).map_err(|e| e.to_string());
+            if bytes(a)? == bytes(b)? {
+                Ok(())
+            } else {
+                Err(format!(
+                    "its {what} differ from the sheet its scenario builds"
+                ))
+            }
+        }
+        fn len(what: &str, got: usize, allowed: &[usize]) -> Result<(), String> {
+            if allowed.contains(&got) {
+                Ok(())
+            } else {
+                Err(format!("its {what} has {got} entries, not {allowed:?}"))
+            }
+        }
+        let (fresh, got) = (&self.state, &c.state);
+        let (n, m) = (fresh.network.nodes.len(), fresh.network.links.len());
+        let (fn_, gn) = (&fresh.network.nodes, &got.network.nodes);
+        len("node positions", gn.position.len(), &[n])?;
+        len("node velocities", gn.velocity.len(), &[n])?;
+        len("node temperatures", gn.temperature.len(), &[n])?;
+        len("node inverse masses", gn.inv_mass.len(), &[n])?;
+        same(
+            "node reference positions",
+            &fn_.reference_position,
+            &gn.reference_position,
+        )?;
+        same("node masses", &fn_.mass, &gn.mass)?;
+        same("fixed nodes", &fn_.fixed, &gn.fixed)?;
+        let (fl, gl) = (&fresh.network.links, &got.network.links);
+        same("link ends", &fl.ends, &gl.ends)?;
+        same("link rest lengths", &fl.rest_length, &gl.rest_length)?;
+        same("link areas", &fl.area, &gl.area)?;
+        len("link plastic strains", gl.plastic_strain.len(), &[m])?;
+        len("link strains", gl.strain.len(), &[m])?;
+        len("link intact flags", gl.intact.len(), &[m])?;
+        if got.totals.broken_links != gl.broken_count() {
+            return Err(format!(
+                "it counts {} broken links but {} are marked broken",
+                got.totals.broken_links,
+                gl.broken_count()
+            ));
+        }
+        same("link constants", &fresh.constants, &got.constants)?;
+        same("mass classes", &fresh.mass_classes, &got.mass_classes)?;
+        len("node forces", got.force.len(), &[n])?;
+        len("node heat", got.heat.len(), &[n])?;
+        len("next temperatures", got.temperature_next.len(), &[n])?;
+        len("damping forces", got.damping_force.len(), &[0, n])?;
+        len(
+            "trial plastic strains",
+            got.trial_plastic_strain.len(),
+            &[0, m],
+        )?;
+        len("trial ruptures", got.trial_ruptured.len(), &[0, m])?;
+        len(
+            "contact heat balances",
+            got.contact_heat_owed.len(),
+            &[0, n],
+        )?;
+        if let Some(&i) = got.supports.nodes.iter().find(|&&i| i as usize >= n) {
+            return Err(format!("it supports node {i} of a sheet of {n} nodes"));
+        }
+        if got.supports.track_impulses {
+            len(
+                "support impulses",
+                got.supports.step_impulse.len(),
+                &[got.supports.nodes.len()],
+            )?;
+        }
+        if let Some(r) = got.ruptures.iter().find(|r| r.link as usize >= m) {
+            return Err(format!("it ruptured link {} of {m} links", r.link));
+        }
+        let (fs, gs) = (&self.schedule, &c.schedule);
+        same("link segments", &fs.segments, &gs.segments)?;
+        same("segment geometries", &fs.geometry, &gs.geometry)?;
+        same("shared geometries", &fs.geometries, &gs.geometries)?;
+        len("segment sums", gs.sums.len(), &[fs.segments.len()])?;
+        if gs.span != fs.span {
+            return Err(format!("its link span {} is not {}", gs.span, fs.span));
+        }
+        let e = &self.execution;
+        if !c.rest.fits(n, fs.span) {
+            return Err(format!("its awake range does not fit {n} nodes"));
+        }
+        len("kick sums", c.kick_sums.len(), &[e.kick_sums.len()])?;
+        len(
+            "measure sums",
+            c.measure_sums.len(),
+            &[e.measure_sums.len()],
+        )?;
+        len(
+            "block boxes",
+            c.block_boxes.len(),
+            &[0, n.div_ceil(super::node_pass::NODE_BLOCK)],
+        )?;
+        Ok(())
     }
 }

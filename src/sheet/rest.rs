@@ -53,6 +53,15 @@ impl Rest {
         }
     }
 
+    /// Whether this range was made for a sheet of `nodes` nodes whose
+    /// links reach `span` indices, and lies within it.
+    pub fn fits(&self, nodes: usize, span: usize) -> bool {
+        self.nodes == nodes
+            && self.span == span
+            && self.awake.start <= self.awake.end
+            && self.awake.end <= nodes
+    }
+
     /// The awake nodes.
     #[inline(always)]
     pub fn awake(&self) -> Range<usize> {

@@ -24,7 +24,7 @@ use std::path::Path;
 use std::time::Duration;
 
 /// The format of [`Checkpoint`] files this build reads and writes.
-pub const CHECKPOINT_FORMAT: u32 = 1;
+pub const CHECKPOINT_FORMAT: u32 = 2;
 
 /// What starts every checkpoint file.
 const MAGIC: &[u8; 8] = b"MAILLEck";
@@ -48,6 +48,10 @@ pub struct Checkpoint {
     /// [`Simulation::checkpoint`]; the `maille` program sets its own, so a
     /// resumed run goes on checkpointing).
     pub every: u64,
+    /// The files the program streamed, as they stood (empty from
+    /// [`Simulation::checkpoint`]; the `maille` program records its
+    /// `history.csv` and `steps.csv`).
+    pub streamed: Vec<StreamedFile>,
     sheet: SheetCheckpoint,
     /// The rapier world, bincode (rapier's world is not `Clone`).
     world: Vec<u8>,
@@ -96,9 +100,76 @@ mod scenario_as_json {
     }
 }
 
+/// The bytes of a checkpoint file before its payload: the magic, the
+/// format, the payload's length, its FNV-1a checksum and the scenario's
+/// fingerprint.
+const HEADER: usize = 8 + 4 + 8 + 8 + 8;
+
+/// A file the program streams as a run goes (`history.csv`, `steps.csv`)
+/// as it stood when the checkpoint was taken: its length and the FNV-1a
+/// hash of those bytes. A resume checks the file still starts with them
+/// before it cuts the file back, so a checkpoint copied into another run's
+/// folder, or a file edited since, is refused with the folder untouched.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StreamedFile {
+    /// The file's name in the run's folder.
+    pub name: String,
+    /// Its length, bytes.
+    pub bytes: u64,
+    /// FNV-1a of those bytes ([`crate::fingerprint::Fnv1a`]).
+    pub hash: u64,
+}
+
 impl Checkpoint {
+    /// Checks what the run's bookkeeping indexes by against `sim`, built
+    /// from the checkpoint's scenario: the counts of its history, the
+    /// per-node arrays of the map snapshot, the integrator's memory and
+    /// the supported nodes.
+    fn check_run(&self, sim: &Simulation) -> std::result::Result<(), String> {
+        let n = sim.sheet.network().nodes().len();
+        let m = sim.sheet.network().links().len();
+        let r = &self.run;
+        if r.history.rows.len() != self.history_rows {
+            return Err(format!(
+                "its history has {} rows, its header {}",
+                r.history.rows.len(),
+                self.history_rows
+            ));
+        }
+        if !matches!(r.supported.len(), 0) && r.supported.len() != n {
+            return Err(format!(
+                "{} supported flags for {n} nodes",
+                r.supported.len()
+            ));
+        }
+        if let Some(s) = &r.snapshot
+            && (s.positions.len() != n || s.temperatures.len() != n || s.intact.len() != m)
+        {
+            return Err("its temperature-map snapshot is not of this sheet".into());
+        }
+        let h = self.integrator.heating_rate.len();
+        if h != 0 && h != n {
+            return Err(format!(
+                "the integrator remembers {h} heating rates for {n} nodes"
+            ));
+        }
+        if !(self.time.is_finite() && self.time >= 0.0) {
+            return Err(format!("its time {} s is not a time", self.time));
+        }
+        Ok(())
+    }
+
+    /// The fingerprint of the checkpoint's scenario
+    /// ([`crate::fingerprint::scenario_fingerprint`]), as its header holds it.
+    pub fn fingerprint(&self) -> u64 {
+        crate::fingerprint::scenario_fingerprint(&self.scenario)
+    }
+
     /// Writes the checkpoint to `path` atomically: to `path` with `.tmp`
-    /// appended, flushed to disk, then renamed over `path`.
+    /// appended, flushed to disk, then renamed over `path`. The file is
+    /// the magic `MAILLEck`, the format (u32), the payload's length (u64),
+    /// its FNV-1a checksum (u64) and the scenario's fingerprint (u64), all
+    /// little-endian, then the payload (bincode).
     ///
     /// # Errors
     /// [`MailleError::Io`] if the file cannot be written or renamed; [`MailleError::Checkpoint`] if the state does not serialize.
@@ -109,51 +180,91 @@ impl Checkpoint {
             let p = p.to_path_buf();
             move |source| MailleError::Io { path: p, source }
         };
-        let file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-        let mut w = std::io::BufWriter::new(file);
-        w.write_all(MAGIC).map_err(io(&tmp))?;
-        bincode::serialize_into(&mut w, self).map_err(|e| MailleError::Checkpoint {
+        let payload = bincode::serialize(self).map_err(|e| MailleError::Checkpoint {
             path: tmp.clone(),
             reason: e.to_string(),
         })?;
-        let file = w.into_inner().map_err(|e| MailleError::Io {
-            path: tmp.clone(),
-            source: e.into_error(),
-        })?;
+        let mut bytes = Vec::with_capacity(HEADER + payload.len());
+        bytes.extend_from_slice(MAGIC);
+        bytes.extend_from_slice(&CHECKPOINT_FORMAT.to_le_bytes());
+        bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        bytes.extend_from_slice(&crate::fingerprint::Fnv1a::of(&payload).to_le_bytes());
+        bytes.extend_from_slice(&self.fingerprint().to_le_bytes());
+        bytes.extend_from_slice(&payload);
+        let mut file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        file.write_all(&bytes).map_err(io(&tmp))?;
         file.sync_all().map_err(io(&tmp))?;
         std::fs::rename(&tmp, path).map_err(io(path))
     }
 
-    /// Reads a checkpoint written by [`Self::write`]; an error names the
-    /// file and what is wrong with it (not a checkpoint, another format,
-    /// cut short).
+    /// Reads a checkpoint written by [`Self::write`], checking its header
+    /// before it decodes anything: an error names the file and what is
+    /// wrong with it (not a checkpoint, another format, cut short, bytes
+    /// after its end, a checksum that does not match: corrupted).
     ///
     /// # Errors
-    /// [`MailleError::Checkpoint`](crate::MailleError::Checkpoint) naming the file and what is wrong: unreadable, not a checkpoint, cut short, another format.
+    /// [`MailleError::Checkpoint`](crate::MailleError::Checkpoint) naming the file and what is wrong.
     pub fn read(path: &Path) -> Result<Self> {
-        use std::io::Read;
-        let bad = |reason: String| MailleError::Checkpoint {
+        let bytes = std::fs::read(path).map_err(|e| MailleError::Checkpoint {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        Self::from_bytes(&bytes).map_err(|reason| MailleError::Checkpoint {
             path: path.to_path_buf(),
             reason,
-        };
-        let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
-        let mut r = std::io::BufReader::new(file);
-        let mut magic = [0u8; 8];
-        r.read_exact(&mut magic)
-            .map_err(|_| bad("too short to be a checkpoint".into()))?;
-        if &magic != MAGIC {
-            return Err(bad("not a maille checkpoint".into()));
+        })
+    }
+
+    /// Decodes the bytes of a checkpoint file (as [`Self::read`]); the
+    /// error says what is wrong with them.
+    ///
+    /// # Errors
+    /// What is wrong, in words.
+    pub fn from_bytes(bytes: &[u8]) -> std::result::Result<Self, String> {
+        if bytes.len() < 8 || &bytes[..8] != MAGIC {
+            return Err(if bytes.len() < 8 {
+                "too short to be a checkpoint".into()
+            } else {
+                "not a maille checkpoint".into()
+            });
         }
-        let c: Checkpoint = bincode::deserialize_from(r).map_err(|e| {
-            bad(format!(
-                "cannot be read back ({e}): cut short, or from another version of maille"
-            ))
-        })?;
-        if c.format != CHECKPOINT_FORMAT {
-            return Err(bad(format!(
-                "format {} (this maille reads format {CHECKPOINT_FORMAT})",
-                c.format
-            )));
+        if bytes.len() < HEADER {
+            return Err("cut short in its header".into());
+        }
+        let u64_at = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"));
+        let format = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+        if format != CHECKPOINT_FORMAT {
+            return Err(format!(
+                "format {format} (this maille reads format {CHECKPOINT_FORMAT})"
+            ));
+        }
+        let (len, checksum, fingerprint) = (u64_at(12), u64_at(20), u64_at(28));
+        let payload = &bytes[HEADER..];
+        if (payload.len() as u64) < len {
+            return Err(format!(
+                "cut short: {} of its {len} bytes of state",
+                payload.len()
+            ));
+        }
+        if payload.len() as u64 > len {
+            return Err(format!(
+                "{} bytes after its end: not as maille wrote it",
+                payload.len() as u64 - len
+            ));
+        }
+        if crate::fingerprint::Fnv1a::of(payload) != checksum {
+            return Err("its checksum does not match: the file is corrupted".into());
+        }
+        let c: Checkpoint = bincode::deserialize(payload)
+            .map_err(|e| format!("cannot be read back ({e}): from another version of maille"))?;
+        if c.format != format {
+            return Err(format!("format {} inside a format {format} file", c.format));
+        }
+        if c.fingerprint() != fingerprint {
+            return Err(
+                "its scenario does not match the fingerprint in its header: not as maille wrote it"
+                    .into(),
+            );
         }
         Ok(c)
     }
@@ -176,6 +287,7 @@ impl Simulation {
             time: self.sheet.time(),
             history_rows: self.history.rows.len(),
             every: 0,
+            streamed: Vec::new(),
             sheet: self.sheet.checkpoint(),
             world,
             integrator: self.integrator.memory(),
@@ -211,16 +323,15 @@ impl Simulation {
     /// what [`Simulation::new`] refuses of the checkpoint's scenario; [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) if it no longer builds the checkpoint's sheet; [`MailleError::Checkpoint`](crate::MailleError::Checkpoint) if its rapier world cannot be read back.
     pub fn resume(checkpoint: Checkpoint) -> Result<Self> {
         let mut sim = Simulation::new(&checkpoint.scenario)?;
-        if !sim.sheet.restore(checkpoint.sheet) {
-            return Err(MailleError::InvalidParameter {
-                name: "checkpoint".into(),
-                value: format!(
-                    "{} steps of `{}`",
-                    checkpoint.steps, checkpoint.scenario.name
-                ),
-                allowed: "a checkpoint whose scenario still builds the same sheet (its network file unchanged)",
-            });
-        }
+        let refuse = |why: String| MailleError::Checkpoint {
+            path: "(memory)".into(),
+            reason: format!(
+                "{} steps of `{}` do not fit the run its scenario builds: {why}",
+                checkpoint.steps, checkpoint.scenario.name
+            ),
+        };
+        checkpoint.check_run(&sim).map_err(refuse)?;
+        sim.sheet.restore(checkpoint.sheet).map_err(refuse)?;
         sim.world = bincode::deserialize::<PhysicsWorld>(&checkpoint.world).map_err(|e| {
             MailleError::Checkpoint {
                 path: "(memory)".into(),

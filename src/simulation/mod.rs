@@ -10,7 +10,7 @@ mod simulation;
 mod summary;
 
 pub use batch::run_batch;
-pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint};
+pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, StreamedFile};
 pub use history::{History, HistoryRow};
 pub use projectiles::{body_shape, initial_pose, projectile_body, projectile_shape, scene_body};
 pub use simulation::{

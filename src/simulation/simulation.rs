@@ -322,17 +322,13 @@ impl Simulation {
             let (body, collider) = super::projectile_body(p);
             let (b, c) = world.insert(body, collider);
             // No node may start inside a projectile.
-            let co = &world.colliders[c];
-            for (i, x) in sheet.network().nodes().positions().iter().enumerate() {
-                let proj = co.shape().project_point(co.position(), vec_out(x), false);
-                if proj.is_inside && (vec_in(proj.point) - x).length() > 1e-12 {
-                    let start = p.position.unwrap_or(p.aim);
-                    return Err(MailleError::InvalidParameter {
-                        name: format!("projectiles[{k}].position"),
-                        value: format!("{} (node {i} inside)", crate::error::shown_vector(start)),
-                        allowed: "a start with no node of the sheet inside the projectile (leave `position` out to start the projectile touching the sheet at `aim`)",
-                    });
-                }
+            if let Some(i) = node_inside(&world.colliders[c], sheet.network()) {
+                let start = p.position.unwrap_or(p.aim);
+                return Err(MailleError::InvalidParameter {
+                    name: format!("projectiles[{k}].position"),
+                    value: format!("{} (node {i} inside)", crate::error::shown_vector(start)),
+                    allowed: "a start with no node of the sheet inside the projectile (leave `position` out to start the projectile touching the sheet at `aim`)",
+                });
             }
             projectiles.push(b);
             coupled.push(c);
@@ -348,24 +344,56 @@ impl Simulation {
             let (body, collider) = super::scene_body(sb);
             let (b, c) = world.insert(body, collider);
             scene_handles.push(b);
-            let co = &world.colliders[c];
-            for (i, x) in sheet.network().nodes().positions().iter().enumerate() {
-                let proj = co.shape().project_point(co.position(), vec_out(x), false);
-                if proj.is_inside && (vec_in(proj.point) - x).length() > 1e-12 {
-                    return Err(MailleError::InvalidParameter {
-                        name: format!("bodies[{k}].position"),
-                        value: format!(
-                            "{} (node {i} inside)",
-                            crate::error::shown_vector(sb.position)
-                        ),
-                        allowed: "a place with no node of the sheet inside the body",
-                    });
-                }
+            if let Some(i) = node_inside(&world.colliders[c], sheet.network()) {
+                return Err(MailleError::InvalidParameter {
+                    name: format!("bodies[{k}].position"),
+                    value: format!(
+                        "{} (node {i} inside)",
+                        crate::error::shown_vector(sb.position)
+                    ),
+                    allowed: "a place with no node of the sheet inside the body",
+                });
             }
             if sb.kind == crate::scenario::BodyKind::Dynamic {
                 scene_dynamic.push(b);
             }
             coupled.push(c);
+        }
+        for (k, &c) in coupled.iter().enumerate().take(projectiles.len()) {
+            if !may_reach(&world, c, sheet.network(), scenario) {
+                warnings.push(crate::Warning::NoContact {
+                    projectile: k,
+                    t_end: scenario.end.t_end,
+                });
+            }
+        }
+        // No two bodies (projectiles or scene bodies) may start inside each
+        // other.
+        let names: Vec<String> = (0..scenario.projectiles.len())
+            .map(|k| format!("projectiles[{k}]"))
+            .chain((0..scenario.bodies.len()).map(|k| format!("bodies[{k}]")))
+            .collect();
+        for (a, &ca) in coupled.iter().enumerate() {
+            for (b, &cb) in coupled.iter().enumerate().skip(a + 1) {
+                let (c1, c2) = (&world.colliders[ca], &world.colliders[cb]);
+                let depth = crate::rapier::parry::query::contact(
+                    c1.position(),
+                    c1.shape(),
+                    c2.position(),
+                    c2.shape(),
+                    0.0,
+                )
+                .ok()
+                .flatten()
+                .map_or(0.0, |c| -real_in(c.dist));
+                if depth > 1e-9 {
+                    return Err(MailleError::InvalidParameter {
+                        name: format!("{}.position", names[b]),
+                        value: format!("{depth:.3e} m inside {}", names[a]),
+                        allowed: "bodies and projectiles that start clear of each other (touching is allowed)",
+                    });
+                }
+            }
         }
         // Node sets attached to scene bodies: prescribed nodes that follow
         // their body, their places in its frame taken now.
@@ -1181,3 +1209,69 @@ fn select(network: &crate::network::Network, s: &Supports, key: &str) -> Result<
 /// and spin handed, its own velocity and spin to restore, and the gravity
 /// kick rapier adds in its step.
 type Handed = (Option<RigidBodyHandle>, DVec3, DVec3, DVec3, DVec3, DVec3);
+
+/// The first node of `network` inside `collider` by more than a nanometre
+/// (a node on its surface is touching, not inside): the signed distance
+/// from parry, negative inside. A node at a ball's very centre, where the
+/// projection has no direction and gives NaN, counts as inside.
+fn node_inside(
+    collider: &crate::rapier::prelude::Collider,
+    network: &crate::network::Network,
+) -> Option<usize> {
+    network.nodes().positions().iter().position(|x| {
+        let d = real_in(
+            collider
+                .shape()
+                .distance_to_point(collider.position(), vec_out(x), false),
+        );
+        !(d > -1e-9)
+    })
+}
+
+/// Whether the projectile of collider `c` may come within reach of the
+/// sheet before `end.t_end`: its centre's straight path over the run,
+/// against the nodes' box widened by the shape's bounding radius, the
+/// drop gravity adds over the run (to the body and to the nodes) and the
+/// distance the fastest node can travel. Conservative: `false` only for a
+/// path that cannot touch.
+fn may_reach(
+    world: &PhysicsWorld,
+    c: ColliderHandle,
+    network: &crate::network::Network,
+    scenario: &Scenario,
+) -> bool {
+    let co = &world.colliders[c];
+    let Some(body) = co.parent().map(|b| &world.bodies[b]) else {
+        return true;
+    };
+    let t = scenario.end.t_end;
+    let nodes = network.nodes();
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    let mut fastest: f64 = 0.0;
+    for i in 0..nodes.len() {
+        let x = nodes.position(i);
+        lo = lo.min(x);
+        hi = hi.max(x);
+        fastest = fastest.max(nodes.velocity(i).length());
+    }
+    let radius = real_in(co.shape().compute_local_bounding_sphere().radius());
+    let offset = (vec_in(co.position().translation) - vec_in(body.translation())).length();
+    let margin = radius + offset + scenario.gravity.length() * t * t + fastest * t + 1e-9;
+    let (lo, hi) = (lo - DVec3::splat(margin), hi + DVec3::splat(margin));
+    // The segment x0 + s·d, s in [0, 1], against the box, slab by slab.
+    let x0 = vec_in(body.translation());
+    let d = vec_in(body.linvel()) * t;
+    let (mut s0, mut s1) = (0.0f64, 1.0f64);
+    for a in 0..3 {
+        if d[a].abs() < 1e-300 {
+            if x0[a] < lo[a] || x0[a] > hi[a] {
+                return false;
+            }
+        } else {
+            let (u, v) = ((lo[a] - x0[a]) / d[a], (hi[a] - x0[a]) / d[a]);
+            s0 = s0.max(u.min(v));
+            s1 = s1.min(u.max(v));
+        }
+    }
+    s0 <= s1
+}

@@ -20,6 +20,7 @@ use crate::error::{MailleError, Result};
 use crate::scenario::Scenario;
 use crate::simulation::{Outcome, Simulation, Summary};
 use serde::Serialize;
+use std::sync::atomic::AtomicBool;
 
 /// Whether a run's projectile went through.
 pub fn through(summary: &Summary) -> bool {
@@ -153,7 +154,19 @@ pub struct BallisticLimit {
     pub fit: Option<LambertJonas>,
     /// Wall time of all the runs, s.
     pub wall_time_s: f64,
+    /// The search was stopped (`stop` raised) before it ended: the bracket
+    /// and runs are those finished so far, and `v50_m_s` the middle of
+    /// that bracket (`NaN` before both ends were run).
+    pub interrupted: bool,
 }
+
+/// The most runs [`ballistic_limit`] takes for its fit.
+pub const MAX_FIT_POINTS: usize = 100;
+
+/// The finest resolution [`ballistic_limit`] takes, as a fraction of
+/// `to`: about 4500 times the spacing of `f64` there, so the bisection
+/// always narrows, in at most 60 runs for any bracket.
+pub const MIN_RELATIVE_RESOLUTION: f64 = 1e-12;
 
 /// Times a run still undecided at its end is run again with its end time
 /// doubled.
@@ -161,11 +174,15 @@ pub const MAX_DOUBLINGS: u32 = 3;
 
 /// Runs `base` at its first projectile's `speed` (m/s), again with its
 /// end time doubled while it ends undecided (see the module's docs).
-pub fn run_at(base: &Scenario, speed: f64) -> Result<LimitRun> {
+///
+/// # Errors
+/// The run's error; [`MailleError::Interrupted`] if `stop` was raised
+/// during it.
+pub fn run_at(base: &Scenario, speed: f64, stop: &AtomicBool) -> Result<LimitRun> {
     let mut s = base.clone();
     let mut wall = 0.0;
     for doubling in 0..=MAX_DOUBLINGS {
-        let mut r = run_once(&s, speed)?;
+        let mut r = run_once(&s, speed, stop)?;
         wall += r.wall_time_s;
         r.wall_time_s = wall;
         let undecided = r.outcome == "time_limit" && r.residual_m_s > 0.0;
@@ -177,7 +194,7 @@ pub fn run_at(base: &Scenario, speed: f64) -> Result<LimitRun> {
     unreachable!("the loop returns")
 }
 
-fn run_once(base: &Scenario, speed: f64) -> Result<LimitRun> {
+fn run_once(base: &Scenario, speed: f64, stop: &AtomicBool) -> Result<LimitRun> {
     let mut s = base.clone();
     let Some(p) = s.projectiles.first_mut() else {
         return Err(MailleError::InvalidParameter {
@@ -187,8 +204,18 @@ fn run_once(base: &Scenario, speed: f64) -> Result<LimitRun> {
         });
     };
     p.speed = speed;
-    let out = Simulation::new(&s)?.run()?;
+    let mut out = Simulation::new(&s)?.run_until(stop);
+    if let Some(e) = out.failure.take() {
+        return Err(e);
+    }
     let sum = &out.summary;
+    if sum.status == crate::simulation::RunStatus::Interrupted {
+        return Err(MailleError::Interrupted {
+            time: sum.end_time_s,
+            step: sum.steps,
+            reason: sum.reason.clone().unwrap_or_default(),
+        });
+    }
     Ok(LimitRun {
         speed_m_s: speed,
         through: through(sum),
@@ -201,71 +228,114 @@ fn run_once(base: &Scenario, speed: f64) -> Result<LimitRun> {
 
 /// The ballistic limit of `base`'s first projectile between `from` and `to`
 /// (m/s; `from` must not go through, `to` must) by bisection to
-/// `resolution` (m/s), then `fit_points` runs evenly above the bracket up
-/// to `to` for the Lambert–Jonas fit. `on_run` sees every run as it ends.
+/// `resolution` (m/s), then `fit_points` runs evenly spaced strictly
+/// between the bracket's upper end and `to` (the run at `to` is in the fit
+/// too) for the Lambert–Jonas fit. `on_run` sees every run as it ends.
+/// When `stop` is raised, the search ends after the run in flight (which
+/// is left out) with what it has, `interrupted` set.
 ///
 /// # Errors
-/// [`MailleError::InvalidParameter`] for a bracket that does not hold or
-/// bad bounds; any run's error.
+/// [`MailleError::InvalidParameter`] for a bracket that does not hold,
+/// bad bounds, a resolution finer than [`MIN_RELATIVE_RESOLUTION`] of
+/// `to` or more than [`MAX_FIT_POINTS`] fit points, a scenario with no
+/// projectile, or one whose projectile cannot reach the sheet at `to`
+/// ([`crate::Warning::NoContact`]); any run's error.
 pub fn ballistic_limit(
     base: &Scenario,
     from: f64,
     to: f64,
     resolution: f64,
     fit_points: usize,
+    stop: &AtomicBool,
     mut on_run: impl FnMut(&LimitRun),
 ) -> Result<BallisticLimit> {
     if !(from.is_finite() && to.is_finite() && from > 0.0 && from < to) {
         return Err(MailleError::InvalidParameter {
             name: "--from/--to".into(),
             value: format!("{from} .. {to}"),
-            allowed: "0 < from < to, m/s",
+            allowed: "finite speeds 0 < from < to, m/s",
         });
     }
-    if !(resolution.is_finite() && resolution > 0.0) {
+    if !(resolution.is_finite() && resolution >= MIN_RELATIVE_RESOLUTION * to) {
         return Err(MailleError::InvalidParameter {
             name: "--resolution".into(),
-            value: resolution.to_string(),
-            allowed: "a speed > 0, m/s",
+            value: format!("{resolution:e} m/s"),
+            allowed: "a speed of at least 1e-12 × `--to`, m/s (finer cannot be bisected in f64)",
+        });
+    }
+    if fit_points > MAX_FIT_POINTS {
+        return Err(MailleError::InvalidParameter {
+            name: "--fit-points".into(),
+            value: fit_points.to_string(),
+            allowed: "0 to 100 runs above the bracket",
+        });
+    }
+    if base.projectiles.is_empty() {
+        return Err(MailleError::InvalidParameter {
+            name: "projectiles".into(),
+            value: "none".into(),
+            allowed: "a scenario with at least one projectile",
+        });
+    }
+    let mut fastest = base.clone();
+    fastest.projectiles[0].speed = to;
+    if Simulation::new(&fastest)?
+        .warnings()
+        .iter()
+        .any(|w| matches!(w, crate::Warning::NoContact { projectile: 0, .. }))
+    {
+        return Err(MailleError::InvalidParameter {
+            name: "projectiles[0]".into(),
+            value: format!("its path at {to} m/s"),
+            allowed: "a projectile whose path meets the sheet within end.t_end (it flies past: check `aim`, `direction` and `position`)",
         });
     }
     let mut runs = Vec::new();
-    let mut go = |v: f64, runs: &mut Vec<LimitRun>| -> Result<bool> {
-        let r = run_at(base, v)?;
-        on_run(&r);
-        let t = r.through;
-        runs.push(r);
-        Ok(t)
+    let (mut lo, mut hi) = (f64::NAN, f64::NAN);
+    let outcome = (|| -> Result<()> {
+        let mut go = |v: f64, runs: &mut Vec<LimitRun>| -> Result<bool> {
+            let r = run_at(base, v, stop)?;
+            on_run(&r);
+            let t = r.through;
+            runs.push(r);
+            Ok(t)
+        };
+        if go(from, &mut runs)? {
+            return Err(MailleError::InvalidParameter {
+                name: "--from".into(),
+                value: format!("{from} m/s (it went through)"),
+                allowed: "a speed the sheet stops: lower it",
+            });
+        }
+        if !go(to, &mut runs)? {
+            return Err(MailleError::InvalidParameter {
+                name: "--to".into(),
+                value: format!("{to} m/s (it did not go through)"),
+                allowed: "a speed that goes through: raise it",
+            });
+        }
+        (lo, hi) = (from, to);
+        while hi - lo > resolution {
+            let mid = 0.5 * (lo + hi);
+            if go(mid, &mut runs)? {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        for k in 1..=fit_points {
+            let v = hi + (to - hi) * k as f64 / (fit_points + 1) as f64;
+            if v > hi && v < to {
+                go(v, &mut runs)?;
+            }
+        }
+        Ok(())
+    })();
+    let interrupted = match outcome {
+        Ok(()) => false,
+        Err(MailleError::Interrupted { .. }) => true,
+        Err(e) => return Err(e),
     };
-    if go(from, &mut runs)? {
-        return Err(MailleError::InvalidParameter {
-            name: "--from".into(),
-            value: format!("{from} m/s (it went through)"),
-            allowed: "a speed the sheet stops: lower it",
-        });
-    }
-    if !go(to, &mut runs)? {
-        return Err(MailleError::InvalidParameter {
-            name: "--to".into(),
-            value: format!("{to} m/s (it did not go through)"),
-            allowed: "a speed that goes through: raise it",
-        });
-    }
-    let (mut lo, mut hi) = (from, to);
-    while hi - lo > resolution {
-        let mid = 0.5 * (lo + hi);
-        if go(mid, &mut runs)? {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    for k in 1..=fit_points {
-        let v = hi + (to - hi) * k as f64 / fit_points as f64;
-        if (v - to).abs() > 1e-9 {
-            go(v, &mut runs)?;
-        }
-    }
     let points: Vec<(f64, f64)> = runs
         .iter()
         .filter(|r| r.through)
@@ -279,6 +349,7 @@ pub fn ballistic_limit(
         fit: fit_lambert_jonas(&points),
         runs,
         wall_time_s,
+        interrupted,
     })
 }
 

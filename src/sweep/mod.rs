@@ -10,7 +10,8 @@ mod ballistic_limit;
 mod plan;
 
 pub use ballistic_limit::{
-    BallisticLimit, LambertJonas, LimitRun, ballistic_limit, fit_lambert_jonas, run_at, through,
+    BallisticLimit, LambertJonas, LimitRun, MAX_FIT_POINTS, MIN_RELATIVE_RESOLUTION,
+    ballistic_limit, fit_lambert_jonas, run_at, through,
 };
 pub use plan::{AxisSpec, Case, Combine, Distribution, RandomAxis, Sweep, scenario_hash};
 

@@ -255,20 +255,14 @@ fn random_values(r: &RandomAxis, name: &str) -> Result<Vec<toml::Value>> {
     }
 }
 
-/// FNV-1a, 64 bits.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
-/// The case hash of a resolved scenario (see [`Case::hash`]).
+/// The case hash of a resolved scenario (see [`Case::hash`]): its
+/// [`scenario_fingerprint`](crate::fingerprint::scenario_fingerprint) in 16
+/// hex digits.
 pub fn scenario_hash(scenario: &Scenario) -> String {
-    let json = serde_json::to_string(scenario).expect("a scenario always serialises");
-    format!("{:016x}", fnv1a(json.as_bytes()))
+    format!(
+        "{:016x}",
+        crate::fingerprint::scenario_fingerprint(scenario)
+    )
 }
 
 /// Sets `path` (dot-separated, array entries by index) in `table` to

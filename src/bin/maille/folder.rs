@@ -30,9 +30,20 @@ pub const OUTPUTS: &[&str] = &[
     "checkpoint.bin",
 ];
 
-/// A folder claimed for one run.
+/// A folder claimed for one run. Dropped without [`Self::release`] (the
+/// run returned an error before its summary, or panicked), it still
+/// removes its lock: the folder is then an ended run's, not a live one's.
 pub struct RunFolder {
     lock: PathBuf,
+    released: bool,
+}
+
+impl Drop for RunFolder {
+    fn drop(&mut self) {
+        if !self.released {
+            let _ = std::fs::remove_file(&self.lock);
+        }
+    }
 }
 
 impl RunFolder {
@@ -98,11 +109,15 @@ impl RunFolder {
                 }
             }
         }
-        Ok(Self { lock })
+        Ok(Self {
+            lock,
+            released: false,
+        })
     }
 
     /// The run's summary is written: the folder is no longer in progress.
-    pub fn release(self) -> Result<()> {
+    pub fn release(mut self) -> Result<()> {
+        self.released = true;
         std::fs::remove_file(&self.lock)
             .with_context(|| format!("removing {}", self.lock.display()))
     }

@@ -292,6 +292,12 @@ enum Command {
         /// Draw the run's pictures at its end.
         #[arg(long)]
         pictures: bool,
+        /// A later time limit, s: go on past the run's `end.t_end`.
+        #[arg(long)]
+        t_end: Option<f64>,
+        /// A higher step limit: go on past the run's `end.max_steps`.
+        #[arg(long, value_name = "N")]
+        max_steps: Option<u64>,
     },
     /// Check a scenario file without running it; print it with every default filled in.
     Check {
@@ -527,39 +533,63 @@ fn real_main() -> Result<Ended> {
             nodes,
             json,
         } => {
-            let mut base = match &scenario {
-                Some(path) => load(path)?,
-                None => Scenario::paper(
-                    match supports.unwrap_or(SupportsArg::Edges) {
-                        SupportsArg::Edges => SupportCase::Edges,
-                        SupportsArg::Corners => SupportCase::Corners,
+            let search = || -> Result<maille::sweep::BallisticLimit> {
+                let mut base = match &scenario {
+                    Some(path) => load(path)?,
+                    None => Scenario::paper(
+                        match supports.unwrap_or(SupportsArg::Edges) {
+                            SupportsArg::Edges => SupportCase::Edges,
+                            SupportsArg::Corners => SupportCase::Corners,
+                        },
+                        600.0,
+                    ),
+                };
+                if let Some(n) = nodes {
+                    base.sheet.nodes_per_side = n;
+                    base.validate()?;
+                }
+                let _stepping = Stepping::start();
+                Ok(maille::sweep::ballistic_limit(
+                    &base,
+                    from,
+                    to,
+                    resolution,
+                    fit_points,
+                    &STOP,
+                    |r| {
+                        if !json {
+                            eprintln!(
+                                "maille v50: {:7.2} m/s: {:<10} residual {:8.2} m/s ({:.1} s)",
+                                r.speed_m_s, r.outcome, r.residual_m_s, r.wall_time_s
+                            );
+                        }
                     },
-                    600.0,
-                ),
+                )?)
             };
-            if let Some(n) = nodes {
-                base.sheet.nodes_per_side = n;
-                base.validate()?;
-            }
-            let limit =
-                maille::sweep::ballistic_limit(&base, from, to, resolution, fit_points, |r| {
-                    if !json {
-                        eprintln!(
-                            "maille v50: {:7.2} m/s: {:<10} residual {:8.2} m/s ({:.1} s)",
-                            r.speed_m_s, r.outcome, r.residual_m_s, r.wall_time_s
-                        );
-                    }
-                })?;
+            let limit = match search() {
+                Ok(limit) => limit,
+                Err(e) if json => {
+                    // A JSON reader gets an object either way.
+                    println!("{}", serde_json::json!({ "error": format!("{e:#}") }));
+                    return Err(e);
+                }
+                Err(e) => return Err(e),
+            };
             if json {
                 println!("{}", serde_json::to_string_pretty(&limit)?);
             } else {
                 println!(
-                    "V50 = {:.2} m/s (bracket {:.2} to {:.2} m/s, {} runs, {:.1} s of runs)",
+                    "V50 = {:.2} m/s (bracket {:.2} to {:.2} m/s, {} runs, {:.1} s of runs){}",
                     limit.v50_m_s,
                     limit.bracket_m_s.0,
                     limit.bracket_m_s.1,
                     limit.runs.len(),
-                    limit.wall_time_s
+                    limit.wall_time_s,
+                    if limit.interrupted {
+                        "; interrupted: the bracket so far"
+                    } else {
+                        ""
+                    }
                 );
                 match limit.fit {
                     Some(f) => println!(
@@ -568,6 +598,9 @@ fn real_main() -> Result<Ended> {
                     ),
                     None => println!("Lambert–Jonas: fewer than three runs through, no fit"),
                 }
+            }
+            if limit.interrupted {
+                return Ok(Ended::Interrupted);
             }
         }
         Command::Check { scenario } => {
@@ -646,6 +679,8 @@ fn real_main() -> Result<Ended> {
             checkpoint_every,
             quiet,
             pictures,
+            t_end,
+            max_steps,
         } => {
             let options = RunOptions {
                 quiet,
@@ -653,11 +688,12 @@ fn real_main() -> Result<Ended> {
                 pictures,
                 checkpoint_every,
             };
+            let extend = run::Extend { t_end, max_steps };
             let name = dir
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            let f = run::resume_case(&dir, options, &STOP, run::bar(&name))?;
+            let f = run::resume_case(&dir, options, extend, &STOP, run::bar(&name))?;
             print_table(std::slice::from_ref(&f.summary));
             println!("\nwrote {}", dir.display());
             return ended(&[f]);

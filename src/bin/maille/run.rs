@@ -5,6 +5,7 @@
 use crate::folder::RunFolder;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use maille::fingerprint::Fnv1a;
 use maille::output::plot::{MapView, history_png, temperature_map_png};
 use maille::output::vtk::VtkSeries;
 use maille::scenario::Scenario;
@@ -140,13 +141,31 @@ pub fn run_case(
     drive(sim, dir, folder, files, vtk, options, stop, progress)
 }
 
+/// What `maille resume` may change of the run it continues: a later end
+/// (`--t-end`) or a higher step limit (`--max-steps`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Extend {
+    /// A new time limit, s: later than the checkpoint's time.
+    pub t_end: Option<f64>,
+    /// A new step limit: more steps than the checkpoint's.
+    pub max_steps: Option<u64>,
+}
+
 /// Continues the run whose checkpoint is in `dir` (`maille resume`): its
 /// history and steps are cut back to the checkpoint's and carried on, so the
 /// folder ends as if the run had never stopped. ParaView frames are not
 /// written after a resume (a warning says so).
+///
+/// Everything is checked before anything in the folder changes: the
+/// checkpoint's checksum and fingerprint, its state against the sheet its
+/// scenario builds, that `history.csv` and `steps.csv` still begin with
+/// the bytes the checkpoint vouches for, that the run can go on (a run
+/// stopped by `end.max_steps` needs a higher `--max-steps`), and that no
+/// live run holds the folder. A refusal leaves the folder as it was.
 pub fn resume_case(
     dir: &Path,
     mut options: RunOptions,
+    extend: Extend,
     stop: &AtomicBool,
     progress: ProgressBar,
 ) -> Result<Finished> {
@@ -158,105 +177,231 @@ pub fn resume_case(
             dir.display()
         );
     }
-    let checkpoint = maille::simulation::Checkpoint::read(&path)?;
+    let mut checkpoint = maille::simulation::Checkpoint::read(&path)?;
     if options.checkpoint_every == 0 {
         options.checkpoint_every = checkpoint.every;
     }
-    let (rows, steps) = (checkpoint.history_rows, checkpoint.steps);
-    let name = checkpoint.scenario.name.clone();
-    if checkpoint.scenario.output.vtk_every > 0 {
-        eprintln!("maille: warning: {name}: no ParaView frames are written after a resume");
+    let (steps, time) = (checkpoint.steps, checkpoint.time);
+    let end = &mut checkpoint.scenario.end;
+    if let Some(t) = extend.t_end {
+        if !(t.is_finite() && t > time) {
+            anyhow::bail!(
+                "invalid `--t-end` = {t}: a time limit later than the checkpoint's t = {time:e} s"
+            );
+        }
+        end.t_end = t;
     }
+    if let Some(max) = extend.max_steps {
+        if max <= steps {
+            anyhow::bail!(
+                "invalid `--max-steps` = {max}: more than the checkpoint's {steps} steps"
+            );
+        }
+        end.max_steps = Some(max);
+    }
+    if let Some(max) = end.max_steps
+        && max <= steps
+    {
+        anyhow::bail!(
+            "{} stopped at its step limit (end.max_steps = {max}): give `--max-steps` above \
+             {steps} to go on; nothing was changed",
+            dir.display()
+        );
+    }
+    if time >= end.t_end * (1.0 - 1e-12) {
+        anyhow::bail!(
+            "{} is at its time limit (end.t_end = {:e} s): give a later `--t-end` to go on; \
+             nothing was changed",
+            dir.display(),
+            end.t_end
+        );
+    }
+    checkpoint.scenario.validate()?;
+    let streamed = checkpoint.streamed.clone();
+    let rows = checkpoint.history_rows;
+    let name = checkpoint.scenario.name.clone();
+    let vtk_asked = checkpoint.scenario.output.vtk_every > 0;
     options.vtk_every = 0;
     options.pictures |= checkpoint.scenario.output.pictures;
-    let sim = Simulation::resume(checkpoint)?;
+    let sim =
+        Simulation::resume(checkpoint).with_context(|| format!("resuming {}", path.display()))?;
+    for name in ["history.csv", "steps.csv"] {
+        if !streamed.iter().any(|f| f.name == name) {
+            anyhow::bail!(
+                "{} does not record {name}: it was not written by `maille run`",
+                path.display()
+            );
+        }
+    }
+    for f in &streamed {
+        verify_prefix(dir, f)?;
+    }
     let folder = RunFolder::lock(dir)?;
+    if vtk_asked {
+        eprintln!("maille: warning: {name}: no ParaView frames are written after a resume");
+    }
     // The interrupted run's summary and pictures are stale.
     for stale in crate::folder::OUTPUTS
         .iter()
-        .filter(|f| !matches!(**f, "history.csv" | "steps.csv" | "vtk"))
+        .filter(|f| !matches!(**f, "history.csv" | "steps.csv" | "vtk" | "checkpoint.bin"))
     {
         let p = dir.join(stale);
         if p.is_file() {
             std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
         }
     }
-    let files = Files::continue_at(dir, rows, steps)?;
+    let files = Files::continue_at(dir, &streamed, rows)?;
     drive(sim, dir, folder, files, None, options, stop, progress)
+}
+
+/// Checks that `dir/f.name` begins with the `f.bytes` bytes whose hash is
+/// `f.hash`, without changing it.
+fn verify_prefix(dir: &Path, f: &maille::simulation::StreamedFile) -> Result<()> {
+    use std::io::Read;
+    let path = dir.join(&f.name);
+    let file = std::fs::File::open(&path)
+        .with_context(|| format!("reading {} to resume", path.display()))?;
+    let mut hash = Fnv1a::default();
+    let mut left = f.bytes;
+    let mut r = std::io::BufReader::new(file).take(f.bytes);
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        let k = r
+            .read(&mut buf)
+            .with_context(|| format!("reading {} to resume", path.display()))?;
+        if k == 0 {
+            break;
+        }
+        hash.update(&buf[..k]);
+        left -= k as u64;
+    }
+    if left > 0 {
+        anyhow::bail!(
+            "{} has {} bytes, fewer than the {} the checkpoint recorded: the folder was changed \
+             since the run stopped; nothing was changed",
+            path.display(),
+            f.bytes - left,
+            f.bytes
+        );
+    }
+    if hash.0 != f.hash {
+        anyhow::bail!(
+            "{} does not begin as it did when the checkpoint was taken: the checkpoint is not \
+             this folder's run, or the file was edited; nothing was changed",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+/// A streamed file: its writer, and the length and hash of what it holds.
+struct Stream {
+    w: std::io::BufWriter<std::fs::File>,
+    path: PathBuf,
+    name: &'static str,
+    bytes: u64,
+    hash: Fnv1a,
+}
+
+impl Stream {
+    fn create(dir: &Path, name: &'static str, header: &str) -> Result<Self> {
+        let path = dir.join(name);
+        let w = std::io::BufWriter::new(io(std::fs::File::create(&path), &path)?);
+        let mut s = Self {
+            w,
+            path,
+            name,
+            bytes: 0,
+            hash: Fnv1a::default(),
+        };
+        s.write(format!("{header}\n").as_bytes())?;
+        Ok(s)
+    }
+
+    /// The file as the checkpoint recorded it, cut back to its `f.bytes`
+    /// (checked by [`verify_prefix`] beforehand), to append to.
+    fn continue_at(dir: &Path, f: &maille::simulation::StreamedFile) -> Result<Self> {
+        let path = dir.join(&f.name);
+        let name = match f.name.as_str() {
+            "history.csv" => "history.csv",
+            "steps.csv" => "steps.csv",
+            other => anyhow::bail!("unknown streamed file {other}"),
+        };
+        let mut file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .with_context(|| format!("opening {}", path.display()))?;
+        file.set_len(f.bytes)
+            .with_context(|| format!("cutting {} back", path.display()))?;
+        std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))
+            .with_context(|| format!("opening {}", path.display()))?;
+        Ok(Self {
+            w: std::io::BufWriter::new(file),
+            path,
+            name,
+            bytes: f.bytes,
+            hash: Fnv1a(f.hash),
+        })
+    }
+
+    fn write(&mut self, bytes: &[u8]) -> Result<()> {
+        io(self.w.write_all(bytes), &self.path)?;
+        self.bytes += bytes.len() as u64;
+        self.hash.update(bytes);
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<()> {
+        io(self.w.flush(), &self.path)
+    }
+
+    fn record(&self) -> maille::simulation::StreamedFile {
+        maille::simulation::StreamedFile {
+            name: self.name.into(),
+            bytes: self.bytes,
+            hash: self.hash.0,
+        }
+    }
 }
 
 /// The streamed files of a run: the history and the steps.
 struct Files {
-    csv: std::io::BufWriter<std::fs::File>,
-    csv_path: PathBuf,
-    steps: std::io::BufWriter<std::fs::File>,
-    steps_path: PathBuf,
+    csv: Stream,
+    steps: Stream,
     /// History rows written.
     written: usize,
+    /// Scratch for one row.
+    row: Vec<u8>,
 }
 
 impl Files {
     fn create(dir: &Path) -> Result<Self> {
-        let csv_path = dir.join("history.csv");
-        let mut csv = std::io::BufWriter::new(io(std::fs::File::create(&csv_path), &csv_path)?);
-        io(writeln!(csv, "{}", History::CSV_HEADER), &csv_path)?;
-        let steps_path = dir.join("steps.csv");
-        let mut steps =
-            std::io::BufWriter::new(io(std::fs::File::create(&steps_path), &steps_path)?);
-        io(writeln!(steps, "{}", StepRecord::CSV_HEADER), &steps_path)?;
         Ok(Self {
-            csv,
-            csv_path,
-            steps,
-            steps_path,
+            csv: Stream::create(dir, "history.csv", History::CSV_HEADER)?,
+            steps: Stream::create(dir, "steps.csv", StepRecord::CSV_HEADER)?,
             written: 0,
+            row: Vec::new(),
         })
     }
 
-    /// The files of an interrupted run, cut back to a header and `rows`
-    /// history rows and `steps` step rows, to append to.
-    fn continue_at(dir: &Path, rows: usize, steps: u64) -> Result<Self> {
-        let open = |name: &str, lines: usize| -> Result<(std::fs::File, PathBuf)> {
-            let path = dir.join(name);
-            let text = std::fs::read(&path)
-                .with_context(|| format!("reading {} to resume", path.display()))?;
-            let mut end = 0;
-            let mut seen = 0;
-            for (i, &b) in text.iter().enumerate() {
-                if seen == lines {
-                    break;
-                }
-                if b == b'\n' {
-                    seen += 1;
-                    end = i + 1;
-                }
-            }
-            if seen < lines {
-                anyhow::bail!(
-                    "{} has {seen} lines, fewer than the checkpoint's {lines}: the folder was \
-                     changed since the run stopped",
-                    path.display()
-                );
-            }
-            let file = std::fs::OpenOptions::new()
-                .write(true)
-                .open(&path)
-                .with_context(|| format!("opening {}", path.display()))?;
-            file.set_len(end as u64)
-                .with_context(|| format!("cutting {} back", path.display()))?;
-            let mut file = file;
-            std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0))
-                .with_context(|| format!("opening {}", path.display()))?;
-            Ok((file, path))
+    /// The files of an interrupted run, cut back to what the checkpoint
+    /// recorded, to append to.
+    fn continue_at(
+        dir: &Path,
+        streamed: &[maille::simulation::StreamedFile],
+        rows: usize,
+    ) -> Result<Self> {
+        let find = |name: &str| {
+            streamed
+                .iter()
+                .find(|f| f.name == name)
+                .ok_or_else(|| anyhow::anyhow!("the checkpoint does not record {name}"))
         };
-        let (csv, csv_path) = open("history.csv", 1 + rows)?;
-        let (steps, steps_path) = open("steps.csv", 1 + steps as usize)?;
         Ok(Self {
-            csv: std::io::BufWriter::new(csv),
-            csv_path,
-            steps: std::io::BufWriter::new(steps),
-            steps_path,
+            csv: Stream::continue_at(dir, find("history.csv")?)?,
+            steps: Stream::continue_at(dir, find("steps.csv")?)?,
             written: rows,
+            row: Vec::new(),
         })
     }
 
@@ -264,14 +409,27 @@ impl Files {
     fn catch_up(&mut self, sim: &mut Simulation) -> Result<()> {
         let rows = &sim.history().rows;
         for r in &rows[self.written..] {
-            io(History::write_row(&mut self.csv, r), &self.csv_path)?;
+            self.row.clear();
+            io(History::write_row(&mut self.row, r), &self.csv.path)?;
+            let row = std::mem::take(&mut self.row);
+            self.csv.write(&row)?;
+            self.row = row;
         }
         self.written = rows.len();
-        io(self.csv.flush(), &self.csv_path)?;
+        self.csv.flush()?;
         for step in sim.drain_steps() {
-            io(step.write_row(&mut self.steps), &self.steps_path)?;
+            self.row.clear();
+            io(step.write_row(&mut self.row), &self.steps.path)?;
+            let row = std::mem::take(&mut self.row);
+            self.steps.write(&row)?;
+            self.row = row;
         }
-        io(self.steps.flush(), &self.steps_path)
+        self.steps.flush()
+    }
+
+    /// What the checkpoint records of the files.
+    fn record(&self) -> Vec<maille::simulation::StreamedFile> {
+        vec![self.csv.record(), self.steps.record()]
     }
 }
 
@@ -294,6 +452,14 @@ fn drive(
     let checkpoint_path = dir.join(CHECKPOINT);
     loop {
         if let Some(reason) = sim.interruption(stop) {
+            // Where it stopped is where a resume goes on from.
+            if options.checkpoint_every > 0 && sim.outcome().is_none() {
+                files.catch_up(&mut sim)?;
+                let mut c = sim.checkpoint()?;
+                c.every = options.checkpoint_every;
+                c.streamed = files.record();
+                c.write(&checkpoint_path)?;
+            }
             sim.interrupt(reason);
             break;
         }
@@ -319,6 +485,7 @@ fn drive(
             files.catch_up(&mut sim)?;
             let mut c = sim.checkpoint()?;
             c.every = options.checkpoint_every;
+            c.streamed = files.record();
             c.write(&checkpoint_path)?;
         }
         progress.update(&sim);
