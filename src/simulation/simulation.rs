@@ -83,10 +83,11 @@ impl StepTotals {
 }
 
 /// Whether a run got to its end.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RunStatus {
-    /// It ran to an end condition.
+    /// It ran to an end condition (the default).
+    #[default]
     Complete,
     /// It was stopped early (Ctrl-C, a step limit); what it wrote is valid
     /// up to there.

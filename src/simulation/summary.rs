@@ -4,8 +4,9 @@ use super::{Outcome, RunStatus};
 use crate::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 
-/// The figures of one run, as written to `summary.json`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// The figures of one run, as written to `summary.json` (the default: a
+/// run of nothing, whose fields name the columns of a results table).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Scenario name.
     pub name: String,

@@ -122,6 +122,11 @@ pub struct Sweep {
     pub cases: Vec<Case>,
 }
 
+/// The most cases a plan may give (and the most values one axis may): a
+/// plan is resolved and checked whole before any case runs, about 20 µs
+/// and 0.4 kB a case, so this is at most a few seconds of set-up.
+pub const MAX_CASES: usize = 100_000;
+
 fn bad(name: String, value: String, allowed: &'static str) -> MailleError {
     MailleError::InvalidParameter {
         name,
@@ -164,15 +169,25 @@ impl AxisSpec {
         };
         let finite = from.is_finite() && to.is_finite();
         match (self.step, self.count) {
-            (Some(step), None) if finite && step > 0.0 && to >= from => {
-                let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-                if n > 1_000_000 {
-                    return Err(bad(name, format!("{n} values"), "at most 1 000 000 values"));
+            (Some(step), None) if finite && step.is_finite() && step > 0.0 && to >= from => {
+                let n = ((to - from) / step + 1e-9).floor() + 1.0;
+                if !(n <= MAX_CASES as f64) {
+                    return Err(bad(
+                        name,
+                        format!("{n:e} values (step = {step:e})"),
+                        "at most 100 000 values on an axis",
+                    ));
                 }
+                let n = n as usize;
                 Ok((0..n)
                     .map(|i| toml::Value::Float(from + i as f64 * step))
                     .collect())
             }
+            (None, Some(count)) if count > MAX_CASES => Err(bad(
+                name,
+                format!("count = {count}"),
+                "at most 100 000 values on an axis",
+            )),
             (None, Some(count)) if finite && count >= 1 && (count > 1 || from == to) => Ok((0
                 ..count)
                 .map(|i| {
@@ -211,8 +226,12 @@ fn unit(state: &mut u64) -> f64 {
 }
 
 fn random_values(r: &RandomAxis, name: &str) -> Result<Vec<toml::Value>> {
-    if r.samples == 0 {
-        return Err(bad(name.into(), "samples = 0".into(), "samples ≥ 1"));
+    if r.samples == 0 || r.samples > MAX_CASES {
+        return Err(bad(
+            name.into(),
+            format!("samples = {}", r.samples),
+            "1 to 100 000 samples",
+        ));
     }
     let mut state = r.seed;
     match r.distribution {
@@ -386,12 +405,34 @@ impl Sweep {
         if plan.axes.is_empty() {
             return Err(bad("axes".into(), "none".into(), "at least one `[[axes]]`"));
         }
+        for (k, a) in plan.axes.iter().enumerate() {
+            if let Some(j) = plan.axes[..k].iter().position(|b| b.key == a.key) {
+                return Err(bad(
+                    format!("axes[{k}] (key `{}`)", a.key),
+                    format!("the key of axes[{j}] again"),
+                    "each key on one axis only (two axes on one key would label rows with values the case does not have)",
+                ));
+            }
+        }
         let values: Vec<Vec<toml::Value>> = plan
             .axes
             .iter()
             .enumerate()
             .map(|(k, a)| a.expand(k))
             .collect::<Result<_>>()?;
+        for (k, v) in values.iter().enumerate() {
+            let mut seen = std::collections::HashMap::with_capacity(v.len());
+            for (i, x) in v.iter().enumerate() {
+                if let Some(&j) = seen.get(&x.to_string()) {
+                    return Err(bad(
+                        format!("axes[{k}] (key `{}`)", plan.axes[k].key),
+                        format!("value {x} at {j} and at {i}"),
+                        "each value once (the same case twice is the same run twice)",
+                    ));
+                }
+                seen.insert(x.to_string(), i);
+            }
+        }
         let combos: Vec<Vec<usize>> = match plan.combine {
             Combine::Zip => {
                 let n = values[0].len();
@@ -405,12 +446,12 @@ impl Sweep {
                 (0..n).map(|i| vec![i; values.len()]).collect()
             }
             Combine::Product => {
-                let total: usize = values.iter().map(Vec::len).product();
-                if total > 1_000_000 {
+                let total = values.iter().map(|v| v.len() as f64).product::<f64>();
+                if total > MAX_CASES as f64 {
                     return Err(bad(
                         "axes".into(),
-                        format!("{total} cases"),
-                        "at most 1 000 000 cases",
+                        format!("{total:e} cases"),
+                        "at most 100 000 cases",
                     ));
                 }
                 let mut combos = vec![vec![]];
@@ -432,6 +473,7 @@ impl Sweep {
         let resolved: toml::Table = toml::from_str(&crate::scenario::to_toml(&base))
             .expect("a resolved scenario reads back");
         let mut cases = Vec::with_capacity(combos.len());
+        let mut hashes = std::collections::HashMap::with_capacity(combos.len());
         for (index, combo) in combos.iter().enumerate() {
             let mut table = resolved.clone();
             let mut vals = Vec::with_capacity(combo.len());
@@ -460,15 +502,31 @@ impl Sweep {
                     .zip(&vals)
                     .map(|(a, v)| format!("{} = {v}", a.key))
                     .collect();
+                // The case's text is made here, not the plan's: its lines
+                // would point nowhere in the plan.
+                let why = match e {
+                    MailleError::Scenario { key, message, .. } if !key.is_empty() => {
+                        format!("`{key}`: {message}")
+                    }
+                    MailleError::Scenario { message, .. } => message,
+                    e => e.to_string(),
+                };
                 MailleError::Scenario {
                     file: file.to_path_buf(),
                     key: format!("case {index} ({})", what.join(", ")),
                     line: None,
                     column: None,
-                    message: format!("the scenario refuses it: {e}"),
+                    message: format!("the scenario refuses it: {why}"),
                 }
             })?;
             let hash = scenario_hash(&scenario);
+            if let Some(other) = hashes.insert(hash.clone(), index) {
+                return Err(bad(
+                    format!("case {index}"),
+                    format!("the same scenario as case {other}"),
+                    "cases that differ (the values of an axis that changes nothing, or the same values reached twice, run one scenario twice)",
+                ));
+            }
             cases.push(Case {
                 index,
                 values: vals,

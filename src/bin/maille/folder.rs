@@ -72,8 +72,14 @@ impl RunFolder {
     /// Creates `dir` if needed and claims it (refusing a folder another
     /// live run holds), leaving its files as they are.
     pub fn lock(dir: &Path) -> Result<Self> {
+        Self::lock_as(dir, LOCK)
+    }
+
+    /// As [`Self::lock`], with the lock file named `name` (a sweep's tree
+    /// has `sweep.lock`, so a case folder's lock and the tree's differ).
+    pub fn lock_as(dir: &Path, name: &str) -> Result<Self> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        let lock = dir.join(LOCK);
+        let lock = dir.join(name);
         let me = std::process::id();
         loop {
             match std::fs::OpenOptions::new()
@@ -95,8 +101,8 @@ impl RunFolder {
                         && is_maille(pid)
                     {
                         bail!(
-                            "{} is in use by the run of maille process {pid} (its {LOCK}); wait for \
-                             it to end or choose another --out",
+                            "{} is in use by maille process {pid} (its {name}); wait for it to \
+                             end or choose another --out",
                             dir.display()
                         );
                     }

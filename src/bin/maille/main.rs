@@ -1,6 +1,7 @@
 //! `maille`: the command-line program. Parses, validates into a scenario,
-//! calls the library, reports. Bad input exits with status 2, an
-//! interrupted run with 130; both after saying why.
+//! calls the library, reports. Bad input exits with status 2, a failed run
+//! or a file that cannot be written with 1, an interrupted run with 130;
+//! each after saying why.
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -17,6 +18,42 @@ mod reproduce;
 mod run;
 mod studies;
 mod sweep;
+
+/// The context of an error writing a file the program makes (an output,
+/// a checkpoint): a fault of the machine (a full disk, a read-only
+/// folder), not of the input, so the program exits 1, not 2.
+#[derive(Debug)]
+pub struct WriteFault(pub PathBuf);
+
+impl std::fmt::Display for WriteFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cannot write {}", self.0.display())
+    }
+}
+
+impl std::error::Error for WriteFault {}
+
+/// Writes `bytes` to `path`; an error names the file and exits 1.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    std::fs::write(path, bytes).map_err(|e| write_fault(e.into(), path))
+}
+
+/// `e`, marked as a fault writing `path`.
+pub fn write_fault(e: anyhow::Error, path: &Path) -> anyhow::Error {
+    e.context(WriteFault(path.to_path_buf()))
+}
+
+/// Whether `e` is a fault writing a file (exit 1) rather than bad input.
+fn is_write_fault(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<WriteFault>().is_some()
+        || e.chain().any(|c| {
+            c.downcast_ref::<WriteFault>().is_some()
+                || matches!(
+                    c.downcast_ref::<maille::MailleError>(),
+                    Some(maille::MailleError::Io { .. })
+                )
+        })
+}
 
 /// Raised by Ctrl-C, SIGTERM or SIGHUP: runs stop at their next step and
 /// write what they have.
@@ -413,7 +450,11 @@ fn main() -> ExitCode {
         Ok(Ended::Failed) => ExitCode::from(1),
         Err(e) => {
             eprintln!("maille: error: {e:#}");
-            ExitCode::from(2)
+            if is_write_fault(&e) {
+                ExitCode::from(1)
+            } else {
+                ExitCode::from(2)
+            }
         }
     }
 }

@@ -110,7 +110,7 @@ pub fn bar(name: &str) -> ProgressBar {
 }
 
 fn io<T>(r: std::io::Result<T>, path: &Path) -> Result<T> {
-    r.with_context(|| format!("writing {}", path.display()))
+    r.map_err(|e| crate::write_fault(e.into(), path))
 }
 
 /// Runs `scenario` into `dir`. The files are written whatever happens: the

@@ -31,19 +31,58 @@ fn case_dir(out: &Path, case: &Case) -> PathBuf {
     out.join("cases").join(&case.hash)
 }
 
-/// The summary in a case's folder, however its run ended.
-fn summary_of(out: &Path, case: &Case) -> Option<Summary> {
-    let text = std::fs::read_to_string(case_dir(out, case).join("summary.json")).ok()?;
-    serde_json::from_str(&text).ok()
+/// The lock of a sweep's tree: one sweep at a time writes into it.
+pub const SWEEP_LOCK: &str = "sweep.lock";
+
+/// What a case's folder holds.
+enum CaseState {
+    /// Its own summary (the scenario in it hashes to the case's folder).
+    Summary(Summary),
+    /// Its set-up failed: `error.txt`'s text.
+    SetUpFailed(String),
+    /// A summary that is not this case's (copied in from another case or
+    /// another plan): the case is run again.
+    Foreign,
+    /// Nothing yet.
+    NotRun,
+}
+
+/// Whether `summary` is the run of `case`: the scenario it records is the
+/// case's (the sweep runs every case on one sheet thread, so the thread
+/// count is set aside).
+fn is_own(summary: &Summary, case: &Case) -> bool {
+    summary.scenario.as_ref().is_some_and(|s| {
+        let mut s = s.clone();
+        s.threads = case.scenario.threads;
+        maille::sweep::scenario_hash(&s) == case.hash
+    })
+}
+
+fn state_of(out: &Path, case: &Case) -> CaseState {
+    let dir = case_dir(out, case);
+    if let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) {
+        return match serde_json::from_str::<Summary>(&text) {
+            Ok(s) if is_own(&s, case) => CaseState::Summary(s),
+            _ => CaseState::Foreign,
+        };
+    }
+    match std::fs::read_to_string(dir.join("error.txt")) {
+        Ok(text) => CaseState::SetUpFailed(text),
+        Err(_) => CaseState::NotRun,
+    }
 }
 
 /// The summary of a case that ran to its end (not run again).
 fn complete(out: &Path, case: &Case) -> Option<Summary> {
-    summary_of(out, case).filter(|s| s.status == RunStatus::Complete)
+    match state_of(out, case) {
+        CaseState::Summary(s) if s.status == RunStatus::Complete => Some(s),
+        _ => None,
+    }
 }
 
 /// What a sweep did.
 pub struct SweepEnd {
+    /// Cases of the tree that failed (their summary says so, or their set-up).
     pub failed: usize,
     pub interrupted: bool,
     /// The summary of every case present, in the plan's order.
@@ -52,6 +91,11 @@ pub struct SweepEnd {
 
 /// Runs the plan's cases (those of `shard`) into `out`, skipping complete
 /// ones, then writes the results of every case present.
+///
+/// `out` is locked for the sweep (`sweep.lock`): a second sweep into it is
+/// refused while the first runs. A tree holding another plan is refused
+/// (its `plan.toml` differs). `--merge` runs nothing and refuses a tree
+/// that does not exist.
 pub fn sweep(
     plan: &Path,
     out: &Path,
@@ -62,10 +106,29 @@ pub fn sweep(
     stop: &AtomicBool,
 ) -> Result<SweepEnd> {
     let sweep = Sweep::load(plan)?;
+    let plan_text = std::fs::read(plan).with_context(|| format!("reading {}", plan.display()))?;
+    if merge_only && !out.join("cases").is_dir() {
+        anyhow::bail!(
+            "nothing to merge: {} holds no sweep (no cases/ folder); run the plan into it first",
+            out.display()
+        );
+    }
+    let lock = crate::folder::RunFolder::lock_as(out, SWEEP_LOCK)?;
+    let copy = out.join("plan.toml");
+    match std::fs::read(&copy) {
+        Ok(old) if old != plan_text => anyhow::bail!(
+            "{} holds another plan ({} differs from {}): choose another --out, or remove the \
+             tree to start over",
+            out.display(),
+            copy.display(),
+            plan.display()
+        ),
+        Ok(_) => {}
+        Err(_) => std::fs::write(&copy, &plan_text)
+            .with_context(|| format!("writing {}", copy.display()))?,
+    }
     std::fs::create_dir_all(out.join("cases"))
         .with_context(|| format!("creating {}", out.join("cases").display()))?;
-    std::fs::copy(plan, out.join("plan.toml"))
-        .with_context(|| format!("copying the plan into {}", out.display()))?;
     let (si, sn) = shard.unwrap_or((0, 1));
     let mine: Vec<&Case> = sweep.shard(si, sn).collect();
     let todo: Vec<&Case> = if merge_only {
@@ -76,7 +139,6 @@ pub fn sweep(
             .filter(|c| complete(out, c).is_none())
             .collect()
     };
-    let kept = mine.len() - todo.len();
     let bar = if quiet || todo.is_empty() {
         ProgressBar::hidden()
     } else {
@@ -90,35 +152,48 @@ pub fn sweep(
     bar.set_prefix("sweep");
     bar.set_message("0 failed,");
     let failed = Mutex::new(Vec::<String>::new());
+    let ended_now = std::sync::atomic::AtomicUsize::new(0);
+    let interrupted_now = std::sync::atomic::AtomicUsize::new(0);
     let write_error = Mutex::new(None::<anyhow::Error>);
     let _stepping = crate::Stepping::start();
     run_cases(&todo, jobs, stop, &|case, out_run| {
         let dir = case_dir(out, case);
         let result = (|| -> Result<()> {
             std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-            std::fs::write(
-                dir.join("scenario.toml"),
-                maille::scenario::to_toml(&case.scenario),
-            )
-            .with_context(|| format!("writing {}", dir.join("scenario.toml").display()))?;
+            crate::write_file(
+                &dir.join("scenario.toml"),
+                maille::scenario::to_toml(&case.scenario).as_bytes(),
+            )?;
             match out_run {
                 Ok(run) => {
-                    if run.summary.status == RunStatus::Failed {
-                        failed.lock().expect("not poisoned").push(format!(
+                    match run.summary.status {
+                        RunStatus::Failed => failed.lock().expect("not poisoned").push(format!(
                             "{}: {}",
                             case.hash,
                             run.summary.reason.clone().unwrap_or_default()
-                        ));
+                        )),
+                        RunStatus::Interrupted => {
+                            interrupted_now.fetch_add(1, Ordering::Relaxed);
+                        }
+                        RunStatus::Complete => {}
                     }
-                    maille::output::write_json(&dir.join("summary.json"), &run.summary)?;
+                    if run.summary.status != RunStatus::Interrupted {
+                        ended_now.fetch_add(1, Ordering::Relaxed);
+                    }
+                    crate::write_file(
+                        &dir.join("summary.json"),
+                        serde_json::to_string_pretty(&run.summary)?.as_bytes(),
+                    )?;
+                    let _ = std::fs::remove_file(dir.join("error.txt"));
                 }
                 Err(e) => {
+                    ended_now.fetch_add(1, Ordering::Relaxed);
                     failed
                         .lock()
                         .expect("not poisoned")
                         .push(format!("{}: {e}", case.hash));
-                    std::fs::write(dir.join("error.txt"), e.to_string())
-                        .with_context(|| format!("writing {}", dir.display()))?;
+                    crate::write_file(&dir.join("error.txt"), e.to_string().as_bytes())?;
+                    let _ = std::fs::remove_file(dir.join("summary.json"));
                 }
             }
             Ok(())
@@ -136,73 +211,117 @@ pub fn sweep(
     if let Some(e) = write_error.into_inner().expect("not poisoned") {
         return Err(e);
     }
-    let failed = failed.into_inner().expect("not poisoned");
+    let failed_now = failed.into_inner().expect("not poisoned");
     // The table of every case of the plan whose summary is there (failed
     // and interrupted ones too: their `status` says so; a rerun redoes
-    // them).
+    // them). A case whose set-up failed has no summary: it is listed.
     let mut rows = Vec::new();
-    let mut missing = Vec::new();
     let mut summaries = Vec::new();
+    let (mut complete_n, mut failed_n, mut interrupted_n) = (0, 0, 0);
+    let mut set_up_failed = Vec::new();
+    let mut not_run = Vec::new();
+    let mut foreign = Vec::new();
     for case in &sweep.cases {
-        match summary_of(out, case) {
-            Some(s) => {
+        match state_of(out, case) {
+            CaseState::Summary(s) => {
+                match s.status {
+                    RunStatus::Complete => complete_n += 1,
+                    RunStatus::Failed => failed_n += 1,
+                    RunStatus::Interrupted => interrupted_n += 1,
+                }
                 rows.push(results_row(&sweep.keys, case, &s));
                 summaries.push(s);
             }
-            None => missing.push(case),
+            CaseState::SetUpFailed(why) => {
+                failed_n += 1;
+                set_up_failed.push((case, why));
+            }
+            CaseState::Foreign => {
+                foreign.push(case);
+                not_run.push(case);
+            }
+            CaseState::NotRun => not_run.push(case),
         }
     }
-    write_results(out, &rows)?;
+    let header = results_row(&sweep.keys, &sweep.cases[0], &Summary::default());
+    write_results(out, &header, &rows)?;
     let figure = figure(out, &sweep.keys, &rows)?;
     let interrupted = stop.load(Ordering::SeqCst);
     eprintln!(
-        "maille sweep: {} cases in the plan{}; {} run now, {} already complete, {} failed; \
-         results.csv has {} rows, {} cases missing{}",
+        "maille sweep: {} cases in the plan{}; {}; in {}: {complete_n} complete, {failed_n} \
+         failed, {interrupted_n} interrupted, {} not run; results.csv has {} rows{}",
         sweep.cases.len(),
         shard.map_or(String::new(), |(i, n)| format!(
             ", {} in shard {i}/{n}",
             mine.len()
         )),
-        todo.len(),
-        kept,
-        failed.len(),
+        if merge_only {
+            "merged, none run".to_string()
+        } else {
+            format!(
+                "{} run now, {} interrupted, {} already complete",
+                ended_now.load(Ordering::Relaxed),
+                interrupted_now.load(Ordering::Relaxed),
+                mine.len() - todo.len()
+            )
+        },
+        out.display(),
+        not_run.len(),
         rows.len(),
-        missing.len(),
         if interrupted {
             " (interrupted: rerun to finish)"
         } else {
             ""
         }
     );
-    for f in &failed {
+    for f in &failed_now {
         eprintln!("maille sweep: failed: {f}");
+    }
+    for (c, why) in &set_up_failed {
+        eprintln!(
+            "maille sweep: case {} ({}) failed to set up: {}",
+            c.index,
+            c.hash,
+            why.trim()
+        );
+    }
+    for c in &foreign {
+        eprintln!(
+            "maille sweep: case {} ({}): its summary.json is another case's: not counted, run \
+             again",
+            c.index, c.hash
+        );
     }
     if let Some(f) = figure {
         eprintln!("maille sweep: wrote {}", f.display());
     }
-    if !missing.is_empty() && missing.len() <= 20 && (shard.is_none() || merge_only) {
-        for c in &missing {
-            eprintln!("maille sweep: missing case {} ({})", c.index, c.hash);
+    if !not_run.is_empty() && not_run.len() <= 20 && (shard.is_none() || merge_only) {
+        for c in &not_run {
+            eprintln!("maille sweep: not run: case {} ({})", c.index, c.hash);
         }
     }
+    lock.release()?;
     Ok(SweepEnd {
-        failed: failed.len(),
+        failed: failed_n,
         interrupted,
         summaries,
     })
 }
 
-fn write_results(out: &Path, rows: &[Vec<(String, String)>]) -> Result<()> {
+/// `results.csv` (its header always, even with no row) and `results.json`.
+fn write_results(
+    out: &Path,
+    header: &[(String, String)],
+    rows: &[Vec<(String, String)>],
+) -> Result<()> {
     let path = out.join("results.csv");
-    let mut w =
-        csv::Writer::from_path(&path).with_context(|| format!("writing {}", path.display()))?;
-    if let Some(first) = rows.first() {
-        w.write_record(first.iter().map(|(k, _)| k.as_str()))?;
-        for r in rows {
-            w.write_record(r.iter().map(|(_, v)| v.as_str()))?;
-        }
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header.iter().map(|(k, _)| k.as_str()))?;
+    for r in rows {
+        w.write_record(r.iter().map(|(_, v)| v.as_str()))?;
     }
-    w.flush()?;
+    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+    crate::write_file(&path, &bytes)?;
     let json: Vec<serde_json::Map<String, serde_json::Value>> = rows
         .iter()
         .map(|r| {
