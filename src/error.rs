@@ -98,7 +98,7 @@ pub enum MailleError {
     /// The projection out of a body created kinetic energy instead of
     /// dissipating it: its iteration settled on a spurious root.
     #[error(
-        "contact created {energy:.3e} J at t = {time:.6e} s (step {step}, dt = {dt:.3e} s): the projection out of a body settled on a twist that gains energy, which a capture cannot; a body that started overlapping the sheet does this (start it clear of every node), else lower the step (`dt_safety`)"
+        "contact with {body} created {energy:.3e} J at t = {time:.6e} s (step {step}, dt = {dt:.3e} s): the projection out of a body settled on a twist that gains energy, which a capture cannot; a body that started overlapping the sheet does this (start it clear of every node), else lower the step (`dt_safety`)"
     )]
     ContactGainedEnergy {
         /// Simulated time at the start of the step, s.
@@ -109,6 +109,31 @@ pub enum MailleError {
         dt: f64,
         /// The energy created, J.
         energy: f64,
+        /// The body, as its scene names it (`projectiles[0]`, `bodies[1]`;
+        /// "a body at (x, y, z)" where the caller has no names).
+        body: String,
+        /// Where that body's centre of mass was at the start of the step, m.
+        body_at: glam::DVec3,
+    },
+
+    /// The contact column of the ledger went the wrong way: the bodies
+    /// gained energy in rapier's contacts between them, or the sheet's
+    /// contact column went below zero over the run.
+    #[error(
+        "energy created by {by}: {energy:.3e} J at t = {time:.6e} s (step {step}, dt = {dt:.3e} s): contact dissipates energy and cannot create it (a kinematic body driving a dynamic one in rapier does work the ledger cannot book: keep them apart)"
+    )]
+    EnergyCreated {
+        /// Simulated time at the start of the step, s.
+        time: f64,
+        /// Index of the step.
+        step: u64,
+        /// The step size, s.
+        dt: f64,
+        /// The energy created, J.
+        energy: f64,
+        /// What created it, naming the body (`projectiles[0] in rapier's
+        /// contacts between the bodies`).
+        by: String,
     },
 
     /// A body's surface swept past a node within one step, unseen at both
@@ -248,6 +273,8 @@ impl MailleError {
                 step,
                 dt,
                 energy: report.energy_gained,
+                body: format!("a body at {}", shown_vector(report.energy_gained_at)),
+                body_at: report.energy_gained_at,
             });
         }
         report.tunnelled.map(|node| MailleError::Tunnelled {

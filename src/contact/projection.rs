@@ -111,9 +111,13 @@ pub struct ContactReport {
     /// the bodies, J.
     pub support_work: f64,
     /// The largest kinetic energy one body's projection created in the
-    /// step, J (0 when every projection dissipated, as a capture must, to
-    /// a millionth of the energy in play). Not 0 fails the run.
+    /// step past 2 % of the energy in play, J (0 when none did: a capture
+    /// dissipates; what a step books below zero within that is the
+    /// half-step booking's give and take). Not 0 fails the run.
     pub energy_gained: f64,
+    /// The centre of mass, at the step's start, of the body whose
+    /// projection created [`Self::energy_gained`], m.
+    pub energy_gained_at: DVec3,
     /// A node a body's surface swept past within the step without either end
     /// of the node's path being inside it (the first such node), if any.
     pub tunnelled: Option<u32>,
@@ -515,8 +519,12 @@ impl ContactSolver {
         // The projection is a perfectly inelastic capture: a solve that
         // created energy found a spurious root (a far twist whose deep
         // overlaps balance it), never the capture.
-        if -dissipated > ENERGY_GAIN_TOLERANCE * energy_scale {
-            report.energy_gained = report.energy_gained.max(-dissipated);
+        // (an immovable body's work on the nodes is energy in play too)
+        let energy_scale = energy_scale + work.abs() + support_work.abs();
+        if -dissipated > ENERGY_GAIN_TOLERANCE * energy_scale && -dissipated > report.energy_gained
+        {
+            report.energy_gained = -dissipated;
+            report.energy_gained_at = com0;
         }
     }
 }

@@ -83,10 +83,17 @@ pub fn in_file(e: MailleError, text: &str, file: &Path) -> MailleError {
             }
         }
         MailleError::EmptySelection { name, hint } => {
-            let at = locate(text, "supports");
+            // `supports[1]`, `attachments[0].nodes`: the key the selection
+            // came from, where it is one.
+            let key = if name.starts_with("supports") || name.starts_with("attachments") {
+                name.split(':').next().unwrap_or_default().to_string()
+            } else {
+                "supports".into()
+            };
+            let at = locate(text, &key);
             MailleError::Scenario {
                 file: file.to_path_buf(),
-                key: "supports".into(),
+                key,
                 line: at.map(|a| a.0),
                 column: at.map(|a| a.1),
                 message: format!("the node selection `{name}` picks no node: {hint}"),
@@ -175,7 +182,13 @@ fn key_on_line(text: &str, line: usize) -> Option<String> {
         return Some(l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
     }
     let key = l.split('=').next()?.trim();
-    (!key.is_empty()).then(|| key.to_string())
+    // Only what reads as a key: a line of some other file (`base =
+    // "/etc/passwd"`) is not echoed.
+    let key_like = key.len() <= 64
+        && key
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '"' | ' ' | '\''));
+    (!key.is_empty() && key_like).then(|| key.to_string())
 }
 
 #[cfg(feature = "scenario-files")]

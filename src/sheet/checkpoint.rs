@@ -111,7 +111,15 @@ impl Sheet {
                 gl.broken_count()
             ));
         }
-        same("link constants", &fresh.constants, &got.constants)?;
+        // (The links' derived constants change as links break: their
+        // lengths are checked, not their values.)
+        len(
+            "link constants",
+            got.constants.inv_rest_length_sq.len(),
+            &[m],
+        )?;
+        len("link constants", got.constants.rest_length_sq.len(), &[m])?;
+        len("link constants", got.constants.area_over_length.len(), &[m])?;
         same("mass classes", &fresh.mass_classes, &got.mass_classes)?;
         len("node forces", got.force.len(), &[n])?;
         len("node heat", got.heat.len(), &[n])?;

@@ -300,6 +300,12 @@ impl Sheet {
         &self.state.supports.step_impulse
     }
 
+    /// The part of [`Self::support_step_impulses`] that held nodes against
+    /// bodies in contact, N·s.
+    pub fn support_contact_impulses(&self) -> &[DVec3] {
+        &self.state.supports.contact_impulse
+    }
+
     /// Sets the contact iteration's parameters.
     #[must_use]
     pub fn with_contact_parameters(mut self, parameters: ContactParameters) -> Self {
@@ -363,6 +369,7 @@ impl Sheet {
             for (k, &i) in supports.iter().enumerate() {
                 self.state.supports.step_impulse[k] = -dt * self.state.force.get(i as usize);
             }
+            self.state.supports.contact_impulse.fill(DVec3::ZERO);
             // The fixed nodes a body met: their supports held them.
             for &c in self.contact.hits() {
                 let c = &self.candidates[c as usize];
@@ -370,6 +377,7 @@ impl Sheet {
                     && let Ok(k) = self.state.supports.nodes.binary_search(&c.node)
                 {
                     self.state.supports.step_impulse[k] -= c.impulse;
+                    self.state.supports.contact_impulse[k] -= c.impulse;
                 }
             }
         }
@@ -392,6 +400,16 @@ impl Sheet {
     /// sheet and its bodies counts.
     pub(crate) fn book_held_work(&mut self, work: f64) {
         self.state.totals.external_work -= work;
+    }
+
+    /// Takes `energy` (J) out of the contact's dissipation: the recoil a
+    /// dynamic holder got from the impulses that held its attached nodes
+    /// against a body. The projection holds an attached node immovable,
+    /// so it books the body's whole loss as dissipated; the holder then
+    /// moves off with `½·J·M⁻¹·J` of it (and its spin's share), which the
+    /// collision did not dissipate.
+    pub(crate) fn book_holder_recoil(&mut self, energy: f64) {
+        self.state.totals.contact_dissipation -= energy;
     }
 
     pub(crate) fn set_node_velocity(&mut self, i: usize, v: DVec3) {

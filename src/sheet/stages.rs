@@ -91,6 +91,7 @@ impl Sheet {
             self.execution.rest.wake_all();
         }
         self.state.supports.step_impulse.fill(DVec3::ZERO);
+        self.state.supports.contact_impulse.fill(DVec3::ZERO);
     }
 
     /// Brings the execution's plan up to date with the awake range.
@@ -240,6 +241,7 @@ impl Sheet {
                     && let Ok(k) = supports.nodes.binary_search(&c.node)
                 {
                     supports.step_impulse[k] -= c.impulse;
+                    supports.contact_impulse[k] -= c.impulse;
                 }
                 continue;
             }

@@ -142,6 +142,10 @@ pub(crate) struct Supports {
     pub track_impulses: bool,
     /// The impulse each support gave the sheet over the last step, N·s.
     pub step_impulse: Vec<DVec3>,
+    /// The part of `step_impulse` that held a node against a body in
+    /// contact, N·s (what a dynamic holder recoils from).
+    #[serde(default)]
+    pub contact_impulse: Vec<DVec3>,
 }
 
 /// Energy and impulse a step exchanged with the world outside the links:
@@ -247,6 +251,7 @@ impl SheetState {
         } else {
             Vec::new()
         };
+        self.supports.contact_impulse = self.supports.step_impulse.clone();
         self.totals.max_inv_mass = nodes.inv_mass.iter().copied().fold(0.0, f64::max);
         self.supports.stale = false;
     }

@@ -637,6 +637,59 @@ impl Simulation {
 
     /// The coupled colliders as the substep loop's tracks (one per
     /// collider, in the order they were coupled).
+    /// The scenario's name of the body of `handle`: `projectiles[k]` or
+    /// `bodies[k]`.
+    fn track_name(&self, handle: RigidBodyHandle) -> Option<String> {
+        let k = self.tracks.iter().position(|t| t.handle == Some(handle))?;
+        Some(self.body_name(k))
+    }
+
+    /// The scenario's name of the `k`-th coupled body (the projectiles,
+    /// then the scene's bodies).
+    fn body_name(&self, k: usize) -> String {
+        let p = self.scenario.projectiles.len();
+        if k < p {
+            format!("projectiles[{k}]")
+        } else {
+            format!("bodies[{}]", k - p)
+        }
+    }
+
+    /// `e` with the body it concerns named as the scenario names it.
+    fn name_body(&self, e: MailleError) -> MailleError {
+        match e {
+            MailleError::ContactGainedEnergy {
+                time,
+                step,
+                dt,
+                energy,
+                body,
+                body_at,
+            } => {
+                let named = self
+                    .tracks
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| {
+                        let d = |t: &crate::coupling::substeps::Track<RigidBodyHandle>| {
+                            t.start_com.distance(body_at)
+                        };
+                        d(a.1).total_cmp(&d(b.1))
+                    })
+                    .map_or(body, |(k, _)| self.body_name(k));
+                MailleError::ContactGainedEnergy {
+                    time,
+                    step,
+                    dt,
+                    energy,
+                    body: named,
+                    body_at,
+                }
+            }
+            e => e,
+        }
+    }
+
     fn gather_tracks(&mut self) -> Result<()> {
         use crate::coupling::rapier::shape::{
             contact_body_of, immovable_body_at, place_shape, refresh_body, shape_in_body,
@@ -766,7 +819,8 @@ impl Simulation {
             advanced,
             advanced,
             &mut self.substep_scratch,
-        )?;
+        )
+        .map_err(|e| self.name_body(e))?;
         let report = outcome.last.expect("one substep was taken");
         // What rapier is handed, to restore after its step (advanced poses:
         // the velocity that lands each body where the sheet saw it, then
@@ -851,7 +905,34 @@ impl Simulation {
             }
         }
         if let Some(before) = before {
-            self.rigid_contact_loss += before - body_energy(self);
+            let loss = before - body_energy(self);
+            self.rigid_contact_loss += loss;
+            // rapier's contacts between bodies dissipate, or exchange
+            // nothing to roundoff; a kinematic body driving a dynamic one
+            // does work maille's ledger cannot book. Either way a run
+            // whose bodies gained energy in rapier's contacts past a
+            // millionth of the energy in play is not one to trust.
+            let scale = self.initial_energy.abs() + self.sheet.totals().external_work.abs();
+            if loss < -1e-6 * scale {
+                let gained = self
+                    .projectiles
+                    .iter()
+                    .chain(&self.scene_dynamic)
+                    .max_by(|&&a, &&b| {
+                        let speed =
+                            |h: RigidBodyHandle| vec_in(self.world.bodies[h].linvel()).length();
+                        speed(a).total_cmp(&speed(b))
+                    })
+                    .and_then(|&h| self.track_name(h))
+                    .unwrap_or_else(|| "a body".into());
+                return Err(MailleError::EnergyCreated {
+                    time: t,
+                    step: self.sheet.totals().steps,
+                    dt,
+                    energy: -loss,
+                    by: format!("{gained} in rapier's contacts between the bodies"),
+                });
+            }
         }
         self.step_totals.add(&report);
         self.step_log.push(StepRecord {
@@ -1187,9 +1268,25 @@ fn fraction(flags: &[bool]) -> f64 {
 /// The nodes a support set (or an attachment's `nodes`) selects; `key`
 /// names it in errors.
 fn select(network: &crate::network::Network, s: &Supports, key: &str) -> Result<NodeSelection> {
+    // The selection's own errors name its parameter; here it gets the
+    // scenario key it came from.
+    let keyed = |e: MailleError, field: &str| match e {
+        MailleError::InvalidParameter { value, allowed, .. } => MailleError::InvalidParameter {
+            name: format!("{key}{field}"),
+            value,
+            allowed,
+        },
+        MailleError::EmptySelection { name, hint } => MailleError::EmptySelection {
+            name: format!("{key}: {name}"),
+            hint,
+        },
+        e => e,
+    };
     Ok(match s {
-        Supports::Edges {} => NodeSelection::edges(network)?,
-        Supports::Corners { radius } => NodeSelection::corners(network, *radius)?,
+        Supports::Edges {} => NodeSelection::edges(network).map_err(|e| keyed(e, ""))?,
+        Supports::Corners { radius } => {
+            NodeSelection::corners(network, *radius).map_err(|e| keyed(e, ".radius"))?
+        }
         Supports::Nodes { name, indices } => {
             if let Some(&bad) = indices
                 .iter()
@@ -1201,7 +1298,7 @@ fn select(network: &crate::network::Network, s: &Supports, key: &str) -> Result<
                     allowed: "indices of nodes of the sheet",
                 });
             }
-            NodeSelection::from_indices(name.clone(), indices.clone())?
+            NodeSelection::from_indices(name.clone(), indices.clone()).map_err(|e| keyed(e, ""))?
         }
     })
 }
@@ -1225,7 +1322,7 @@ fn node_inside(
                 .shape()
                 .distance_to_point(collider.position(), vec_out(x), false),
         );
-        !(d > -1e-9)
+        d.is_nan() || d <= -1e-9
     })
 }
 

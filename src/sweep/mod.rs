@@ -13,7 +13,9 @@ pub use ballistic_limit::{
     BallisticLimit, LambertJonas, LimitRun, MAX_FIT_POINTS, MIN_RELATIVE_RESOLUTION,
     ballistic_limit, fit_lambert_jonas, run_at, through,
 };
-pub use plan::{AxisSpec, Case, Combine, Distribution, RandomAxis, Sweep, scenario_hash};
+pub use plan::{
+    AxisSpec, Case, Combine, Distribution, MAX_CASES, RandomAxis, Sweep, scenario_hash,
+};
 
 use crate::simulation::{RunOutput, Simulation, Summary};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

@@ -171,7 +171,7 @@ impl AxisSpec {
         match (self.step, self.count) {
             (Some(step), None) if finite && step.is_finite() && step > 0.0 && to >= from => {
                 let n = ((to - from) / step + 1e-9).floor() + 1.0;
-                if !(n <= MAX_CASES as f64) {
+                if n.is_nan() || n > MAX_CASES as f64 {
                     return Err(bad(
                         name,
                         format!("{n:e} values (step = {step:e})"),
@@ -420,7 +420,13 @@ impl Sweep {
             .enumerate()
             .map(|(k, a)| a.expand(k))
             .collect::<Result<_>>()?;
-        for (k, v) in values.iter().enumerate() {
+        // (In a zip, an axis may repeat a value beside others that differ:
+        // the cases' own check below catches a case made twice.)
+        for (k, v) in values
+            .iter()
+            .enumerate()
+            .filter(|_| plan.combine == Combine::Product)
+        {
             let mut seen = std::collections::HashMap::with_capacity(v.len());
             for (i, x) in v.iter().enumerate() {
                 if let Some(&j) = seen.get(&x.to_string()) {

@@ -11,11 +11,19 @@
 //! obliquity, supports, model switches, integrators, threads) each run
 //! briefly: no panic, a finite state and a closed ledger.
 //!
+//! **Plans, V50, checkpoints**: mutated sweep plans are refused with a
+//! message or resolve to at most `MAX_CASES` distinct, checked cases;
+//! random `v50` arguments are refused or searched to a bracket no wider
+//! than asked; mutated checkpoint bytes are refused, or (a change that
+//! changed nothing) resume to the same run.
+//!
 //! The suite runs 400 fuzz cases and 150 soak scenarios; the long versions:
 //! `MAILLE_FUZZ_CASES=100000 MAILLE_SOAK_CASES=5000 cargo test --release fuzz`
 //! (and `MAILLE_FUZZ_SEED` / `MAILLE_SOAK_SEED` to start elsewhere;
 //! `MAILLE_FUZZ_REPORT=1` / `MAILLE_SOAK_REPORT=1` with `-- --nocapture`
-//! print the tallies, `MAILLE_SOAK_REPORT=toml` each failed scenario).
+//! print the tallies, `MAILLE_SOAK_REPORT=toml` each failed scenario), and
+//! `MAILLE_PLAN_CASES`, `MAILLE_V50_CASES`, `MAILLE_CHECKPOINT_CASES`
+//! (default 300, 40, 400) with `MAILLE_FUZZ_REPORT=1` for the others.
 
 use maille::integrators::IntegratorSettings;
 use maille::scenario::{
@@ -338,7 +346,8 @@ fn random_valid_scenarios_run_finite_with_a_closed_ledger() {
             let reason = s.reason.clone().unwrap_or_default();
             assert!(
                 reason.starts_with("contact did not converge")
-                    || reason.starts_with("contact created")
+                    || reason.starts_with("contact with")
+                    || reason.starts_with("energy created")
                     || reason.starts_with("a body passed through node"),
                 "{}",
                 replay()
@@ -377,4 +386,217 @@ fn random_valid_scenarios_run_finite_with_a_closed_ledger() {
             failed.join("\n")
         );
     }
+}
+
+/// The tally of a fuzz target, printed under `MAILLE_FUZZ_REPORT`.
+fn report(what: &str, cases: u64, seed: u64, tally: &std::collections::BTreeMap<&str, u64>) {
+    if std::env::var("MAILLE_FUZZ_REPORT").is_ok() {
+        eprintln!("{what}: {cases} cases from seed {seed}: {tally:?}");
+    }
+}
+
+#[test]
+fn mutated_sweep_plans_are_refused_or_resolve_to_distinct_checked_cases() {
+    use maille::sweep::{MAX_CASES, Sweep};
+    let cases = env_count("MAILLE_PLAN_CASES", 300);
+    let seed = env_count("MAILLE_FUZZ_SEED", 1);
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweeps");
+    let file = root.join("fuzz-plan.toml");
+    let corpus = [
+        std::fs::read_to_string(root.join("speed-by-support.toml")).unwrap(),
+        "[scenario]\nname = \"p\"\n[scenario.sheet]\nnodes_per_side = 9\n[[axes]]\n\
+         key = \"projectiles.0.speed\"\nfrom = 100.0\nto = 900.0\nstep = 100.0\n[[axes]]\n\
+         key = \"material.yield_stress\"\nrandom = { distribution = \"normal\", mean = 1.5e8, \
+         sd = 1e7, samples = 3, seed = 4 }\n"
+            .to_string(),
+        "combine = \"zip\"\n[scenario]\nname = \"z\"\n[[axes]]\nkey = \"projectiles.0.speed\"\n\
+         values = [300.0, 400.0]\n[[axes]]\nkey = \"supports.0.kind\"\nvalues = [\"edges\", \"edges\"]\n"
+            .to_string(),
+    ];
+    let mut tally = std::collections::BTreeMap::<&str, u64>::new();
+    for k in 0..cases {
+        let mut rng = Rng::new(seed + k);
+        let mut text = corpus[rng.below(corpus.len())].clone();
+        for _ in 0..1 + rng.below(3) {
+            text = mutate(&text, &mut rng);
+        }
+        let outcome = catch_unwind(AssertUnwindSafe(|| match Sweep::parse(&text, &file) {
+            Err(e) => {
+                assert!(!e.to_string().trim().is_empty(), "an empty message");
+                "refused"
+            }
+            Ok(sweep) => {
+                assert!(!sweep.cases.is_empty() && sweep.cases.len() <= MAX_CASES);
+                let mut hashes: Vec<&str> = sweep.cases.iter().map(|c| c.hash.as_str()).collect();
+                hashes.sort_unstable();
+                hashes.dedup();
+                assert_eq!(hashes.len(), sweep.cases.len(), "two cases share a folder");
+                for c in &sweep.cases {
+                    assert_eq!(c.values.len(), sweep.keys.len());
+                    c.scenario.validate().expect("every case is checked");
+                }
+                "resolved"
+            }
+        }));
+        match outcome {
+            Ok(kind) => *tally.entry(kind).or_default() += 1,
+            Err(_) => panic!(
+                "plan case {k} (MAILLE_FUZZ_SEED={}) failed on:\n{text}",
+                seed + k
+            ),
+        }
+    }
+    report("plans", cases, seed, &tally);
+    assert!(
+        tally.contains_key("refused") && tally.contains_key("resolved"),
+        "{tally:?}"
+    );
+}
+
+#[test]
+fn random_v50_arguments_are_refused_or_searched_to_the_bracket_asked() {
+    use maille::sweep::ballistic_limit;
+    let cases = env_count("MAILLE_V50_CASES", 40);
+    let seed = env_count("MAILLE_FUZZ_SEED", 1);
+    let mut base = Scenario::paper(SupportCase::Edges, 600.0);
+    base.sheet.nodes_per_side = 7;
+    base.sheet.side = 0.004;
+    base.end.t_end = 6e-6;
+    let speeds = [
+        -1.0,
+        0.0,
+        1e-300,
+        1.0,
+        50.0,
+        200.0,
+        900.0,
+        3e3,
+        1e308,
+        f64::NAN,
+        f64::INFINITY,
+    ];
+    let mut tally = std::collections::BTreeMap::<&str, u64>::new();
+    for k in 0..cases {
+        let mut rng = Rng::new(seed + k);
+        let from = if rng.below(2) == 0 {
+            speeds[rng.below(speeds.len())]
+        } else {
+            rng.log_uniform(1.0, 300.0)
+        };
+        let to = if rng.below(2) == 0 {
+            speeds[rng.below(speeds.len())]
+        } else {
+            rng.log_uniform(300.0, 3000.0)
+        };
+        let resolution = match rng.below(4) {
+            0 => speeds[rng.below(speeds.len())],
+            1 => rng.log_uniform(1e-16, 1e-9) * to.abs(),
+            _ => rng.log_uniform(1e-3, 1e3),
+        };
+        let fit_points = [0, 1, 3, 100, 101, 1_000_000_000, usize::MAX][rng.below(7)];
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let mut runs = 0usize;
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            match ballistic_limit(&base, from, to, resolution, fit_points, &stop, |_| {
+                runs += 1
+            }) {
+                Err(e) => {
+                    assert!(!e.to_string().trim().is_empty());
+                    "refused"
+                }
+                Ok(l) => {
+                    assert!(!l.interrupted);
+                    assert!(l.bracket_m_s.1 - l.bracket_m_s.0 <= resolution);
+                    assert!(l.runs.len() <= 2 + 64 + fit_points, "{} runs", l.runs.len());
+                    "searched"
+                }
+            }
+        }));
+        match outcome {
+            Ok(kind) => *tally.entry(kind).or_default() += 1,
+            Err(_) => panic!(
+                "v50 case {k} (MAILLE_FUZZ_SEED={}): from {from} to {to} resolution {resolution} \
+                 fit points {fit_points}",
+                seed + k
+            ),
+        }
+        assert!(runs <= 2 + 64 + 100, "{runs} runs");
+    }
+    report("v50", cases, seed, &tally);
+}
+
+#[test]
+fn mutated_checkpoint_bytes_are_refused_or_resume_the_same_run() {
+    use maille::simulation::Checkpoint;
+    let cases = env_count("MAILLE_CHECKPOINT_CASES", 400);
+    let seed = env_count("MAILLE_FUZZ_SEED", 1);
+    let mut s = Scenario::paper(SupportCase::Edges, 600.0);
+    s.sheet.nodes_per_side = 11;
+    s.end.t_end = 8e-6;
+    let bytes_at = |steps: u64| {
+        let mut sim = Simulation::new(&s).unwrap();
+        for _ in 0..steps {
+            sim.step().unwrap();
+        }
+        let path = std::env::temp_dir().join(format!(
+            "maille-fuzz-checkpoint-{steps}-{}.bin",
+            std::process::id()
+        ));
+        sim.checkpoint().unwrap().write(&path).unwrap();
+        let b = std::fs::read(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        b
+    };
+    let (good, other) = (bytes_at(40), bytes_at(70));
+    let whole = Simulation::new(&s).unwrap().run().unwrap();
+    let mut tally = std::collections::BTreeMap::<&str, u64>::new();
+    for k in 0..cases {
+        let mut rng = Rng::new(seed + k);
+        let mut b = good.clone();
+        match rng.below(6) {
+            0 => {
+                for _ in 0..1 + rng.below(4) {
+                    let at = rng.below(b.len());
+                    b[at] ^= 1 << rng.below(8);
+                }
+            }
+            1 => b.truncate(rng.below(b.len())),
+            2 => b.extend((0..1 + rng.below(64)).map(|_| rng.next() as u8)),
+            3 => {
+                // a piece of another checkpoint over this one
+                let at = rng.below(b.len().min(other.len()));
+                let len = (1 + rng.below(256)).min(b.len() - at).min(other.len() - at);
+                b[at..at + len].copy_from_slice(&other[at..at + len]);
+            }
+            4 => {
+                let at = rng.below(b.len());
+                let len = (1 + rng.below(64)).min(b.len() - at);
+                b[at..at + len].fill(0);
+            }
+            _ => {}
+        }
+        let outcome = catch_unwind(AssertUnwindSafe(|| match Checkpoint::from_bytes(&b) {
+            Err(why) => {
+                assert!(!why.trim().is_empty());
+                assert!(b != good, "the checkpoint as written was refused: {why}");
+                "refused"
+            }
+            Ok(c) => {
+                // Only a change that changed nothing gets here.
+                assert!(b == good, "changed bytes were accepted");
+                let out = Simulation::resume(c).unwrap().run().unwrap();
+                assert_eq!(out.history, whole.history);
+                "resumed the same run"
+            }
+        }));
+        match outcome {
+            Ok(kind) => *tally.entry(kind).or_default() += 1,
+            Err(_) => panic!("checkpoint case {k} (MAILLE_FUZZ_SEED={}) failed", seed + k),
+        }
+    }
+    report("checkpoints", cases, seed, &tally);
+    assert!(
+        tally.get("refused").copied().unwrap_or(0) > cases / 2,
+        "{tally:?}"
+    );
 }

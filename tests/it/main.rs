@@ -11,6 +11,7 @@ mod energy;
 mod files;
 mod folders;
 mod fuzz;
+mod hardening;
 mod implicit;
 #[cfg(feature = "large-step")]
 mod large_step;

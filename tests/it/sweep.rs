@@ -9,6 +9,7 @@
 use maille::sweep::{Sweep, ballistic_limit, run_at};
 use std::path::Path;
 use std::process::Command;
+use std::sync::atomic::AtomicBool;
 
 /// The paper's sheet at 15² nodes (its areal mass): runs of a few ms.
 const BASE: &str = r#"
@@ -223,7 +224,10 @@ fn three_shards_merge_to_the_one_process_table_and_a_rerun_runs_only_what_is_mis
     std::fs::remove_file(case.join("summary.json")).unwrap();
     let rerun = sweep(&one, &["--quiet"]);
     let said = String::from_utf8_lossy(&rerun.stderr);
-    assert!(said.contains("1 run now, 9 already complete"), "{said}");
+    assert!(
+        said.contains("1 run now, 0 interrupted, 9 already complete"),
+        "{said}"
+    );
     assert_eq!(table(&one), a);
 
     // A bad shard is refused with exit 2.
@@ -241,7 +245,10 @@ fn the_bisection_s_limit_lies_in_a_brute_force_scan_s_bracket() {
     let scan: Vec<(f64, bool)> = (0..=16)
         .map(|k| {
             let v = 130.0 + 5.0 * k as f64;
-            (v, run_at(&base, v).unwrap().through)
+            (
+                v,
+                run_at(&base, v, &AtomicBool::new(false)).unwrap().through,
+            )
         })
         .collect();
     let first = scan
@@ -253,7 +260,9 @@ fn the_bisection_s_limit_lies_in_a_brute_force_scan_s_bracket() {
         "the scan went through at its lowest speed: {scan:?}"
     );
     let (lo, hi) = (scan[first - 1].0, scan[first].0);
-    let limit = ballistic_limit(&base, 40.0, 600.0, 2.0, 4, |_| {}).unwrap();
+    let limit =
+        ballistic_limit(&base, 40.0, 600.0, 2.0, 4, &AtomicBool::new(false), |_| {}).unwrap();
+    assert!(!limit.interrupted);
     assert!(
         lo <= limit.v50_m_s && limit.v50_m_s <= hi,
         "bisection {} m/s, scan bracket {lo}..{hi} m/s: {scan:?}",

@@ -277,8 +277,8 @@ fn verify_prefix(dir: &Path, f: &maille::simulation::StreamedFile) -> Result<()>
     }
     if left > 0 {
         anyhow::bail!(
-            "{} has {} bytes, fewer than the {} the checkpoint recorded: the folder was changed \
-             since the run stopped; nothing was changed",
+            "{} has {} bytes, fewer than the {} the checkpoint recorded: the checkpoint is not \
+             this folder's run, or the file was cut since the run stopped; nothing was changed",
             path.display(),
             f.bytes - left,
             f.bytes

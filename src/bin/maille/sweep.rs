@@ -37,7 +37,7 @@ pub const SWEEP_LOCK: &str = "sweep.lock";
 /// What a case's folder holds.
 enum CaseState {
     /// Its own summary (the scenario in it hashes to the case's folder).
-    Summary(Summary),
+    Summary(Box<Summary>),
     /// Its set-up failed: `error.txt`'s text.
     SetUpFailed(String),
     /// A summary that is not this case's (copied in from another case or
@@ -62,7 +62,7 @@ fn state_of(out: &Path, case: &Case) -> CaseState {
     let dir = case_dir(out, case);
     if let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) {
         return match serde_json::from_str::<Summary>(&text) {
-            Ok(s) if is_own(&s, case) => CaseState::Summary(s),
+            Ok(s) if is_own(&s, case) => CaseState::Summary(Box::new(s)),
             _ => CaseState::Foreign,
         };
     }
@@ -75,7 +75,7 @@ fn state_of(out: &Path, case: &Case) -> CaseState {
 /// The summary of a case that ran to its end (not run again).
 fn complete(out: &Path, case: &Case) -> Option<Summary> {
     match state_of(out, case) {
-        CaseState::Summary(s) if s.status == RunStatus::Complete => Some(s),
+        CaseState::Summary(s) if s.status == RunStatus::Complete => Some(*s),
         _ => None,
     }
 }
@@ -92,8 +92,9 @@ pub struct SweepEnd {
 /// Runs the plan's cases (those of `shard`) into `out`, skipping complete
 /// ones, then writes the results of every case present.
 ///
-/// `out` is locked for the sweep (`sweep.lock`): a second sweep into it is
-/// refused while the first runs. A tree holding another plan is refused
+/// `out` is locked for the sweep (`sweep.lock`, or one lock a shard:
+/// `sweep-shard-I-of-N.lock`): a second sweep of the same cases into it
+/// is refused while the first runs. A tree holding another plan is refused
 /// (its `plan.toml` differs). `--merge` runs nothing and refuses a tree
 /// that does not exist.
 pub fn sweep(
@@ -113,7 +114,13 @@ pub fn sweep(
             out.display()
         );
     }
-    let lock = crate::folder::RunFolder::lock_as(out, SWEEP_LOCK)?;
+    // One sweep a tree, or one a shard (a job array's shards run side by
+    // side into one tree, each over its own cases).
+    let lock_name = match shard {
+        Some((i, n)) if n > 1 => format!("sweep-shard-{i}-of-{n}.lock"),
+        _ => SWEEP_LOCK.to_string(),
+    };
+    let lock = crate::folder::RunFolder::lock_as(out, &lock_name)?;
     let copy = out.join("plan.toml");
     match std::fs::read(&copy) {
         Ok(old) if old != plan_text => anyhow::bail!(
@@ -230,7 +237,7 @@ pub fn sweep(
                     RunStatus::Interrupted => interrupted_n += 1,
                 }
                 rows.push(results_row(&sweep.keys, case, &s));
-                summaries.push(s);
+                summaries.push(*s);
             }
             CaseState::SetUpFailed(why) => {
                 failed_n += 1;
