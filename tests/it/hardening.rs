@@ -719,3 +719,126 @@ fn every_resume_is_the_whole_run_or_refused_with_the_folder_untouched() {
     assert!(identical > 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A second sweep into a tree another is writing is refused naming the
+/// first's process; the first, stopped by a signal, says what it ran.
+#[test]
+fn a_second_sweep_into_a_busy_tree_is_refused_and_a_stopped_one_counts_what_ran() {
+    let dir = temp_dir("busy");
+    let plan = dir.join("plan.toml");
+    std::fs::write(
+        &plan,
+        "[scenario]\nname = \"long\"\n[scenario.sheet]\nnodes_per_side = 61\n[scenario.end]\n\
+         t_end = 1.0\nstop_on_perforation = false\nstop_on_rebound = false\n\
+         [[axes]]\nkey = \"projectiles.0.speed\"\nvalues = [300.0, 400.0, 500.0]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let mut first = maille()
+        .args(["sweep", "--quiet", "--jobs", "1"])
+        .arg(&plan)
+        .arg("--out")
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while !out.join("sweep.lock").exists() {
+        assert!(start.elapsed().as_secs() < 60, "no lock after a minute");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let o = run(&["sweep", "--quiet"], &[&plan, Path::new("--out"), &out]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("in use by maille process"),
+        "{}",
+        stderr(&o)
+    );
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    Command::new("kill")
+        .args(["-INT", &first.id().to_string()])
+        .status()
+        .unwrap();
+    let o = first.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    // One case was in flight: none ran to its end, one was interrupted.
+    assert!(
+        stderr(&o).contains("0 run now, 1 interrupted"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.join("sweep.lock").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `v50 --json` stopped by a signal prints the search so far as JSON.
+#[test]
+fn v50_stopped_by_a_signal_prints_the_bracket_so_far() {
+    let dir = temp_dir("v50-int");
+    let file = dir.join("v.toml");
+    // The paper's 105² sheet: about 0.2 s a run, some 25 runs.
+    std::fs::write(&file, "name = \"v\"\n").unwrap();
+    let child = maille()
+        .args([
+            "v50",
+            "--json",
+            "--from",
+            "50",
+            "--to",
+            "900",
+            "--resolution",
+            "0.01",
+        ])
+        .arg(&file)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json["interrupted"], true, "{json}");
+    assert!(json["runs"].as_array().is_some(), "{json}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn messages_name_the_attachment_key_and_echo_no_foreign_file() {
+    let dir = temp_dir("messages");
+    let file = dir.join("att.toml");
+    std::fs::write(
+        &file,
+        "name = \"att\"\nsupports = []\n[sheet]\nnodes_per_side = 11\n[[bodies]]\nkind = \"dynamic\"\n\
+         position = [0.0, 0.0, -0.012]\n[bodies.shape]\nkind = \"cuboid\"\n\
+         half_extents = [0.04, 0.04, 0.002]\n[[attachments]]\nbody = 0\n[attachments.nodes]\n\
+         kind = \"corners\"\nradius = 0.0\n",
+    )
+    .unwrap();
+    let o = run(&["check"], &[&file]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("attachments[0].nodes.radius") && e.contains("line 15"),
+        "{e}"
+    );
+    let plan = dir.join("plan.toml");
+    let secret = dir.join("secret.txt");
+    std::fs::write(&secret, "root:x:0:0:root:/root:/bin/bash\n").unwrap();
+    std::fs::write(
+        &plan,
+        format!(
+            "base = {:?}\n[[axes]]\nkey = \"projectiles.0.speed\"\nvalues = [1.0]\n",
+            secret.display().to_string()
+        ),
+    )
+    .unwrap();
+    let o = run(&["sweep"], &[&plan, Path::new("--out"), &dir.join("out")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!stderr(&o).contains("root:x"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
