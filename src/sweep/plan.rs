@@ -123,8 +123,9 @@ pub struct Sweep {
 }
 
 /// The most cases a plan may give (and the most values one axis may): a
-/// plan is resolved and checked whole before any case runs, about 20 µs
-/// and 0.4 kB a case, so this is at most a few seconds of set-up.
+/// plan is resolved and checked whole before any case runs, about 30 µs
+/// and 1 kB a case (each case's scenario made from its table, not
+/// printed and read back), so this is a few seconds of set-up at most.
 pub const MAX_CASES: usize = 100_000;
 
 fn bad(name: String, value: String, allowed: &'static str) -> MailleError {
@@ -500,31 +501,43 @@ impl Sweep {
                 })?;
                 vals.push(v);
             }
-            let text = toml::to_string(&table).expect("a table serialises");
-            let scenario = crate::scenario::parse(&text, file).map_err(|e| {
-                let what: Vec<String> = plan
-                    .axes
-                    .iter()
-                    .zip(&vals)
-                    .map(|(a, v)| format!("{} = {v}", a.key))
-                    .collect();
-                // The case's text is made here, not the plan's: its lines
-                // would point nowhere in the plan.
-                let why = match e {
-                    MailleError::Scenario { key, message, .. } if !key.is_empty() => {
-                        format!("`{key}`: {message}")
-                    }
-                    MailleError::Scenario { message, .. } => message,
-                    e => e.to_string(),
-                };
-                MailleError::Scenario {
+            // The case straight from its table (no text to print and read
+            // again: a tenth of the time a case), then checked; its
+            // network file is the base's, already resolved.
+            let scenario = toml::Value::Table(table)
+                .try_into::<Scenario>()
+                .map_err(|e| MailleError::Scenario {
                     file: file.to_path_buf(),
-                    key: format!("case {index} ({})", what.join(", ")),
+                    key: String::new(),
                     line: None,
                     column: None,
-                    message: format!("the scenario refuses it: {why}"),
-                }
-            })?;
+                    message: e.message().trim().to_string(),
+                })
+                .and_then(|s| s.validate().map(|()| s))
+                .map_err(|e| {
+                    let what: Vec<String> = plan
+                        .axes
+                        .iter()
+                        .zip(&vals)
+                        .map(|(a, v)| format!("{} = {v}", a.key))
+                        .collect();
+                    // The case's text is made here, not the plan's: its lines
+                    // would point nowhere in the plan.
+                    let why = match e {
+                        MailleError::Scenario { key, message, .. } if !key.is_empty() => {
+                            format!("`{key}`: {message}")
+                        }
+                        MailleError::Scenario { message, .. } => message,
+                        e => e.to_string(),
+                    };
+                    MailleError::Scenario {
+                        file: file.to_path_buf(),
+                        key: format!("case {index} ({})", what.join(", ")),
+                        line: None,
+                        column: None,
+                        message: format!("the scenario refuses it: {why}"),
+                    }
+                })?;
             let hash = scenario_hash(&scenario);
             if let Some(other) = hashes.insert(hash.clone(), index) {
                 return Err(bad(

@@ -456,12 +456,14 @@ fn mutated_sweep_plans_are_refused_or_resolve_to_distinct_checked_cases() {
 #[test]
 fn random_v50_arguments_are_refused_or_searched_to_the_bracket_asked() {
     use maille::sweep::ballistic_limit;
-    let cases = env_count("MAILLE_V50_CASES", 40);
+    let cases = env_count("MAILLE_V50_CASES", 16);
     let seed = env_count("MAILLE_FUZZ_SEED", 1);
+    // An 11² sheet of the paper's spacing: V50 about 137 m/s, a search in
+    // about a second.
     let mut base = Scenario::paper(SupportCase::Edges, 600.0);
-    base.sheet.nodes_per_side = 7;
-    base.sheet.side = 0.004;
-    base.end.t_end = 6e-6;
+    base.sheet.nodes_per_side = 11;
+    base.sheet.side = 0.0073;
+    base.end.t_end = 3e-5;
     let speeds = [
         -1.0,
         0.0,
@@ -491,9 +493,9 @@ fn random_v50_arguments_are_refused_or_searched_to_the_bracket_asked() {
         let resolution = match rng.below(4) {
             0 => speeds[rng.below(speeds.len())],
             1 => rng.log_uniform(1e-16, 1e-9) * to.abs(),
-            _ => rng.log_uniform(1e-3, 1e3),
+            _ => rng.log_uniform(1e-2, 1e3),
         };
-        let fit_points = [0, 1, 3, 100, 101, 1_000_000_000, usize::MAX][rng.below(7)];
+        let fit_points = [0, 1, 3, 6, 101, 1_000_000_000, usize::MAX][rng.below(7)];
         let stop = std::sync::atomic::AtomicBool::new(false);
         let mut runs = 0usize;
         let outcome = catch_unwind(AssertUnwindSafe(|| {

@@ -106,14 +106,14 @@ pub fn sweep(
     quiet: bool,
     stop: &AtomicBool,
 ) -> Result<SweepEnd> {
-    let sweep = Sweep::load(plan)?;
-    let plan_text = std::fs::read(plan).with_context(|| format!("reading {}", plan.display()))?;
     if merge_only && !out.join("cases").is_dir() {
         anyhow::bail!(
             "nothing to merge: {} holds no sweep (no cases/ folder); run the plan into it first",
             out.display()
         );
     }
+    let sweep = Sweep::load(plan)?;
+    let plan_text = std::fs::read(plan).with_context(|| format!("reading {}", plan.display()))?;
     // One sweep a tree, or one a shard (a job array's shards run side by
     // side into one tree, each over its own cases).
     let lock_name = match shard {
