@@ -38,10 +38,3 @@ impl Fnv1a {
         h.0
     }
 }
-
-/// The fingerprint of a resolved scenario: FNV-1a of its JSON (the same on
-/// any machine and for any key order in the files it was read from).
-pub fn scenario_fingerprint(scenario: &crate::scenario::Scenario) -> u64 {
-    let json = serde_json::to_string(scenario).expect("a scenario always serialises");
-    Fnv1a::of(json.as_bytes())
-}

@@ -1,7 +1,6 @@
 //! What the machine offers a run: its cores and its memory, read before a
-//! run asks for more than there is.
-
-use crate::error::{MailleError, Result};
+//! run asks for more than there is. Figures only: what they mean to a run
+//! is worded by the caller ([`MailleError::TooLarge`](crate::MailleError::TooLarge)).
 
 /// Bytes a sheet holds per node (node state, accumulators; see
 /// ARCHITECTURE.md › Memory).
@@ -33,21 +32,15 @@ pub fn sheet_bytes(nodes: u64, links: u64) -> u64 {
         .saturating_add(links.saturating_mul(BYTES_PER_LINK))
 }
 
-/// Refuses a sheet of `nodes` and `links` (described as `what`) that would
-/// not fit in the memory available now, before anything is allocated: the
-/// error gives both figures.
-///
-/// # Errors
-/// [`MailleError::TooLarge`] with the sheet's estimated bytes and the memory available.
-pub fn check_sheet_memory(what: &str, nodes: u64, links: u64) -> Result<()> {
+/// What a sheet of `nodes` and `links` would need beyond the memory
+/// available now, before anything is allocated: `Some((needed,
+/// available))` in bytes when it would not fit, `None` when it fits or the
+/// memory cannot be read.
+pub fn sheet_memory_shortfall(nodes: u64, links: u64) -> Option<(u64, u64)> {
     let needed = sheet_bytes(nodes, links);
     match available_memory() {
-        Some(available) if needed > available => Err(MailleError::TooLarge {
-            what: what.to_string(),
-            needed,
-            available,
-        }),
-        _ => Ok(()),
+        Some(available) if needed > available => Some((needed, available)),
+        _ => None,
     }
 }
 

@@ -207,11 +207,15 @@ impl SquareGrid {
         let rotation = pose.rotation.normalize();
         self.validate()?;
         let n = self.nodes_per_side;
-        crate::machine::check_sheet_memory(
-            &format!("a {n} × {n} sheet"),
-            (n * n) as u64,
-            (2 * n * (n - 1)) as u64,
-        )?;
+        if let Some((needed, available)) =
+            crate::machine::sheet_memory_shortfall((n * n) as u64, (2 * n * (n - 1)) as u64)
+        {
+            return Err(MailleError::TooLarge {
+                what: format!("a {n} × {n} sheet"),
+                needed,
+                available,
+            });
+        }
         let area = self.area();
         let mass = self.mass_per_node();
         let h = self.spacing();

@@ -1,6 +1,6 @@
 //! The general network type.
 
-use super::{Links, NodeSelection, Nodes};
+use super::{Links, Nodes};
 use crate::error::{MailleError, Result};
 use glam::DVec3;
 
@@ -112,13 +112,6 @@ impl Network {
     /// The links.
     pub fn links(&self) -> &Links {
         &self.links
-    }
-
-    /// Fixes every node of `selection` in place.
-    pub fn fix(&mut self, selection: &NodeSelection) {
-        for &i in selection.indices() {
-            self.nodes.fix(i as usize);
-        }
     }
 
     /// Reference midpoint of link `l`, m.

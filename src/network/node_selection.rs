@@ -161,3 +161,14 @@ pub(crate) fn no_corner_node(radius: f64) -> MailleError {
         ),
     }
 }
+
+impl Network {
+    /// Fixes every node of `selection` in place. (Here, with the
+    /// selections, so that the network does not import what selects from
+    /// it.)
+    pub fn fix(&mut self, selection: &NodeSelection) {
+        for &i in selection.indices() {
+            self.nodes.fix(i as usize);
+        }
+    }
+}

@@ -1,7 +1,12 @@
-//! Files a run writes.
+//! Files a run writes: a run's history, steps and summary
+//! ([`RunOutput::write`](crate::simulation::RunOutput::write), in `run.rs`),
+//! JSON, pictures and ParaView series. Above the runs: nothing below
+//! `output/` writes a file through it.
 
 #[cfg(all(feature = "plots", any(feature = "rapier-f64", feature = "rapier-f32")))]
 pub mod plot;
+#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
+mod run;
 #[cfg(feature = "vtk")]
 pub mod vtk;
 

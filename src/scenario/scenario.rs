@@ -428,6 +428,15 @@ fn bounded_vector(name: String, v: DVec3, max: f64, allowed: &'static str) -> Re
 }
 
 impl Scenario {
+    /// The scenario's fingerprint: FNV-1a ([`crate::fingerprint::Fnv1a`])
+    /// of its JSON, the same on any machine and for any key order in the
+    /// files it was read from (a sweep case's folder, a checkpoint's
+    /// header).
+    pub fn fingerprint(&self) -> u64 {
+        let json = serde_json::to_string(self).expect("a scenario always serialises");
+        crate::fingerprint::Fnv1a::of(json.as_bytes())
+    }
+
     /// The first projectile: the one the history and summary follow.
     pub fn projectile(&self) -> &Projectile {
         &self.projectiles[0]

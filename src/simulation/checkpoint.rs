@@ -12,7 +12,8 @@
 //! a temporary name and renamed over the old one, so a checkpoint on disk
 //! is always whole: a run killed while writing leaves the previous one.
 
-use super::simulation::{Outcome, RunStatus, SheetSnapshot, StepRecord, StepTotals};
+use super::simulation::{SheetSnapshot, StepRecord, StepTotals};
+use super::summary::{Outcome, RunStatus};
 use super::{History, Simulation};
 use crate::error::{MailleError, Result};
 use crate::integrators::IntegratorMemory;
@@ -160,9 +161,9 @@ impl Checkpoint {
     }
 
     /// The fingerprint of the checkpoint's scenario
-    /// ([`crate::fingerprint::scenario_fingerprint`]), as its header holds it.
+    /// ([`Scenario::fingerprint`]), as its header holds it.
     pub fn fingerprint(&self) -> u64 {
-        crate::fingerprint::scenario_fingerprint(&self.scenario)
+        self.scenario.fingerprint()
     }
 
     /// Writes the checkpoint to `path` atomically: to `path` with `.tmp`

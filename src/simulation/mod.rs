@@ -13,7 +13,5 @@ pub use batch::run_batch;
 pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, StreamedFile};
 pub use history::{History, HistoryRow};
 pub use projectiles::{body_shape, initial_pose, projectile_body, projectile_shape, scene_body};
-pub use simulation::{
-    Outcome, RunOutput, RunStatus, SheetSnapshot, Simulation, StepRecord, write_steps,
-};
-pub use summary::Summary;
+pub use simulation::{RunOutput, SheetSnapshot, Simulation, StepRecord, write_steps};
+pub use summary::{Outcome, RunStatus, Summary};

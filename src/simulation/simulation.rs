@@ -1,7 +1,8 @@
 //! One run: a sheet and a rapier world stepped on one clock.
 
 use super::perforation::supported_nodes;
-use super::{History, HistoryRow, Summary};
+use super::summary::{Outcome, RunStatus, Summary};
+use super::{History, HistoryRow};
 use crate::coupling::rapier::check_speed_cap;
 use crate::coupling::rapier::convert::{quat_in, real_in, real_out, vec_in, vec_out};
 use crate::error::{MailleError, Result};
@@ -15,37 +16,6 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-
-/// How a run ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    /// The projectile went through and cleared the sheet: its rear is past
-    /// every node still connected to a support, and those are at least half
-    /// of the sheet.
-    Perforated,
-    /// The sheet tore from its supports and goes on with the projectile:
-    /// the projectile's rear is past every node still connected to a support,
-    /// but those are less than half of the sheet.
-    TornOff,
-    /// The projectile was stopped and turned back.
-    Stopped,
-    /// The time limit came first.
-    TimeLimit,
-}
-
-impl Outcome {
-    /// The outcome as written in summaries: `perforated`, `torn_off`,
-    /// `stopped`, `time_limit`.
-    pub fn label(self) -> &'static str {
-        match self {
-            Outcome::Perforated => "perforated",
-            Outcome::TornOff => "torn_off",
-            Outcome::Stopped => "stopped",
-            Outcome::TimeLimit => "time_limit",
-        }
-    }
-}
 
 /// One step of a run, as the integrator took it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -82,20 +52,6 @@ impl StepTotals {
     }
 }
 
-/// Whether a run got to its end.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RunStatus {
-    /// It ran to an end condition (the default).
-    #[default]
-    Complete,
-    /// It was stopped early (Ctrl-C, a step limit); what it wrote is valid
-    /// up to there.
-    Interrupted,
-    /// A step failed (an instability); what it wrote is valid up to there.
-    Failed,
-}
-
 /// The sheet at one instant, for pictures.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SheetSnapshot {
@@ -124,28 +80,6 @@ pub struct RunOutput {
     pub failure: Option<MailleError>,
     /// Every rupture, in order.
     pub ruptures: Vec<RuptureEvent>,
-}
-
-impl RunOutput {
-    /// Writes `history.csv` and `summary.json` into `dir` (created if needed).
-    ///
-    /// # Errors
-    /// [`MailleError::Io`] or [`MailleError::Json`] if a file cannot be written.
-    pub fn write(&self, dir: &Path) -> Result<()> {
-        let io = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| MailleError::Io { path, source }
-        };
-        std::fs::create_dir_all(dir).map_err(io(dir))?;
-        let csv = dir.join("history.csv");
-        let file = std::fs::File::create(&csv).map_err(io(&csv))?;
-        let mut w = std::io::BufWriter::new(file);
-        self.history.write_csv(&mut w).map_err(io(&csv))?;
-        std::io::Write::flush(&mut w).map_err(io(&csv))?;
-        write_steps(&dir.join("steps.csv"), &self.steps)?;
-        let json = dir.join("summary.json");
-        crate::output::write_json(&json, &self.summary)
-    }
 }
 
 impl StepRecord {

@@ -1,8 +1,52 @@
 //! The summary of a run.
 
-use super::{Outcome, RunStatus};
 use crate::scenario::Scenario;
 use serde::{Deserialize, Serialize};
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The projectile went through and cleared the sheet: its rear is past
+    /// every node still connected to a support, and those are at least half
+    /// of the sheet.
+    Perforated,
+    /// The sheet tore from its supports and goes on with the projectile:
+    /// the projectile's rear is past every node still connected to a support,
+    /// but those are less than half of the sheet.
+    TornOff,
+    /// The projectile was stopped and turned back.
+    Stopped,
+    /// The time limit came first.
+    TimeLimit,
+}
+
+impl Outcome {
+    /// The outcome as written in summaries: `perforated`, `torn_off`,
+    /// `stopped`, `time_limit`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Outcome::Perforated => "perforated",
+            Outcome::TornOff => "torn_off",
+            Outcome::Stopped => "stopped",
+            Outcome::TimeLimit => "time_limit",
+        }
+    }
+}
+
+/// Whether a run got to its end.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunStatus {
+    /// It ran to an end condition (the default).
+    #[default]
+    Complete,
+    /// It was stopped early (Ctrl-C, a step limit); what it wrote is valid
+    /// up to there.
+    Interrupted,
+    /// A step failed (an instability); what it wrote is valid up to there.
+    Failed,
+}
 
 /// The figures of one run, as written to `summary.json` (the default: a
 /// run of nothing, whose fields name the columns of a results table).

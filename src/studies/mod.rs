@@ -7,6 +7,8 @@ pub mod smooth;
 pub mod step_choice;
 pub mod stress;
 pub mod substeps;
+#[cfg(feature = "plots")]
+pub mod work_precision;
 
 pub use accuracy::{AccuracyReport, AccuracySettings, run_accuracy};
 pub use impact::{GridImpact, ImpactState};

@@ -276,13 +276,10 @@ fn random_values(r: &RandomAxis, name: &str) -> Result<Vec<toml::Value>> {
 }
 
 /// The case hash of a resolved scenario (see [`Case::hash`]): its
-/// [`scenario_fingerprint`](crate::fingerprint::scenario_fingerprint) in 16
+/// [`Scenario::fingerprint`] in 16
 /// hex digits.
 pub fn scenario_hash(scenario: &Scenario) -> String {
-    format!(
-        "{:016x}",
-        crate::fingerprint::scenario_fingerprint(scenario)
-    )
+    format!("{:016x}", scenario.fingerprint())
 }
 
 /// Sets `path` (dot-separated, array entries by index) in `table` to

@@ -734,7 +734,7 @@ fn a_second_sweep_into_a_busy_tree_is_refused_and_a_stopped_one_counts_what_ran(
     )
     .unwrap();
     let out = dir.join("out");
-    let mut first = maille()
+    let first = maille()
         .args(["sweep", "--quiet", "--jobs", "1"])
         .arg(&plan)
         .arg("--out")

@@ -15,6 +15,7 @@ mod hardening;
 mod implicit;
 #[cfg(feature = "large-step")]
 mod large_step;
+mod layers;
 mod link_law;
 mod momentum;
 mod parallel;

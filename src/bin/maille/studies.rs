@@ -103,7 +103,7 @@ pub fn accuracy(out: &Path, smooth_only: bool) -> Result<()> {
     });
     maille::output::write_json(&out.join("orders.json"), &json)?;
     let png = out.join("work_precision.png");
-    maille::output::plot::work_precision_png(&report, &png)?;
+    maille::studies::work_precision::work_precision_png(&report, &png)?;
 
     println!(
         "{:<16} {:<31} {:>6} {:>10} {:>7} {:>9} {:>8} {:>9} {:>9} {:>9} {:>8} {:>6} {:>9}",

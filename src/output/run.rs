@@ -1,0 +1,27 @@
+//! A finished run's files: `history.csv`, `steps.csv` and `summary.json`.
+
+use crate::error::{MailleError, Result};
+use crate::simulation::{RunOutput, write_steps};
+use std::path::Path;
+
+impl RunOutput {
+    /// Writes `history.csv` and `summary.json` into `dir` (created if needed).
+    ///
+    /// # Errors
+    /// [`MailleError::Io`] or [`MailleError::Json`] if a file cannot be written.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| MailleError::Io { path, source }
+        };
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let csv = dir.join("history.csv");
+        let file = std::fs::File::create(&csv).map_err(io(&csv))?;
+        let mut w = std::io::BufWriter::new(file);
+        self.history.write_csv(&mut w).map_err(io(&csv))?;
+        std::io::Write::flush(&mut w).map_err(io(&csv))?;
+        write_steps(&dir.join("steps.csv"), &self.steps)?;
+        let json = dir.join("summary.json");
+        super::write_json(&json, &self.summary)
+    }
+}
