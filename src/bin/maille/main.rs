@@ -4,20 +4,30 @@
 //! each after saying why.
 
 use anyhow::{Context, Result};
+use bench::BenchArgs;
+use check::{CheckArgs, InitArgs};
 use clap::{Parser, Subcommand, ValueEnum};
 use maille::integrators::{IntegratorSettings, TimeStep};
 use maille::scenario::{Scenario, SupportCase, paper_cases};
 use maille::simulation::{RunStatus, Simulation, Summary};
+use paper::PaperArgs;
 use run::{Finished, RunOptions};
+use run_command::{ResumeArgs, RunArgs};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
+use v50::V50Args;
 
+mod bench;
+mod check;
 mod folder;
+mod paper;
 mod reproduce;
 mod run;
+mod run_command;
 mod studies;
 mod sweep;
+mod v50;
 
 /// The context of an error writing a file the program makes (an output,
 /// a checkpoint): a fault of the machine (a full disk, a read-only
@@ -198,44 +208,9 @@ enum SupportsArg {
 #[derive(Subcommand)]
 enum Command {
     /// Run the paper's six cases (scenarios/*.toml) and draw their figures.
-    Paper {
-        #[command(flatten)]
-        overrides: Overrides,
-        /// Threads running cases side by side (default: the machine's cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Skip the pictures.
-        #[arg(long)]
-        no_pictures: bool,
-    },
+    Paper(PaperArgs),
     /// Run one scenario: a file, or the paper's case given by --supports and --speed.
-    Run {
-        /// A scenario file (TOML); without it, the paper's case.
-        scenario: Option<PathBuf>,
-        /// Support case, without a scenario file.
-        #[arg(long, value_enum, conflicts_with = "scenario")]
-        supports: Option<SupportsArg>,
-        /// Impact speed, m/s, without a scenario file (default: 600).
-        #[arg(long, conflicts_with = "scenario")]
-        speed: Option<f64>,
-        #[command(flatten)]
-        overrides: Overrides,
-        /// Draw the run's pictures (velocity, temperatures, temperature maps).
-        #[arg(long)]
-        pictures: bool,
-        /// Print the scenario with every default filled in, and stop.
-        #[arg(long)]
-        print_resolved: bool,
-        /// Print the summary as one JSON object on stdout (instead of the
-        /// table); the files are written as always.
-        #[arg(long)]
-        json: bool,
-        /// Write the run's full state to OUT/checkpoint.bin every N steps
-        /// (atomically: a kill leaves the last whole one), for `maille
-        /// resume`; removed once the run reaches its end (default: 0, none).
-        #[arg(long, value_name = "N", default_value_t = 0)]
-        checkpoint_every: u64,
-    },
+    Run(RunArgs),
     /// Run a sweep plan: its cases on the machine's cores, each in
     /// OUT/cases/<hash>/, resumable (complete cases are not run again), then
     /// OUT/results.csv and results.json over every case present.
@@ -283,31 +258,7 @@ enum Command {
     /// The ballistic limit (V50) of a scenario's first projectile: bisection
     /// on its speed between --from (stopped) and --to (through), then a
     /// Lambert–Jonas fit v_r = a·(v^p − v_bl^p)^(1/p) over runs above it.
-    V50 {
-        /// A scenario file; without it, the paper's case of --supports.
-        scenario: Option<PathBuf>,
-        /// Support case, without a scenario file (default: edges).
-        #[arg(long, value_enum, conflicts_with = "scenario")]
-        supports: Option<SupportsArg>,
-        /// A speed the sheet stops, m/s.
-        #[arg(long, default_value_t = 200.0)]
-        from: f64,
-        /// A speed that goes through, m/s.
-        #[arg(long, default_value_t = 900.0)]
-        to: f64,
-        /// Bisect until the bracket is this narrow, m/s.
-        #[arg(long, default_value_t = 1.0)]
-        resolution: f64,
-        /// Runs above the bracket for the fit.
-        #[arg(long, default_value_t = 6)]
-        fit_points: usize,
-        /// Nodes per side of the sheet (default: the scenario's).
-        #[arg(long)]
-        nodes: Option<usize>,
-        /// Print the result as one JSON object on stdout.
-        #[arg(long)]
-        json: bool,
-    },
+    V50(V50Args),
     /// Print a shell's completion script for maille (e.g. `maille
     /// completions bash > ~/.local/share/bash-completion/completions/maille`).
     Completions {
@@ -317,39 +268,11 @@ enum Command {
     /// Continue a run stopped before its end (a signal, a kill, a crash)
     /// from the checkpoint in its folder: history, steps and summary end as
     /// if it had never stopped.
-    Resume {
-        /// The run's folder (its --out), holding checkpoint.bin.
-        dir: PathBuf,
-        /// Checkpoint every N steps from here (default: as the run did).
-        #[arg(long, value_name = "N", default_value_t = 0)]
-        checkpoint_every: u64,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
-        /// Draw the run's pictures at its end.
-        #[arg(long)]
-        pictures: bool,
-        /// A later time limit, s: go on past the run's `end.t_end`.
-        #[arg(long)]
-        t_end: Option<f64>,
-        /// A higher step limit: go on past the run's `end.max_steps`.
-        #[arg(long, value_name = "N")]
-        max_steps: Option<u64>,
-    },
+    Resume(ResumeArgs),
     /// Check a scenario file without running it; print it with every default filled in.
-    Check {
-        /// The scenario file.
-        scenario: PathBuf,
-    },
+    Check(CheckArgs),
     /// Write a commented starting scenario (the paper's edge case at 600 m/s).
-    Init {
-        /// Where (`-`: standard output).
-        #[arg(default_value = "scenario.toml")]
-        file: PathBuf,
-        /// Overwrite an existing file.
-        #[arg(long)]
-        force: bool,
-    },
+    Init(InitArgs),
     /// Work–precision study of every integrator (writes work_precision.csv,
     /// orders.json, work_precision.png).
     Accuracy {
@@ -368,24 +291,7 @@ enum Command {
     /// Speed: ns per link-step by model switch, sheet size and threads, the
     /// whole paper case, rest skipping on and off, rapier's soft body on the
     /// same sheet, memory.
-    Bench {
-        /// Print the report as JSON instead of the tables.
-        #[arg(long)]
-        json: bool,
-        /// Sheet sizes of the scaling table, nodes per side, comma-separated.
-        #[arg(long, value_delimiter = ',', default_values_t = [53, 105, 209, 417, 1001])]
-        sizes: Vec<usize>,
-        /// Thread counts of the scaling table and the paper case,
-        /// comma-separated.
-        #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
-        threads: Vec<usize>,
-        /// Rounds of each table.
-        #[arg(long, default_value_t = 9)]
-        rounds: usize,
-        /// Skip rapier's soft body.
-        #[arg(long)]
-        no_rapier: bool,
-    },
+    Bench(BenchArgs),
     /// The rapier plugin's substepping: the paper case at 600 m/s with rapier
     /// steps of 1, 10, 100 and 1000 sheet steps, against the shared clock.
     Substeps {
@@ -482,56 +388,14 @@ fn real_main() -> Result<Ended> {
             }
         }
         Command::Substeps { out } => studies::substeps(&out)?,
-        Command::Bench {
-            json,
-            sizes,
-            threads,
-            rounds,
-            no_rapier,
-        } => {
-            if let Some(&n) = sizes.iter().find(|&&n| !(2..=46_000).contains(&n)) {
-                anyhow::bail!("invalid `--sizes` entry {n}: nodes per side from 2 to 46000");
-            }
-            if threads.contains(&0) {
-                anyhow::bail!("invalid `--threads` entry 0: 1 or more");
-            }
-            let settings = maille::studies::bench::BenchSettings {
-                sizes,
-                threads,
-                rounds: rounds.max(1),
-                paper_runs: 5,
-                rapier: !no_rapier,
-            };
-            let report = maille::studies::bench::run_bench(&settings, |what| {
-                eprintln!("maille bench: {what}")
-            })?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&report)?);
-            } else {
-                print!("{}", report.table());
-            }
-        }
+        Command::Bench(args) => return bench::bench(args),
         Command::Stress {
             out,
             threads,
             nodes,
             explicit_only,
         } => studies::stress(&out, threads_or_cores(threads), nodes, explicit_only)?,
-        Command::Init { file, force } => {
-            if file.as_os_str() == "-" {
-                print!("{}", maille::scenario::TEMPLATE);
-            } else {
-                if file.exists() && !force {
-                    anyhow::bail!("{} exists: pass --force to overwrite it", file.display());
-                }
-                std::fs::write(&file, maille::scenario::TEMPLATE)
-                    .with_context(|| format!("writing {}", file.display()))?;
-                println!(
-                    "wrote {}: edit it, check it with `maille check {0}`, run it with `maille run {0}`",
-                    file.display()
-                );
-            }
-        }
+        Command::Init(args) => return check::init(args),
         Command::Sweep {
             plan,
             out,
@@ -564,224 +428,16 @@ fn real_main() -> Result<Ended> {
                 return Ok(ended);
             }
         }
-        Command::V50 {
-            scenario,
-            supports,
-            from,
-            to,
-            resolution,
-            fit_points,
-            nodes,
-            json,
-        } => {
-            let search = || -> Result<maille::sweep::BallisticLimit> {
-                let mut base = match &scenario {
-                    Some(path) => load(path)?,
-                    None => Scenario::paper(
-                        match supports.unwrap_or(SupportsArg::Edges) {
-                            SupportsArg::Edges => SupportCase::Edges,
-                            SupportsArg::Corners => SupportCase::Corners,
-                        },
-                        600.0,
-                    ),
-                };
-                if let Some(n) = nodes {
-                    base.sheet.nodes_per_side = n;
-                    base.validate()?;
-                }
-                let _stepping = Stepping::start();
-                Ok(maille::sweep::ballistic_limit(
-                    &base,
-                    from,
-                    to,
-                    resolution,
-                    fit_points,
-                    &STOP,
-                    |r| {
-                        if !json {
-                            eprintln!(
-                                "maille v50: {:7.2} m/s: {:<10} residual {:8.2} m/s ({:.1} s)",
-                                r.speed_m_s, r.outcome, r.residual_m_s, r.wall_time_s
-                            );
-                        }
-                    },
-                )?)
-            };
-            let limit = match search() {
-                Ok(limit) => limit,
-                Err(e) if json => {
-                    // A JSON reader gets an object either way.
-                    println!("{}", serde_json::json!({ "error": format!("{e:#}") }));
-                    return Err(e);
-                }
-                Err(e) => return Err(e),
-            };
-            if json {
-                println!("{}", serde_json::to_string_pretty(&limit)?);
-            } else {
-                println!(
-                    "V50 = {:.2} m/s (bracket {:.2} to {:.2} m/s, {} runs, {:.1} s of runs){}",
-                    limit.v50_m_s,
-                    limit.bracket_m_s.0,
-                    limit.bracket_m_s.1,
-                    limit.runs.len(),
-                    limit.wall_time_s,
-                    if limit.interrupted {
-                        "; interrupted: the bracket so far"
-                    } else {
-                        ""
-                    }
-                );
-                match limit.fit {
-                    Some(f) => println!(
-                        "Lambert–Jonas: v_bl = {:.2} m/s, a = {:.4}, p = {:.3}, rms residual {:.2} m/s",
-                        f.v_bl_m_s, f.a, f.p, f.rms_m_s
-                    ),
-                    None => println!("Lambert–Jonas: fewer than three runs through, no fit"),
-                }
-            }
-            if limit.interrupted {
-                return Ok(Ended::Interrupted);
-            }
-        }
-        Command::Check { scenario } => {
-            let s = load(&scenario)?;
-            let sim = Simulation::new(&s)?;
-            print!("{}", maille::scenario::to_toml(&s));
-            let sheet = sim.sheet();
-            println!(
-                "\n# {} nodes, {} links, {} fixed, {} in the contact region; critical step {:.3e} s, \
-                 first step {:.3e} s; {} projectile(s)",
-                sheet.network().nodes().len(),
-                sheet.network().links().len(),
-                sim.supports().map_or(0, |s| s.len()),
-                sim.contact_region().len(),
-                sheet.critical_time_step(),
-                s.time_step.step_for(sheet),
-                s.projectiles.len()
-            );
-            eprintln!("{}: ok", scenario.display());
-        }
-        Command::Run {
-            scenario,
-            supports,
-            speed,
-            overrides,
-            pictures,
-            print_resolved,
-            checkpoint_every,
-            json,
-        } => {
-            let base = match &scenario {
-                Some(path) => load(path)?,
-                None => {
-                    let case = match supports.unwrap_or(SupportsArg::Edges) {
-                        SupportsArg::Edges => SupportCase::Edges,
-                        SupportsArg::Corners => SupportCase::Corners,
-                    };
-                    Scenario::paper(case, speed.unwrap_or(600.0))
-                }
-            };
-            let mut s = overrides.apply(base)?;
-            s.output.pictures |= pictures;
-            s.validate()?;
-            if print_resolved {
-                print!("{}", maille::scenario::to_toml(&s));
-                return Ok(Ended::Done);
-            }
-            // The default folder names the case and every override that
-            // changes its results (`results/edges-650-n41-dt0.2`), so runs
-            // of one scenario with different settings never share one.
-            let dir = overrides.out.clone().unwrap_or_else(|| {
-                Path::new("results").join(format!("{}{}", s.name, overrides.tag()))
-            });
-            let options = RunOptions {
-                quiet: overrides.quiet,
-                vtk_every: s.output.vtk_every,
-                pictures: s.output.pictures,
-                checkpoint_every,
-            };
-            let f = run::run_case(&s, &dir, options, &STOP, run::bar(&s.name))?;
-            if json {
-                println!("{}", serde_json::to_string(&f.summary)?);
-            } else {
-                print_table(std::slice::from_ref(&f.summary));
-                println!("\nwrote {}", dir.display());
-            }
-            return ended(&[f]);
-        }
+        Command::V50(args) => return v50::v50(args),
+        Command::Check(args) => return check::check(args),
+        Command::Run(args) => return run_command::run(args),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             clap_complete::generate(shell, &mut Cli::command(), "maille", &mut std::io::stdout());
             return Ok(Ended::Done);
         }
-        Command::Resume {
-            dir,
-            checkpoint_every,
-            quiet,
-            pictures,
-            t_end,
-            max_steps,
-        } => {
-            let options = RunOptions {
-                quiet,
-                vtk_every: 0,
-                pictures,
-                checkpoint_every,
-            };
-            let extend = run::Extend { t_end, max_steps };
-            let name = dir
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let f = run::resume_case(&dir, options, extend, &STOP, run::bar(&name))?;
-            print_table(std::slice::from_ref(&f.summary));
-            println!("\nwrote {}", dir.display());
-            return ended(&[f]);
-        }
-        Command::Paper {
-            overrides,
-            threads,
-            no_pictures,
-        } => {
-            let scenarios: Vec<Scenario> = paper_cases()
-                .into_iter()
-                .map(|s| overrides.apply(s))
-                .collect::<Result<_>>()?;
-            for s in &scenarios {
-                s.validate().with_context(|| format!("case {}", s.name))?;
-            }
-            let dir = overrides
-                .out
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("results"));
-            let options = RunOptions {
-                quiet: overrides.quiet,
-                vtk_every: overrides.vtk.unwrap_or(0),
-                pictures: !no_pictures,
-                checkpoint_every: 0,
-            };
-            let finished = run_all(&scenarios, &dir, options, threads_or_cores(threads))?;
-            let summaries: Vec<Summary> = finished.iter().map(|f| f.summary.clone()).collect();
-            maille::output::write_json(&dir.join("summary.json"), &summaries)?;
-            if !no_pictures {
-                for label in ["corners", "edges"] {
-                    let runs: Vec<&Finished> = finished
-                        .iter()
-                        .filter(|f| f.summary.supports == label)
-                        .collect();
-                    if !runs.is_empty() {
-                        run::paper_pictures(&dir, label, &runs)?;
-                    }
-                }
-            }
-            print_table(&summaries);
-            println!(
-                "\nwrote {} (and a folder per case)",
-                dir.join("summary.json").display()
-            );
-            return ended(&finished);
-        }
+        Command::Resume(args) => return run_command::resume(args),
+        Command::Paper(args) => return paper::paper(args),
     }
     Ok(Ended::Done)
 }
