@@ -467,6 +467,23 @@ impl Scenario {
     /// # Errors
     /// [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) naming the first key out of its range (and what is allowed).
     pub fn validate(&self) -> Result<()> {
+        self.validate_parts()?;
+        check_name(&self.name)?;
+        bounded_vector(
+            "gravity".into(),
+            self.gravity,
+            1e9,
+            "three finite numbers, each at most 1e9 m/s² in size",
+        )?;
+        self.validate_projectiles()?;
+        self.validate_bodies()?;
+        self.validate_attachments()?;
+        self.validate_run()
+    }
+
+    /// The sheet (unless a network file gives it), the material, the step
+    /// rule, the integrator and the switches that depend on them.
+    fn validate_parts(&self) -> Result<()> {
         if self.network_file.is_none() {
             self.sheet.validate().map_err(|e| prefix("sheet.", e))?;
         }
@@ -498,13 +515,11 @@ impl Scenario {
                 });
             }
         }
-        check_name(&self.name)?;
-        bounded_vector(
-            "gravity".into(),
-            self.gravity,
-            1e9,
-            "three finite numbers, each at most 1e9 m/s² in size",
-        )?;
+        Ok(())
+    }
+
+    /// Each projectile: its shape, mass, speed, direction and pose.
+    fn validate_projectiles(&self) -> Result<()> {
         if self.projectiles.is_empty() {
             return Err(MailleError::InvalidParameter {
                 name: "projectiles".into(),
@@ -553,6 +568,12 @@ impl Scenario {
                 });
             }
         }
+        Ok(())
+    }
+
+    /// The scene's bodies: how many, and each one's shape, pose, motion and
+    /// mass.
+    fn validate_bodies(&self) -> Result<()> {
         if self.bodies.len() > 64 {
             return Err(MailleError::InvalidParameter {
                 name: "bodies".into(),
@@ -594,6 +615,11 @@ impl Scenario {
                 "a mass above 0 and at most 1e9 kg",
             )?;
         }
+        Ok(())
+    }
+
+    /// The attachments: how many, and each to one of the bodies.
+    fn validate_attachments(&self) -> Result<()> {
         if self.attachments.len() > 1024 {
             return Err(MailleError::InvalidParameter {
                 name: "attachments".into(),
@@ -610,6 +636,14 @@ impl Scenario {
                 });
             }
         }
+        Ok(())
+    }
+
+    /// What a run needs beyond the parts: a first projectile that moves,
+    /// the supports' radii, the end conditions, the history's size, the
+    /// contact settings, the threads and the counts of projectiles and
+    /// support sets.
+    fn validate_run(&self) -> Result<()> {
         if self.projectiles[0].speed == 0.0 {
             return Err(MailleError::InvalidParameter {
                 name: "projectiles[0].speed".into(),

@@ -113,6 +113,64 @@ pub fn sweep(
         );
     }
     let sweep = Sweep::load(plan)?;
+    let lock = claim_tree(plan, out, shard)?;
+    let (si, sn) = shard.unwrap_or((0, 1));
+    let mine: Vec<&Case> = sweep.shard(si, sn).collect();
+    let todo: Vec<&Case> = if merge_only {
+        Vec::new()
+    } else {
+        mine.iter()
+            .copied()
+            .filter(|c| complete(out, c).is_none())
+            .collect()
+    };
+    let ran = run_todo(out, &todo, jobs, quiet, stop)?;
+    let tree = Tree::read(out, &sweep);
+    let header = results_row(&sweep.keys, &sweep.cases[0], &Summary::default());
+    write_results(out, &header, &tree.rows)?;
+    let figure = figure(out, &sweep.keys, &tree.rows)?;
+    let interrupted = stop.load(Ordering::SeqCst);
+    let this_run = if merge_only {
+        "merged, none run".to_string()
+    } else {
+        format!(
+            "{} run now, {} interrupted, {} already complete",
+            ran.ended,
+            ran.interrupted,
+            mine.len() - todo.len()
+        )
+    };
+    let in_shard = shard.map_or(String::new(), |(i, n)| {
+        format!(", {} in shard {i}/{n}", mine.len())
+    });
+    tree.report(&sweep, out, &in_shard, &this_run, interrupted);
+    for f in &ran.failed {
+        eprintln!("maille sweep: failed: {f}");
+    }
+    if let Some(f) = figure {
+        eprintln!("maille sweep: wrote {}", f.display());
+    }
+    if !tree.not_run.is_empty() && tree.not_run.len() <= 20 && (shard.is_none() || merge_only) {
+        for &k in &tree.not_run {
+            let c = &sweep.cases[k];
+            eprintln!("maille sweep: not run: case {} ({})", c.index, c.hash);
+        }
+    }
+    lock.release()?;
+    Ok(SweepEnd {
+        failed: tree.failed,
+        interrupted,
+        summaries: tree.summaries,
+    })
+}
+
+/// Locks the tree for this sweep (or shard) and holds it to one plan:
+/// `plan.toml` written on the first run, another plan refused after.
+fn claim_tree(
+    plan: &Path,
+    out: &Path,
+    shard: Option<(usize, usize)>,
+) -> Result<crate::folder::RunFolder> {
     let plan_text = std::fs::read(plan).with_context(|| format!("reading {}", plan.display()))?;
     // One sweep a tree, or one a shard (a job array's shards run side by
     // side into one tree, each over its own cases).
@@ -131,21 +189,33 @@ pub fn sweep(
             plan.display()
         ),
         Ok(_) => {}
-        Err(_) => std::fs::write(&copy, &plan_text)
-            .with_context(|| format!("writing {}", copy.display()))?,
+        Err(_) => crate::write_file(&copy, &plan_text)?,
     }
     std::fs::create_dir_all(out.join("cases"))
         .with_context(|| format!("creating {}", out.join("cases").display()))?;
-    let (si, sn) = shard.unwrap_or((0, 1));
-    let mine: Vec<&Case> = sweep.shard(si, sn).collect();
-    let todo: Vec<&Case> = if merge_only {
-        Vec::new()
-    } else {
-        mine.iter()
-            .copied()
-            .filter(|c| complete(out, c).is_none())
-            .collect()
-    };
+    Ok(lock)
+}
+
+/// What this invocation ran.
+struct Ran {
+    /// Cases that ran to an end (complete or failed), set-up failures
+    /// included.
+    ended: usize,
+    /// Cases stopped by a signal.
+    interrupted: usize,
+    /// `hash: reason` of each case that failed now.
+    failed: Vec<String>,
+}
+
+/// Runs `todo` side by side, each case's files written as it ends, with a
+/// progress bar of cases.
+fn run_todo(
+    out: &Path,
+    todo: &[&Case],
+    jobs: usize,
+    quiet: bool,
+    stop: &AtomicBool,
+) -> Result<Ran> {
     let bar = if quiet || todo.is_empty() {
         ProgressBar::hidden()
     } else {
@@ -159,52 +229,12 @@ pub fn sweep(
     bar.set_prefix("sweep");
     bar.set_message("0 failed,");
     let failed = Mutex::new(Vec::<String>::new());
-    let ended_now = std::sync::atomic::AtomicUsize::new(0);
-    let interrupted_now = std::sync::atomic::AtomicUsize::new(0);
+    let ended = std::sync::atomic::AtomicUsize::new(0);
+    let interrupted = std::sync::atomic::AtomicUsize::new(0);
     let write_error = Mutex::new(None::<anyhow::Error>);
     let _stepping = crate::Stepping::start();
-    run_cases(&todo, jobs, stop, &|case, out_run| {
-        let dir = case_dir(out, case);
-        let result = (|| -> Result<()> {
-            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-            crate::write_file(
-                &dir.join("scenario.toml"),
-                maille::scenario::to_toml(&case.scenario).as_bytes(),
-            )?;
-            match out_run {
-                Ok(run) => {
-                    match run.summary.status {
-                        RunStatus::Failed => failed.lock().expect("not poisoned").push(format!(
-                            "{}: {}",
-                            case.hash,
-                            run.summary.reason.clone().unwrap_or_default()
-                        )),
-                        RunStatus::Interrupted => {
-                            interrupted_now.fetch_add(1, Ordering::Relaxed);
-                        }
-                        RunStatus::Complete => {}
-                    }
-                    if run.summary.status != RunStatus::Interrupted {
-                        ended_now.fetch_add(1, Ordering::Relaxed);
-                    }
-                    crate::write_file(
-                        &dir.join("summary.json"),
-                        serde_json::to_string_pretty(&run.summary)?.as_bytes(),
-                    )?;
-                    let _ = std::fs::remove_file(dir.join("error.txt"));
-                }
-                Err(e) => {
-                    ended_now.fetch_add(1, Ordering::Relaxed);
-                    failed
-                        .lock()
-                        .expect("not poisoned")
-                        .push(format!("{}: {e}", case.hash));
-                    crate::write_file(&dir.join("error.txt"), e.to_string().as_bytes())?;
-                    let _ = std::fs::remove_file(dir.join("summary.json"));
-                }
-            }
-            Ok(())
-        })();
+    run_cases(todo, jobs, stop, &|case, out_run| {
+        let result = write_case(out, case, out_run, &failed, &ended, &interrupted);
         if let Err(e) = result {
             *write_error.lock().expect("not poisoned") = Some(e);
         }
@@ -218,101 +248,155 @@ pub fn sweep(
     if let Some(e) = write_error.into_inner().expect("not poisoned") {
         return Err(e);
     }
-    let failed_now = failed.into_inner().expect("not poisoned");
-    // The table of every case of the plan whose summary is there (failed
-    // and interrupted ones too: their `status` says so; a rerun redoes
-    // them). A case whose set-up failed has no summary: it is listed.
-    let mut rows = Vec::new();
-    let mut summaries = Vec::new();
-    let (mut complete_n, mut failed_n, mut interrupted_n) = (0, 0, 0);
-    let mut set_up_failed = Vec::new();
-    let mut not_run = Vec::new();
-    let mut foreign = Vec::new();
-    for case in &sweep.cases {
-        match state_of(out, case) {
-            CaseState::Summary(s) => {
-                match s.status {
-                    RunStatus::Complete => complete_n += 1,
-                    RunStatus::Failed => failed_n += 1,
-                    RunStatus::Interrupted => interrupted_n += 1,
-                }
-                rows.push(results_row(&sweep.keys, case, &s));
-                summaries.push(*s);
-            }
-            CaseState::SetUpFailed(why) => {
-                failed_n += 1;
-                set_up_failed.push((case, why));
-            }
-            CaseState::Foreign => {
-                foreign.push(case);
-                not_run.push(case);
-            }
-            CaseState::NotRun => not_run.push(case),
-        }
-    }
-    let header = results_row(&sweep.keys, &sweep.cases[0], &Summary::default());
-    write_results(out, &header, &rows)?;
-    let figure = figure(out, &sweep.keys, &rows)?;
-    let interrupted = stop.load(Ordering::SeqCst);
-    eprintln!(
-        "maille sweep: {} cases in the plan{}; {}; in {}: {complete_n} complete, {failed_n} \
-         failed, {interrupted_n} interrupted, {} not run; results.csv has {} rows{}",
-        sweep.cases.len(),
-        shard.map_or(String::new(), |(i, n)| format!(
-            ", {} in shard {i}/{n}",
-            mine.len()
-        )),
-        if merge_only {
-            "merged, none run".to_string()
-        } else {
-            format!(
-                "{} run now, {} interrupted, {} already complete",
-                ended_now.load(Ordering::Relaxed),
-                interrupted_now.load(Ordering::Relaxed),
-                mine.len() - todo.len()
-            )
-        },
-        out.display(),
-        not_run.len(),
-        rows.len(),
-        if interrupted {
-            " (interrupted: rerun to finish)"
-        } else {
-            ""
-        }
-    );
-    for f in &failed_now {
-        eprintln!("maille sweep: failed: {f}");
-    }
-    for (c, why) in &set_up_failed {
-        eprintln!(
-            "maille sweep: case {} ({}) failed to set up: {}",
-            c.index,
-            c.hash,
-            why.trim()
-        );
-    }
-    for c in &foreign {
-        eprintln!(
-            "maille sweep: case {} ({}): its summary.json is another case's: not counted, run \
-             again",
-            c.index, c.hash
-        );
-    }
-    if let Some(f) = figure {
-        eprintln!("maille sweep: wrote {}", f.display());
-    }
-    if !not_run.is_empty() && not_run.len() <= 20 && (shard.is_none() || merge_only) {
-        for c in &not_run {
-            eprintln!("maille sweep: not run: case {} ({})", c.index, c.hash);
-        }
-    }
-    lock.release()?;
-    Ok(SweepEnd {
-        failed: failed_n,
-        interrupted,
-        summaries,
+    Ok(Ran {
+        ended: ended.into_inner(),
+        interrupted: interrupted.into_inner(),
+        failed: failed.into_inner().expect("not poisoned"),
     })
+}
+
+/// A finished case's folder: its scenario, and its summary (or, for a
+/// case whose set-up failed, `error.txt`); the counts of how it ended.
+fn write_case(
+    out: &Path,
+    case: &Case,
+    out_run: maille::Result<maille::simulation::RunOutput>,
+    failed: &Mutex<Vec<String>>,
+    ended: &std::sync::atomic::AtomicUsize,
+    interrupted: &std::sync::atomic::AtomicUsize,
+) -> Result<()> {
+    let dir = case_dir(out, case);
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    crate::write_file(
+        &dir.join("scenario.toml"),
+        maille::scenario::to_toml(&case.scenario).as_bytes(),
+    )?;
+    match out_run {
+        Ok(run) => {
+            match run.summary.status {
+                RunStatus::Failed => failed.lock().expect("not poisoned").push(format!(
+                    "{}: {}",
+                    case.hash,
+                    run.summary.reason.clone().unwrap_or_default()
+                )),
+                RunStatus::Interrupted => {
+                    interrupted.fetch_add(1, Ordering::Relaxed);
+                }
+                RunStatus::Complete => {}
+            }
+            if run.summary.status != RunStatus::Interrupted {
+                ended.fetch_add(1, Ordering::Relaxed);
+            }
+            crate::write_file(
+                &dir.join("summary.json"),
+                serde_json::to_string_pretty(&run.summary)?.as_bytes(),
+            )?;
+            let _ = std::fs::remove_file(dir.join("error.txt"));
+        }
+        Err(e) => {
+            ended.fetch_add(1, Ordering::Relaxed);
+            failed
+                .lock()
+                .expect("not poisoned")
+                .push(format!("{}: {e}", case.hash));
+            crate::write_file(&dir.join("error.txt"), e.to_string().as_bytes())?;
+            let _ = std::fs::remove_file(dir.join("summary.json"));
+        }
+    }
+    Ok(())
+}
+
+/// What the tree holds, case by case in the plan's order: the results
+/// table of every case with a summary (failed and interrupted ones too:
+/// their `status` says so; a rerun redoes them), and the counts.
+struct Tree {
+    rows: Vec<Vec<(String, String)>>,
+    summaries: Vec<Summary>,
+    complete: usize,
+    /// Failed runs and failed set-ups.
+    failed: usize,
+    interrupted: usize,
+    /// Cases whose set-up failed, with `error.txt`'s text.
+    set_up_failed: Vec<(usize, String)>,
+    /// Cases with no summary of their own (a foreign one included).
+    not_run: Vec<usize>,
+    /// Cases holding another case's summary.
+    foreign: Vec<usize>,
+}
+
+impl Tree {
+    fn read(out: &Path, sweep: &Sweep) -> Self {
+        let mut t = Tree {
+            rows: Vec::new(),
+            summaries: Vec::new(),
+            complete: 0,
+            failed: 0,
+            interrupted: 0,
+            set_up_failed: Vec::new(),
+            not_run: Vec::new(),
+            foreign: Vec::new(),
+        };
+        for (k, case) in sweep.cases.iter().enumerate() {
+            match state_of(out, case) {
+                CaseState::Summary(s) => {
+                    match s.status {
+                        RunStatus::Complete => t.complete += 1,
+                        RunStatus::Failed => t.failed += 1,
+                        RunStatus::Interrupted => t.interrupted += 1,
+                    }
+                    t.rows.push(results_row(&sweep.keys, case, &s));
+                    t.summaries.push(*s);
+                }
+                CaseState::SetUpFailed(why) => {
+                    t.failed += 1;
+                    t.set_up_failed.push((k, why));
+                }
+                CaseState::Foreign => {
+                    t.foreign.push(k);
+                    t.not_run.push(k);
+                }
+                CaseState::NotRun => t.not_run.push(k),
+            }
+        }
+        t
+    }
+
+    /// The sweep's last line and what it lists.
+    fn report(&self, sweep: &Sweep, out: &Path, in_shard: &str, this_run: &str, interrupted: bool) {
+        eprintln!(
+            "maille sweep: {} cases in the plan{in_shard}; {this_run}; in {}: {} complete, {} \
+             failed, {} interrupted, {} not run; results.csv has {} rows{}",
+            sweep.cases.len(),
+            out.display(),
+            self.complete,
+            self.failed,
+            self.interrupted,
+            self.not_run.len(),
+            self.rows.len(),
+            if interrupted {
+                " (interrupted: rerun to finish)"
+            } else {
+                ""
+            }
+        );
+        for (k, why) in &self.set_up_failed {
+            let c = &sweep.cases[*k];
+            eprintln!(
+                "maille sweep: case {} ({}) failed to set up: {}",
+                c.index,
+                c.hash,
+                why.trim()
+            );
+        }
+        for &k in &self.foreign {
+            let c = &sweep.cases[k];
+            eprintln!(
+                "maille sweep: case {} ({}): its summary.json is another case's: not counted, run \
+                 again",
+                c.index, c.hash
+            );
+        }
+    }
 }
 
 /// `results.csv` (its header always, even with no row) and `results.json`.
