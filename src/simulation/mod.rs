@@ -6,6 +6,7 @@ mod checkpoint;
 mod history;
 mod perforation;
 mod projectiles;
+mod setup;
 mod simulation;
 mod summary;
 
