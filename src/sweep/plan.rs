@@ -375,181 +375,10 @@ impl Sweep {
     }
 
     fn parse_inner(text: &str, file: &Path) -> Result<Sweep> {
-        let plan: PlanFile = toml::from_str(text).map_err(|e| MailleError::Scenario {
-            file: file.to_path_buf(),
-            key: String::new(),
-            line: None,
-            column: None,
-            message: e.to_string(),
-        })?;
-        let base = match (&plan.base, &plan.scenario) {
-            (Some(b), None) => {
-                let dir = file.parent().unwrap_or(Path::new("."));
-                let p: PathBuf = dir.join(b);
-                crate::scenario::load(&p)?
-            }
-            (None, Some(t)) => {
-                let text = toml::to_string(t).expect("a table serialises");
-                crate::scenario::parse(&text, file)?
-            }
-            _ => {
-                return Err(bad(
-                    "base".into(),
-                    "the plan's base scenario".into(),
-                    "exactly one of `base = \"file.toml\"` or an inline `[scenario]` table",
-                ));
-            }
-        };
-        if plan.axes.is_empty() {
-            return Err(bad("axes".into(), "none".into(), "at least one `[[axes]]`"));
-        }
-        for (k, a) in plan.axes.iter().enumerate() {
-            if let Some(j) = plan.axes[..k].iter().position(|b| b.key == a.key) {
-                return Err(bad(
-                    format!("axes[{k}] (key `{}`)", a.key),
-                    format!("the key of axes[{j}] again"),
-                    "each key on one axis only (two axes on one key would label rows with values the case does not have)",
-                ));
-            }
-        }
-        let values: Vec<Vec<toml::Value>> = plan
-            .axes
-            .iter()
-            .enumerate()
-            .map(|(k, a)| a.expand(k))
-            .collect::<Result<_>>()?;
-        // (In a zip, an axis may repeat a value beside others that differ:
-        // the cases' own check below catches a case made twice.)
-        for (k, v) in values
-            .iter()
-            .enumerate()
-            .filter(|_| plan.combine == Combine::Product)
-        {
-            let mut seen = std::collections::HashMap::with_capacity(v.len());
-            for (i, x) in v.iter().enumerate() {
-                if let Some(&j) = seen.get(&x.to_string()) {
-                    return Err(bad(
-                        format!("axes[{k}] (key `{}`)", plan.axes[k].key),
-                        format!("value {x} at {j} and at {i}"),
-                        "each value once (the same case twice is the same run twice)",
-                    ));
-                }
-                seen.insert(x.to_string(), i);
-            }
-        }
-        let combos: Vec<Vec<usize>> = match plan.combine {
-            Combine::Zip => {
-                let n = values[0].len();
-                if let Some((k, v)) = values.iter().enumerate().find(|(_, v)| v.len() != n) {
-                    return Err(bad(
-                        format!("axes[{k}] (key `{}`)", plan.axes[k].key),
-                        format!("{} values", v.len()),
-                        "as many values as the first axis: `combine = \"zip\"` takes the k-th of each",
-                    ));
-                }
-                (0..n).map(|i| vec![i; values.len()]).collect()
-            }
-            Combine::Product => {
-                let total = values.iter().map(|v| v.len() as f64).product::<f64>();
-                if total > MAX_CASES as f64 {
-                    return Err(bad(
-                        "axes".into(),
-                        format!("{total:e} cases"),
-                        "at most 100 000 cases",
-                    ));
-                }
-                let mut combos = vec![vec![]];
-                for v in &values {
-                    combos = combos
-                        .into_iter()
-                        .flat_map(|c| {
-                            (0..v.len()).map(move |i| {
-                                let mut c = c.clone();
-                                c.push(i);
-                                c
-                            })
-                        })
-                        .collect();
-                }
-                combos
-            }
-        };
-        let resolved: toml::Table = toml::from_str(&crate::scenario::to_toml(&base))
-            .expect("a resolved scenario reads back");
-        let mut cases = Vec::with_capacity(combos.len());
-        let mut hashes = std::collections::HashMap::with_capacity(combos.len());
-        for (index, combo) in combos.iter().enumerate() {
-            let mut table = resolved.clone();
-            let mut vals = Vec::with_capacity(combo.len());
-            for (k, &i) in combo.iter().enumerate() {
-                let v = values[k][i].clone();
-                set_path(&mut table, &plan.axes[k].key, v.clone()).map_err(|why| {
-                    MailleError::Scenario {
-                        file: file.to_path_buf(),
-                        key: format!("axes[{k}].key"),
-                        line: None,
-                        column: None,
-                        message: format!(
-                            "`{}` is not a key of the scenario: {why} (a key path as written in a \
-                             scenario file, array entries by index: `projectiles.0.speed`)",
-                            plan.axes[k].key
-                        ),
-                    }
-                })?;
-                vals.push(v);
-            }
-            // The case straight from its table (no text to print and read
-            // again: a tenth of the time a case), then checked; its
-            // network file is the base's, already resolved.
-            let scenario = toml::Value::Table(table)
-                .try_into::<Scenario>()
-                .map_err(|e| MailleError::Scenario {
-                    file: file.to_path_buf(),
-                    key: String::new(),
-                    line: None,
-                    column: None,
-                    message: e.message().trim().to_string(),
-                })
-                .and_then(|s| s.validate().map(|()| s))
-                .map_err(|e| {
-                    let what: Vec<String> = plan
-                        .axes
-                        .iter()
-                        .zip(&vals)
-                        .map(|(a, v)| format!("{} = {v}", a.key))
-                        .collect();
-                    // The case's text is made here, not the plan's: its lines
-                    // would point nowhere in the plan.
-                    let why = match e {
-                        MailleError::Scenario { key, message, .. } if !key.is_empty() => {
-                            format!("`{key}`: {message}")
-                        }
-                        MailleError::Scenario { message, .. } => message,
-                        e => e.to_string(),
-                    };
-                    MailleError::Scenario {
-                        file: file.to_path_buf(),
-                        key: format!("case {index} ({})", what.join(", ")),
-                        line: None,
-                        column: None,
-                        message: format!("the scenario refuses it: {why}"),
-                    }
-                })?;
-            let hash = scenario_hash(&scenario);
-            if let Some(other) = hashes.insert(hash.clone(), index) {
-                return Err(bad(
-                    format!("case {index}"),
-                    format!("the same scenario as case {other}"),
-                    "cases that differ (the values of an axis that changes nothing, or the same values reached twice, run one scenario twice)",
-                ));
-            }
-            cases.push(Case {
-                index,
-                values: vals,
-                scenario,
-                hash,
-            });
-        }
+        let (plan, base) = read_plan(text, file)?;
+        let values = axis_values(&plan)?;
+        let combos = combinations(&plan, &values)?;
+        let cases = resolve_cases(&plan, &values, &combos, &base, file)?;
         Ok(Sweep {
             keys: plan.axes.iter().map(|a| a.key.clone()).collect(),
             cases,
@@ -561,4 +390,210 @@ impl Sweep {
     pub fn shard(&self, i: usize, n: usize) -> impl Iterator<Item = &Case> {
         self.cases.iter().filter(move |c| n > 0 && c.index % n == i)
     }
+}
+
+/// The plan's table and its base scenario (a file beside the plan, or
+/// inline).
+fn read_plan(text: &str, file: &Path) -> Result<(PlanFile, Scenario)> {
+    let plan: PlanFile = toml::from_str(text).map_err(|e| MailleError::Scenario {
+        file: file.to_path_buf(),
+        key: String::new(),
+        line: None,
+        column: None,
+        message: e.to_string(),
+    })?;
+    let base = match (&plan.base, &plan.scenario) {
+        (Some(b), None) => {
+            let dir = file.parent().unwrap_or(Path::new("."));
+            let p: PathBuf = dir.join(b);
+            crate::scenario::load(&p)?
+        }
+        (None, Some(t)) => {
+            let text = toml::to_string(t).expect("a table serialises");
+            crate::scenario::parse(&text, file)?
+        }
+        _ => {
+            return Err(bad(
+                "base".into(),
+                "the plan's base scenario".into(),
+                "exactly one of `base = \"file.toml\"` or an inline `[scenario]` table",
+            ));
+        }
+    };
+    Ok((plan, base))
+}
+
+/// Each axis's values, the plan's keys and values checked: at least one
+/// axis, each key on one axis, no value twice on an axis of a product.
+fn axis_values(plan: &PlanFile) -> Result<Vec<Vec<toml::Value>>> {
+    if plan.axes.is_empty() {
+        return Err(bad("axes".into(), "none".into(), "at least one `[[axes]]`"));
+    }
+    for (k, a) in plan.axes.iter().enumerate() {
+        if let Some(j) = plan.axes[..k].iter().position(|b| b.key == a.key) {
+            return Err(bad(
+                format!("axes[{k}] (key `{}`)", a.key),
+                format!("the key of axes[{j}] again"),
+                "each key on one axis only (two axes on one key would label rows with values the case does not have)",
+            ));
+        }
+    }
+    let values: Vec<Vec<toml::Value>> = plan
+        .axes
+        .iter()
+        .enumerate()
+        .map(|(k, a)| a.expand(k))
+        .collect::<Result<_>>()?;
+    // (In a zip, an axis may repeat a value beside others that differ:
+    // the cases' own check below catches a case made twice.)
+    for (k, v) in values
+        .iter()
+        .enumerate()
+        .filter(|_| plan.combine == Combine::Product)
+    {
+        let mut seen = std::collections::HashMap::with_capacity(v.len());
+        for (i, x) in v.iter().enumerate() {
+            if let Some(&j) = seen.get(&x.to_string()) {
+                return Err(bad(
+                    format!("axes[{k}] (key `{}`)", plan.axes[k].key),
+                    format!("value {x} at {j} and at {i}"),
+                    "each value once (the same case twice is the same run twice)",
+                ));
+            }
+            seen.insert(x.to_string(), i);
+        }
+    }
+    Ok(values)
+}
+
+/// The cases as indices into each axis's values: the k-th of each
+/// (`zip`), or every combination, the last axis fastest (`product`, at
+/// most [`MAX_CASES`], counted before any is made).
+fn combinations(plan: &PlanFile, values: &[Vec<toml::Value>]) -> Result<Vec<Vec<usize>>> {
+    let combos: Vec<Vec<usize>> = match plan.combine {
+        Combine::Zip => {
+            let n = values[0].len();
+            if let Some((k, v)) = values.iter().enumerate().find(|(_, v)| v.len() != n) {
+                return Err(bad(
+                    format!("axes[{k}] (key `{}`)", plan.axes[k].key),
+                    format!("{} values", v.len()),
+                    "as many values as the first axis: `combine = \"zip\"` takes the k-th of each",
+                ));
+            }
+            (0..n).map(|i| vec![i; values.len()]).collect()
+        }
+        Combine::Product => {
+            let total = values.iter().map(|v| v.len() as f64).product::<f64>();
+            if total > MAX_CASES as f64 {
+                return Err(bad(
+                    "axes".into(),
+                    format!("{total:e} cases"),
+                    "at most 100 000 cases",
+                ));
+            }
+            let mut combos = vec![vec![]];
+            for v in values {
+                combos = combos
+                    .into_iter()
+                    .flat_map(|c| {
+                        (0..v.len()).map(move |i| {
+                            let mut c = c.clone();
+                            c.push(i);
+                            c
+                        })
+                    })
+                    .collect();
+            }
+            combos
+        }
+    };
+    Ok(combos)
+}
+
+/// Each case's scenario: the resolved base with the case's values set,
+/// made from its table and checked; no two cases of one scenario.
+fn resolve_cases(
+    plan: &PlanFile,
+    values: &[Vec<toml::Value>],
+    combos: &[Vec<usize>],
+    base: &Scenario,
+    file: &Path,
+) -> Result<Vec<Case>> {
+    let resolved: toml::Table =
+        toml::from_str(&crate::scenario::to_toml(base)).expect("a resolved scenario reads back");
+    let mut cases = Vec::with_capacity(combos.len());
+    let mut hashes = std::collections::HashMap::with_capacity(combos.len());
+    for (index, combo) in combos.iter().enumerate() {
+        let mut table = resolved.clone();
+        let mut vals = Vec::with_capacity(combo.len());
+        for (k, &i) in combo.iter().enumerate() {
+            let v = values[k][i].clone();
+            set_path(&mut table, &plan.axes[k].key, v.clone()).map_err(|why| {
+                MailleError::Scenario {
+                    file: file.to_path_buf(),
+                    key: format!("axes[{k}].key"),
+                    line: None,
+                    column: None,
+                    message: format!(
+                        "`{}` is not a key of the scenario: {why} (a key path as written in a \
+                         scenario file, array entries by index: `projectiles.0.speed`)",
+                        plan.axes[k].key
+                    ),
+                }
+            })?;
+            vals.push(v);
+        }
+        // The case straight from its table (no text to print and read
+        // again: a tenth of the time a case), then checked; its
+        // network file is the base's, already resolved.
+        let scenario = toml::Value::Table(table)
+            .try_into::<Scenario>()
+            .map_err(|e| MailleError::Scenario {
+                file: file.to_path_buf(),
+                key: String::new(),
+                line: None,
+                column: None,
+                message: e.message().trim().to_string(),
+            })
+            .and_then(|s| s.validate().map(|()| s))
+            .map_err(|e| {
+                let what: Vec<String> = plan
+                    .axes
+                    .iter()
+                    .zip(&vals)
+                    .map(|(a, v)| format!("{} = {v}", a.key))
+                    .collect();
+                // The case's text is made here, not the plan's: its lines
+                // would point nowhere in the plan.
+                let why = match e {
+                    MailleError::Scenario { key, message, .. } if !key.is_empty() => {
+                        format!("`{key}`: {message}")
+                    }
+                    MailleError::Scenario { message, .. } => message,
+                    e => e.to_string(),
+                };
+                MailleError::Scenario {
+                    file: file.to_path_buf(),
+                    key: format!("case {index} ({})", what.join(", ")),
+                    line: None,
+                    column: None,
+                    message: format!("the scenario refuses it: {why}"),
+                }
+            })?;
+        let hash = scenario_hash(&scenario);
+        if let Some(other) = hashes.insert(hash.clone(), index) {
+            return Err(bad(
+                format!("case {index}"),
+                format!("the same scenario as case {other}"),
+                "cases that differ (the values of an axis that changes nothing, or the same values reached twice, run one scenario twice)",
+            ));
+        }
+        cases.push(Case {
+            index,
+            values: vals,
+            scenario,
+            hash,
+        });
+    }
+    Ok(cases)
 }
