@@ -287,62 +287,15 @@ pub(crate) fn run_substeps<H>(
                     t.impulse += b.impulse;
                     t.angular_impulse += b.angular_impulse;
                 }
-                // The attached nodes' links pull on their bodies, at the
-                // nodes. What a dynamic holder did on its nodes is not
-                // external work: it is the body's own kinetic energy, which
-                // the ledger counts.
-                // A holder its nodes held against a body in contact
-                // recoils: what it gains past the work booked at its nodes'
-                // velocities (`½·J·M⁻¹·J` and the spin's share) is energy
-                // the contact did not dissipate.
                 if !attachments.is_empty() {
-                    let supports = sheet.supports();
-                    let reactions = sheet.support_step_impulses();
-                    let contact = sheet.support_contact_impulses();
-                    let velocities = sheet.network().nodes().velocities();
-                    let mut held_work = 0.0;
-                    let mut recoil = 0.0;
-                    let mut start = scratch.attached_start.iter();
-                    for a in attachments {
-                        let t = &mut tracks[a.track];
-                        let before = t.body.kinetic_energy();
-                        let (mut work, mut struck) = (0.0, false);
-                        for &i in &a.nodes {
-                            let x = *start.next().expect("one start per attached node");
-                            if let Ok(at) = supports.binary_search(&i) {
-                                t.take(-reactions[at], x);
-                                if t.dynamic {
-                                    let w = reactions[at].dot(velocities.get(i as usize));
-                                    held_work += w;
-                                    work += w;
-                                }
-                                struck |= contact.get(at).is_some_and(|j| *j != DVec3::ZERO);
-                            }
-                        }
-                        if struck && t.dynamic && !t.supported {
-                            recoil += t.body.kinetic_energy() - before + work;
-                        }
-                    }
-                    sheet.book_held_work(held_work);
-                    if recoil != 0.0 {
-                        // The recoil comes out of what the projection booked
-                        // as lost; a holder lighter than what struck it would
-                        // recoil with more (`J²/2M` past `½mv²`): created.
-                        let lost = sheet.totals().contact_dissipation - contact_before;
-                        if recoil > lost + 1e-9 * lost.abs().max(recoil) {
-                            return Err(crate::MailleError::EnergyCreated {
-                                time: sheet.time(),
-                                step: sheet.totals().steps,
-                                dt: step.dt,
-                                energy: recoil - lost,
-                                by: "a body holding attached nodes, struck through them: it \
-                                     recoils with more than the strike lost (a holder lighter \
-                                     than what strikes its nodes)"
-                                    .into(),
-                            });
-                        }
-                        sheet.book_holder_recoil(recoil);
-                    }
+                    pull_holders(
+                        sheet,
+                        tracks,
+                        attachments,
+                        &scratch.attached_start,
+                        contact_before,
+                        step.dt,
+                    )?;
                 }
                 done += step.dt;
                 if !s.once {
@@ -373,4 +326,70 @@ pub(crate) fn run_substeps<H>(
         }
     }
     Ok(outcome)
+}
+
+/// The attached nodes' links pull on their bodies, at the nodes. What a
+/// dynamic holder did on its nodes is not external work: it is the body's
+/// own kinetic energy, which the ledger counts. A holder its nodes held
+/// against a body in contact recoils: what it gains past the work booked
+/// at its nodes' velocities (`½·J·M⁻¹·J` and the spin's share) is energy
+/// the contact did not dissipate, taken out of the contact column; more
+/// than the strike lost (a holder lighter than what strikes its nodes) is
+/// energy created, an error.
+fn pull_holders<H>(
+    sheet: &mut Sheet,
+    tracks: &mut [Track<H>],
+    attachments: &[TrackAttachment],
+    attached_start: &[DVec3],
+    contact_before: f64,
+    dt: f64,
+) -> Result<()> {
+    let supports = sheet.supports();
+    let reactions = sheet.support_step_impulses();
+    let contact = sheet.support_contact_impulses();
+    let velocities = sheet.network().nodes().velocities();
+    let mut held_work = 0.0;
+    let mut recoil = 0.0;
+    let mut start = attached_start.iter();
+    for a in attachments {
+        let t = &mut tracks[a.track];
+        let before = t.body.kinetic_energy();
+        let (mut work, mut struck) = (0.0, false);
+        for &i in &a.nodes {
+            let x = *start.next().expect("one start per attached node");
+            if let Ok(at) = supports.binary_search(&i) {
+                t.take(-reactions[at], x);
+                if t.dynamic {
+                    let w = reactions[at].dot(velocities.get(i as usize));
+                    held_work += w;
+                    work += w;
+                }
+                struck |= contact.get(at).is_some_and(|j| *j != DVec3::ZERO);
+            }
+        }
+        if struck && t.dynamic && !t.supported {
+            recoil += t.body.kinetic_energy() - before + work;
+        }
+    }
+    sheet.book_held_work(held_work);
+    if recoil != 0.0 {
+        // The recoil comes out of what the projection booked
+        // as lost; a holder lighter than what struck it would
+        // recoil with more (`J²/2M` past `½mv²`): created.
+        let lost = sheet.totals().contact_dissipation - contact_before;
+        if recoil > lost + 1e-9 * lost.abs().max(recoil) {
+            return Err(crate::MailleError::EnergyCreated {
+                time: sheet.time(),
+                step: sheet.totals().steps,
+                dt,
+                energy: recoil - lost,
+                by: "a body holding attached nodes, struck through them: it \
+                     recoils with more than the strike lost (a holder lighter \
+                     than what strikes its nodes)"
+                    .into(),
+            });
+        }
+        sheet.book_holder_recoil(recoil);
+    }
+    Ok(())
 }

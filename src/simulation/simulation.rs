@@ -408,6 +408,129 @@ impl Simulation {
 
     /// The coupled colliders as the substep loop's tracks (one per
     /// collider, in the order they were coupled).
+    /// Hands the substep's result to rapier and steps it: each dynamic
+    /// body's impulse (or, with advanced poses, the velocity that lands it
+    /// where the sheet saw it, its own velocity restored after), rapier's
+    /// step of `taken` (the integrator may have taken less than `dt`), and
+    /// the energy rapier's own contacts between the bodies changed, booked
+    /// as contact dissipation (a gain past a millionth of the energy in
+    /// play is an error naming the body). Returns the step taken, s.
+    fn hand_back_and_step(&mut self, dt: f64, taken: f64, advanced: bool, t: f64) -> Result<f64> {
+        // What rapier is handed, to restore after its step (advanced poses:
+        // the velocity that lands each body where the sheet saw it, then
+        // the body's own velocity back).
+        let mut pending: Vec<Handed> = Vec::new();
+        for t in &self.tracks {
+            let Some(rb) = t.handle.and_then(|h| self.world.bodies.get_mut(h)) else {
+                continue;
+            };
+            if !rb.is_dynamic() {
+                continue;
+            }
+            if advanced {
+                // rapier adds gravity before it moves the body
+                let linvel = (t.body.center_of_mass - t.start_com) / dt - t.gravity * dt;
+                let angvel = (t.body.rotation * t.start_rotation.inverse()).to_scaled_axis() / dt;
+                rb.set_linvel(vec_out(linvel), true);
+                rb.set_angvel(vec_out(angvel), true);
+                pending.push((
+                    t.handle,
+                    linvel,
+                    angvel,
+                    t.body.linvel,
+                    t.body.angvel,
+                    t.gravity * dt,
+                ));
+            } else if t.impulse != DVec3::ZERO || t.angular_impulse != DVec3::ZERO {
+                rb.apply_impulse(vec_out(t.impulse), true);
+                rb.apply_torque_impulse(vec_out(t.angular_impulse), true);
+            }
+        }
+        // The integrator may have taken less than asked (an adaptive one
+        // cuts): rapier follows. (With attached nodes the sheet fills the
+        // step instead: their bodies were moved over all of it.)
+        let dt = taken;
+        self.world.integration_parameters.dt = real_out(dt);
+        // Rapier's own contacts between the bodies (a projectile meeting a
+        // backing plate) change their kinetic energy inside its step: booked
+        // as contact dissipation (free flight changes nothing: the energy
+        // measured is kinetic plus gravity's potential, `−m·g·x`).
+        let g = self.scenario.gravity;
+        let body_energy = |sim: &Self| -> f64 {
+            sim.projectiles
+                .iter()
+                .chain(&sim.scene_dynamic)
+                .map(|&b| {
+                    let rb = &sim.world.bodies[b];
+                    real_in(rb.kinetic_energy())
+                        - real_in(rb.mass()) * g.dot(vec_in(rb.center_of_mass()))
+                })
+                .sum()
+        };
+        // (With advanced poses the bodies' own velocities are the ones
+        // restored after rapier's step: measured with those.)
+        let set = |sim: &mut Self, pick: fn(&Handed) -> (DVec3, DVec3)| {
+            for p in &pending {
+                if let Some(rb) = p.0.and_then(|h| sim.world.bodies.get_mut(h)) {
+                    let (v, w) = pick(p);
+                    rb.set_linvel(vec_out(v), true);
+                    rb.set_angvel(vec_out(w), true);
+                }
+            }
+        };
+        let before = if self.scenario.bodies.is_empty() && self.projectiles.len() == 1 {
+            None
+        } else if pending.is_empty() {
+            Some(body_energy(self))
+        } else {
+            set(self, |p| (p.3, p.4));
+            let e = body_energy(self);
+            set(self, |p| (p.1, p.2));
+            Some(e)
+        };
+        self.world.step();
+        for (handle, linvel, angvel, v, w, kick) in pending {
+            if let Some(rb) = handle.and_then(|h| self.world.bodies.get_mut(h)) {
+                // (what rapier changed beyond its own gravity kick)
+                let extra = vec_in(rb.linvel()) - linvel - kick;
+                let extra_spin = vec_in(rb.angvel()) - angvel;
+                rb.set_linvel(vec_out(v + extra), true);
+                rb.set_angvel(vec_out(w + extra_spin), true);
+            }
+        }
+        if let Some(before) = before {
+            let loss = before - body_energy(self);
+            self.rigid_contact_loss += loss;
+            // rapier's contacts between bodies dissipate, or exchange
+            // nothing to roundoff; a kinematic body driving a dynamic one
+            // does work maille's ledger cannot book. Either way a run
+            // whose bodies gained energy in rapier's contacts past a
+            // millionth of the energy in play is not one to trust.
+            let scale = self.initial_energy.abs() + self.sheet.totals().external_work.abs();
+            if loss < -1e-6 * scale {
+                let gained = self
+                    .projectiles
+                    .iter()
+                    .chain(&self.scene_dynamic)
+                    .max_by(|&&a, &&b| {
+                        let speed =
+                            |h: RigidBodyHandle| vec_in(self.world.bodies[h].linvel()).length();
+                        speed(a).total_cmp(&speed(b))
+                    })
+                    .and_then(|&h| self.track_name(h))
+                    .unwrap_or_else(|| "a body".into());
+                return Err(MailleError::EnergyCreated {
+                    time: t,
+                    step: self.sheet.totals().steps,
+                    dt,
+                    energy: -loss,
+                    by: format!("{gained} in rapier's contacts between the bodies"),
+                });
+            }
+        }
+        Ok(dt)
+    }
+
     /// The scenario's name of the body of `handle`: `projectiles[k]` or
     /// `bodies[k]`.
     fn track_name(&self, handle: RigidBodyHandle) -> Option<String> {
@@ -593,118 +716,7 @@ impl Simulation {
         )
         .map_err(|e| self.name_body(e))?;
         let report = outcome.last.expect("one substep was taken");
-        // What rapier is handed, to restore after its step (advanced poses:
-        // the velocity that lands each body where the sheet saw it, then
-        // the body's own velocity back).
-        let mut pending: Vec<Handed> = Vec::new();
-        for t in &self.tracks {
-            let Some(rb) = t.handle.and_then(|h| self.world.bodies.get_mut(h)) else {
-                continue;
-            };
-            if !rb.is_dynamic() {
-                continue;
-            }
-            if advanced {
-                // rapier adds gravity before it moves the body
-                let linvel = (t.body.center_of_mass - t.start_com) / dt - t.gravity * dt;
-                let angvel = (t.body.rotation * t.start_rotation.inverse()).to_scaled_axis() / dt;
-                rb.set_linvel(vec_out(linvel), true);
-                rb.set_angvel(vec_out(angvel), true);
-                pending.push((
-                    t.handle,
-                    linvel,
-                    angvel,
-                    t.body.linvel,
-                    t.body.angvel,
-                    t.gravity * dt,
-                ));
-            } else if t.impulse != DVec3::ZERO || t.angular_impulse != DVec3::ZERO {
-                rb.apply_impulse(vec_out(t.impulse), true);
-                rb.apply_torque_impulse(vec_out(t.angular_impulse), true);
-            }
-        }
-        // The integrator may have taken less than asked (an adaptive one
-        // cuts): rapier follows. (With attached nodes the sheet fills the
-        // step instead: their bodies were moved over all of it.)
-        let dt = outcome.taken;
-        self.world.integration_parameters.dt = real_out(dt);
-        // Rapier's own contacts between the bodies (a projectile meeting a
-        // backing plate) change their kinetic energy inside its step: booked
-        // as contact dissipation (free flight changes nothing: the energy
-        // measured is kinetic plus gravity's potential, `−m·g·x`).
-        let g = self.scenario.gravity;
-        let body_energy = |sim: &Self| -> f64 {
-            sim.projectiles
-                .iter()
-                .chain(&sim.scene_dynamic)
-                .map(|&b| {
-                    let rb = &sim.world.bodies[b];
-                    real_in(rb.kinetic_energy())
-                        - real_in(rb.mass()) * g.dot(vec_in(rb.center_of_mass()))
-                })
-                .sum()
-        };
-        // (With advanced poses the bodies' own velocities are the ones
-        // restored after rapier's step: measured with those.)
-        let set = |sim: &mut Self, pick: fn(&Handed) -> (DVec3, DVec3)| {
-            for p in &pending {
-                if let Some(rb) = p.0.and_then(|h| sim.world.bodies.get_mut(h)) {
-                    let (v, w) = pick(p);
-                    rb.set_linvel(vec_out(v), true);
-                    rb.set_angvel(vec_out(w), true);
-                }
-            }
-        };
-        let before = if self.scenario.bodies.is_empty() && self.projectiles.len() == 1 {
-            None
-        } else if pending.is_empty() {
-            Some(body_energy(self))
-        } else {
-            set(self, |p| (p.3, p.4));
-            let e = body_energy(self);
-            set(self, |p| (p.1, p.2));
-            Some(e)
-        };
-        self.world.step();
-        for (handle, linvel, angvel, v, w, kick) in pending {
-            if let Some(rb) = handle.and_then(|h| self.world.bodies.get_mut(h)) {
-                // (what rapier changed beyond its own gravity kick)
-                let extra = vec_in(rb.linvel()) - linvel - kick;
-                let extra_spin = vec_in(rb.angvel()) - angvel;
-                rb.set_linvel(vec_out(v + extra), true);
-                rb.set_angvel(vec_out(w + extra_spin), true);
-            }
-        }
-        if let Some(before) = before {
-            let loss = before - body_energy(self);
-            self.rigid_contact_loss += loss;
-            // rapier's contacts between bodies dissipate, or exchange
-            // nothing to roundoff; a kinematic body driving a dynamic one
-            // does work maille's ledger cannot book. Either way a run
-            // whose bodies gained energy in rapier's contacts past a
-            // millionth of the energy in play is not one to trust.
-            let scale = self.initial_energy.abs() + self.sheet.totals().external_work.abs();
-            if loss < -1e-6 * scale {
-                let gained = self
-                    .projectiles
-                    .iter()
-                    .chain(&self.scene_dynamic)
-                    .max_by(|&&a, &&b| {
-                        let speed =
-                            |h: RigidBodyHandle| vec_in(self.world.bodies[h].linvel()).length();
-                        speed(a).total_cmp(&speed(b))
-                    })
-                    .and_then(|&h| self.track_name(h))
-                    .unwrap_or_else(|| "a body".into());
-                return Err(MailleError::EnergyCreated {
-                    time: t,
-                    step: self.sheet.totals().steps,
-                    dt,
-                    energy: -loss,
-                    by: format!("{gained} in rapier's contacts between the bodies"),
-                });
-            }
-        }
+        let dt = self.hand_back_and_step(dt, outcome.taken, advanced, t)?;
         self.step_totals.add(&report);
         self.step_log.push(StepRecord {
             time: self.sheet.time(),
