@@ -14,7 +14,12 @@
 pub mod rapier;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub mod step_mode;
-#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
+// Rapier-free: built in every configuration (a build without rapier has
+// no caller yet, hence the allowance).
+#[cfg_attr(
+    not(any(feature = "rapier-f64", feature = "rapier-f32")),
+    allow(dead_code)
+)]
 pub(crate) mod substeps;
 
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]

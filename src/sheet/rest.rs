@@ -54,7 +54,11 @@ impl Rest {
     }
 
     /// Whether this range was made for a sheet of `nodes` nodes whose
-    /// links reach `span` indices, and lies within it.
+    /// links reach `span` indices, and lies within it (a checkpoint's check).
+    #[cfg_attr(
+        not(any(feature = "rapier-f64", feature = "rapier-f32")),
+        allow(dead_code)
+    )]
     pub fn fits(&self, nodes: usize, span: usize) -> bool {
         self.nodes == nodes
             && self.span == span
