@@ -58,6 +58,25 @@ pub(crate) struct Track<H> {
 }
 
 impl<H> Track<H> {
+    /// The track of `body` (the engine's `handle`, `None` for a collider
+    /// without one), as an engine step starts: no impulse yet, not holding
+    /// nor supported, the sheets it may touch still to be listed.
+    pub fn new(handle: Option<H>, dynamic: bool, body: ContactBody, gravity: DVec3) -> Self {
+        Self {
+            handle,
+            dynamic,
+            holds: false,
+            supported: false,
+            start_com: body.center_of_mass,
+            start_rotation: body.rotation,
+            body,
+            gravity,
+            impulse: DVec3::ZERO,
+            angular_impulse: DVec3::ZERO,
+            sheets: Vec::new(),
+        }
+    }
+
     /// Gives the body `impulse` (N·s) at the point `at` (m): its impulse
     /// and angular impulse grow, and a dynamic body's velocities change.
     fn take(&mut self, impulse: DVec3, at: DVec3) {

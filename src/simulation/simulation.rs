@@ -624,19 +624,14 @@ impl Simulation {
             };
             let shape = shape_in_body(collider, &body);
             body.shapes.push(shape);
-            self.tracks.push(crate::coupling::substeps::Track {
-                handle: collider.parent(),
-                dynamic: parent.is_some_and(|rb| rb.is_dynamic()),
-                holds: false,
-                supported: false,
-                gravity: DVec3::ZERO,
-                start_com: body.center_of_mass,
-                start_rotation: body.rotation,
-                impulse: DVec3::ZERO,
-                angular_impulse: DVec3::ZERO,
-                sheets: vec![0],
+            let mut track = crate::coupling::substeps::Track::new(
+                collider.parent(),
+                parent.is_some_and(|rb| rb.is_dynamic()),
                 body,
-            });
+                DVec3::ZERO,
+            );
+            track.sheets.push(0);
+            self.tracks.push(track);
         }
         Ok(())
     }

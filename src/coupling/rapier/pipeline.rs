@@ -419,19 +419,7 @@ impl ChainMailPipeline {
                 }
                 None => {
                     let body = super::shape::immovable_body_at(collider);
-                    self.tracks.push(Track {
-                        handle: None,
-                        dynamic: false,
-                        holds: false,
-                        supported: false,
-                        start_com: body.center_of_mass,
-                        start_rotation: body.rotation,
-                        body,
-                        gravity: DVec3::ZERO,
-                        impulse: DVec3::ZERO,
-                        angular_impulse: DVec3::ZERO,
-                        sheets: Vec::new(),
-                    });
+                    self.tracks.push(Track::new(None, false, body, DVec3::ZERO));
                     self.tracks.last_mut().expect("just pushed")
                 }
             };
@@ -723,23 +711,12 @@ fn track_of(
 ) -> Track<RigidBodyHandle> {
     let body = super::shape::contact_body_of(rb);
     let dynamic = rb.is_dynamic();
-    Track {
-        handle: Some(handle),
-        dynamic,
-        holds: false,
-        supported: false,
-        start_com: body.center_of_mass,
-        start_rotation: body.rotation,
-        body,
-        gravity: if dynamic {
-            gravity * real_in(rb.gravity_scale())
-        } else {
-            DVec3::ZERO
-        },
-        impulse: DVec3::ZERO,
-        angular_impulse: DVec3::ZERO,
-        sheets: Vec::new(),
-    }
+    let gravity = if dynamic {
+        gravity * real_in(rb.gravity_scale())
+    } else {
+        DVec3::ZERO
+    };
+    Track::new(Some(handle), dynamic, body, gravity)
 }
 
 /// Refuses a scene whose speed cap would clip a body faster than it:
