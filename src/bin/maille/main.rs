@@ -205,6 +205,16 @@ enum SupportsArg {
     Corners,
 }
 
+impl SupportsArg {
+    /// The paper's support case of `arg`, edges when none is given.
+    fn case(arg: Option<SupportsArg>) -> SupportCase {
+        match arg.unwrap_or(SupportsArg::Edges) {
+            SupportsArg::Edges => SupportCase::Edges,
+            SupportsArg::Corners => SupportCase::Corners,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run the paper's six cases (scenarios/*.toml) and draw their figures.

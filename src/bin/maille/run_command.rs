@@ -46,13 +46,7 @@ pub fn run(args: RunArgs) -> Result<Ended> {
     } = args;
     let base = match &scenario {
         Some(path) => load(path)?,
-        None => {
-            let case = match supports.unwrap_or(SupportsArg::Edges) {
-                SupportsArg::Edges => SupportCase::Edges,
-                SupportsArg::Corners => SupportCase::Corners,
-            };
-            Scenario::paper(case, speed.unwrap_or(600.0))
-        }
+        None => Scenario::paper(SupportsArg::case(supports), speed.unwrap_or(600.0)),
     };
     let mut s = overrides.apply(base)?;
     s.output.pictures |= pictures;

@@ -45,13 +45,7 @@ pub fn v50(args: V50Args) -> Result<Ended> {
     let search = || -> Result<maille::sweep::BallisticLimit> {
         let mut base = match &scenario {
             Some(path) => load(path)?,
-            None => Scenario::paper(
-                match supports.unwrap_or(SupportsArg::Edges) {
-                    SupportsArg::Edges => SupportCase::Edges,
-                    SupportsArg::Corners => SupportCase::Corners,
-                },
-                600.0,
-            ),
+            None => Scenario::paper(SupportsArg::case(supports), 600.0),
         };
         if let Some(n) = nodes {
             base.sheet.nodes_per_side = n;
