@@ -7,7 +7,8 @@
 #   benches/interleave.sh ab82e4e 7
 #
 # The old commit is built as benches/baseline.sh builds it (a worktree under
-# /tmp, its own target directory).
+# /tmp, its own target directory); `OLD_BIN=path` uses a binary of it built
+# already (its own worktree and target directory) instead.
 set -euo pipefail
 commit=${1:-ab82e4e}
 rounds=${2:-7}
@@ -15,11 +16,13 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 stencil=$here/../shared/bench/plain-springs/run.sh
 old=/tmp/maille-baseline-$commit
 old_target=/tmp/maille-baseline-target-$commit
-[[ -d $old ]] || git -C "$here" worktree add --detach "$old" "$commit" >/dev/null
-CARGO_TARGET_DIR=$old_target cargo build --release --quiet --manifest-path "$old/Cargo.toml" --bin maille
+if [[ -z ${OLD_BIN:-} ]]; then
+  [[ -d $old ]] || git -C "$here" worktree add --detach "$old" "$commit" >/dev/null
+  CARGO_TARGET_DIR=$old_target cargo build --release --quiet --manifest-path "$old/Cargo.toml" --bin maille
+fi
 cargo build --release --quiet --manifest-path "$here/Cargo.toml" --bin maille
 new_bin=${CARGO_TARGET_DIR:-$here/target}/release/maille
-old_bin=$old_target/release/maille
+old_bin=${OLD_BIN:-$old_target/release/maille}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 run() {

@@ -54,6 +54,9 @@ fn main() -> Result<(), maille::MailleError> {
 
     println!("  t s   lowest node z mm   nodes on the sphere   sheet steps   wall ms");
     let mut walls = Vec::new();
+    let (mut iterations, mut deepest, mut strain) = (Vec::new(), 0.0_f64, 0.0_f64);
+    let (centre, radius) = (maille::glam::DVec3::new(0.0, 0.0, -0.015), 0.015);
+    let initial = sheets[handle].sheet().ledger(0.0, 0.0).total();
     let start_steps = sheets[handle].sheet().totals().steps;
     let mut steps_before = start_steps;
     for step in 1..=60 {
@@ -61,7 +64,17 @@ fn main() -> Result<(), maille::MailleError> {
         let report = pipeline.step_world(&mut world, &mut sheets)?;
         let wall = t.elapsed().as_secs_f64() * 1e3;
         walls.push(wall);
+        iterations.push(report.sheets[0].iterations);
         let s = sheets[handle].sheet();
+        for p in s.network().nodes().positions().iter() {
+            deepest = deepest.max(radius - (p - centre).length());
+        }
+        let links = s.network().links();
+        for (e, ok) in links.strains().iter().zip(links.intact()) {
+            if *ok {
+                strain = strain.max(*e);
+            }
+        }
         let steps = s.totals().steps;
         if step % 6 == 0 {
             let lowest = s
@@ -102,6 +115,18 @@ fn main() -> Result<(), maille::MailleError> {
         s.totals().max_temperature,
         ledger.kinetic_nodes,
         ledger.damping,
+    );
+    iterations.sort_unstable();
+    let n = s.network().nodes().len().isqrt();
+    println!(
+        "drape {n}×{n} at 1/60 s: median {:.0} ms, max {:.0} ms per rapier step; Newton iterations \
+         median {}; deepest in the sphere {:.1} µm; largest link strain {:.4}; ledger {:.1e}",
+        walls[walls.len() / 2],
+        walls[walls.len() - 1],
+        iterations[iterations.len() / 2],
+        deepest.max(0.0) * 1e6,
+        strain,
+        s.ledger(0.0, initial).balance_error(),
     );
     Ok(())
 }

@@ -11,7 +11,7 @@
 //! hash (a deliberate forgery is not what it guards against).
 
 /// A running FNV-1a hash.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Fnv1a(pub u64);
 
 impl Default for Fnv1a {

@@ -113,13 +113,14 @@ impl Sheet {
         }
         // (The links' derived constants change as links break: their
         // lengths are checked, not their values.)
-        len(
-            "link constants",
-            got.constants.inv_rest_length_sq.len(),
-            &[m],
-        )?;
-        len("link constants", got.constants.rest_length_sq.len(), &[m])?;
-        len("link constants", got.constants.area_over_length.len(), &[m])?;
+        let k = &got.constants;
+        for k in [
+            &k.inv_rest_length_sq,
+            &k.rest_length_sq,
+            &k.area_over_length,
+        ] {
+            len("link constants", k.len(), &[m])?;
+        }
         same("mass classes", &fresh.mass_classes, &got.mass_classes)?;
         len("node forces", got.force.len(), &[n])?;
         len("node heat", got.heat.len(), &[n])?;

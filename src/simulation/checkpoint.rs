@@ -137,7 +137,7 @@ impl Checkpoint {
                 self.history_rows
             ));
         }
-        if !matches!(r.supported.len(), 0) && r.supported.len() != n {
+        if !r.supported.is_empty() && r.supported.len() != n {
             return Err(format!(
                 "{} supported flags for {n} nodes",
                 r.supported.len()

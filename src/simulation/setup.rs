@@ -293,12 +293,18 @@ fn select(network: &crate::network::Network, s: &Supports, key: &str) -> Result<
 /// The first node of `network` inside `collider` by more than a nanometre
 /// (a node on its surface is touching, not inside): the signed distance
 /// from parry, negative inside. A node at a ball's very centre, where the
-/// projection has no direction and gives NaN, counts as inside.
+/// projection has no direction and gives NaN, counts as inside. Only the nodes in the
+/// collider's bounding box are asked.
 fn node_inside(
     collider: &crate::rapier::prelude::Collider,
     network: &crate::network::Network,
 ) -> Option<usize> {
+    let aabb = collider.compute_aabb();
+    let (lo, hi) = (vec_in(aabb.mins), vec_in(aabb.maxs));
     network.nodes().positions().iter().position(|x| {
+        if !(x.cmpge(lo).all() && x.cmple(hi).all()) {
+            return false;
+        }
         let d = real_in(
             collider
                 .shape()

@@ -301,6 +301,8 @@ struct Stream {
     name: &'static str,
     bytes: u64,
     hash: Fnv1a,
+    /// One row as it is made.
+    buf: Vec<u8>,
 }
 
 impl Stream {
@@ -313,6 +315,7 @@ impl Stream {
             name,
             bytes: 0,
             hash: Fnv1a::default(),
+            buf: Vec::new(),
         };
         s.write(format!("{header}\n").as_bytes())?;
         Ok(s)
@@ -341,6 +344,7 @@ impl Stream {
             name,
             bytes: f.bytes,
             hash: Fnv1a(f.hash),
+            buf: Vec::new(),
         })
     }
 
@@ -349,6 +353,17 @@ impl Stream {
         self.bytes += bytes.len() as u64;
         self.hash.update(bytes);
         Ok(())
+    }
+
+    /// Writes the row `make` writes (into the stream's own buffer, so
+    /// the length and hash see exactly its bytes).
+    fn row(&mut self, make: impl FnOnce(&mut Vec<u8>) -> std::io::Result<()>) -> Result<()> {
+        let mut buf = std::mem::take(&mut self.buf);
+        buf.clear();
+        io(make(&mut buf), &self.path)?;
+        let written = self.write(&buf);
+        self.buf = buf;
+        written
     }
 
     fn flush(&mut self) -> Result<()> {
@@ -370,8 +385,6 @@ struct Files {
     steps: Stream,
     /// History rows written.
     written: usize,
-    /// Scratch for one row.
-    row: Vec<u8>,
 }
 
 impl Files {
@@ -380,7 +393,6 @@ impl Files {
             csv: Stream::create(dir, "history.csv", History::CSV_HEADER)?,
             steps: Stream::create(dir, "steps.csv", StepRecord::CSV_HEADER)?,
             written: 0,
-            row: Vec::new(),
         })
     }
 
@@ -401,7 +413,6 @@ impl Files {
             csv: Stream::continue_at(dir, find("history.csv")?)?,
             steps: Stream::continue_at(dir, find("steps.csv")?)?,
             written: rows,
-            row: Vec::new(),
         })
     }
 
@@ -409,20 +420,12 @@ impl Files {
     fn catch_up(&mut self, sim: &mut Simulation) -> Result<()> {
         let rows = &sim.history().rows;
         for r in &rows[self.written..] {
-            self.row.clear();
-            io(History::write_row(&mut self.row, r), &self.csv.path)?;
-            let row = std::mem::take(&mut self.row);
-            self.csv.write(&row)?;
-            self.row = row;
+            self.csv.row(|w| History::write_row(w, r))?;
         }
         self.written = rows.len();
         self.csv.flush()?;
         for step in sim.drain_steps() {
-            self.row.clear();
-            io(step.write_row(&mut self.row), &self.steps.path)?;
-            let row = std::mem::take(&mut self.row);
-            self.steps.write(&row)?;
-            self.row = row;
+            self.steps.row(|w| step.write_row(w))?;
         }
         self.steps.flush()
     }
