@@ -1,0 +1,129 @@
+//! The step's energies and what the bodies take: the numerical
+//! dissipation (module docs) at the step's start plastic strains, the
+//! penalty's impulses on the bodies, and the contact's share.
+
+use super::links::LinkData;
+use super::start::Start;
+use crate::contact::ContactBody;
+use crate::sheet::Sheet;
+use glam::DVec3;
+
+/// The sheet's side of a solved step.
+pub(super) struct StepEnergies {
+    /// End velocities `vⁿ⁺¹ = (xⁿ⁺¹ − xⁿ)/Δt` (a support's unchanged), m/s.
+    pub(super) v1: Vec<DVec3>,
+    /// `½·|vⁿ⁺¹ − vⁿ|²_M`, J.
+    pub(super) kinetic_jump: f64,
+    /// The links' and penalty's Bregman divergence, J.
+    pub(super) bregman: f64,
+    /// Gravity's work on the free nodes, J.
+    pub(super) gravity_work: f64,
+    /// What the penalty holds at the end against the start, J.
+    pub(super) penalty_change: f64,
+    /// Per node inside a body: the body, the surface point, the impulse
+    /// on the body, N·s.
+    pub(super) pushes: Vec<(usize, DVec3, DVec3)>,
+}
+
+impl StepEnergies {
+    /// The energies of the step `dt` from `start` to `x`. (The penalty at
+    /// the start with the bodies where they start: a moving body's end
+    /// pose would count the nodes it is about to meet as already deep
+    /// inside it.)
+    pub(super) fn of(data: &LinkData, start: &Start, x: &[DVec3], dt: f64) -> Self {
+        let (x0, v0, mass, g) = (&start.x0, &start.v0, &start.mass, start.g);
+        let n = x0.len();
+        let psi_start =
+            data.energy(x0, false) + data.penalty.as_ref().map_or(0.0, |p| p.energy_at_start(x0));
+        let mut force = vec![DVec3::ZERO; n];
+        let psi_end = data.energy_and_forces(x, &mut force, true);
+        let mut bregman = psi_start - psi_end;
+        let mut kinetic_jump = 0.0;
+        let mut gravity_work = 0.0;
+        let mut v1 = vec![DVec3::ZERO; n];
+        for i in 0..n {
+            // ∇ψ(x¹)·(x⁰ − x¹) = −f·(x⁰ − x¹)
+            bregman += force[i].dot(x0[i] - x[i]);
+            if start.free[i] {
+                v1[i] = (x[i] - x0[i]) / dt;
+                kinetic_jump += 0.5 * mass[i] * (v1[i] - v0[i]).length_squared();
+                gravity_work += mass[i] * g.dot(x[i] - x0[i]);
+            } else {
+                v1[i] = v0[i];
+            }
+        }
+        let (penalty_change, pushes) = match &data.penalty {
+            Some(p) => (p.energy(x) - p.energy_at_start(x0), p.impulses(x, dt)),
+            None => (0.0, Vec::new()),
+        };
+        Self {
+            v1,
+            kinetic_jump,
+            bregman,
+            gravity_work,
+            penalty_change,
+            pushes,
+        }
+    }
+}
+
+/// What the bodies took from the penalty's impulses.
+pub(super) struct BodiesTook {
+    /// The bodies' work on the sheet, `W = Σ −J·u`, J.
+    pub(super) work_on_sheet: f64,
+    /// The bodies' kinetic energy change, J.
+    pub(super) body_change: f64,
+    /// Nodes that pushed a body.
+    pub(super) nodes_in_contact: u32,
+}
+
+/// Gives the bodies the penalty's impulses `pushes`.
+///
+/// The bodies moved through the step at their start velocities and take
+/// the impulses after it. Their work on the sheet, `W = Σ −J·u` (`J` the
+/// impulse on the body at the surface point, `u` the body's velocity
+/// there), is energy the sheet's balance got from outside: the Bregman
+/// term holds it with a minus sign (it compares the potential with the
+/// bodies at their start and end poses), so the numerical dissipation is
+/// `kinetic jump + Bregman + W`, and the contact books the bodies' side:
+/// what they lost, `−ΔKE_b`, less what they gave, `W` (the split's
+/// `|J|²/2M`: a body's velocity lags its impulse by the step).
+pub(super) fn push_bodies(
+    bodies: &mut [ContactBody],
+    pushes: &[(usize, DVec3, DVec3)],
+) -> BodiesTook {
+    let work_on_sheet: f64 = pushes
+        .iter()
+        .map(|&(k, surface, j)| {
+            let b = &bodies[k];
+            -j.dot(b.linvel + b.angvel.cross(surface - b.center_of_mass))
+        })
+        .sum();
+    let body_energy: f64 = bodies.iter().map(|b| b.kinetic_energy()).sum();
+    let mut nodes_in_contact = 0;
+    for &(k, surface, j) in pushes {
+        nodes_in_contact += 1;
+        let b = &mut bodies[k];
+        let torque = (surface - b.center_of_mass).cross(j);
+        b.impulse += j;
+        b.angular_impulse += torque;
+        b.linvel += b.inv_mass * j;
+        b.angvel += b.inv_inertia * torque;
+        b.nodes_in_contact += 1;
+    }
+    let body_change = bodies.iter().map(|b| b.kinetic_energy()).sum::<f64>() - body_energy;
+    BodiesTook {
+        work_on_sheet,
+        body_change,
+        nodes_in_contact,
+    }
+}
+
+/// The sheet's nodes at the step's end: positions `x`, velocities `v`.
+pub(super) fn set_nodes(sheet: &mut Sheet, x: &[DVec3], v: &[DVec3]) {
+    let nodes = sheet.nodes_mut();
+    for i in 0..x.len() {
+        nodes.position.set(i, x[i]);
+        nodes.velocity.set(i, v[i]);
+    }
+}

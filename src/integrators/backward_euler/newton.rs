@@ -1,0 +1,121 @@
+//! Newton's iteration for one attempt at a step `Δt`: assemble
+//! `M + Δt²K` and `−∇Φ`, solve, stop when the full step is below the
+//! tolerance, else search the line and go on.
+
+use super::line_search::Line;
+use super::links::LinkData;
+use super::start::Start;
+use super::system::System;
+use crate::error::{MailleError, Result};
+use crate::sheet::Sheet;
+use glam::DVec3;
+
+/// One attempt's fixed inputs.
+pub(super) struct Attempt<'a> {
+    pub(super) sheet: &'a Sheet,
+    pub(super) data: &'a LinkData<'a>,
+    pub(super) start: &'a Start,
+    /// The step, s.
+    pub(super) dt: f64,
+    /// The largest Newton step counted as converged, m.
+    pub(super) tolerance: f64,
+    /// Newton iterations before the attempt gives up.
+    pub(super) max_iterations: u32,
+}
+
+impl Attempt<'_> {
+    /// The end positions and the iterations taken, or `None` when Newton
+    /// did not converge within `max_iterations`. Counts the force and
+    /// energy evaluations in `evaluations`.
+    pub(super) fn newton(
+        &self,
+        system: &mut System,
+        evaluations: &mut u32,
+    ) -> Result<Option<(Vec<DVec3>, u32)>> {
+        let (start, data, dt, tolerance) = (self.start, self.data, self.dt, self.tolerance);
+        let dt2 = dt * dt;
+        let n = start.x0.len();
+        let target = start.target(dt);
+        // A node whose move would carry it through a body starts where it
+        // enters it.
+        let mut x = start.inertial_move(dt);
+        if let Some(p) = &data.penalty {
+            p.start_at_entries(&start.x0, &mut x);
+        }
+        let mut force = vec![DVec3::ZERO; n];
+        let unknowns = system.unknowns();
+        let mut rhs = vec![0.0; unknowns];
+        let mut trial = x.clone();
+        let mut iterations = 0;
+        let mut converged = unknowns == 0;
+        // The exact matrix, until the line search has to cut a Newton
+        // step short far from the solution (the crawl through slack
+        // links' kinks): then the near-slack stiffness, until the steps
+        // are small again and the exact matrix's step length is the
+        // distance to the solution the convergence test takes it for.
+        let mut near_slack = false;
+        while !converged {
+            if iterations == self.max_iterations {
+                break;
+            }
+            iterations += 1;
+            let psi = data.energy_and_forces(&x, &mut force, true);
+            *evaluations += 1;
+            let phi = start.objective(&target, &x, dt2, psi);
+            let modified =
+                system.assemble(data, start, &target, &x, &force, dt2, near_slack, &mut rhs);
+            let mut delta = rhs.clone();
+            system.solve(self.sheet, dt, &mut delta)?;
+            // gᵀδ (< 0: a descent direction).
+            let descent: f64 = -rhs.iter().zip(&delta).map(|(r, d)| r * d).sum::<f64>();
+            // Converged when the full Newton step is below the tolerance
+            // (it measures the distance to the solution; a step the line
+            // search shortened does not).
+            let newton_step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+            if newton_step < 1e3 * tolerance {
+                near_slack = false;
+            }
+            if newton_step < tolerance && !modified {
+                for (i, xi) in x.iter_mut().enumerate() {
+                    if let Some(step) = system.node_step(i, &delta) {
+                        *xi += step;
+                    }
+                }
+                converged = true;
+                continue;
+            }
+            let top = data
+                .penalty
+                .as_ref()
+                .map_or(1.0, |p| p.longest_step(system, &x, &delta));
+            let line = Line {
+                system,
+                data,
+                start,
+                target: &target,
+                x: &x,
+                delta: &delta,
+                dt2,
+            };
+            let alpha = line.search(descent, phi, top, &mut trial, &mut force, evaluations);
+            if alpha < 0.5 && newton_step > 1e3 * tolerance {
+                near_slack = true;
+            }
+            std::mem::swap(&mut x, &mut trial);
+            if !x.iter().all(|p| p.is_finite()) {
+                return Err(self.unstable("backward Euler's Newton iterate is not finite".into()));
+            }
+        }
+        Ok(converged.then_some((x, iterations)))
+    }
+
+    /// The error of a step that cannot go on, naming `quantity`.
+    pub(super) fn unstable(&self, quantity: String) -> MailleError {
+        MailleError::Unstable {
+            time: self.sheet.time(),
+            step: self.sheet.totals().steps,
+            dt: self.dt,
+            quantity,
+        }
+    }
+}

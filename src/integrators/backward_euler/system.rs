@@ -1,0 +1,385 @@
+//! The linear system of one Newton iteration, `(M + Δt²K)·δ = −∇Φ`: its
+//! pattern (lower triangle, by columns) and symbolic factorisation, built
+//! once per sheet; its assembly and its sparse Cholesky solve, once per
+//! iteration.
+
+use super::links::LinkData;
+use super::start::Start;
+use crate::error::{MailleError, Result};
+use crate::sheet::Sheet;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+use glam::DVec3;
+
+/// The linear system's fixed part: which nodes are free, the pattern of
+/// `M + Δt²K` (lower triangle, by columns) and its symbolic factorisation.
+pub(super) struct System {
+    /// The free nodes' index among the unknowns (`u32::MAX`: constrained).
+    pub(super) dof: Vec<u32>,
+    /// The sorted supports the system was built for.
+    pub(super) supports: Vec<u32>,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    values: Vec<f64>,
+    /// Per free node, the slots of its diagonal block's lower part
+    /// `(0,0) (1,0) (2,0) (1,1) (2,1) (2,2)`.
+    diagonal: Vec<[usize; 6]>,
+    /// Per link with both ends free, the slots of its off-diagonal block
+    /// `[r][c]` (row in the later node, column in the earlier one).
+    off: Vec<Option<[[usize; 3]; 3]>>,
+    /// The symbolic factorisation (supernodal, AMD ordering), once per sheet.
+    symbolic: SymbolicCholesky<usize>,
+    /// The factor's values and the factorisation's scratch, reused.
+    factor: Vec<f64>,
+    scratch: MemBuffer,
+}
+
+/// The unknowns' index of each free node (`u32::MAX`: constrained), and
+/// how many are free.
+fn free_unknowns(inv_masses: &[f64]) -> (Vec<u32>, u32) {
+    let mut dof = vec![u32::MAX; inv_masses.len()];
+    let mut k = 0u32;
+    for (i, &w) in inv_masses.iter().enumerate() {
+        if w > 0.0 {
+            dof[i] = k;
+            k += 1;
+        }
+    }
+    (dof, k)
+}
+
+/// The lower triangle's pattern by columns (`col_ptr`, `row_idx`): each
+/// free node's own block, and for a link between free nodes `p < q` the
+/// block at rows of `q`, columns of `p`.
+fn pattern(dof: &[u32], ends: &[[u32; 2]], unknowns: usize) -> (Vec<usize>, Vec<usize>) {
+    let mut rows: Vec<Vec<usize>> = vec![Vec::new(); unknowns];
+    for &p in dof {
+        if p == u32::MAX {
+            continue;
+        }
+        let p = 3 * p as usize;
+        for c in 0..3 {
+            for r in c..3 {
+                rows[p + c].push(p + r);
+            }
+        }
+    }
+    for &[a, b] in ends {
+        let (da, db) = (dof[a as usize], dof[b as usize]);
+        if da == u32::MAX || db == u32::MAX || da == db {
+            continue;
+        }
+        let (p, q) = (3 * da.min(db) as usize, 3 * da.max(db) as usize);
+        for c in 0..3 {
+            for r in 0..3 {
+                rows[p + c].push(q + r);
+            }
+        }
+    }
+    let mut col_ptr = Vec::with_capacity(unknowns + 1);
+    let mut row_idx = Vec::new();
+    col_ptr.push(0);
+    for r in &mut rows {
+        r.sort_unstable();
+        r.dedup();
+        row_idx.extend_from_slice(r);
+        col_ptr.push(row_idx.len());
+    }
+    (col_ptr, row_idx)
+}
+
+/// Where each node's diagonal block and each link's off-diagonal block
+/// sit among the pattern's values.
+fn block_slots(
+    dof: &[u32],
+    ends: &[[u32; 2]],
+    col_ptr: &[usize],
+    row_idx: &[usize],
+) -> (Vec<[usize; 6]>, Vec<Option<[[usize; 3]; 3]>>) {
+    let slot = |row: usize, col: usize| -> usize {
+        let range = col_ptr[col]..col_ptr[col + 1];
+        col_ptr[col]
+            + row_idx[range]
+                .binary_search(&row)
+                .expect("the pattern holds every block")
+    };
+    let mut diagonal = Vec::new();
+    for &p in dof.iter().filter(|&&p| p != u32::MAX) {
+        let p = 3 * p as usize;
+        diagonal.push([
+            slot(p, p),
+            slot(p + 1, p),
+            slot(p + 2, p),
+            slot(p + 1, p + 1),
+            slot(p + 2, p + 1),
+            slot(p + 2, p + 2),
+        ]);
+    }
+    let off = ends
+        .iter()
+        .map(|&[a, b]| {
+            let (da, db) = (dof[a as usize], dof[b as usize]);
+            if da == u32::MAX || db == u32::MAX || da == db {
+                return None;
+            }
+            let (p, q) = (3 * da.min(db) as usize, 3 * da.max(db) as usize);
+            let mut s = [[0; 3]; 3];
+            for (r, row) in s.iter_mut().enumerate() {
+                for (c, v) in row.iter_mut().enumerate() {
+                    *v = slot(q + r, p + c);
+                }
+            }
+            Some(s)
+        })
+        .collect();
+    (diagonal, off)
+}
+
+/// The pattern's symbolic Cholesky factorisation. Supernodal: a grid's
+/// fill is dense enough for its blocked kernels to beat the simplicial
+/// one (faer's automatic choice took the simplicial for a 41² sheet, at
+/// 4 ms a factorisation).
+fn analyse(
+    sheet: &Sheet,
+    unknowns: usize,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+) -> Result<SymbolicCholesky<usize>> {
+    let pattern = SymbolicSparseColMatRef::new_checked(unknowns, unknowns, col_ptr, None, row_idx);
+    factorize_symbolic_cholesky(
+        pattern,
+        Side::Lower,
+        SymmetricOrdering::Amd,
+        CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| MailleError::Unstable {
+        time: sheet.time(),
+        step: sheet.totals().steps,
+        dt: 0.0,
+        quantity: format!("the large step's symbolic factorisation failed: {e:?}"),
+    })
+}
+
+impl System {
+    /// The system of `sheet`'s free nodes and intact or broken links.
+    pub(super) fn new(sheet: &Sheet) -> Result<Self> {
+        let nodes = sheet.network().nodes();
+        let ends = sheet.network().links().ends();
+        let supports = sheet.supports().into_owned();
+        let (dof, free) = free_unknowns(nodes.inv_masses());
+        let unknowns = 3 * free as usize;
+        let (col_ptr, row_idx) = pattern(&dof, ends, unknowns);
+        let (diagonal, off) = block_slots(&dof, ends, &col_ptr, &row_idx);
+        let values = vec![0.0; row_idx.len()];
+        let symbolic = analyse(sheet, unknowns, &col_ptr, &row_idx)?;
+        let factor = vec![0.0; symbolic.len_val()];
+        let scratch = MemBuffer::new(
+            symbolic
+                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+                .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq)),
+        );
+        Ok(Self {
+            dof,
+            supports,
+            col_ptr,
+            row_idx,
+            values,
+            diagonal,
+            off,
+            symbolic,
+            factor,
+            scratch,
+        })
+    }
+
+    /// Whether this system still fits `sheet` (its nodes and supports).
+    pub(super) fn fits(&self, sheet: &Sheet) -> bool {
+        self.dof.len() == sheet.network().nodes().len() && *self.supports == *sheet.supports()
+    }
+
+    /// How many unknowns: three per free node.
+    pub(super) fn unknowns(&self) -> usize {
+        self.col_ptr.len() - 1
+    }
+
+    /// The step `δ` of the free node `i` among the unknowns' `delta`, or
+    /// `None` for a constrained node.
+    #[inline]
+    pub(super) fn node_step(&self, i: usize, delta: &[f64]) -> Option<DVec3> {
+        let p = self.dof[i];
+        if p == u32::MAX {
+            return None;
+        }
+        let p = 3 * p as usize;
+        Some(DVec3::new(delta[p], delta[p + 1], delta[p + 2]))
+    }
+
+    /// Assembles `rhs = −∇Φ` and `M + Δt²K` at `x` from the forces `force`
+    /// there: the nodes' masses, the links' (near-slack, when `near_slack`)
+    /// stiffnesses and the contact penalty's `κ·n⊗n`. Returns whether a
+    /// near-slack stiffness entered the matrix.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn assemble(
+        &mut self,
+        data: &LinkData,
+        start: &Start,
+        target: &[DVec3],
+        x: &[DVec3],
+        force: &[DVec3],
+        dt2: f64,
+        near_slack: bool,
+        rhs: &mut [f64],
+    ) -> bool {
+        self.values.fill(0.0);
+        self.add_inertia(start, target, x, force, dt2, rhs);
+        let modified = self.add_links(data, x, dt2, near_slack);
+        self.add_penalty(data, x, dt2);
+        modified
+    }
+
+    /// The gradient's rows and the mass on the diagonal.
+    fn add_inertia(
+        &mut self,
+        start: &Start,
+        target: &[DVec3],
+        x: &[DVec3],
+        force: &[DVec3],
+        dt2: f64,
+        rhs: &mut [f64],
+    ) {
+        let mass = &start.mass;
+        for i in 0..x.len() {
+            let p = self.dof[i];
+            if p == u32::MAX {
+                continue;
+            }
+            let p = p as usize;
+            let grad = mass[i] * (x[i] - target[i]) - dt2 * force[i];
+            rhs[3 * p] = -grad.x;
+            rhs[3 * p + 1] = -grad.y;
+            rhs[3 * p + 2] = -grad.z;
+            let d = &self.diagonal[p];
+            self.values[d[0]] += mass[i];
+            self.values[d[3]] += mass[i];
+            self.values[d[5]] += mass[i];
+        }
+    }
+
+    /// Each intact link's `Δt²K` on its ends' diagonal blocks and, with
+    /// the opposite sign, its off-diagonal block.
+    fn add_links(&mut self, data: &LinkData, x: &[DVec3], dt2: f64, near_slack: bool) -> bool {
+        let mut modified = false;
+        for l in 0..data.ends.len() {
+            if !data.intact[l] {
+                continue;
+            }
+            let Some((k, near)) = data.newton_stiffness(l, x, near_slack) else {
+                continue;
+            };
+            modified |= near;
+            let [a, b] = data.ends[l];
+            for node in [a, b] {
+                let p = self.dof[node as usize];
+                if p == u32::MAX {
+                    continue;
+                }
+                let d = &self.diagonal[p as usize];
+                self.values[d[0]] += dt2 * k[0][0];
+                self.values[d[1]] += dt2 * k[1][0];
+                self.values[d[2]] += dt2 * k[2][0];
+                self.values[d[3]] += dt2 * k[1][1];
+                self.values[d[4]] += dt2 * k[2][1];
+                self.values[d[5]] += dt2 * k[2][2];
+            }
+            if let Some(o) = &self.off[l] {
+                for r in 0..3 {
+                    for c in 0..3 {
+                        self.values[o[r][c]] -= dt2 * k[r][c];
+                    }
+                }
+            }
+        }
+        modified
+    }
+
+    /// The contact penalty's stiffness `Δt²κ·n⊗n` on the nodes inside.
+    fn add_penalty(&mut self, data: &LinkData, x: &[DVec3], dt2: f64) {
+        let Some(p) = &data.penalty else {
+            return;
+        };
+        for &i in &p.nodes {
+            let i = i as usize;
+            let dof = self.dof[i];
+            let Some(surface) = p.surface(x[i]) else {
+                continue;
+            };
+            let d = surface - x[i];
+            let depth = d.length();
+            if depth == 0.0 || dof == u32::MAX {
+                continue;
+            }
+            let nn = d / depth;
+            let k = dt2 * p.stiffness;
+            let slot = &self.diagonal[dof as usize];
+            self.values[slot[0]] += k * nn.x * nn.x;
+            self.values[slot[1]] += k * nn.y * nn.x;
+            self.values[slot[2]] += k * nn.z * nn.x;
+            self.values[slot[3]] += k * nn.y * nn.y;
+            self.values[slot[4]] += k * nn.z * nn.y;
+            self.values[slot[5]] += k * nn.z * nn.z;
+        }
+    }
+
+    /// Factorises the assembled matrix and solves it for `delta` in place
+    /// (`delta` holds the right-hand side on entry).
+    pub(super) fn solve(&mut self, sheet: &Sheet, dt: f64, delta: &mut [f64]) -> Result<()> {
+        let unknowns = self.unknowns();
+        let Self {
+            symbolic,
+            factor,
+            scratch,
+            col_ptr,
+            row_idx,
+            values,
+            ..
+        } = self;
+        let matrix = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(unknowns, unknowns, &*col_ptr, None, &*row_idx),
+            &*values,
+        );
+        let llt = symbolic
+            .factorize_numeric_llt::<f64>(
+                factor,
+                matrix,
+                Side::Lower,
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(scratch),
+                Default::default(),
+            )
+            .map_err(|e| MailleError::Unstable {
+                time: sheet.time(),
+                step: sheet.totals().steps,
+                dt,
+                quantity: format!(
+                    "the large step's matrix M + Δt²K is not positive definite: {e:?}"
+                ),
+            })?;
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(delta, unknowns, 1),
+            Par::Seq,
+            MemStack::new(scratch),
+        );
+        Ok(())
+    }
+}
