@@ -32,7 +32,7 @@ pub(super) struct System {
     diagonal: Vec<[usize; 6]>,
     /// Per link with both ends free, the slots of its off-diagonal block
     /// `[r][c]` (row in the later node, column in the earlier one).
-    off: Vec<Option<[[usize; 3]; 3]>>,
+    off: OffSlots,
     /// The symbolic factorisation (supernodal, AMD ordering), once per sheet.
     symbolic: SymbolicCholesky<usize>,
     /// The factor's values and the factorisation's scratch, reused.
@@ -53,6 +53,9 @@ fn free_unknowns(inv_masses: &[f64]) -> (Vec<u32>, u32) {
     }
     (dof, k)
 }
+
+/// Per link with both ends free, the slots of its off-diagonal block.
+type OffSlots = Vec<Option<[[usize; 3]; 3]>>;
 
 /// The lower triangle's pattern by columns (`col_ptr`, `row_idx`): each
 /// free node's own block, and for a link between free nodes `p < q` the
@@ -101,7 +104,7 @@ fn block_slots(
     ends: &[[u32; 2]],
     col_ptr: &[usize],
     row_idx: &[usize],
-) -> (Vec<[usize; 6]>, Vec<Option<[[usize; 3]; 3]>>) {
+) -> (Vec<[usize; 6]>, OffSlots) {
     let slot = |row: usize, col: usize| -> usize {
         let range = col_ptr[col]..col_ptr[col + 1];
         col_ptr[col]
