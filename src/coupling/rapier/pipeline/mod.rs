@@ -1,0 +1,353 @@
+//! Stepping chain-mail sheets against a rapier world: one rapier step as
+//! named phases, each in its file.
+//!
+//! ```text
+//! reach::sheet_boxes → near: near_colliders → settle_mass_properties → track_colliders → track_holders
+//!   → mode: choose_kinds → substeps → substep::run_sheets → hand_back: hand_back → warn_melting
+//! (rapier's step)
+//! finish
+//! ```
+
+mod hand_back;
+mod mode;
+mod near;
+mod reach;
+mod substep;
+
+use super::convert::{real_in, vec_in, vec_out};
+use super::{SheetSet, check_shape};
+use crate::coupling::step_mode::{StepKind, StepReason};
+use crate::coupling::substeps::{SubstepScratch, Track};
+use crate::error::{MailleError, Result};
+use crate::rapier::prelude::{
+    BroadPhaseBvh, ColliderHandle, ColliderSet, IntegrationParameters, NarrowPhase, PhysicsWorld,
+    RigidBodyHandle, RigidBodySet,
+};
+use glam::DVec3;
+use mode::choose_kinds;
+use near::{World, settle_mass_properties};
+use reach::sheet_boxes;
+use serde::{Deserialize, Serialize};
+
+/// How the bodies touching a sheet move during the sheet's substeps inside
+/// one rapier step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PoseMode {
+    /// The pose stays where rapier left it; only the velocity reacts to the
+    /// sheet's impulses, which rapier then integrates from the start pose.
+    /// Right when a rapier step is one sheet step; wrong for a fast body
+    /// over many substeps.
+    Frozen,
+    /// The pipeline moves each body in contact with the sheet along with the
+    /// substeps (as rapier would, force-free), and hands rapier a state that
+    /// lands the body where the sheet saw it, with the velocity the sheet
+    /// left it (the default).
+    #[default]
+    Advanced,
+}
+
+/// Settings of [`ChainMailPipeline`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PipelineParameters {
+    /// How bodies move during substeps (default: [`PoseMode::Advanced`]).
+    pub pose_mode: PoseMode,
+    /// Most substeps in one rapier step (default: `1_000_000`); beyond, the
+    /// step is an error naming the substep it would need.
+    pub max_substeps: u32,
+    /// Most link updates (links × substeps) one rapier step may spend on a
+    /// [`StepMode::Explicit`] sheet (default: `Some(20_000_000)`, about
+    /// half a second of one core at the measured ~25 ns a link update);
+    /// beyond, that sheet's rapier step is taken by large implicit steps
+    /// (feature `large-step`) and [`Warning::SubstepBudget`] says so once.
+    /// `None`: no budget (explicit whatever it costs). Not applied while a
+    /// body faster than [`FAST_BODY_SPEED`] (50 m/s)
+    /// is near the sheet (an impact, which a large step would get wrong),
+    /// nor to [`StepMode::Auto`]'s explicit steps through an event.
+    ///
+    /// [`Warning::SubstepBudget`]: crate::Warning::SubstepBudget
+    pub substep_budget: Option<u64>,
+}
+
+impl Default for PipelineParameters {
+    fn default() -> Self {
+        Self {
+            pose_mode: PoseMode::Advanced,
+            max_substeps: 1_000_000,
+            substep_budget: Some(20_000_000),
+        }
+    }
+}
+
+/// What one [`ChainMailPipeline::step`] did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PipelineReport {
+    /// Sheet substeps in the rapier step.
+    pub substeps: u32,
+    /// The substep, s.
+    pub substep: f64,
+    /// Rigid bodies near a sheet during the step.
+    pub bodies_near: usize,
+    /// Largest number of nodes in contact in one substep.
+    pub nodes_in_contact: u32,
+    /// Links that ruptured.
+    pub ruptures: u32,
+    /// Warnings, each given once per pipeline (a speed cap that clips a fast
+    /// coupled body, …). The library never prints: show them.
+    pub warnings: Vec<crate::Warning>,
+    /// How each sheet (in the set's order) was stepped, and why.
+    pub sheets: Vec<SheetStepReport>,
+}
+
+/// How one sheet was stepped in one [`ChainMailPipeline::step`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SheetStepReport {
+    /// Explicit substeps or large steps.
+    pub kind: StepKind,
+    /// Why ([`StepReason::Forced`] unless the mode is [`StepMode::Auto`] or
+    /// the substep budget was exceeded).
+    pub reason: StepReason,
+    /// The sheet's integrator steps (substeps, or large steps and their cuts).
+    pub steps: u32,
+    /// The integrator's iterations summed over the steps (Newton's for
+    /// large steps, zero for central differences).
+    pub iterations: u32,
+}
+
+/// What [`ChainMailPipeline::finish`] restores after rapier's step.
+struct Pending {
+    handle: RigidBodyHandle,
+    linvel_handed: DVec3,
+    angvel_handed: DVec3,
+    linvel: DVec3,
+    angvel: DVec3,
+}
+
+/// Steps the sheets of a [`SheetSet`] against a rapier world, in the manner
+/// of salva's `FluidsPipeline`.
+///
+/// One rapier step `Δt_r`:
+///
+/// ```text
+/// step():   find the coupled colliders near each sheet (rapier's broad phase)
+///           substep every sheet n = ⌈Δt_r / stable substep⌉ times:
+///             gravity on the tracked dynamic bodies
+///             attached nodes aimed at their body's pose at the substep's end
+///             each sheet's integrator step, contact against the tracked bodies
+///             the attached nodes' link pull on their bodies
+///             the bodies moved over the substep (PoseMode::Advanced)
+///           hand rapier the result: impulses (Frozen), or a velocity that
+///           lands each body where the substeps left it (Advanced)
+/// (rapier's PhysicsPipeline::step)
+/// finish(): the velocities the substeps left, plus whatever rapier's own
+///           contacts and joints added
+/// ```
+///
+/// [`Self::step_world`] does all three for a [`PhysicsWorld`]. Only the
+/// colliders registered with [`Self::couple`] touch the sheets; dynamic
+/// bodies take the reversed contact impulses at the contact points (so
+/// off-centre hits spin them), kinematic and fixed ones push and take
+/// nothing back.
+///
+/// # Example
+///
+/// README's scene, `examples/quickstart.rs` as it is: a 41 × 41 sheet hung
+/// by its edges on a fixed frame, a 4.4 g sphere at 600 m/s.
+///
+#[doc = concat!("```\n", include_str!("../../../../examples/quickstart.rs"), "```")]
+#[derive(Default)]
+pub struct ChainMailPipeline {
+    /// The settings.
+    pub params: PipelineParameters,
+    coupled: Vec<ColliderHandle>,
+    tracks: Vec<Track<RigidBodyHandle>>,
+    pending: Vec<Pending>,
+    substep_scratch: SubstepScratch,
+    warned_cap: bool,
+    /// The sheets whose melting warning was given.
+    warned_melting: Vec<bool>,
+    /// The sheets whose substep-budget warning was given.
+    warned_budget: Vec<bool>,
+    steps: u64,
+    fastest: f64,
+}
+
+impl ChainMailPipeline {
+    /// A pipeline with default settings and no coupled collider.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Lets the collider `handle` touch the sheets. Errors if it does not
+    /// exist, or if its shape cannot touch a sheet ([`check_shape`]: height
+    /// fields, unoriented meshes, shapes without volume) — here, at
+    /// insertion, never mid-run.
+    ///
+    /// # Errors
+    /// [`MailleError::Body`](crate::MailleError::Body) if the collider is not in the set or its shape cannot touch a sheet.
+    pub fn couple(&mut self, handle: ColliderHandle, colliders: &ColliderSet) -> Result<()> {
+        let collider = colliders.get(handle).ok_or_else(|| {
+            MailleError::Body(format!("collider {handle:?} is not in the collider set"))
+        })?;
+        check_shape(collider.shape())
+            .map_err(|e| MailleError::Body(format!("collider {handle:?}: {e}")))?;
+        if let Err(at) = self.coupled.binary_search_by_key(&key(handle), |h| key(*h)) {
+            self.coupled.insert(at, handle);
+        }
+        Ok(())
+    }
+
+    /// Lifts rapier's linear speed cap (`normalized_max_linear_velocity`,
+    /// 400 m/s at rapier's default length unit) so that fast bodies keep
+    /// their speed. A step with a coupled dynamic body at or past the cap
+    /// is an error; one within 5 % of it a [`crate::Warning::SpeedCap`].
+    pub fn lift_speed_cap(params: &mut crate::rapier::prelude::IntegrationParameters) {
+        params.normalized_max_linear_velocity = crate::rapier::math::Real::MAX;
+    }
+
+    /// Stops the collider `handle` touching the sheets.
+    pub fn decouple(&mut self, handle: ColliderHandle) {
+        if let Ok(at) = self.coupled.binary_search_by_key(&key(handle), |h| key(*h)) {
+            self.coupled.remove(at);
+        }
+    }
+
+    /// The coupled colliders.
+    pub fn coupled(&self) -> &[ColliderHandle] {
+        &self.coupled
+    }
+
+    /// [`Self::step`], rapier's step, and [`Self::finish`], for a
+    /// [`PhysicsWorld`].
+    ///
+    /// # Errors
+    /// as [`Self::step`].
+    pub fn step_world(
+        &mut self,
+        world: &mut PhysicsWorld,
+        sheets: &mut SheetSet,
+    ) -> Result<PipelineReport> {
+        let report = self.step(
+            vec_in(world.gravity),
+            &world.integration_parameters,
+            sheets,
+            &mut world.bodies,
+            &world.colliders,
+            &world.broad_phase,
+            &world.narrow_phase,
+        )?;
+        world.step();
+        self.finish(&mut world.bodies);
+        Ok(report)
+    }
+
+    /// Advances every sheet over the rapier step `params.dt`, before rapier's
+    /// own step; call [`Self::finish`] after it.
+    #[allow(clippy::too_many_arguments)]
+    ///
+    /// # Errors
+    /// [`MailleError::Body`] for a coupled dynamic body at or past rapier's speed cap; [`MailleError::Unstable`] if one rapier step needs more than `max_substeps` substeps or a sheet goes unstable; the contact errors of a substep ([`MailleError::ContactNotConverged`], [`MailleError::ContactGainedEnergy`], [`MailleError::Tunnelled`]).
+    pub fn step(
+        &mut self,
+        gravity: DVec3,
+        params: &IntegrationParameters,
+        sheets: &mut SheetSet,
+        bodies: &mut RigidBodySet,
+        colliders: &ColliderSet,
+        broad_phase: &BroadPhaseBvh,
+        narrow_phase: &NarrowPhase,
+    ) -> Result<PipelineReport> {
+        let mut report = PipelineReport::default();
+        if !self.pending.is_empty() {
+            return Err(MailleError::Body(
+                "the last rapier step was not finished: call ChainMailPipeline::finish(&mut bodies) \
+                 after rapier's step (or use step_world, which does all three)"
+                    .into(),
+            ));
+        }
+        let dt = real_in(params.dt);
+        if dt.is_nan() || dt <= 0.0 || sheets.is_empty() {
+            return Ok(report);
+        }
+
+        let reach = sheet_boxes(sheets, gravity, dt);
+        let world = World {
+            params,
+            colliders,
+            broad_phase,
+            narrow_phase,
+            gravity,
+            dt,
+        };
+        let candidates = self.near_colliders(&reach, bodies, &world);
+        settle_mass_properties(sheets, &candidates, bodies, colliders);
+        let fastest_near =
+            self.track_colliders(candidates, &reach, bodies, &world, &mut report.warnings)?;
+        self.track_holders(sheets, bodies, narrow_phase, gravity)?;
+        report.bodies_near = self.tracks.len();
+        let mut kinds = choose_kinds(sheets, &fastest_near, dt)?;
+        let n = self.substeps(sheets, &mut kinds, &fastest_near, dt, &mut report.warnings)?;
+        self.run_sheets(sheets, &kinds, n, dt / n as f64, &mut report)?;
+        self.hand_back(bodies, dt);
+        self.warn_melting(sheets, &mut report.warnings);
+        self.steps += 1;
+        Ok(report)
+    }
+
+    /// After rapier's step: gives each body the velocity the sheets' substeps
+    /// left it, plus what rapier's own contacts and joints changed.
+    pub fn finish(&mut self, bodies: &mut RigidBodySet) {
+        for p in self.pending.drain(..) {
+            if let Some(rb) = bodies.get_mut(p.handle) {
+                let extra = vec_in(rb.linvel()) - p.linvel_handed;
+                let extra_spin = vec_in(rb.angvel()) - p.angvel_handed;
+                rb.set_linvel(vec_out(p.linvel + extra), true);
+                rb.set_angvel(vec_out(p.angvel + extra_spin), true);
+            }
+        }
+    }
+}
+
+/// A collider handle as a sortable key.
+fn key(handle: ColliderHandle) -> (u32, u32) {
+    handle.into_raw_parts()
+}
+
+/// Which of `tracks` follows `body`.
+fn track_index(tracks: &[Track<RigidBodyHandle>], body: RigidBodyHandle) -> Option<usize> {
+    tracks.iter().position(|t| t.handle == Some(body))
+}
+
+/// The track of rigid body `handle`, with no shape yet.
+fn track_of(
+    handle: RigidBodyHandle,
+    rb: &crate::rapier::prelude::RigidBody,
+    gravity: DVec3,
+) -> Track<RigidBodyHandle> {
+    let body = super::shape::contact_body_of(rb);
+    let dynamic = rb.is_dynamic();
+    let gravity = if dynamic {
+        gravity * real_in(rb.gravity_scale())
+    } else {
+        DVec3::ZERO
+    };
+    Track::new(Some(handle), dynamic, body, gravity)
+}
+
+/// Refuses a scene whose speed cap would clip a body faster than it:
+/// rapier's `normalized_max_linear_velocity` (400 m/s by default) silently
+/// slows a ballistic projectile. Returns an error naming the speed and cap.
+///
+/// # Errors
+/// [`MailleError::Body`](crate::MailleError::Body) if `speed` reaches the cap.
+pub fn check_speed_cap(params: &IntegrationParameters, speed: f64) -> Result<()> {
+    let cap = real_in(params.max_linear_velocity());
+    if speed >= cap {
+        return Err(MailleError::Body(format!(
+            "a body moves at {speed} m/s but rapier caps linear speeds at {cap} m/s; raise \
+             IntegrationParameters::normalized_max_linear_velocity (e.g. to Real::MAX)"
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,90 @@
+//! Phase 4 of a pipeline step: every sheet's substeps against the
+//! tracked bodies (`coupling/substeps.rs`), its attachments resolved to
+//! tracks.
+
+use super::mode::Kind;
+use super::{ChainMailPipeline, PipelineReport, PoseMode, SheetStepReport, track_index};
+use crate::coupling::rapier::sheet_set::SheetSet;
+use crate::coupling::step_mode::StepKind;
+use crate::coupling::substeps::{SubstepSheet, TrackAttachment, run_substeps};
+use crate::error::Result;
+
+impl ChainMailPipeline {
+    /// `n` substeps of `h` (s) of every sheet, each stepped as `kinds`
+    /// says; the report's substeps, per-sheet reports, ruptures and
+    /// contacts filled in.
+    ///
+    /// # Errors
+    /// A sheet's step error, or the contact errors of a substep.
+    pub(super) fn run_sheets(
+        &mut self,
+        sheets: &mut SheetSet,
+        kinds: &[Kind],
+        n: u32,
+        h: f64,
+        report: &mut PipelineReport,
+    ) -> Result<()> {
+        report.substeps = n;
+        report.substep = h;
+        let advanced = self.params.pose_mode == PoseMode::Advanced;
+        let attachments: Vec<Vec<TrackAttachment>> = sheets
+            .sheets_mut()
+            .map(|s| {
+                s.attachments
+                    .iter()
+                    .map(|a| TrackAttachment {
+                        track: track_index(&self.tracks, a.body).expect("tracked above"),
+                        nodes: a.nodes.clone(),
+                        local: a.local.clone(),
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut views: Vec<SubstepSheet<'_>> = sheets
+            .sheets_mut()
+            .zip(&attachments)
+            .zip(kinds)
+            .map(|((s, a), &(kind, _))| {
+                let friction = s.friction;
+                let (sheet, integrator) = s.parts_for(kind);
+                SubstepSheet {
+                    sheet,
+                    integrator,
+                    friction,
+                    attachments: a,
+                    once: kind == StepKind::LargeStep,
+                    steps: 0,
+                    iterations: 0,
+                    ruptures: 0,
+                }
+            })
+            .collect();
+        let outcome = run_substeps(
+            &mut self.tracks,
+            &mut views,
+            n,
+            h,
+            advanced,
+            true,
+            &mut self.substep_scratch,
+        )?;
+        report.sheets = views
+            .iter()
+            .zip(kinds)
+            .map(|(v, &(kind, reason))| SheetStepReport {
+                kind,
+                reason,
+                steps: v.steps,
+                iterations: v.iterations,
+            })
+            .collect();
+        let ruptures: Vec<u32> = views.iter().map(|v| v.ruptures).collect();
+        drop(views);
+        for (s, r) in sheets.sheets_mut().zip(ruptures) {
+            s.switch.last_ruptures = r;
+        }
+        report.ruptures = outcome.ruptures;
+        report.nodes_in_contact = outcome.nodes_in_contact;
+        Ok(())
+    }
+}
