@@ -172,7 +172,9 @@ impl ContactSolver {
         &self.hits
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// One body's projection (module docs), as phases: the nodes and
+    /// speeds in play, the twist's iteration, the nodes moved onto the
+    /// surface, the tunnelling check, and the body's side booked.
     fn solve_body(
         &mut self,
         candidates: &mut [Candidate],
@@ -184,6 +186,29 @@ impl ContactSolver {
         if body.shapes.is_empty() {
             return;
         }
+        let Some(play) = self.in_play(candidates, body, dt, params) else {
+            return;
+        };
+        let twist = self.iterate(candidates, body, dt, params, &play);
+        if !twist.converged {
+            report.cap_hits += 1;
+        }
+        report.iterations = report.iterations.max(twist.iterations);
+        let applied = self.apply(candidates, dt, &play, &twist, report);
+        self.find_tunnelled(candidates, body, dt, &twist, report);
+        book_body(body, &play, &twist, &applied, report);
+    }
+
+    /// The candidates near `body` (in its swept box, or all with the
+    /// filter off) and the speeds, energy and mass in play; `None` when
+    /// no candidate is near.
+    fn in_play(
+        &mut self,
+        candidates: &[Candidate],
+        body: &ContactBody,
+        dt: f64,
+        params: &ContactParameters,
+    ) -> Option<InPlay> {
         let (v0, w0) = (body.linvel, body.angvel);
         let (lo_now, hi_now) = body.world_aabb(body.rotation, body.translation);
         let extent = 0.5 * (hi_now - lo_now).length();
@@ -218,9 +243,8 @@ impl ContactSolver {
             }
         }
         if self.near.is_empty() {
-            return;
+            return None;
         }
-        let n = self.near.len();
         // The speeds, energy and mass in play: the nodes in the body's swept
         // box, whether or not the box filter is on (the same solve either way).
         let (mut node_speed, mut node_energy, mut near_mass) = (0.0_f64, 0.0, 0.0);
@@ -235,23 +259,42 @@ impl ContactSolver {
                 node_energy += 0.5 * c.mass * c.velocity.length_squared();
             }
         }
-        let energy_scale = body.kinetic_energy() + node_energy;
-        let bound = TWIST_BOUND * (speed_scale + node_speed);
-        // The twist pulled back into the ball |ΔV| + |ΔΩ|·extent ≤ bound.
-        let within = |v: DVec3, w: DVec3| {
-            let size = (v - v0).length() + (w - w0).length() * extent;
-            if size > bound {
-                let f = bound / size;
-                (v0 + f * (v - v0), w0 + f * (w - w0))
-            } else {
-                (v, w)
-            }
-        };
+        Some(InPlay {
+            v0,
+            w0,
+            com0: body.center_of_mass,
+            extent,
+            speed_scale,
+            fixed_mass,
+            inv_scale,
+            near_mass,
+            energy_scale: body.kinetic_energy() + node_energy,
+            bound: TWIST_BOUND * (speed_scale + node_speed),
+        })
+    }
+
+    /// The body's twist `(V, Ω)` at the step's end: the plain fixed point
+    /// first: it contracts by about `Σm/M`, so a body much heavier than
+    /// the nodes it meets converges in a few cheap iterations. Newton (and
+    /// its Jacobian) is switched on once an iteration contracts the
+    /// residual by less than `NEWTON_SWITCH`. Nodes heavier than the body
+    /// (fixed ones act 1000× heavier) make the fixed point diverge from
+    /// its first step: Newton at once. Leaves each near node's correction
+    /// and whether it is inside at the last iterate.
+    fn iterate(
+        &mut self,
+        candidates: &[Candidate],
+        body: &ContactBody,
+        dt: f64,
+        params: &ContactParameters,
+        play: &InPlay,
+    ) -> Twist {
+        let n = self.near.len();
+        let (v0, w0, extent) = (play.v0, play.w0, play.extent);
         self.correction.clear();
         self.correction.resize(n, DVec3::ZERO);
         self.inside.clear();
         self.inside.resize(n, false);
-        let (com0, mu) = (body.center_of_mass, body.friction);
         let (mut vk, mut wk) = (v0, w0);
         let mut converged = false;
         let mut iterations = 0;
@@ -262,112 +305,19 @@ impl ContactSolver {
         // direction, and the fraction of that direction being tried.
         let mut accepted: Option<(DVec3, DVec3, [DVec3; 2])> = None;
         let mut alpha = 1.0;
-        // The plain fixed point first: it contracts by about Σm/M, so a body
-        // much heavier than the nodes it meets converges in a few cheap
-        // iterations. Newton (and its Jacobian) is switched on once an
-        // iteration contracts the residual by less than `NEWTON_SWITCH`.
-        // Nodes heavier than the body (fixed ones act 1000× heavier) make
-        // the fixed point diverge from its first step: Newton at once.
-        let mut newton = near_mass * inv_scale > 0.5;
+        let mut newton = play.near_mass * play.inv_scale > 0.5;
         while iterations < params.max_iterations {
             iterations += 1;
-            let (rot, trans, com) = body.predicted_pose(vk, wk, dt);
-            // The body's motion back from the predicted pose to the start.
-            let back = body.rotation * rot.inverse();
-            self.shape_poses.clear();
-            self.shape_poses.extend((0..body.shapes.len()).map(|k| {
-                let (r, t) = body.shape_pose(k, rot, trans);
-                (r, r.inverse(), t)
-            }));
-            let poses = &self.shape_poses;
-            let sphere = match (&body.shapes[..], &poses[..]) {
-                ([shape], [(_, _, centre)]) => shape.shape.sphere_radius().map(|r| (*centre, r)),
-                _ => None,
-            };
-            j_lin = DVec3::ZERO;
-            j_ang = DVec3::ZERO;
             // Σ m·h·gᵀ: how the impulses change with the body's twist.
             let mut jacobian = [[0.0; 6]; 6];
-            for (c, &k) in self.near.iter().enumerate() {
-                let cand = &candidates[k as usize];
-                let xs = cand.predicted;
-                let mass = if cand.fixed { fixed_mass } else { cand.mass };
-                let mut corr = DVec3::ZERO;
-                let mut inside = false;
-                // The closest surface point of the first shape the node is in.
-                let surface = match sphere {
-                    Some((centre, radius)) => {
-                        let d = xs - centre;
-                        let d2 = d.length_squared();
-                        (d2 < radius * radius).then(|| {
-                            let l = d2.sqrt();
-                            centre + radius * if l > 0.0 { d / l } else { DVec3::Z }
-                        })
-                    }
-                    None => poses.iter().enumerate().find_map(|(s, &(r, r_inv, t))| {
-                        let proj = body.shapes[s].shape.project_local_point(r_inv * (xs - t));
-                        proj.is_inside.then(|| r * proj.point + t)
-                    }),
-                };
-                // A fixed node already inside at the start (a node of finite
-                // stand-in mass leaves a residual) is pushed out by what the
-                // step adds to its depth below the same face: the surface
-                // point and normal carried back to the start pose give its
-                // depth there. No deeper than at the start, it takes nothing;
-                // so a body resting on fixed nodes stays at rest instead of
-                // being shot off by its leftover overlap, and a face that
-                // becomes the closest one mid-step pushes only for the
-                // motion toward it.
-                let surface = surface.and_then(|q| {
-                    if !cand.fixed {
-                        return Some((q, q - xs));
-                    }
-                    let depth = (q - xs).length();
-                    let normal = (q - xs) / depth;
-                    let start_depth = (back * (q - trans) + body.translation - xs)
-                        .dot(back * normal)
-                        .max(0.0);
-                    (depth > start_depth).then(|| (q, (depth - start_depth) * normal))
-                });
-                if let Some((q, c)) = surface {
-                    corr = c;
-                    let depth = corr.length();
-                    if newton && depth > 0.0 {
-                        let n = corr / depth;
-                        let g = [n, (q - com).cross(n)];
-                        let h = [n, (cand.start - com0).cross(n)];
-                        for (a, ha) in h.iter().enumerate() {
-                            for (b, gb) in g.iter().enumerate() {
-                                for i in 0..3 {
-                                    for j in 0..3 {
-                                        jacobian[3 * a + i][3 * b + j] += mass * ha[i] * gb[j];
-                                    }
-                                }
-                            }
-                        }
-                    }
-                    if mu > 0.0 && !cand.fixed {
-                        corr += dt
-                            * friction_change(
-                                cand.velocity + corr / dt,
-                                q,
-                                corr / dt,
-                                vk,
-                                wk,
-                                com,
-                                mu,
-                            );
-                    }
-                    inside = true;
-                }
-                if inside {
-                    let j = mass / dt * corr;
-                    j_lin += j;
-                    j_ang += (cand.start - com0).cross(j);
-                }
-                self.inside[c] = inside;
-                self.correction[c] = corr;
-            }
+            (j_lin, j_ang) = self.impulses_at(
+                candidates,
+                body,
+                dt,
+                play,
+                (vk, wk),
+                newton.then_some(&mut jacobian),
+            );
             // The fixed point of the projection: ξ = ξ0 − W⁻¹·Σ H·J(ξ).
             let v_next = v0 - body.inv_mass * j_lin;
             let w_next = w0 - body.inv_inertia * j_ang;
@@ -381,7 +331,7 @@ impl ContactSolver {
             // billionth of the body's size.
             stalled = if norm < 0.5 * best { 0 } else { stalled + 1 };
             best = best.min(norm);
-            if norm <= params.tolerance * speed_scale
+            if norm <= params.tolerance * play.speed_scale
                 || (stalled >= 3 && norm * dt <= 1e-9 * extent)
             {
                 (vk, wk) = (v_next, w_next);
@@ -399,7 +349,7 @@ impl ContactSolver {
             if !newton {
                 newton = iterations > 1 && norm > NEWTON_SWITCH * last_residual;
                 last_residual = norm;
-                (vk, wk) = within(v_next, w_next);
+                (vk, wk) = play.within(v_next, w_next);
                 continue;
             }
             if let Some((va, wa, da)) = accepted
@@ -407,46 +357,144 @@ impl ContactSolver {
                 && alpha > MIN_LINE_STEP
             {
                 alpha *= 0.5;
-                (vk, wk) = within(va + alpha * da[0], wa + alpha * da[1]);
+                (vk, wk) = play.within(va + alpha * da[0], wa + alpha * da[1]);
                 continue;
             }
             last_residual = norm;
-            let mut m = [[0.0; 6]; 6];
-            for (i, row) in m.iter_mut().enumerate() {
-                let w = if i < 3 { body.inv_mass[i] } else { 0.0 };
-                for (j, e) in row.iter_mut().enumerate() {
-                    let scaled = if i < 3 {
-                        w * jacobian[i][j]
-                    } else {
-                        let r = body.inv_inertia.row(i - 3);
-                        r.x * jacobian[3][j] + r.y * jacobian[4][j] + r.z * jacobian[5][j]
-                    };
-                    *e = scaled + if i == j { 1.0 } else { 0.0 };
-                }
-            }
-            let rhs = [
-                residual[0].x,
-                residual[0].y,
-                residual[0].z,
-                residual[1].x,
-                residual[1].y,
-                residual[1].z,
-            ];
-            let direction = match solve6(m, rhs) {
-                Some(d) => [DVec3::new(d[0], d[1], d[2]), DVec3::new(d[3], d[4], d[5])],
-                None => residual,
-            };
+            let direction = newton_direction(body, &jacobian, residual);
             accepted = Some((vk, wk, direction));
             alpha = 1.0;
-            (vk, wk) = within(vk + direction[0], wk + direction[1]);
+            (vk, wk) = play.within(vk + direction[0], wk + direction[1]);
         }
-        if !converged {
-            report.cap_hits += 1;
+        Twist {
+            linvel: vk,
+            angvel: wk,
+            j_lin,
+            j_ang,
+            converged,
+            iterations,
         }
-        report.iterations = report.iterations.max(iterations);
+    }
 
-        // Apply: free nodes onto the surface; a fixed node stays and its
-        // support takes the impulse; the body takes the opposite of both.
+    /// The nodes' impulses `(Σ J, Σ (x − c) × J)` with the body at the end
+    /// pose of the twist `(vk, wk)`, each near node's correction and
+    /// whether it is inside recorded; adds `Σ m·h·gᵀ` to `jacobian` when
+    /// given (Newton).
+    #[inline]
+    fn impulses_at(
+        &mut self,
+        candidates: &[Candidate],
+        body: &ContactBody,
+        dt: f64,
+        play: &InPlay,
+        (vk, wk): (DVec3, DVec3),
+        mut jacobian: Option<&mut [[f64; 6]; 6]>,
+    ) -> (DVec3, DVec3) {
+        let (fixed_mass, com0, mu) = (play.fixed_mass, play.com0, body.friction);
+        let (rot, trans, com) = body.predicted_pose(vk, wk, dt);
+        // The body's motion back from the predicted pose to the start.
+        let back = body.rotation * rot.inverse();
+        self.shape_poses.clear();
+        self.shape_poses.extend((0..body.shapes.len()).map(|k| {
+            let (r, t) = body.shape_pose(k, rot, trans);
+            (r, r.inverse(), t)
+        }));
+        let poses = &self.shape_poses;
+        let sphere = match (&body.shapes[..], &poses[..]) {
+            ([shape], [(_, _, centre)]) => shape.shape.sphere_radius().map(|r| (*centre, r)),
+            _ => None,
+        };
+        let mut j_lin = DVec3::ZERO;
+        let mut j_ang = DVec3::ZERO;
+        for (c, &k) in self.near.iter().enumerate() {
+            let cand = &candidates[k as usize];
+            let xs = cand.predicted;
+            let mass = if cand.fixed { fixed_mass } else { cand.mass };
+            let mut corr = DVec3::ZERO;
+            let mut inside = false;
+            // The closest surface point of the first shape the node is in.
+            let surface = match sphere {
+                Some((centre, radius)) => {
+                    let d = xs - centre;
+                    let d2 = d.length_squared();
+                    (d2 < radius * radius).then(|| {
+                        let l = d2.sqrt();
+                        centre + radius * if l > 0.0 { d / l } else { DVec3::Z }
+                    })
+                }
+                None => poses.iter().enumerate().find_map(|(s, &(r, r_inv, t))| {
+                    let proj = body.shapes[s].shape.project_local_point(r_inv * (xs - t));
+                    proj.is_inside.then(|| r * proj.point + t)
+                }),
+            };
+            // A fixed node already inside at the start (a node of finite
+            // stand-in mass leaves a residual) is pushed out by what the
+            // step adds to its depth below the same face: the surface
+            // point and normal carried back to the start pose give its
+            // depth there. No deeper than at the start, it takes nothing;
+            // so a body resting on fixed nodes stays at rest instead of
+            // being shot off by its leftover overlap, and a face that
+            // becomes the closest one mid-step pushes only for the
+            // motion toward it.
+            let surface = surface.and_then(|q| {
+                if !cand.fixed {
+                    return Some((q, q - xs));
+                }
+                let depth = (q - xs).length();
+                let normal = (q - xs) / depth;
+                let start_depth = (back * (q - trans) + body.translation - xs)
+                    .dot(back * normal)
+                    .max(0.0);
+                (depth > start_depth).then(|| (q, (depth - start_depth) * normal))
+            });
+            if let Some((q, c)) = surface {
+                corr = c;
+                let depth = corr.length();
+                if let Some(jacobian) = jacobian.as_deref_mut()
+                    && depth > 0.0
+                {
+                    let n = corr / depth;
+                    let g = [n, (q - com).cross(n)];
+                    let h = [n, (cand.start - com0).cross(n)];
+                    for (a, ha) in h.iter().enumerate() {
+                        for (b, gb) in g.iter().enumerate() {
+                            for i in 0..3 {
+                                for j in 0..3 {
+                                    jacobian[3 * a + i][3 * b + j] += mass * ha[i] * gb[j];
+                                }
+                            }
+                        }
+                    }
+                }
+                if mu > 0.0 && !cand.fixed {
+                    corr += dt
+                        * friction_change(cand.velocity + corr / dt, q, corr / dt, vk, wk, com, mu);
+                }
+                inside = true;
+            }
+            if inside {
+                let j = mass / dt * corr;
+                j_lin += j;
+                j_ang += (cand.start - com0).cross(j);
+            }
+            self.inside[c] = inside;
+            self.correction[c] = corr;
+        }
+        (j_lin, j_ang)
+    }
+
+    /// Applies the converged twist's corrections: free nodes onto the
+    /// surface; a fixed node stays and its support takes the impulse.
+    fn apply(
+        &mut self,
+        candidates: &mut [Candidate],
+        dt: f64,
+        play: &InPlay,
+        twist: &Twist,
+        report: &mut ContactReport,
+    ) -> Applied {
+        let (v0, w0, com0) = (play.v0, play.w0, play.com0);
+        let (vk, wk) = (twist.linvel, twist.angvel);
         let mut de_nodes = 0.0;
         let mut support_work = 0.0;
         let mut count = 0;
@@ -456,7 +504,7 @@ impl ContactSolver {
                 if cand.fixed {
                     // The support holds the node on its path against J: it
                     // gives the node −J and works −J·u on it.
-                    let j = fixed_mass / dt * self.correction[c];
+                    let j = play.fixed_mass / dt * self.correction[c];
                     cand.impulse = j;
                     report.support_impulse -= j;
                     support_work -= j.dot(cand.velocity);
@@ -479,9 +527,24 @@ impl ContactSolver {
                 count += 1;
             }
         }
-        // A node the body's surface swept past within the step, unseen at
-        // both ends: the step was too long for the body's speed.
-        let (rot, trans, _) = body.predicted_pose(vk, wk, dt);
+        Applied {
+            de_nodes,
+            support_work,
+            count,
+        }
+    }
+
+    /// A node the body's surface swept past within the step, unseen at
+    /// both ends: the step was too long for the body's speed.
+    fn find_tunnelled(
+        &self,
+        candidates: &[Candidate],
+        body: &ContactBody,
+        dt: f64,
+        twist: &Twist,
+        report: &mut ContactReport,
+    ) {
+        let (rot, trans, _) = body.predicted_pose(twist.linvel, twist.angvel, dt);
         for (c, &k) in self.near.iter().enumerate() {
             if !self.inside[c] && report.tunnelled.is_none() {
                 let cand = &candidates[k as usize];
@@ -490,42 +553,152 @@ impl ContactSolver {
                 }
             }
         }
-        // A dynamic body's kinetic energy changes by ½·(u_old + u_new)·Δp; an
-        // immovable (kinematic, fixed or locked) one does work u·J on the nodes.
-        let mut de_body = 0.0;
-        let mut work = 0.0;
-        for k in 0..3 {
-            if body.inv_mass[k] > 0.0 {
-                de_body -= 0.5 * (v0[k] + vk[k]) * j_lin[k];
-            } else {
-                work += v0[k] * j_lin[k];
-            }
-        }
-        if body.inv_inertia == glam::DMat3::ZERO {
-            work += w0.dot(j_ang);
+    }
+}
+
+/// One body's solve, before its iteration: the twist it starts from and
+/// the scales in play.
+struct InPlay {
+    /// The body's velocities at the start, m/s and rad/s.
+    v0: DVec3,
+    w0: DVec3,
+    /// Its centre of mass at the start, m.
+    com0: DVec3,
+    /// Half its box's diagonal, m.
+    extent: f64,
+    /// `|V₀| + |Ω₀|·extent`, m/s.
+    speed_scale: f64,
+    /// The mass a fixed or attached node acts with, kg.
+    fixed_mass: f64,
+    /// The body's largest inverse mass (or inverse inertia over
+    /// `extent²`), 1/kg.
+    inv_scale: f64,
+    /// The nodes' mass in the swept box, kg.
+    near_mass: f64,
+    /// The kinetic energy in play, J.
+    energy_scale: f64,
+    /// How far the twist may move, `|ΔV| + |ΔΩ|·extent`, m/s.
+    bound: f64,
+}
+
+impl InPlay {
+    /// The twist pulled back into the ball `|ΔV| + |ΔΩ|·extent ≤ bound`.
+    #[inline]
+    fn within(&self, v: DVec3, w: DVec3) -> (DVec3, DVec3) {
+        let (v0, w0) = (self.v0, self.w0);
+        let size = (v - v0).length() + (w - w0).length() * self.extent;
+        if size > self.bound {
+            let f = self.bound / size;
+            (v0 + f * (v - v0), w0 + f * (w - w0))
         } else {
-            de_body -= 0.5 * (w0 + wk).dot(j_ang);
+            (v, w)
         }
-        body.linvel = vk;
-        body.angvel = wk;
-        body.impulse -= j_lin;
-        body.angular_impulse -= j_ang;
-        body.nodes_in_contact += count;
-        report.nodes_in_contact += count;
-        report.external_work += work;
-        report.support_work += support_work;
-        let dissipated = work + support_work - (de_nodes + de_body);
-        report.dissipated += dissipated;
-        // The projection is a perfectly inelastic capture: a solve that
-        // created energy found a spurious root (a far twist whose deep
-        // overlaps balance it), never the capture.
-        // (an immovable body's work on the nodes is energy in play too)
-        let energy_scale = energy_scale + work.abs() + support_work.abs();
-        if -dissipated > ENERGY_GAIN_TOLERANCE * energy_scale && -dissipated > report.energy_gained
-        {
-            report.energy_gained = -dissipated;
-            report.energy_gained_at = com0;
+    }
+}
+
+/// The body's twist at the end of its iteration, and the nodes' impulses
+/// there.
+struct Twist {
+    /// m/s.
+    linvel: DVec3,
+    /// rad/s.
+    angvel: DVec3,
+    /// `Σ J`, N·s.
+    j_lin: DVec3,
+    /// `Σ (x − c) × J`, N·m·s.
+    j_ang: DVec3,
+    converged: bool,
+    iterations: u32,
+}
+
+/// What moving the nodes did.
+struct Applied {
+    /// The free nodes' kinetic energy change, J.
+    de_nodes: f64,
+    /// The supports' work on their nodes, J.
+    support_work: f64,
+    /// Nodes projected.
+    count: u32,
+}
+
+/// Newton's direction for the twist: `(1 + W⁻¹·Σ m·h·gᵀ)·d = R`, or the
+/// residual itself when that matrix is singular.
+fn newton_direction(
+    body: &ContactBody,
+    jacobian: &[[f64; 6]; 6],
+    residual: [DVec3; 2],
+) -> [DVec3; 2] {
+    let mut m = [[0.0; 6]; 6];
+    for (i, row) in m.iter_mut().enumerate() {
+        let w = if i < 3 { body.inv_mass[i] } else { 0.0 };
+        for (j, e) in row.iter_mut().enumerate() {
+            let scaled = if i < 3 {
+                w * jacobian[i][j]
+            } else {
+                let r = body.inv_inertia.row(i - 3);
+                r.x * jacobian[3][j] + r.y * jacobian[4][j] + r.z * jacobian[5][j]
+            };
+            *e = scaled + if i == j { 1.0 } else { 0.0 };
         }
+    }
+    let rhs = [
+        residual[0].x,
+        residual[0].y,
+        residual[0].z,
+        residual[1].x,
+        residual[1].y,
+        residual[1].z,
+    ];
+    match solve6(m, rhs) {
+        Some(d) => [DVec3::new(d[0], d[1], d[2]), DVec3::new(d[3], d[4], d[5])],
+        None => residual,
+    }
+}
+
+/// The body's side: its end twist and impulses, and the step's energy.
+/// A dynamic body's kinetic energy changes by `½·(u_old + u_new)·Δp`; an
+/// immovable (kinematic, fixed or locked) one does work `u·J` on the
+/// nodes. The projection is a perfectly inelastic capture: a solve that
+/// created energy found a spurious root (a far twist whose deep overlaps
+/// balance it), never the capture.
+fn book_body(
+    body: &mut ContactBody,
+    play: &InPlay,
+    twist: &Twist,
+    applied: &Applied,
+    report: &mut ContactReport,
+) {
+    let (v0, w0) = (play.v0, play.w0);
+    let (vk, wk, j_lin, j_ang) = (twist.linvel, twist.angvel, twist.j_lin, twist.j_ang);
+    let mut de_body = 0.0;
+    let mut work = 0.0;
+    for k in 0..3 {
+        if body.inv_mass[k] > 0.0 {
+            de_body -= 0.5 * (v0[k] + vk[k]) * j_lin[k];
+        } else {
+            work += v0[k] * j_lin[k];
+        }
+    }
+    if body.inv_inertia == glam::DMat3::ZERO {
+        work += w0.dot(j_ang);
+    } else {
+        de_body -= 0.5 * (w0 + wk).dot(j_ang);
+    }
+    body.linvel = vk;
+    body.angvel = wk;
+    body.impulse -= j_lin;
+    body.angular_impulse -= j_ang;
+    body.nodes_in_contact += applied.count;
+    report.nodes_in_contact += applied.count;
+    report.external_work += work;
+    report.support_work += applied.support_work;
+    let dissipated = work + applied.support_work - (applied.de_nodes + de_body);
+    report.dissipated += dissipated;
+    // (an immovable body's work on the nodes is energy in play too)
+    let energy_scale = play.energy_scale + work.abs() + applied.support_work.abs();
+    if -dissipated > ENERGY_GAIN_TOLERANCE * energy_scale && -dissipated > report.energy_gained {
+        report.energy_gained = -dissipated;
+        report.energy_gained_at = play.com0;
     }
 }
 
