@@ -164,6 +164,11 @@ impl SubstepOutcome {
 /// reaches the substep's end (the engine's clock is fixed); without, it
 /// stops short and [`SubstepOutcome::taken`] says where (a shared clock
 /// that follows the sheet).
+///
+/// ```text
+/// attachment_lags → per substep: [kick_and_aim → per sheet: aim_attached_nodes → bodies_of_sheet
+///   → fill_substep: (copy_bodies → integrator step → bodies take the impulses → pull_holders)] → move_bodies
+/// ```
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn run_substeps<H>(
     tracks: &mut [Track<H>],
@@ -175,11 +180,69 @@ pub(crate) fn run_substeps<H>(
     scratch: &mut SubstepScratch,
 ) -> Result<SubstepOutcome> {
     let mut outcome = SubstepOutcome::default();
-    // Where the attached nodes are against their body points now: apart,
-    // when the engine's contacts or joints moved a holder otherwise than
-    // the last step's substeps predicted. The gap closes evenly over the
-    // engine step (a change of velocity gap/Δt), not in the first substep
-    // (gap/h, a shock of thousands of m/s for a frame landing on a box).
+    attachment_lags(tracks, sheets, scratch);
+    for substep in 0..n {
+        let at = Substep {
+            index: substep,
+            n,
+            h,
+            advanced,
+            fill,
+        };
+        kick_and_aim(tracks, &at, scratch);
+        let mut lag_at = 0;
+        for (k, s) in sheets.iter_mut().enumerate() {
+            let lag_at_sheet = lag_at;
+            lag_at += s.attachments.iter().map(|a| a.nodes.len()).sum::<usize>();
+            if s.once && substep > 0 {
+                continue;
+            }
+            aim_attached_nodes(tracks, s, &at, lag_at_sheet, scratch);
+            bodies_of_sheet(tracks, k, scratch);
+            fill_substep(tracks, s, &at, scratch, &mut outcome)?;
+        }
+        if advanced {
+            move_bodies(tracks, h, scratch);
+        }
+    }
+    Ok(outcome)
+}
+
+/// One substep of the loop.
+struct Substep {
+    /// Which substep, from 0.
+    index: u32,
+    /// How many in the engine step.
+    n: u32,
+    /// Its length, s.
+    h: f64,
+    /// Bodies moved over each substep.
+    advanced: bool,
+    /// An adaptive integrator's cut step filled to the substep's end.
+    fill: bool,
+}
+
+impl Substep {
+    /// The step of sheet `s`: the substep, or all of them (`once`), s.
+    fn of(&self, s: &SubstepSheet<'_>) -> f64 {
+        if s.once {
+            self.n as f64 * self.h
+        } else {
+            self.h
+        }
+    }
+}
+
+/// Where the attached nodes are against their body points now: apart,
+/// when the engine's contacts or joints moved a holder otherwise than the
+/// last step's substeps predicted. The gap closes evenly over the engine
+/// step (a change of velocity gap/Δt), not in the first substep (gap/h, a
+/// shock of thousands of m/s for a frame landing on a box).
+fn attachment_lags<H>(
+    tracks: &[Track<H>],
+    sheets: &[SubstepSheet<'_>],
+    scratch: &mut SubstepScratch,
+) {
     scratch.lags.clear();
     for s in sheets.iter() {
         for a in s.attachments {
@@ -192,159 +255,180 @@ pub(crate) fn run_substeps<H>(
             }
         }
     }
-    for substep in 0..n {
-        let mut lag_at = 0;
-        for t in tracks.iter_mut() {
-            if t.dynamic && !t.supported {
-                t.body.linvel += h * t.gravity;
-            }
-        }
-        // The pose each holding body reaches at the substep's end, at its
-        // current velocity: the attached nodes are aimed there.
-        scratch.aims.clear();
-        scratch.aims.extend(tracks.iter().map(|t| {
-            if advanced {
-                let (r, x, _) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
-                (r, x)
-            } else {
-                (t.body.rotation, t.body.translation)
-            }
-        }));
-        for (k, s) in sheets.iter_mut().enumerate() {
-            let mut lag_at_sheet = lag_at;
-            lag_at += s.attachments.iter().map(|a| a.nodes.len()).sum::<usize>();
-            if s.once && substep > 0 {
-                continue;
-            }
-            // This sheet's step: the substep, or all of them.
-            let hs = if s.once { n as f64 * h } else { h };
-            // Attached nodes: velocity that lands them on their body point
-            // (less the part of their lag still to close). The body gives
-            // them that change of momentum, and feels its opposite.
-            let left = if s.once {
-                0.0
-            } else {
-                1.0 - (substep + 1) as f64 / n as f64
-            };
-            scratch.attached_start.clear();
-            let attachments = s.attachments;
-            {
-                // Only the attached nodes change: the rest of the sheet
-                // keeps its resting nodes asleep.
-                let sheet = &mut *s.sheet;
-                for a in attachments {
-                    let at = a.track;
-                    let t = &mut tracks[at];
-                    let (r, x) = if s.once && advanced && n > 1 {
-                        let (r, x, _) = t.body.predicted_pose(t.body.linvel, t.body.angvel, hs);
-                        (r, x)
-                    } else {
-                        scratch.aims[at]
-                    };
-                    for (&i, local) in a.nodes.iter().zip(&a.local) {
-                        let i = i as usize;
-                        let nodes = sheet.network().nodes();
-                        let start = nodes.position(i);
-                        scratch.attached_start.push(start);
-                        let lag = scratch.lags[lag_at_sheet];
-                        lag_at_sheet += 1;
-                        let v = ((r * *local + x + left * lag) - start) / hs;
-                        t.take(-nodes.masses()[i] * (v - nodes.velocity(i)), start);
-                        sheet.set_node_velocity(i, v);
-                    }
-                }
-            }
-            // The bodies this sheet may touch.
-            scratch.track.clear();
-            for (ti, t) in tracks.iter().enumerate() {
-                if t.sheets.contains(&k) && !t.body.shapes.is_empty() {
-                    scratch.track.push(ti);
-                }
-            }
-            // The sheet's steps filling the substep: one, unless an
-            // adaptive integrator cuts its step (then, with `fill`, more
-            // until the sheet reaches the substep's end).
-            let mut done = 0.0;
-            loop {
-                // Each body as the sheet meets it, `done` into the substep.
-                // (Each copy reuses the scratch body's shape list: no
-                // allocation per substep once warm.)
-                scratch.bodies.truncate(scratch.track.len());
-                for (n, &ti) in scratch.track.iter().enumerate() {
-                    let t = &tracks[ti].body;
-                    if n == scratch.bodies.len() {
-                        scratch.bodies.push(t.clone());
-                    }
-                    let b = &mut scratch.bodies[n];
-                    let mut shapes = std::mem::take(&mut b.shapes);
-                    shapes.clone_from(&t.shapes);
-                    *b = ContactBody {
-                        shapes,
-                        friction: s.friction,
-                        impulse: DVec3::ZERO,
-                        angular_impulse: DVec3::ZERO,
-                        ..*t
-                    };
-                    if advanced && done > 0.0 && tracks[ti].handle.is_some() {
-                        let (r, x, c) = b.predicted_pose(b.linvel, b.angvel, done);
-                        b.rotation = r;
-                        b.translation = x;
-                        b.center_of_mass = c;
-                    }
-                }
-                let sheet = &mut *s.sheet;
-                let contact_before = sheet.totals().contact_dissipation;
-                let step = s.integrator.step(sheet, &mut scratch.bodies, hs - done)?;
-                outcome.add(&step);
-                s.steps += 1;
-                s.iterations += step.iterations;
-                s.ruptures += step.ruptures;
-                for (b, &ti) in scratch.bodies.iter().zip(&scratch.track) {
-                    let t = &mut tracks[ti];
-                    t.body.linvel = b.linvel;
-                    t.body.angvel = b.angvel;
-                    t.impulse += b.impulse;
-                    t.angular_impulse += b.angular_impulse;
-                }
-                if !attachments.is_empty() {
-                    pull_holders(
-                        sheet,
-                        tracks,
-                        attachments,
-                        &scratch.attached_start,
-                        contact_before,
-                        step.dt,
-                    )?;
-                }
-                done += step.dt;
-                if !s.once {
-                    outcome.taken = outcome.taken.max(done);
-                }
-                if !fill || step.dt <= 0.0 || done >= hs * (1.0 - 1e-12) {
-                    break;
-                }
-            }
-        }
-        // Move the bodies over the substep.
-        if advanced {
-            for (t, &(r, x)) in tracks.iter_mut().zip(&scratch.aims) {
-                if t.holds {
-                    // where its attached nodes were aimed
-                    let offset =
-                        t.body.rotation.inverse() * (t.body.center_of_mass - t.body.translation);
-                    t.body.rotation = r;
-                    t.body.translation = x;
-                    t.body.center_of_mass = x + r * offset;
-                } else if t.handle.is_some() {
-                    let (r, x, c) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
-                    t.body.rotation = r;
-                    t.body.translation = x;
-                    t.body.center_of_mass = c;
-                }
-            }
+}
+
+/// Gravity's kick on the free dynamic bodies, and the pose each body
+/// reaches at the substep's end at its current velocity: the attached
+/// nodes are aimed there.
+fn kick_and_aim<H>(tracks: &mut [Track<H>], at: &Substep, scratch: &mut SubstepScratch) {
+    let h = at.h;
+    for t in tracks.iter_mut() {
+        if t.dynamic && !t.supported {
+            t.body.linvel += h * t.gravity;
         }
     }
-    Ok(outcome)
+    scratch.aims.clear();
+    scratch.aims.extend(tracks.iter().map(|t| {
+        if at.advanced {
+            let (r, x, _) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
+            (r, x)
+        } else {
+            (t.body.rotation, t.body.translation)
+        }
+    }));
+}
+
+/// Attached nodes: the velocity that lands them on their body point (less
+/// the part of their lag still to close). The body gives them that change
+/// of momentum, and feels its opposite. Only the attached nodes change:
+/// the rest of the sheet keeps its resting nodes asleep.
+fn aim_attached_nodes<H>(
+    tracks: &mut [Track<H>],
+    s: &mut SubstepSheet<'_>,
+    at: &Substep,
+    mut lag_at: usize,
+    scratch: &mut SubstepScratch,
+) {
+    let hs = at.of(s);
+    let (n, advanced) = (at.n, at.advanced);
+    let left = if s.once {
+        0.0
+    } else {
+        1.0 - (at.index + 1) as f64 / n as f64
+    };
+    scratch.attached_start.clear();
+    let sheet = &mut *s.sheet;
+    for a in s.attachments {
+        let t = &mut tracks[a.track];
+        let (r, x) = if s.once && advanced && n > 1 {
+            let (r, x, _) = t.body.predicted_pose(t.body.linvel, t.body.angvel, hs);
+            (r, x)
+        } else {
+            scratch.aims[a.track]
+        };
+        for (&i, local) in a.nodes.iter().zip(&a.local) {
+            let i = i as usize;
+            let nodes = sheet.network().nodes();
+            let start = nodes.position(i);
+            scratch.attached_start.push(start);
+            let lag = scratch.lags[lag_at];
+            lag_at += 1;
+            let v = ((r * *local + x + left * lag) - start) / hs;
+            t.take(-nodes.masses()[i] * (v - nodes.velocity(i)), start);
+            sheet.set_node_velocity(i, v);
+        }
+    }
+}
+
+/// The tracks sheet `k` may touch.
+fn bodies_of_sheet<H>(tracks: &[Track<H>], k: usize, scratch: &mut SubstepScratch) {
+    scratch.track.clear();
+    for (ti, t) in tracks.iter().enumerate() {
+        if t.sheets.contains(&k) && !t.body.shapes.is_empty() {
+            scratch.track.push(ti);
+        }
+    }
+}
+
+/// Each body as the sheet meets it, `done` (s) into the substep. (Each
+/// copy reuses the scratch body's shape list: no allocation per substep
+/// once warm.)
+fn copy_bodies<H>(
+    tracks: &[Track<H>],
+    friction: f64,
+    advanced: bool,
+    done: f64,
+    scratch: &mut SubstepScratch,
+) {
+    scratch.bodies.truncate(scratch.track.len());
+    for (n, &ti) in scratch.track.iter().enumerate() {
+        let t = &tracks[ti].body;
+        if n == scratch.bodies.len() {
+            scratch.bodies.push(t.clone());
+        }
+        let b = &mut scratch.bodies[n];
+        let mut shapes = std::mem::take(&mut b.shapes);
+        shapes.clone_from(&t.shapes);
+        *b = ContactBody {
+            shapes,
+            friction,
+            impulse: DVec3::ZERO,
+            angular_impulse: DVec3::ZERO,
+            ..*t
+        };
+        if advanced && done > 0.0 && tracks[ti].handle.is_some() {
+            let (r, x, c) = b.predicted_pose(b.linvel, b.angvel, done);
+            b.rotation = r;
+            b.translation = x;
+            b.center_of_mass = c;
+        }
+    }
+}
+
+/// The sheet's steps filling the substep: one, unless an adaptive
+/// integrator cuts its step (then, with `fill`, more until the sheet
+/// reaches the substep's end). The bodies take what each step gave them.
+fn fill_substep<H>(
+    tracks: &mut [Track<H>],
+    s: &mut SubstepSheet<'_>,
+    at: &Substep,
+    scratch: &mut SubstepScratch,
+    outcome: &mut SubstepOutcome,
+) -> Result<()> {
+    let hs = at.of(s);
+    let mut done = 0.0;
+    loop {
+        copy_bodies(tracks, s.friction, at.advanced, done, scratch);
+        let sheet = &mut *s.sheet;
+        let contact_before = sheet.totals().contact_dissipation;
+        let step = s.integrator.step(sheet, &mut scratch.bodies, hs - done)?;
+        outcome.add(&step);
+        s.steps += 1;
+        s.iterations += step.iterations;
+        s.ruptures += step.ruptures;
+        for (b, &ti) in scratch.bodies.iter().zip(&scratch.track) {
+            let t = &mut tracks[ti];
+            t.body.linvel = b.linvel;
+            t.body.angvel = b.angvel;
+            t.impulse += b.impulse;
+            t.angular_impulse += b.angular_impulse;
+        }
+        if !s.attachments.is_empty() {
+            pull_holders(
+                sheet,
+                tracks,
+                s.attachments,
+                &scratch.attached_start,
+                contact_before,
+                step.dt,
+            )?;
+        }
+        done += step.dt;
+        if !s.once {
+            outcome.taken = outcome.taken.max(done);
+        }
+        if !at.fill || step.dt <= 0.0 || done >= hs * (1.0 - 1e-12) {
+            return Ok(());
+        }
+    }
+}
+
+/// Moves the bodies over the substep `h` (s): a holder where its attached
+/// nodes were aimed, any other body along its velocity.
+fn move_bodies<H>(tracks: &mut [Track<H>], h: f64, scratch: &SubstepScratch) {
+    for (t, &(r, x)) in tracks.iter_mut().zip(&scratch.aims) {
+        if t.holds {
+            let offset = t.body.rotation.inverse() * (t.body.center_of_mass - t.body.translation);
+            t.body.rotation = r;
+            t.body.translation = x;
+            t.body.center_of_mass = x + r * offset;
+        } else if t.handle.is_some() {
+            let (r, x, c) = t.body.predicted_pose(t.body.linvel, t.body.angvel, h);
+            t.body.rotation = r;
+            t.body.translation = x;
+            t.body.center_of_mass = c;
+        }
+    }
 }
 
 /// The attached nodes' links pull on their bodies, at the nodes. What a

@@ -652,28 +652,13 @@ impl Sheet {
             specific_heat: self.material.specific_heat,
             theta0: self.material.initial_temperature,
         });
+        self.snapshot_ghosts();
         let plan = &self.execution.plan;
         let members = plan.members;
         let segments = &self.schedule.segments[..];
         let state = &mut self.state;
         let links = &mut state.network.links;
         let constants = &mut state.constants;
-        // The ghosted segments' state before the pass.
-        let snap = &mut self.execution.snapshot;
-        for v in [
-            &mut snap.strain,
-            &mut snap.plastic_strain,
-            &mut snap.area_over_length,
-        ] {
-            v.resize(plan.snapshot_len, 0.0);
-        }
-        for &(s, at) in &plan.ghosted {
-            let r = segments[s as usize].links();
-            let at = at as usize..at as usize + r.len();
-            snap.strain[at.clone()].copy_from_slice(&links.strain[r.clone()]);
-            snap.plastic_strain[at.clone()].copy_from_slice(&links.plastic_strain[r.clone()]);
-            snap.area_over_length[at].copy_from_slice(&constants.area_over_length[r]);
-        }
         let snap = &self.execution.snapshot;
         let nodes = &mut state.network.nodes;
         let [x, y, z] = nodes.position.components();
@@ -748,7 +733,38 @@ impl Sheet {
             law: std::marker::PhantomData,
         };
         self.execution.runner.run(members, &phase);
-        // Totals, in segment order.
+        let pass = self.pass_totals();
+        self.record_ruptures(EXPLICIT);
+        pass
+    }
+
+    /// The ghosted segments' state before the pass, copied to the snapshot
+    /// (their owners write it during the pass).
+    fn snapshot_ghosts(&mut self) {
+        let plan = &self.execution.plan;
+        let segments = &self.schedule.segments[..];
+        let links = &self.state.network.links;
+        let constants = &self.state.constants;
+        let snap = &mut self.execution.snapshot;
+        for v in [
+            &mut snap.strain,
+            &mut snap.plastic_strain,
+            &mut snap.area_over_length,
+        ] {
+            v.resize(plan.snapshot_len, 0.0);
+        }
+        for &(s, at) in &plan.ghosted {
+            let r = segments[s as usize].links();
+            let at = at as usize..at as usize + r.len();
+            snap.strain[at.clone()].copy_from_slice(&links.strain[r.clone()]);
+            snap.plastic_strain[at.clone()].copy_from_slice(&links.plastic_strain[r.clone()]);
+            snap.area_over_length[at].copy_from_slice(&constants.area_over_length[r]);
+        }
+    }
+
+    /// The pass's totals, in segment order (a ghost's sums are its
+    /// owner's).
+    fn pass_totals(&self) -> LinkPass {
         let mut pass = LinkPass::default();
         for s in &self.schedule.sums {
             pass.elastic_energy += s.elastic_energy;
@@ -763,12 +779,17 @@ impl Sheet {
                 pass.ruptures += s.ruptures as usize;
             }
         }
-        // Ruptures in link order, dated where their plastic strain crossed
-        // Ep* within the step.
+        pass
+    }
+
+    /// The threads' ruptures in link order, dated where their plastic
+    /// strain crossed Ep* within the step (an explicit pass's; an implicit
+    /// one's are trials), and the resting nodes the pass loaded woken.
+    fn record_ruptures(&mut self, explicit: bool) {
         let (start, dt) = (self.state.totals.time, self.step_dt);
         let e = &mut self.execution;
         for w in &e.workspaces[..e.plan.members] {
-            if EXPLICIT {
+            if explicit {
                 for &(l, f) in &w.ruptures {
                     self.state.network.links.intact[l as usize] = false;
                     self.state.ruptures.push(super::RuptureEvent {
@@ -781,7 +802,6 @@ impl Sheet {
                 e.rest.wake(i, i);
             }
         }
-        pass
     }
 
     /// **Heat–kick**: `θ += Q/(m·c)` (thermal field on), then
@@ -1136,10 +1156,10 @@ impl<
 {
     #[inline(always)]
     fn run(&self, m: usize) {
-        let (plan, segments, p, snap) = (self.plan, self.segments, self.p, self.snapshot);
+        let (plan, segments) = (self.plan, self.segments);
         let [x, y, z] = self.position;
-        let (theta, inv_l2) = (self.theta, self.inv_rest_length_sq);
-        let (awake, reach) = (&self.awake, &self.reach);
+        let theta = self.theta;
+        let reach = &self.reach;
         let strip = plan.strip(m);
         let w: &mut Workspace = &mut self.work.take(m)[0];
         w.ruptures.clear();
@@ -1170,14 +1190,7 @@ impl<
         for (k, task) in plan.tasks[m].iter().enumerate() {
             let g = segments[task.segment as usize];
             let (a, b, len, l) = (g.a as usize, g.b as usize, g.len as usize, g.link as usize);
-            // The geometry: shared by the segment's links, or their own.
-            let (il, rl) = match self.geometry[task.segment as usize] {
-                Some(k) => {
-                    let c = &self.geometries[k as usize];
-                    (&c.inv_rest_length_sq[..len], &c.rest_length_sq[..len])
-                }
-                None => (&inv_l2[l..l + len], &self.rest_length_sq[l..l + len]),
-            };
+            let (il, rl) = self.geometry_of(task.segment as usize, l, len);
             let seg_nodes = SegmentNodes {
                 xa: [&x[a..a + len], &y[a..a + len], &z[a..a + len]],
                 xb: [&x[b..b + len], &y[b..b + len], &z[b..b + len]],
@@ -1200,45 +1213,11 @@ impl<
                         ruptured: &mut tr[o.clone()],
                     });
                     sums[task.segment as usize - s0] =
-                        evaluate_segment::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(
-                            p,
-                            len,
-                            &seg_nodes,
-                            &mut seg,
-                            trial.as_mut(),
-                            &mut w.scratch,
-                            &mut w.ruptured,
-                        );
+                        self.evaluate(len, &seg_nodes, &mut seg, trial.as_mut(), w);
                     w.ruptures
                         .extend(w.ruptured.iter().map(|&(k, f)| ((l as u32) + k, f)));
                 }
-                Some(at) => {
-                    let at = at as usize..at as usize + len;
-                    let gh = &mut w.ghost;
-                    gh.strain[..len].copy_from_slice(&snap.strain[at.clone()]);
-                    gh.plastic_strain[..len].copy_from_slice(&snap.plastic_strain[at.clone()]);
-                    gh.area_over_length[..len].copy_from_slice(&snap.area_over_length[at]);
-                    let mut seg = SegmentLinks {
-                        inv_rest_length_sq: il,
-                        rest_length_sq: rl,
-                        strain: &mut gh.strain[..len],
-                        plastic_strain: &mut gh.plastic_strain[..len],
-                        area_over_length: &mut gh.area_over_length[..len],
-                    };
-                    let mut trial = (!EXPLICIT).then(|| SegmentTrial {
-                        plastic_strain: &mut gh.trial_plastic_strain[..len],
-                        ruptured: &mut gh.trial_ruptured[..len],
-                    });
-                    evaluate_segment::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(
-                        p,
-                        len,
-                        &seg_nodes,
-                        &mut seg,
-                        trial.as_mut(),
-                        &mut w.scratch,
-                        &mut w.ruptured,
-                    );
-                }
+                Some(at) => self.evaluate_ghost(at as usize, len, &seg_nodes, il, rl, w),
             }
             let reached = (a.max(b) + len).min(zone.end);
             if reached > cleared {
@@ -1294,13 +1273,110 @@ impl<
             }
             blocked.finish(b0, measure);
         }
-        // The resting nodes of the strip this pass loaded.
+        w.loaded = self.loaded(&strip, [&*fx, &*fy, &*fz, &*q]);
+    }
+}
+
+impl<
+    L: LinkLaw,
+    const EXPLICIT: bool,
+    const PLASTIC: bool,
+    const THERMAL: bool,
+    const CONDUCT: bool,
+> LinkPhase<'_, L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>
+{
+    /// The rest geometry of the `len` links from `l` of `segment`: shared
+    /// by the segment's links, or their own.
+    #[inline(always)]
+    fn geometry_of(&self, segment: usize, l: usize, len: usize) -> (&[f64], &[f64]) {
+        match self.geometry[segment] {
+            Some(k) => {
+                let c = &self.geometries[k as usize];
+                (&c.inv_rest_length_sq[..len], &c.rest_length_sq[..len])
+            }
+            None => (
+                &self.inv_rest_length_sq[l..l + len],
+                &self.rest_length_sq[l..l + len],
+            ),
+        }
+    }
+
+    /// [`evaluate_segment`] with this phase's law and switches.
+    #[inline(always)]
+    fn evaluate(
+        &self,
+        len: usize,
+        nodes: &SegmentNodes<'_>,
+        links: &mut SegmentLinks<'_>,
+        trial: Option<&mut SegmentTrial<'_>>,
+        w: &mut Workspace,
+    ) -> SegmentSums {
+        evaluate_segment::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(
+            self.p,
+            len,
+            nodes,
+            links,
+            trial,
+            &mut w.scratch,
+            &mut w.ruptured,
+        )
+    }
+
+    /// A ghost segment: its links' state copied from the snapshot at
+    /// `at`, evaluated for the forces on this thread's nodes only (its
+    /// sums and ruptures are its owner's).
+    #[inline(always)]
+    fn evaluate_ghost(
+        &self,
+        at: usize,
+        len: usize,
+        nodes: &SegmentNodes<'_>,
+        il: &[f64],
+        rl: &[f64],
+        w: &mut Workspace,
+    ) {
+        let snap = self.snapshot;
+        let at = at..at + len;
+        let gh = &mut w.ghost;
+        gh.strain[..len].copy_from_slice(&snap.strain[at.clone()]);
+        gh.plastic_strain[..len].copy_from_slice(&snap.plastic_strain[at.clone()]);
+        gh.area_over_length[..len].copy_from_slice(&snap.area_over_length[at]);
+        let mut seg = SegmentLinks {
+            inv_rest_length_sq: il,
+            rest_length_sq: rl,
+            strain: &mut gh.strain[..len],
+            plastic_strain: &mut gh.plastic_strain[..len],
+            area_over_length: &mut gh.area_over_length[..len],
+        };
+        let mut trial = (!EXPLICIT).then(|| SegmentTrial {
+            plastic_strain: &mut gh.trial_plastic_strain[..len],
+            ruptured: &mut gh.trial_ruptured[..len],
+        });
+        evaluate_segment::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(
+            self.p,
+            len,
+            nodes,
+            &mut seg,
+            trial.as_mut(),
+            &mut w.scratch,
+            &mut w.ruptured,
+        );
+    }
+
+    /// The resting nodes of `strip` this pass loaded (a force or heat on
+    /// them): the last below the awake range and the first above it.
+    fn loaded(
+        &self,
+        strip: &Range<usize>,
+        [fx, fy, fz, q]: [&[f64]; 4],
+    ) -> (Option<usize>, Option<usize>) {
+        let (awake, reach) = (&self.awake, &self.reach);
         let loaded = |i: &usize| {
             let k = *i - strip.start;
             fx[k] != 0.0 || fy[k] != 0.0 || fz[k] != 0.0 || (THERMAL && q[k] != 0.0)
         };
-        let below = intersect(&intersect(&strip, reach), &(0..awake.start));
-        let above = intersect(&intersect(&strip, reach), &(awake.end..usize::MAX));
-        w.loaded = (below.clone().find(loaded), above.clone().rev().find(loaded));
+        let below = intersect(&intersect(strip, reach), &(0..awake.start));
+        let above = intersect(&intersect(strip, reach), &(awake.end..usize::MAX));
+        (below.clone().find(loaded), above.clone().rev().find(loaded))
     }
 }
