@@ -449,9 +449,39 @@ fn batch_steps(state: &mut ImpactState, target: f64) -> Result<usize> {
 pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Result<BenchReport> {
     let vector_path = crate::simd::vector_path().name().to_string();
     let rounds = settings.rounds.max(1);
+    let progress: &mut dyn FnMut(&str) = &mut progress;
+    // Memory first, while the process holds nothing else.
+    let memory = bench_memory(settings, progress)?;
+    let switches = bench_switches(rounds, progress)?;
+    let scaling = bench_scaling(settings, rounds, progress)?;
+    let paper = bench_paper(settings, progress)?;
+    let rest_skipping = bench_rest_skipping(settings, rounds, progress)?;
+    let rapier = if settings.rapier {
+        progress("rapier's soft body on the paper sheet");
+        Some(rapier_soft_body(105, rounds.min(5))?)
+    } else {
+        None
+    };
+    progress("the machine: two threads on plain loops");
+    let machine = machine_scaling(rounds.min(5));
+    Ok(BenchReport {
+        machine,
+        vector_path,
+        switches,
+        scaling,
+        rest_skipping,
+        paper,
+        rapier,
+        memory,
+    })
+}
 
-    // 0. Memory of the largest sheet, first, while the process holds
-    // nothing else.
+/// The memory of the largest sheet: bytes a node and a link, and the
+/// process's peak resident set.
+fn bench_memory(
+    settings: &BenchSettings,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Option<MemoryUse>> {
     let memory = match settings.sizes.iter().max() {
         Some(&n) => {
             progress(&format!("memory: one {n} × {n} sheet"));
@@ -467,8 +497,12 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
         }
         None => None,
     };
+    Ok(memory)
+}
 
-    // 1. The switches, on the paper sheet 10 µs into the impact.
+/// The switches, on the paper sheet 10 µs into the impact, beside the
+/// plain spring stencil and with the contact's box filter off.
+fn bench_switches(rounds: usize, progress: &mut dyn FnMut(&str)) -> Result<Vec<StepTiming>> {
     progress("switches: the paper sheet 10 µs into the impact");
     let full = ModelSwitches::default();
     let variants: Vec<(&str, ModelSwitches)> = vec![
@@ -536,8 +570,15 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     );
     names.push(("  contact box filter off".to_string(), 105, links, 1));
     let switches = rows(&names, &seconds, |_| 0);
+    Ok(switches)
+}
 
-    // 2. Scaling.
+/// Scaling: each size at each thread count.
+fn bench_scaling(
+    settings: &BenchSettings,
+    rounds: usize,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Vec<StepTiming>> {
     let mut scaling = Vec::new();
     for &n in &settings.sizes {
         progress(&format!("scaling: {n} × {n}"));
@@ -568,19 +609,28 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
             .collect();
         scaling.extend(rows(&names, &seconds, |_| 0));
     }
+    Ok(scaling)
+}
 
-    // 3. The whole paper case.
+/// The whole paper case (edges, 600 m/s), every thread count in turn.
+fn bench_paper(
+    settings: &BenchSettings,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Vec<PaperTiming>> {
     let mut paper = Vec::new();
     let dir = std::env::temp_dir().join(format!("maille-bench-{}", std::process::id()));
     progress("the paper case, every thread count in turn");
     let mut walls = vec![Vec::new(); settings.threads.len()];
     let mut steps = vec![0; settings.threads.len()];
+    let mut links = 0;
     for _ in 0..settings.paper_runs.max(1) {
         for (k, &t) in settings.threads.iter().enumerate() {
             let mut s = Scenario::paper(SupportCase::Edges, 600.0);
             s.threads = t;
             let start = Instant::now();
-            let out = Simulation::new(&s)?.run()?;
+            let sim = Simulation::new(&s)?;
+            links = sim.sheet().network().links().len();
+            let out = sim.run()?;
             out.write(&dir)?;
             walls[k].push(start.elapsed().as_secs_f64());
             steps[k] = out.summary.steps;
@@ -598,9 +648,16 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
         });
     }
     let _ = std::fs::remove_dir_all(&dir);
+    Ok(paper)
+}
 
-    // 4. Skipping the nodes at rest: the paper case, and the first steps of
-    // the impact on the largest sheet.
+/// Skipping the nodes at rest: the paper case, and the first steps of the
+/// impact on the largest sheet, on and off.
+fn bench_rest_skipping(
+    settings: &BenchSettings,
+    rounds: usize,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Vec<RestTiming>> {
     progress("rest skipping: the paper case, on and off");
     let mut rest_skipping = vec![rest_timing(
         "the paper case, edges, 600 m/s (105 × 105)".into(),
@@ -634,27 +691,7 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
             },
         )?);
     }
-
-    // 5. rapier's soft body on the paper sheet.
-    let rapier = if settings.rapier {
-        progress("rapier's soft body on the paper sheet");
-        Some(rapier_soft_body(105, rounds.min(5))?)
-    } else {
-        None
-    };
-
-    progress("the machine: two threads on plain loops");
-    let machine = machine_scaling(rounds.min(5));
-    Ok(BenchReport {
-        machine,
-        vector_path,
-        switches,
-        scaling,
-        rest_skipping,
-        paper,
-        rapier,
-        memory,
-    })
+    Ok(rest_skipping)
 }
 
 /// `rows` as lines of case, ns per link-step, µs per step and ratio.
