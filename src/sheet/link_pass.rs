@@ -227,6 +227,13 @@ impl<
 }
 
 /// [`evaluate_segment`]'s body, inlined into each path's copy.
+///
+/// It stays one function of about 140 lines: the strain, the flow rule,
+/// plastic heat, rupture and the scatter of one chunk of links are one
+/// pass over lanes held in registers, and split into calls the lanes
+/// would go through memory between them (the link pass is the step's
+/// cost; `benches/interleave.sh` against the plain spring stencil is what
+/// would show it).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn segment_kernel<

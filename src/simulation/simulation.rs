@@ -644,11 +644,22 @@ impl Simulation {
     pub fn step(&mut self) -> Result<StepReport> {
         let start = Instant::now();
         let t = self.sheet.time();
-        let end = self.scenario.end.clone();
         self.gather_tracks()?;
-        // Equal steps up to the next record time, none above the rule's step
-        // nor long enough for a body to cross a node unseen: rows land on
-        // exact times and the step never jumps.
+        let dt = self.choose_step(t)?;
+        let (report, taken) = self.substep(dt)?;
+        let dt = self.hand_back_and_step(dt, taken, !self.attachments.is_empty(), t)?;
+        self.log_step(&report, dt);
+        self.check_step(&report, dt)?;
+        self.record_and_end(&report);
+        self.wall += start.elapsed();
+        Ok(report)
+    }
+
+    /// Equal steps up to the next record time, none above the rule's step
+    /// nor long enough for a body to cross a node unseen: rows land on
+    /// exact times and the step never jumps. Returns the step, s.
+    fn choose_step(&self, t: f64) -> Result<f64> {
+        let end = &self.scenario.end;
         let dt_rule = self
             .tracks
             .iter()
@@ -664,10 +675,18 @@ impl Simulation {
                 quantity: "the step size is not a positive number".into(),
             });
         }
+        Ok(dt)
+    }
 
-        // The coupling loop every scene runs (`coupling/substeps.rs`), here
-        // with one substep on the shared clock and the bodies where rapier
-        // has them; rapier then takes the impulses and moves them.
+    /// The coupling loop every scene runs (`coupling/substeps.rs`), here
+    /// with one substep `dt` (s) on the shared clock and the bodies where
+    /// rapier has them; rapier then takes the impulses and moves them.
+    /// Attached nodes are aimed where their body will be (advanced poses,
+    /// gravity on the dynamic bodies within the loop); without
+    /// attachments the bodies stay where rapier has them (rapier then
+    /// applies gravity). Returns the sheet's step report and the time it
+    /// took, s.
+    fn substep(&mut self, dt: f64) -> Result<(StepReport, f64)> {
         for (held, handle) in self.attachments.iter_mut().zip(&self.attachment_bodies) {
             let track = self
                 .tracks
@@ -687,10 +706,6 @@ impl Simulation {
             iterations: 0,
             ruptures: 0,
         }];
-        // Attached nodes are aimed where their body will be (advanced
-        // poses, gravity on the dynamic bodies within the loop); without
-        // attachments the bodies stay where rapier has them (rapier then
-        // applies gravity).
         let advanced = !self.attachments.is_empty();
         let g = self.scenario.gravity;
         for t in &mut self.tracks {
@@ -711,8 +726,12 @@ impl Simulation {
         )
         .map_err(|e| self.name_body(e))?;
         let report = outcome.last.expect("one substep was taken");
-        let dt = self.hand_back_and_step(dt, outcome.taken, advanced, t)?;
-        self.step_totals.add(&report);
+        Ok((report, outcome.taken))
+    }
+
+    /// The step's row of `steps.csv` and the step range.
+    fn log_step(&mut self, report: &StepReport, dt: f64) {
+        self.step_totals.add(report);
         self.step_log.push(StepRecord {
             time: self.sheet.time(),
             dt,
@@ -721,8 +740,13 @@ impl Simulation {
             rejected: report.rejected,
             force_evaluations: report.force_evaluations,
         });
-
         self.dt_range = (self.dt_range.0.min(dt), self.dt_range.1.max(dt));
+    }
+
+    /// After the step: every quantity finite, the hottest node and first
+    /// rupture noted, the melting warning once, and the ledger within its
+    /// limit.
+    fn check_step(&mut self, report: &StepReport, dt: f64) -> Result<()> {
         if let Some(quantity) = self.non_finite_quantity() {
             return Err(MailleError::Unstable {
                 time: self.sheet.time(),
@@ -749,7 +773,8 @@ impl Simulation {
         if error.abs() > self.largest_balance_error.abs() {
             self.largest_balance_error = error;
         }
-        if error.is_nan() || error.abs() > end.max_balance_error {
+        let limit = self.scenario.end.max_balance_error;
+        if error.is_nan() || error.abs() > limit {
             return Err(MailleError::Unstable {
                 time: totals.time,
                 step: totals.steps,
@@ -757,17 +782,24 @@ impl Simulation {
                 quantity: format!(
                     "energy balance error {:.3e} exceeds the limit {:.1e} (total {:.6e} J against {:.6e} J in)",
                     error,
-                    end.max_balance_error,
+                    limit,
                     ledger.total(),
                     ledger.initial + ledger.external_work
                 ),
             });
         }
+        Ok(())
+    }
 
-        let at_record = totals.time >= self.next_record - 1e-9 * self.scenario.record_interval;
+    /// A history row at each record time and at each rupture; the end
+    /// conditions at record times and the time limit at every step.
+    fn record_and_end(&mut self, report: &StepReport) {
+        let totals = *self.sheet.totals();
+        let interval = self.scenario.record_interval;
+        let at_record = totals.time >= self.next_record - 1e-9 * interval;
         if at_record {
-            while self.next_record <= totals.time + 1e-9 * self.scenario.record_interval {
-                self.next_record += self.scenario.record_interval;
+            while self.next_record <= totals.time + 1e-9 * interval {
+                self.next_record += interval;
             }
         }
         if at_record || report.ruptures > 0 {
@@ -776,14 +808,12 @@ impl Simulation {
         if at_record {
             self.check_end();
         }
-        if self.outcome.is_none() && totals.time >= end.t_end * (1.0 - 1e-12) {
+        if self.outcome.is_none() && totals.time >= self.scenario.end.t_end * (1.0 - 1e-12) {
             self.outcome = Some(Outcome::TimeLimit);
         }
         if self.outcome.is_some() && !at_record && report.ruptures == 0 {
             self.record();
         }
-        self.wall += start.elapsed();
-        Ok(report)
     }
 
     /// Steps until an end condition holds, then summarises.

@@ -397,76 +397,9 @@ pub fn run_accuracy(
         ));
         let half = trace(problem, settings, &cd, 2.0 * reference_safety)?;
         let start = report.rows.len();
-        for &safety in &settings.safeties {
-            progress(&format!(
-                "{}: central differences at {safety}",
-                problem.label()
-            ));
-            let t = trace(problem, settings, &cd, safety)?;
-            report.rows.push(errors(
-                problem,
-                Family::CentralDifference,
-                safety,
-                None,
-                &t,
-                &reference,
-            ));
-        }
-        for &safety in &settings.safeties {
-            progress(&format!(
-                "{}: implicit midpoint, fixed step {safety}",
-                problem.label()
-            ));
-            let t = trace(
-                problem,
-                settings,
-                &implicit(false, settings.fixed_tolerance),
-                safety,
-            )?;
-            let row = errors(
-                problem,
-                Family::ImplicitFixed,
-                safety,
-                Some(settings.fixed_tolerance),
-                &t,
-                &reference,
-            );
-            report.rows.push(row);
-        }
-        for &tolerance in &settings.tolerances {
-            progress(&format!(
-                "{}: implicit midpoint, adaptive, tolerance {tolerance:e}",
-                problem.label()
-            ));
-            let t = trace(problem, settings, &implicit(true, tolerance), 0.4)?;
-            report.rows.push(errors(
-                problem,
-                Family::ImplicitAdaptive,
-                0.4,
-                Some(tolerance),
-                &t,
-                &reference,
-            ));
-        }
+        run_families(problem, settings, &reference, &mut report.rows, progress)?;
         let rows = &report.rows[start..];
-        let mut order_cd = 2.0;
-        for family in [Family::CentralDifference, Family::ImplicitFixed] {
-            let pts: Vec<(f64, f64)> = rows
-                .iter()
-                .filter(|r| r.integrator == family)
-                .map(|r| (r.mean_dt_s, r.velocity_l2_error))
-                .collect();
-            let order = slope(&pts);
-            if family == Family::CentralDifference {
-                order_cd = order;
-            }
-            report.orders.push(OrderEstimate {
-                problem,
-                integrator: family,
-                order,
-                runs: pts.len(),
-            });
-        }
+        let order_cd = orders_of(problem, rows, &mut report.orders);
         let difference = l2(&half.probe, &reference.probe);
         report.references.push(ReferenceCheck {
             problem,
@@ -478,34 +411,129 @@ pub fn run_accuracy(
                 .map(|r| r.velocity_l2_error)
                 .fold(f64::INFINITY, f64::min),
         });
-        for level in LEVELS {
-            let mut times = Vec::new();
-            for family in [
-                Family::CentralDifference,
-                Family::ImplicitFixed,
-                Family::ImplicitAdaptive,
-            ] {
-                let best = rows
-                    .iter()
-                    .filter(|r| r.integrator == family && r.velocity_l2_error <= level)
-                    .map(|r| r.wall_time_s)
-                    .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))));
-                times.push((family, best));
-            }
-            let fastest = times
-                .iter()
-                .filter_map(|(f, t)| t.map(|t| (*f, t)))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(f, _)| f);
-            report.fastest.push(FastestAt {
-                problem,
-                level,
-                wall_time_s: times,
-                fastest,
-            });
-        }
+        fastest_at_levels(problem, rows, &mut report.fastest);
     }
     Ok(report)
+}
+
+/// The problem's runs of every family against `reference`: central
+/// differences and the fixed-step implicit midpoint at each step safety,
+/// the adaptive implicit midpoint at each tolerance.
+fn run_families(
+    problem: Problem,
+    settings: &AccuracySettings,
+    reference: &Trace,
+    rows: &mut Vec<WorkPrecisionRow>,
+    progress: &mut dyn FnMut(&str),
+) -> Result<()> {
+    let cd = IntegratorSettings::CentralDifference {};
+    for &safety in &settings.safeties {
+        progress(&format!(
+            "{}: central differences at {safety}",
+            problem.label()
+        ));
+        let t = trace(problem, settings, &cd, safety)?;
+        rows.push(errors(
+            problem,
+            Family::CentralDifference,
+            safety,
+            None,
+            &t,
+            reference,
+        ));
+    }
+    for &safety in &settings.safeties {
+        progress(&format!(
+            "{}: implicit midpoint, fixed step {safety}",
+            problem.label()
+        ));
+        let t = trace(
+            problem,
+            settings,
+            &implicit(false, settings.fixed_tolerance),
+            safety,
+        )?;
+        let row = errors(
+            problem,
+            Family::ImplicitFixed,
+            safety,
+            Some(settings.fixed_tolerance),
+            &t,
+            reference,
+        );
+        rows.push(row);
+    }
+    for &tolerance in &settings.tolerances {
+        progress(&format!(
+            "{}: implicit midpoint, adaptive, tolerance {tolerance:e}",
+            problem.label()
+        ));
+        let t = trace(problem, settings, &implicit(true, tolerance), 0.4)?;
+        rows.push(errors(
+            problem,
+            Family::ImplicitAdaptive,
+            0.4,
+            Some(tolerance),
+            &t,
+            reference,
+        ));
+    }
+    Ok(())
+}
+
+/// The observed orders of the fixed-step families from `rows` (one
+/// problem's); returns central differences' order.
+fn orders_of(problem: Problem, rows: &[WorkPrecisionRow], orders: &mut Vec<OrderEstimate>) -> f64 {
+    let mut order_cd = 2.0;
+    for family in [Family::CentralDifference, Family::ImplicitFixed] {
+        let pts: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.integrator == family)
+            .map(|r| (r.mean_dt_s, r.velocity_l2_error))
+            .collect();
+        let order = slope(&pts);
+        if family == Family::CentralDifference {
+            order_cd = order;
+        }
+        orders.push(OrderEstimate {
+            problem,
+            integrator: family,
+            order,
+            runs: pts.len(),
+        });
+    }
+    order_cd
+}
+
+/// At each error level, each family's fastest run within it and the
+/// fastest family.
+fn fastest_at_levels(problem: Problem, rows: &[WorkPrecisionRow], out: &mut Vec<FastestAt>) {
+    for level in LEVELS {
+        let mut times = Vec::new();
+        for family in [
+            Family::CentralDifference,
+            Family::ImplicitFixed,
+            Family::ImplicitAdaptive,
+        ] {
+            let best = rows
+                .iter()
+                .filter(|r| r.integrator == family && r.velocity_l2_error <= level)
+                .map(|r| r.wall_time_s)
+                .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))));
+            times.push((family, best));
+        }
+        let fastest = times
+            .iter()
+            .filter_map(|(f, t)| t.map(|t| (*f, t)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(f, _)| f);
+        out.push(FastestAt {
+            problem,
+            level,
+            wall_time_s: times,
+            fastest,
+        });
+    }
 }
 
 impl AccuracyReport {
