@@ -19,7 +19,7 @@ if [[ ! -d $old ]]; then
   git -C "$here" worktree add --detach "$old" "$commit" >/dev/null
 fi
 CARGO_TARGET_DIR=$CARGO_TARGET_DIR_OLD cargo build --release --quiet --manifest-path "$old/Cargo.toml" --bin maille
-cargo build --release --quiet --manifest-path "$here/Cargo.toml" --bin maille
+cargo build --release --quiet --manifest-path "$here/Cargo.toml" -p maille-cli --bin maille
 new_bin=${CARGO_TARGET_DIR:-$here/target}/release/maille
 old_bin=$CARGO_TARGET_DIR_OLD/release/maille
 out=$(mktemp -d)

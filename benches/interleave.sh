@@ -20,7 +20,7 @@ if [[ -z ${OLD_BIN:-} ]]; then
   [[ -d $old ]] || git -C "$here" worktree add --detach "$old" "$commit" >/dev/null
   CARGO_TARGET_DIR=$old_target cargo build --release --quiet --manifest-path "$old/Cargo.toml" --bin maille
 fi
-cargo build --release --quiet --manifest-path "$here/Cargo.toml" --bin maille
+cargo build --release --quiet --manifest-path "$here/Cargo.toml" -p maille-cli --bin maille
 new_bin=${CARGO_TARGET_DIR:-$here/target}/release/maille
 old_bin=${OLD_BIN:-$old_target/release/maille}
 out=$(mktemp -d)

@@ -279,6 +279,7 @@ fn a_projection_never_creates_energy() {
         "spinning_cylinder_on_edges.toml",
     ] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
             .join("tests/scenarios")
             .join(file);
         let scenario = maille::scenario::load(&path).unwrap();

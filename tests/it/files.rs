@@ -238,7 +238,9 @@ fn shipped_scenarios_and_the_template_read_back_to_themselves() {
         assert_eq!(s, again, "{name} does not survive a round trip");
     }
     // `--print-resolved` writes what `check` resolved, and it reads back.
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/corners-400.toml");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("scenarios/corners-400.toml");
     let out = maille()
         .arg("run")
         .arg(&file)
@@ -270,6 +272,7 @@ fn shipped_scenarios_and_the_template_read_back_to_themselves() {
     for (case, (file, _)) in cases.iter().zip(PAPER_FILES) {
         let disk = maille::scenario::load(
             &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("..")
                 .join("scenarios")
                 .join(file),
         )
@@ -593,7 +596,9 @@ fn errors_point_at_dotted_quoted_and_inline_keys() {
 /// The shipped scene files (`scenarios/scenes/`) read and build.
 #[test]
 fn the_shipped_scenes_build() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/scenes");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("scenarios/scenes");
     let mut count = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
@@ -607,7 +612,6 @@ fn the_shipped_scenes_build() {
 /// The studies' tables are CSV by the `csv` crate: a case name holding a
 /// comma and a quote reads back as one field, every row as long as the
 /// header.
-#[cfg(feature = "studies")]
 #[test]
 fn study_tables_are_csv_that_reads_back() {
     use maille::studies::step_choice::{StepChoiceReport, StepChoiceRow, StepChoiceSettings};

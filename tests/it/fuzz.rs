@@ -400,7 +400,9 @@ fn mutated_sweep_plans_are_refused_or_resolve_to_distinct_checked_cases() {
     use maille::sweep::{MAX_CASES, Sweep};
     let cases = env_count("MAILLE_PLAN_CASES", 300);
     let seed = env_count("MAILLE_FUZZ_SEED", 1);
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweeps");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("scenarios/sweeps");
     let file = root.join("fuzz-plan.toml");
     let corpus = [
         std::fs::read_to_string(root.join("speed-by-support.toml")).unwrap(),

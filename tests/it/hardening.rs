@@ -608,7 +608,9 @@ fn energy_a_contact_creates_fails_the_run_naming_the_body() {
 #[test]
 fn a_ball_striking_attached_nodes_recoils_their_holder_without_creating_energy() {
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/scenes/sheet-on-frame.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join("scenarios/scenes/sheet-on-frame.toml"),
     )
     .unwrap()
     .replace("kind = \"edges\"", "kind = \"corners\"\nradius = 1.0");

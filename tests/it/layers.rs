@@ -215,7 +215,7 @@ fn the_library_s_imports_form_layers_without_loops() {
     // (`MAILLE_LAYERS_SRC` checks another tree: an older commit's `src`.)
     let src = std::env::var_os("MAILLE_LAYERS_SRC")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("src"));
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("src"));
     let mut all = Vec::new();
     files(&src, &mut all);
     let texts: Vec<(Module, String)> = all

@@ -13,7 +13,6 @@ mod folders;
 mod fuzz;
 mod hardening;
 mod implicit;
-#[cfg(feature = "large-step")]
 mod large_step;
 mod layers;
 mod link_law;
@@ -33,10 +32,10 @@ mod robustness;
 mod smith1958;
 mod stability;
 mod supports;
-#[cfg(all(feature = "scenario-files", feature = "rapier-f64"))]
+#[cfg(feature = "rapier-f64")]
 mod sweep;
 mod switches;
-#[cfg(all(feature = "large-step", feature = "rapier-f64"))]
+#[cfg(feature = "rapier-f64")]
 mod switching;
 mod symmetry;
 mod waves;

@@ -87,7 +87,9 @@ fn same_step(stored: Option<f64>, now: Option<f64>) -> bool {
 
 #[test]
 fn paper_cases_match_the_stored_reference() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference/paper.json");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("tests/reference/paper.json");
     let now = run_all();
     if std::env::var_os("MAILLE_WRITE_REFERENCE").is_some() {
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();

@@ -284,7 +284,9 @@ fn the_bisection_s_limit_lies_in_a_brute_force_scan_s_bracket() {
 /// the default case.
 #[test]
 fn the_shipped_plans_read_and_each_reading_changes_one_choice() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweeps");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("scenarios/sweeps");
     let speeds = Sweep::load(&root.join("speed-by-support.toml")).unwrap();
     assert_eq!(speeds.cases.len(), 16);
     let readings = Sweep::load(&root.join("readings.toml")).unwrap();

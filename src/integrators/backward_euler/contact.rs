@@ -4,7 +4,6 @@
 //! a node into one.
 
 use super::start::Start;
-use super::system::System;
 use crate::contact::ContactBody;
 use glam::DVec3;
 
@@ -109,12 +108,17 @@ impl<'a> Penalty<'a> {
     /// `delta` from `x` that takes no node deeper into a body than a
     /// quarter of its thinnest half-size: the penalty is convex only near
     /// the surface (deep inside, the nearest surface point jumps).
-    pub(super) fn longest_step(&self, system: &System, x: &[DVec3], delta: &[f64]) -> f64 {
+    /// `step_of(i)` is node `i`'s Newton step (`None`: constrained).
+    pub(super) fn longest_step(
+        &self,
+        x: &[DVec3],
+        step_of: impl Fn(usize) -> Option<DVec3>,
+    ) -> f64 {
         let mut top = 1.0f64;
         for _ in 0..40 {
             let deep = self.nodes.iter().any(|&i| {
                 let i = i as usize;
-                let Some(step) = system.node_step(i, delta) else {
+                let Some(step) = step_of(i) else {
                     return false;
                 };
                 let y = x[i] + top * step;

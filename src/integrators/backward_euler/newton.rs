@@ -87,7 +87,7 @@ impl Attempt<'_> {
             let top = data
                 .penalty
                 .as_ref()
-                .map_or(1.0, |p| p.longest_step(system, &x, &delta));
+                .map_or(1.0, |p| p.longest_step(&x, |i| system.node_step(i, &delta)));
             let line = Line {
                 system,
                 data,

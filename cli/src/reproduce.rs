@@ -16,8 +16,8 @@ use std::sync::atomic::AtomicBool;
 
 /// The shipped plan and its base, built in so that the command runs from
 /// any folder.
-const PLAN: &str = include_str!("../../../scenarios/sweeps/readings.toml");
-const BASE: &str = include_str!("../../../scenarios/edges-600.toml");
+const PLAN: &str = include_str!("../../scenarios/sweeps/readings.toml");
+const BASE: &str = include_str!("../../scenarios/edges-600.toml");
 
 /// The plan with its base scenario inline (`[scenario]`), standing alone;
 /// with `only` not empty, the cases of those readings alone.
