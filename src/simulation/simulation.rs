@@ -4,6 +4,7 @@ use super::perforation::supported_nodes;
 use super::summary::{Outcome, RunStatus, Summary};
 use super::{History, HistoryRow};
 use crate::coupling::rapier::convert::{quat_in, real_in, real_out, vec_in, vec_out};
+use crate::coupling::rapier::track_set::TrackSet;
 use crate::error::{MailleError, Result};
 use crate::integrators::{Integrator, StepReport};
 use crate::network::NodeSelection;
@@ -153,7 +154,7 @@ pub struct Simulation {
     /// ... and their bodies.
     pub(super) attachment_bodies: Vec<RigidBodyHandle>,
     pub(super) coupled: Vec<ColliderHandle>,
-    pub(super) tracks: Vec<crate::coupling::substeps::Track<RigidBodyHandle>>,
+    pub(super) tracks: TrackSet,
     pub(super) substep_scratch: crate::coupling::substeps::SubstepScratch,
     pub(super) contact_region: NodeSelection,
     pub(super) supports: Option<NodeSelection>,
@@ -236,7 +237,7 @@ impl Simulation {
             attachments,
             attachment_bodies,
             coupled,
-            tracks: Vec::new(),
+            tracks: TrackSet::default(),
             substep_scratch: Default::default(),
             contact_region,
             supports,
@@ -419,33 +420,7 @@ impl Simulation {
         // What rapier is handed, to restore after its step (advanced poses:
         // the velocity that lands each body where the sheet saw it, then
         // the body's own velocity back).
-        let mut pending: Vec<Handed> = Vec::new();
-        for t in &self.tracks {
-            let Some(rb) = t.handle.and_then(|h| self.world.bodies.get_mut(h)) else {
-                continue;
-            };
-            if !rb.is_dynamic() {
-                continue;
-            }
-            if advanced {
-                // rapier adds gravity before it moves the body
-                let linvel = (t.body.center_of_mass - t.start_com) / dt - t.gravity * dt;
-                let angvel = (t.body.rotation * t.start_rotation.inverse()).to_scaled_axis() / dt;
-                rb.set_linvel(vec_out(linvel), true);
-                rb.set_angvel(vec_out(angvel), true);
-                pending.push((
-                    t.handle,
-                    linvel,
-                    angvel,
-                    t.body.linvel,
-                    t.body.angvel,
-                    t.gravity * dt,
-                ));
-            } else if t.impulse != DVec3::ZERO || t.angular_impulse != DVec3::ZERO {
-                rb.apply_impulse(vec_out(t.impulse), true);
-                rb.apply_torque_impulse(vec_out(t.angular_impulse), true);
-            }
-        }
+        self.tracks.hand_back(&mut self.world.bodies, dt, advanced);
         // The integrator may have taken less than asked (an adaptive one
         // cuts): rapier follows. (With attached nodes the sheet fills the
         // step instead: their bodies were moved over all of it.)
@@ -469,35 +444,20 @@ impl Simulation {
         };
         // (With advanced poses the bodies' own velocities are the ones
         // restored after rapier's step: measured with those.)
-        let set = |sim: &mut Self, pick: fn(&Handed) -> (DVec3, DVec3)| {
-            for p in &pending {
-                if let Some(rb) = p.0.and_then(|h| sim.world.bodies.get_mut(h)) {
-                    let (v, w) = pick(p);
-                    rb.set_linvel(vec_out(v), true);
-                    rb.set_angvel(vec_out(w), true);
-                }
-            }
-        };
         let before = if self.scenario.bodies.is_empty() && self.projectiles.len() == 1 {
             None
-        } else if pending.is_empty() {
+        } else if !self.tracks.handed() {
             Some(body_energy(self))
         } else {
-            set(self, |p| (p.3, p.4));
+            self.tracks
+                .show_own_velocities(&mut self.world.bodies, true);
             let e = body_energy(self);
-            set(self, |p| (p.1, p.2));
+            self.tracks
+                .show_own_velocities(&mut self.world.bodies, false);
             Some(e)
         };
         self.world.step();
-        for (handle, linvel, angvel, v, w, kick) in pending {
-            if let Some(rb) = handle.and_then(|h| self.world.bodies.get_mut(h)) {
-                // (what rapier changed beyond its own gravity kick)
-                let extra = vec_in(rb.linvel()) - linvel - kick;
-                let extra_spin = vec_in(rb.angvel()) - angvel;
-                rb.set_linvel(vec_out(v + extra), true);
-                rb.set_angvel(vec_out(w + extra_spin), true);
-            }
-        }
+        self.tracks.finish(&mut self.world.bodies);
         if let Some(before) = before {
             let loss = before - body_energy(self);
             self.rigid_contact_loss += loss;
@@ -534,7 +494,7 @@ impl Simulation {
     /// The scenario's name of the body of `handle`: `projectiles[k]` or
     /// `bodies[k]`.
     fn track_name(&self, handle: RigidBodyHandle) -> Option<String> {
-        let k = self.tracks.iter().position(|t| t.handle == Some(handle))?;
+        let k = self.tracks.position(handle)?;
         Some(self.body_name(k))
     }
 
@@ -562,6 +522,7 @@ impl Simulation {
             } => {
                 let named = self
                     .tracks
+                    .tracks
                     .iter()
                     .enumerate()
                     .min_by(|a, b| {
@@ -584,58 +545,6 @@ impl Simulation {
         }
     }
 
-    fn gather_tracks(&mut self) -> Result<()> {
-        use crate::coupling::rapier::shape::{
-            contact_body_of, immovable_body_at, place_shape, refresh_body, shape_in_body,
-        };
-        // The same colliders every step: the tracks are refreshed in place
-        // (no allocation per step), built once.
-        let built = self.tracks.len() == self.coupled.len();
-        if !built {
-            self.tracks.clear();
-        }
-        for (k, &handle) in self.coupled.iter().enumerate() {
-            let collider = self.world.colliders.get(handle).ok_or_else(|| {
-                MailleError::Body(format!("collider {handle:?} is not in the collider set"))
-            })?;
-            let parent = collider.parent().and_then(|h| self.world.bodies.get(h));
-            if built {
-                let t = &mut self.tracks[k];
-                match parent {
-                    Some(rb) => refresh_body(&mut t.body, rb),
-                    None => {
-                        let shapes = std::mem::take(&mut t.body.shapes);
-                        t.body = immovable_body_at(collider);
-                        t.body.shapes = shapes;
-                    }
-                }
-                let mut shape = t.body.shapes.pop().expect("one shape a track");
-                place_shape(&mut shape, collider, &t.body);
-                t.body.shapes.push(shape);
-                t.start_com = t.body.center_of_mass;
-                t.start_rotation = t.body.rotation;
-                t.impulse = DVec3::ZERO;
-                t.angular_impulse = DVec3::ZERO;
-                continue;
-            }
-            let mut body = match parent {
-                Some(rb) => contact_body_of(rb),
-                None => immovable_body_at(collider),
-            };
-            let shape = shape_in_body(collider, &body);
-            body.shapes.push(shape);
-            let mut track = crate::coupling::substeps::Track::new(
-                collider.parent(),
-                parent.is_some_and(|rb| rb.is_dynamic()),
-                body,
-                DVec3::ZERO,
-            );
-            track.sheets.push(0);
-            self.tracks.push(track);
-        }
-        Ok(())
-    }
-
     /// One step of sheet and rapier on the shared clock; also checks the end
     /// conditions. Errors when the run goes unstable.
     ///
@@ -644,7 +553,8 @@ impl Simulation {
     pub fn step(&mut self) -> Result<StepReport> {
         let start = Instant::now();
         let t = self.sheet.time();
-        self.gather_tracks()?;
+        self.tracks
+            .follow_colliders(&self.coupled, &self.world.bodies, &self.world.colliders)?;
         let dt = self.choose_step(t)?;
         let (report, taken) = self.substep(dt)?;
         let dt = self.hand_back_and_step(dt, taken, !self.attachments.is_empty(), t)?;
@@ -661,6 +571,7 @@ impl Simulation {
     fn choose_step(&self, t: f64) -> Result<f64> {
         let end = &self.scenario.end;
         let dt_rule = self
+            .tracks
             .tracks
             .iter()
             .map(|t| t.body.crossing_step())
@@ -690,10 +601,9 @@ impl Simulation {
         for (held, handle) in self.attachments.iter_mut().zip(&self.attachment_bodies) {
             let track = self
                 .tracks
-                .iter()
-                .position(|t| t.handle == Some(*handle))
+                .position(*handle)
                 .expect("scene bodies are coupled");
-            self.tracks[track].holds = true;
+            self.tracks.tracks[track].holds = true;
             held.track = track;
         }
         let mut sheets = [crate::coupling::substeps::SubstepSheet {
@@ -708,7 +618,7 @@ impl Simulation {
         }];
         let advanced = !self.attachments.is_empty();
         let g = self.scenario.gravity;
-        for t in &mut self.tracks {
+        for t in &mut self.tracks.tracks {
             t.gravity = if advanced && t.dynamic {
                 g
             } else {
@@ -716,7 +626,7 @@ impl Simulation {
             };
         }
         let outcome = crate::coupling::substeps::run_substeps(
-            &mut self.tracks,
+            &mut self.tracks.tracks,
             &mut sheets,
             1,
             dt,
@@ -1072,8 +982,3 @@ fn fraction(flags: &[bool]) -> f64 {
     }
     flags.iter().filter(|&&s| s).count() as f64 / flags.len() as f64
 }
-
-/// A body handed to rapier with advanced poses: its handle, the velocity
-/// and spin handed, its own velocity and spin to restore, and the gravity
-/// kick rapier adds in its step.
-type Handed = (Option<RigidBodyHandle>, DVec3, DVec3, DVec3, DVec3, DVec3);

@@ -19,6 +19,7 @@ pub(crate) mod convert;
 mod pipeline;
 pub(crate) mod shape;
 mod sheet_set;
+pub(crate) mod track_set;
 
 pub use pipeline::{
     ChainMailPipeline, PipelineParameters, PipelineReport, PoseMode, SheetStepReport,

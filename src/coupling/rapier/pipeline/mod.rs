@@ -3,25 +3,26 @@
 //!
 //! ```text
 //! reach::sheet_boxes → near: near_colliders → settle_mass_properties → track_colliders → track_holders
-//!   → mode: choose_kinds → substeps → substep::run_sheets → hand_back: hand_back → warn_melting
+//!   → mode: choose_kinds → substeps → substep::run_sheets → TrackSet::hand_back → warnings::warn_melting
 //! (rapier's step)
-//! finish
+//! finish (TrackSet::finish)
 //! ```
 
-mod hand_back;
 mod mode;
 mod near;
 mod reach;
 mod substep;
+mod warnings;
 
-use super::convert::{real_in, vec_in, vec_out};
+use super::convert::{real_in, vec_in};
+use super::track_set::TrackSet;
 use super::{SheetSet, check_shape};
 use crate::coupling::step_mode::{StepKind, StepReason};
-use crate::coupling::substeps::{SubstepScratch, Track};
+use crate::coupling::substeps::SubstepScratch;
 use crate::error::{MailleError, Result};
 use crate::rapier::prelude::{
     BroadPhaseBvh, ColliderHandle, ColliderSet, IntegrationParameters, NarrowPhase, PhysicsWorld,
-    RigidBodyHandle, RigidBodySet,
+    RigidBodySet,
 };
 use glam::DVec3;
 use mode::choose_kinds;
@@ -115,15 +116,6 @@ pub struct SheetStepReport {
     pub iterations: u32,
 }
 
-/// What [`ChainMailPipeline::finish`] restores after rapier's step.
-struct Pending {
-    handle: RigidBodyHandle,
-    linvel_handed: DVec3,
-    angvel_handed: DVec3,
-    linvel: DVec3,
-    angvel: DVec3,
-}
-
 /// Steps the sheets of a [`SheetSet`] against a rapier world, in the manner
 /// of salva's `FluidsPipeline`.
 ///
@@ -161,8 +153,7 @@ pub struct ChainMailPipeline {
     /// The settings.
     pub params: PipelineParameters,
     coupled: Vec<ColliderHandle>,
-    tracks: Vec<Track<RigidBodyHandle>>,
-    pending: Vec<Pending>,
+    tracks: TrackSet,
     substep_scratch: SubstepScratch,
     warned_cap: bool,
     /// The sheets whose melting warning was given.
@@ -259,7 +250,7 @@ impl ChainMailPipeline {
         narrow_phase: &NarrowPhase,
     ) -> Result<PipelineReport> {
         let mut report = PipelineReport::default();
-        if !self.pending.is_empty() {
+        if self.tracks.handed() {
             return Err(MailleError::Body(
                 "the last rapier step was not finished: call ChainMailPipeline::finish(&mut bodies) \
                  after rapier's step (or use step_world, which does all three)"
@@ -285,11 +276,12 @@ impl ChainMailPipeline {
         let fastest_near =
             self.track_colliders(candidates, &reach, bodies, &world, &mut report.warnings)?;
         self.track_holders(sheets, bodies, narrow_phase, gravity)?;
-        report.bodies_near = self.tracks.len();
+        report.bodies_near = self.tracks.tracks.len();
         let mut kinds = choose_kinds(sheets, &fastest_near, dt)?;
         let n = self.substeps(sheets, &mut kinds, &fastest_near, dt, &mut report.warnings)?;
         self.run_sheets(sheets, &kinds, n, dt / n as f64, &mut report)?;
-        self.hand_back(bodies, dt);
+        let advanced = self.params.pose_mode == PoseMode::Advanced;
+        self.tracks.hand_back(bodies, dt, advanced);
         self.warn_melting(sheets, &mut report.warnings);
         self.steps += 1;
         Ok(report)
@@ -298,41 +290,13 @@ impl ChainMailPipeline {
     /// After rapier's step: gives each body the velocity the sheets' substeps
     /// left it, plus what rapier's own contacts and joints changed.
     pub fn finish(&mut self, bodies: &mut RigidBodySet) {
-        for p in self.pending.drain(..) {
-            if let Some(rb) = bodies.get_mut(p.handle) {
-                let extra = vec_in(rb.linvel()) - p.linvel_handed;
-                let extra_spin = vec_in(rb.angvel()) - p.angvel_handed;
-                rb.set_linvel(vec_out(p.linvel + extra), true);
-                rb.set_angvel(vec_out(p.angvel + extra_spin), true);
-            }
-        }
+        self.tracks.finish(bodies);
     }
 }
 
 /// A collider handle as a sortable key.
 fn key(handle: ColliderHandle) -> (u32, u32) {
     handle.into_raw_parts()
-}
-
-/// Which of `tracks` follows `body`.
-fn track_index(tracks: &[Track<RigidBodyHandle>], body: RigidBodyHandle) -> Option<usize> {
-    tracks.iter().position(|t| t.handle == Some(body))
-}
-
-/// The track of rigid body `handle`, with no shape yet.
-fn track_of(
-    handle: RigidBodyHandle,
-    rb: &crate::rapier::prelude::RigidBody,
-    gravity: DVec3,
-) -> Track<RigidBodyHandle> {
-    let body = super::shape::contact_body_of(rb);
-    let dynamic = rb.is_dynamic();
-    let gravity = if dynamic {
-        gravity * real_in(rb.gravity_scale())
-    } else {
-        DVec3::ZERO
-    };
-    Track::new(Some(handle), dynamic, body, gravity)
 }
 
 /// Refuses a scene whose speed cap would clip a body faster than it:

@@ -98,7 +98,7 @@ impl ChainMailPipeline {
                 preferred = preferred.min(integrator.preferred_step(sheet));
             }
         }
-        for t in &self.tracks {
+        for t in &self.tracks.tracks {
             if t.sheets.iter().any(|&k| kinds[k].0 == StepKind::Explicit) {
                 preferred = preferred.min(t.body.crossing_step());
             }

@@ -2,7 +2,7 @@
 //! the tracks of their bodies and of the bodies holding attached nodes.
 
 use super::reach::SheetBoxes;
-use super::{ChainMailPipeline, key, track_index, track_of};
+use super::{ChainMailPipeline, key};
 use crate::coupling::rapier::convert::{real_in, vec_in, vec_out};
 use crate::coupling::rapier::shape::{immovable_body_at, shape_in_body};
 use crate::coupling::rapier::sheet_set::SheetSet;
@@ -82,7 +82,7 @@ impl ChainMailPipeline {
         warnings: &mut Vec<Warning>,
     ) -> Result<Vec<f64>> {
         let (gravity, dt) = (world.gravity, world.dt);
-        self.tracks.clear();
+        self.tracks.tracks.clear();
         self.fastest = 0.0;
         let mut fastest_near = vec![0.0_f64; reach.boxes.len()];
         let cap = real_in(world.params.max_linear_velocity());
@@ -168,21 +168,18 @@ impl ChainMailPipeline {
         gravity: DVec3,
         near: Vec<usize>,
     ) {
+        let tracks = &mut self.tracks;
         let track = match parent {
             Some((h, rb)) => {
-                let at = match self.tracks.iter().position(|t| t.handle == Some(h)) {
-                    Some(at) => at,
-                    None => {
-                        self.tracks.push(track_of(h, rb, gravity));
-                        self.tracks.len() - 1
-                    }
-                };
-                &mut self.tracks[at]
+                let at = tracks.of_body(h, rb, gravity);
+                &mut tracks.tracks[at]
             }
             None => {
                 let body = immovable_body_at(collider);
-                self.tracks.push(Track::new(None, false, body, DVec3::ZERO));
-                self.tracks.last_mut().expect("just pushed")
+                tracks
+                    .tracks
+                    .push(Track::new(None, false, body, DVec3::ZERO));
+                tracks.tracks.last_mut().expect("just pushed")
             }
         };
         let shape = shape_in_body(collider, &track.body);
@@ -225,21 +222,16 @@ impl ChainMailPipeline {
                         a.body
                     )));
                 };
-                let at = match track_index(&self.tracks, a.body) {
-                    Some(at) => at,
-                    None => {
-                        self.tracks.push(track_of(a.body, rb, gravity));
-                        self.tracks.len() - 1
-                    }
-                };
-                self.tracks[at].holds = true;
+                let at = self.tracks.of_body(a.body, rb, gravity);
+                let track = &mut self.tracks.tracks[at];
+                track.holds = true;
                 let touching = rb.colliders().iter().any(|&c| {
                     narrow_phase
                         .contact_pairs_with(c)
                         .any(|pair| pair.has_any_active_contact())
                 });
-                if touching && self.tracks[at].dynamic {
-                    self.tracks[at].supported = true;
+                if touching && track.dynamic {
+                    track.supported = true;
                 }
             }
         }

@@ -3,7 +3,7 @@
 //! tracks.
 
 use super::mode::Kind;
-use super::{ChainMailPipeline, PipelineReport, PoseMode, SheetStepReport, track_index};
+use super::{ChainMailPipeline, PipelineReport, PoseMode, SheetStepReport};
 use crate::coupling::rapier::sheet_set::SheetSet;
 use crate::coupling::step_mode::StepKind;
 use crate::coupling::substeps::{SubstepSheet, TrackAttachment, run_substeps};
@@ -33,7 +33,7 @@ impl ChainMailPipeline {
                 s.attachments
                     .iter()
                     .map(|a| TrackAttachment {
-                        track: track_index(&self.tracks, a.body).expect("tracked above"),
+                        track: self.tracks.position(a.body).expect("tracked above"),
                         nodes: a.nodes.clone(),
                         local: a.local.clone(),
                     })
@@ -60,7 +60,7 @@ impl ChainMailPipeline {
             })
             .collect();
         let outcome = run_substeps(
-            &mut self.tracks,
+            &mut self.tracks.tracks,
             &mut views,
             n,
             h,
