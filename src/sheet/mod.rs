@@ -4,16 +4,22 @@
 //! accumulators, supports, totals), its link schedule (`schedule.rs`: the
 //! links in segments, and how a step is shared among threads) and its
 //! execution (`execution.rs`: the threads of `team.rs`, the awake range of
-//! `rest.rs`, the vector path). The stages of a step (`stages.rs`) are
-//! passes of the kernels in `link_pass.rs` and `node_pass.rs`, shared by
-//! every integrator.
+//! `rest.rs`, the vector path). The stages of a step (`stages.rs`) run the
+//! phases that live beside their kernels (`LinkPhase` in `link_phase.rs` beside `link_pass.rs`,
+//! `KickDriftPhase` and `HeatKickPhase` in `node_phase.rs` beside
+//! `node_pass.rs`), shared by
+//! every integrator; what they add to the totals and the ledger is booked
+//! in `booking.rs`.
 
+mod booking;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 mod checkpoint;
 mod execution;
 mod lanes;
 mod link_pass;
+mod link_phase;
 mod node_pass;
+mod node_phase;
 mod parts;
 mod rest;
 mod schedule;
@@ -22,10 +28,10 @@ mod stages;
 mod state;
 mod team;
 
+pub(crate) use booking::LinkPass;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub(crate) use checkpoint::SheetCheckpoint;
 pub use link_pass::LANES;
 pub use sheet::Sheet;
-pub(crate) use stages::LinkPass;
 pub(crate) use state::ExternalTerms;
 pub use state::{RuptureEvent, SheetTotals};

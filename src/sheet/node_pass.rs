@@ -16,10 +16,19 @@
 use super::link_pass::{LANES, Lanes};
 use crate::contact::Candidate;
 use glam::DVec3;
+use std::ops::Range;
 
 /// Nodes per block of the node sums (strips of threads are cut at block
 /// boundaries).
 pub(crate) const NODE_BLOCK: usize = 512;
+
+/// The blocks of `nodes` (node indices), as a range of block indices.
+pub(super) fn blocks_of(nodes: &Range<usize>) -> Range<usize> {
+    if nodes.is_empty() {
+        return 0..0;
+    }
+    nodes.start / NODE_BLOCK..nodes.end.div_ceil(NODE_BLOCK)
+}
 
 /// What a kick–drift adds up over a block.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -117,6 +117,12 @@ impl Rest {
     }
 }
 
+/// `a ∩ b`.
+pub(super) fn intersect(a: &Range<usize>, b: &Range<usize>) -> Range<usize> {
+    let start = a.start.max(b.start);
+    start..a.end.min(b.end).max(start)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
