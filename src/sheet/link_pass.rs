@@ -136,14 +136,55 @@ impl Default for Scratch {
     }
 }
 
+/// What one compiled link pass does: its link law and which of its parts
+/// run. One type per case the step meets ([`Pass`]), so each case is its
+/// own compiled pass with the parts that are off compiled out.
+pub(crate) trait PassConfig: Send + Sync + 'static {
+    /// The link law.
+    type Law: LinkLaw;
+    /// An explicit pass: the links' new state in place and ruptures
+    /// recorded (else a trial pass of the implicit iteration).
+    const EXPLICIT: bool;
+    /// The flow rule (and rupture) is on and `Δt > 0`.
+    const PLASTIC: bool;
+    /// Heat goes to the nodes.
+    const THERMAL: bool;
+    /// Conduction.
+    const CONDUCT: bool;
+}
+
+/// The [`PassConfig`] of law `L` with the parts `EXPLICIT`, `PLASTIC`,
+/// `THERMAL` and `CONDUCT`.
+pub(crate) struct Pass<
+    L,
+    const EXPLICIT: bool,
+    const PLASTIC: bool,
+    const THERMAL: bool,
+    const CONDUCT: bool,
+>(std::marker::PhantomData<L>);
+
+impl<
+    L: LinkLaw,
+    const EXPLICIT: bool,
+    const PLASTIC: bool,
+    const THERMAL: bool,
+    const CONDUCT: bool,
+> PassConfig for Pass<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>
+{
+    type Law = L;
+    const EXPLICIT: bool = EXPLICIT;
+    const PLASTIC: bool = PLASTIC;
+    const THERMAL: bool = THERMAL;
+    const CONDUCT: bool = CONDUCT;
+}
+
 /// Evaluates the `len ≤ SEGMENT` links of one segment into `scratch` (and,
 /// explicit, their new state in place; trial, into `trial`). Ruptures go to
 /// `ruptured`: the link's offset within the segment, and the fraction of
 /// the step at which its plastic strain crossed `Ep*` (linearly
 /// interpolated).
 ///
-/// `PLASTIC`: the flow rule (and rupture) is on and `Δt > 0`. `THERMAL`:
-/// heat goes to the nodes. `CONDUCT`: conduction.
+/// `C` says which law and which parts run ([`PassConfig`]).
 ///
 /// Compiled on its own for each vector path (not inlined into the pass
 /// that calls it): its registers are then allocated for the kernel alone,
@@ -153,13 +194,7 @@ impl Default for Scratch {
 /// with the same kernel source at 4e63adc, spills in the lane operations).
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn evaluate_segment<
-    L: LinkLaw,
-    const EXPLICIT: bool,
-    const PLASTIC: bool,
-    const THERMAL: bool,
-    const CONDUCT: bool,
->(
+pub(crate) fn evaluate_segment<C: PassConfig>(
     p: &LinkParameters,
     len: usize,
     nodes: &SegmentNodes<'_>,
@@ -168,7 +203,7 @@ pub(crate) fn evaluate_segment<
     scratch: &mut Scratch,
     ruptured: &mut Vec<(u32, f64)>,
 ) -> SegmentSums {
-    crate::simd::call(SegmentKernel::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT> {
+    crate::simd::call(SegmentKernel::<C> {
         p,
         len,
         nodes,
@@ -182,17 +217,7 @@ pub(crate) fn evaluate_segment<
 
 /// [`evaluate_segment`]'s arguments, as the kernel each vector path
 /// compiles on its own.
-struct SegmentKernel<
-    'a,
-    'n,
-    'l,
-    't,
-    L,
-    const EXPLICIT: bool,
-    const PLASTIC: bool,
-    const THERMAL: bool,
-    const CONDUCT: bool,
-> {
+struct SegmentKernel<'a, 'n, 'l, 't, C> {
     p: &'a LinkParameters,
     len: usize,
     nodes: &'a SegmentNodes<'n>,
@@ -200,21 +225,14 @@ struct SegmentKernel<
     trial: Option<&'a mut SegmentTrial<'t>>,
     scratch: &'a mut Scratch,
     ruptured: &'a mut Vec<(u32, f64)>,
-    _law: std::marker::PhantomData<L>,
+    _law: std::marker::PhantomData<C>,
 }
 
-impl<
-    L: LinkLaw,
-    const EXPLICIT: bool,
-    const PLASTIC: bool,
-    const THERMAL: bool,
-    const CONDUCT: bool,
-> crate::simd::Kernel for SegmentKernel<'_, '_, '_, '_, L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>
-{
+impl<C: PassConfig> crate::simd::Kernel for SegmentKernel<'_, '_, '_, '_, C> {
     type Output = SegmentSums;
     #[inline(always)]
     fn call(self) -> SegmentSums {
-        segment_kernel::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(
+        segment_kernel::<C>(
             self.p,
             self.len,
             self.nodes,
@@ -236,13 +254,7 @@ impl<
 /// would show it).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn segment_kernel<
-    L: LinkLaw,
-    const EXPLICIT: bool,
-    const PLASTIC: bool,
-    const THERMAL: bool,
-    const CONDUCT: bool,
->(
+fn segment_kernel<C: PassConfig>(
     p: &LinkParameters,
     len: usize,
     nodes: &SegmentNodes<'_>,
@@ -295,17 +307,17 @@ fn segment_kernel<
             plastic_strain: V8::load(links.plastic_strain, k),
             area_over_length: V8::load(links.area_over_length, k),
         };
-        let out = chunk::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(p, input, &mut sums);
+        let out = chunk::<C>(p, input, &mut sums);
         for j in 0..3 {
             out.force[j].store(&mut scratch.force[j], k);
         }
-        if THERMAL {
+        if C::THERMAL {
             out.heat_a.store(&mut scratch.heat_a, k);
             out.heat_b.store(&mut scratch.heat_b, k);
         }
-        if EXPLICIT {
+        if C::EXPLICIT {
             out.strain.store(links.strain, k);
-            if PLASTIC {
+            if C::PLASTIC {
                 out.plastic_strain.store(links.plastic_strain, k);
             }
         } else if let Some(t) = trial.as_deref_mut() {
@@ -313,7 +325,7 @@ fn segment_kernel<
             mask_lanes(out.ruptured).store(t.ruptured, k);
         }
         if out.ruptured != 0 {
-            if EXPLICIT {
+            if C::EXPLICIT {
                 out.area_over_length.store(links.area_over_length, k);
             }
             let (old, new) = if p.rupture_on_strain {
@@ -345,17 +357,17 @@ fn segment_kernel<
             plastic_strain: load(links.plastic_strain, 0.0),
             area_over_length: load(links.area_over_length, 0.0),
         };
-        let out = chunk::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(p, input, &mut sums);
+        let out = chunk::<C>(p, input, &mut sums);
         for j in 0..3 {
             out.force[j].store_partial(&mut scratch.force[j], k, n);
         }
-        if THERMAL {
+        if C::THERMAL {
             out.heat_a.store_partial(&mut scratch.heat_a, k, n);
             out.heat_b.store_partial(&mut scratch.heat_b, k, n);
         }
-        if EXPLICIT {
+        if C::EXPLICIT {
             out.strain.store_partial(links.strain, k, n);
-            if PLASTIC {
+            if C::PLASTIC {
                 out.plastic_strain.store_partial(links.plastic_strain, k, n);
             }
         } else if let Some(t) = trial {
@@ -363,7 +375,7 @@ fn segment_kernel<
             mask_lanes(out.ruptured).store_partial(t.ruptured, k, n);
         }
         if out.ruptured != 0 {
-            if EXPLICIT {
+            if C::EXPLICIT {
                 out.area_over_length
                     .store_partial(links.area_over_length, k, n);
             }
@@ -470,23 +482,13 @@ impl LaneSums {
 
 /// The link law of the module comment on one chunk.
 #[inline(always)]
-fn chunk<
-    L: LinkLaw,
-    const EXPLICIT: bool,
-    const PLASTIC: bool,
-    const THERMAL: bool,
-    const CONDUCT: bool,
->(
-    p: &LinkParameters,
-    c: ChunkIn,
-    sums: &mut LaneSums,
-) -> ChunkOut {
+fn chunk<C: PassConfig>(p: &LinkParameters, c: ChunkIn, sums: &mut LaneSums) -> ChunkOut {
     let youngs = p.youngs;
     let zero = V8::splat(0.0);
     let d = [c.xb[0] - c.xa[0], c.xb[1] - c.xa[1], c.xb[2] - c.xa[2]];
     let stretch_sq = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * c.inv_rest_length_sq;
-    let strain = stretch_sq.map(L::strain);
-    let flow = if EXPLICIT {
+    let strain = stretch_sq.map(C::Law::strain);
+    let flow = if C::EXPLICIT {
         0.5 * (c.strain + strain)
     } else {
         strain
@@ -496,11 +498,11 @@ fn chunk<
     let mut new = old;
     let mut heat = zero;
     let mut ruptured = M8::none();
-    if PLASTIC {
+    if C::PLASTIC {
         // No link yields below the yield stress of the hottest node: most
         // chunks stop at this test.
         let s_flow = youngs * (flow - old);
-        let kappa_sq = flow.map(|e| L::cauchy_factor_sq(L::stretch_sq(e)));
+        let kappa_sq = flow.map(|e| C::Law::cauchy_factor_sq(C::Law::stretch_sq(e)));
         let sigma_sq = kappa_sq * s_flow * s_flow;
         let stressed = s_flow.gt(zero);
         if stressed.and(sigma_sq.gt(V8::splat(p.yield_floor_sq))).any() {
@@ -526,7 +528,7 @@ fn chunk<
                 ruptured = flows.and(measure.gt(V8::splat(p.rupture_strain)));
                 if ruptured.any() {
                     sums.released = sums.released
-                        + released::<EXPLICIT>(
+                        + released::<C>(
                             ruptured,
                             volume,
                             youngs,
@@ -538,7 +540,7 @@ fn chunk<
             }
         }
     }
-    let ep_force = if EXPLICIT {
+    let ep_force = if C::EXPLICIT {
         new
     } else {
         old + p.phi * (new - old)
@@ -546,12 +548,12 @@ fn chunk<
     let elastic = (strain - ep_force).max(zero);
     let stress = youngs * elastic;
     let aol = c.area_over_length;
-    let mut coef = aol * stress * stretch_sq.map(L::force_factor);
+    let mut coef = aol * stress * stretch_sq.map(C::Law::force_factor);
     let mut energy = volume * (0.5 * stress * elastic);
     // Slack links count with their taut stiffness: they may be taut next step.
     let taut = stretch_sq.max(V8::splat(1.0));
     let tangent = V8(std::array::from_fn(|l| {
-        L::tangent(youngs, taut.0[l], stress.0[l])
+        C::Law::tangent(youngs, taut.0[l], stress.0[l])
     }));
     let mut stiffness = aol * tangent;
     // A link that ruptures carries, stores and conducts nothing from now on.
@@ -567,10 +569,10 @@ fn chunk<
     sums.stiffness = sums.stiffness.max(stiffness);
     let force = [coef * d[0], coef * d[1], coef * d[2]];
     let (mut heat_a, mut heat_b) = (zero, zero);
-    if THERMAL {
+    if C::THERMAL {
         let mut conducted = zero;
         // Equal end temperatures conduct nothing: most of a cold sheet.
-        if CONDUCT && c.theta_b.ne(c.theta_a).any() {
+        if C::CONDUCT && c.theta_b.ne(c.theta_a).any() {
             conducted = keep
                 * (p.conductivity_dt * c.area_over_length * (c.theta_b - c.theta_a)
                     / stretch_sq.sqrt());
@@ -595,7 +597,7 @@ fn chunk<
 /// step's plastic heat (a trial, which carries no force over the step).
 #[cold]
 #[inline(never)]
-fn released<const EXPLICIT: bool>(
+fn released<C: PassConfig>(
     ruptured: M8,
     volume: V8,
     youngs: f64,
@@ -603,7 +605,7 @@ fn released<const EXPLICIT: bool>(
     heat: V8,
 ) -> V8 {
     let r = V8(std::array::from_fn(|l| {
-        if EXPLICIT {
+        if C::EXPLICIT {
             volume.0[l] * stored_energy_density(youngs, flow.0[l], new.0[l])
         } else {
             volume.0[l] * stored_energy_density(youngs, start.0[l], old.0[l]) - heat.0[l]

@@ -5,13 +5,12 @@
 
 use super::execution::Workspace;
 use super::link_pass::{
-    LANES, LinkParameters, SegmentLinks, SegmentNodes, SegmentSums, SegmentTrial, evaluate_segment,
-    scatter,
+    LANES, LinkParameters, PassConfig, SegmentLinks, SegmentNodes, SegmentSums, SegmentTrial,
+    evaluate_segment, scatter,
 };
 use super::node_pass::{BlockedHeatKick, HeatKick, HeatKickNodes, MeasureSums};
 use super::parts::Parts;
 use super::rest::intersect;
-use crate::material::LinkLaw;
 use crate::simd::Phase;
 use std::ops::Range;
 
@@ -24,14 +23,7 @@ fn clear(arrays: &mut [&mut [f64]; 4], r: Range<usize>) {
 }
 
 /// The link pass's share of a thread (see `link_pass.rs`).
-pub(super) struct LinkPhase<
-    'a,
-    L,
-    const EXPLICIT: bool,
-    const PLASTIC: bool,
-    const THERMAL: bool,
-    const CONDUCT: bool,
-> {
+pub(super) struct LinkPhase<'a, C> {
     pub(super) p: &'a LinkParameters,
     pub(super) plan: &'a super::schedule::Plan,
     pub(super) segments: &'a [super::schedule::Segment],
@@ -61,17 +53,10 @@ pub(super) struct LinkPhase<
     pub(super) mass_classes: &'a super::state::MassClasses,
     pub(super) inv_mass: &'a [f64],
     pub(super) measure_sums: Parts<'a, MeasureSums>,
-    pub(super) law: std::marker::PhantomData<L>,
+    pub(super) law: std::marker::PhantomData<C>,
 }
 
-impl<
-    L: LinkLaw,
-    const EXPLICIT: bool,
-    const PLASTIC: bool,
-    const THERMAL: bool,
-    const CONDUCT: bool,
-> Phase for LinkPhase<'_, L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>
-{
+impl<C: PassConfig> Phase for LinkPhase<'_, C> {
     #[inline(always)]
     fn run(&self, m: usize) {
         let (plan, segments) = (self.plan, self.segments);
@@ -126,7 +111,7 @@ impl<
                         plastic_strain: &mut ep[o.clone()],
                         area_over_length: &mut ao[o.clone()],
                     };
-                    let mut trial = (!EXPLICIT).then(|| SegmentTrial {
+                    let mut trial = (!C::EXPLICIT).then(|| SegmentTrial {
                         plastic_strain: &mut tep[o.clone()],
                         ruptured: &mut tr[o.clone()],
                     });
@@ -152,7 +137,7 @@ impl<
                 len,
                 strip.clone(),
                 [&mut *fx, &mut *fy, &mut *fz],
-                if THERMAL { Some(&mut *q) } else { None },
+                if C::THERMAL { Some(&mut *q) } else { None },
             );
             if let Some(hk) = &self.kick {
                 // Whole chunks of the nodes no later link reaches.
@@ -195,14 +180,7 @@ impl<
     }
 }
 
-impl<
-    L: LinkLaw,
-    const EXPLICIT: bool,
-    const PLASTIC: bool,
-    const THERMAL: bool,
-    const CONDUCT: bool,
-> LinkPhase<'_, L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>
-{
+impl<C: PassConfig> LinkPhase<'_, C> {
     /// The rest geometry of the `len` links from `l` of `segment`: shared
     /// by the segment's links, or their own.
     #[inline(always)]
@@ -229,7 +207,7 @@ impl<
         trial: Option<&mut SegmentTrial<'_>>,
         w: &mut Workspace,
     ) -> SegmentSums {
-        evaluate_segment::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(
+        evaluate_segment::<C>(
             self.p,
             len,
             nodes,
@@ -266,11 +244,11 @@ impl<
             plastic_strain: &mut gh.plastic_strain[..len],
             area_over_length: &mut gh.area_over_length[..len],
         };
-        let mut trial = (!EXPLICIT).then(|| SegmentTrial {
+        let mut trial = (!C::EXPLICIT).then(|| SegmentTrial {
             plastic_strain: &mut gh.trial_plastic_strain[..len],
             ruptured: &mut gh.trial_ruptured[..len],
         });
-        evaluate_segment::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT>(
+        evaluate_segment::<C>(
             self.p,
             len,
             nodes,
@@ -291,7 +269,7 @@ impl<
         let (awake, reach) = (&self.awake, &self.reach);
         let loaded = |i: &usize| {
             let k = *i - strip.start;
-            fx[k] != 0.0 || fy[k] != 0.0 || fz[k] != 0.0 || (THERMAL && q[k] != 0.0)
+            fx[k] != 0.0 || fy[k] != 0.0 || fz[k] != 0.0 || (C::THERMAL && q[k] != 0.0)
         };
         let below = intersect(&intersect(strip, reach), &(0..awake.start));
         let above = intersect(&intersect(strip, reach), &(awake.end..usize::MAX));

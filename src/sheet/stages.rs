@@ -11,7 +11,7 @@
 
 use super::Sheet;
 use super::booking::{LinkPass, book_link_pass};
-use super::link_pass::{LinkParameters, SegmentSums};
+use super::link_pass::{LinkParameters, Pass, PassConfig, SegmentSums};
 use super::link_phase::LinkPhase;
 use super::node_pass::{HeatKick, KickSums, NODE_BLOCK, Probe, blocks_of};
 use super::node_phase::{HeatKickPhase, KickDriftPhase};
@@ -497,24 +497,39 @@ impl Sheet {
         let mut pass =
             match (m.law, explicit, plastic, thermal, conduct) {
                 (LinkLawKind::GreenLagrange, true, true, true, true) => {
-                    self.link_pass_with::<GreenLagrange, true, true, true, true>(&p, explicit, kick)
+                    self.link_pass_with::<Pass<GreenLagrange, true, true, true, true>>(
+                        &p, explicit, kick,
+                    )
                 }
                 (LinkLawKind::GreenLagrange, true, true, true, false) => self
-                    .link_pass_with::<GreenLagrange, true, true, true, false>(&p, explicit, kick),
-                (LinkLawKind::GreenLagrange, true, true, false, _) => self
-                    .link_pass_with::<GreenLagrange, true, true, false, false>(&p, explicit, kick),
-                (LinkLawKind::GreenLagrange, true, false, true, _) => self
-                    .link_pass_with::<GreenLagrange, true, false, true, false>(&p, explicit, kick),
-                (LinkLawKind::GreenLagrange, true, false, false, _) => self
-                    .link_pass_with::<GreenLagrange, true, false, false, false>(&p, explicit, kick),
-                (LinkLawKind::GreenLagrange, false, ..) => self
-                    .link_pass_with::<GreenLagrange, false, true, true, true>(&p, explicit, kick),
+                    .link_pass_with::<Pass<GreenLagrange, true, true, true, false>>(
+                        &p, explicit, kick,
+                    ),
+                (LinkLawKind::GreenLagrange, true, true, false, _) => {
+                    self.link_pass_with::<Pass<GreenLagrange, true, true, false, false>>(
+                        &p, explicit, kick,
+                    )
+                }
+                (LinkLawKind::GreenLagrange, true, false, true, _) => {
+                    self.link_pass_with::<Pass<GreenLagrange, true, false, true, false>>(
+                        &p, explicit, kick,
+                    )
+                }
+                (LinkLawKind::GreenLagrange, true, false, false, _) => {
+                    self.link_pass_with::<Pass<GreenLagrange, true, false, false, false>>(
+                        &p, explicit, kick,
+                    )
+                }
+                (LinkLawKind::GreenLagrange, false, ..) => {
+                    self.link_pass_with::<Pass<GreenLagrange, false, true, true, true>>(
+                        &p, explicit, kick,
+                    )
+                }
                 (LinkLawKind::Hookean, true, ..) => {
-                    self.link_pass_with::<Hookean, true, true, true, true>(&p, explicit, kick)
+                    self.link_pass_with::<Pass<Hookean, true, true, true, true>>(&p, explicit, kick)
                 }
-                (LinkLawKind::Hookean, false, ..) => {
-                    self.link_pass_with::<Hookean, false, true, true, true>(&p, explicit, kick)
-                }
+                (LinkLawKind::Hookean, false, ..) => self
+                    .link_pass_with::<Pass<Hookean, false, true, true, true>>(&p, explicit, kick),
             };
         if thermal {
             pass.heat_source = (2.0 * m.plastic_heat_share - 1.0) * pass.plastic_work;
@@ -526,19 +541,13 @@ impl Sheet {
 
     /// The link pass for one law and set of switches.
     #[inline(always)]
-    fn link_pass_with<
-        L: LinkLaw,
-        const EXPLICIT: bool,
-        const PLASTIC: bool,
-        const THERMAL: bool,
-        const CONDUCT: bool,
-    >(
+    fn link_pass_with<C: PassConfig>(
         &mut self,
         p: &LinkParameters,
         explicit: bool,
         kick: Option<f64>,
     ) -> LinkPass {
-        debug_assert_eq!(EXPLICIT, explicit);
+        debug_assert_eq!(C::EXPLICIT, explicit);
         if kick.is_some() {
             self.state.sync_temperatures();
         }
@@ -582,7 +591,7 @@ impl Sheet {
         let plastic = Parts::new(&mut links.plastic_strain[..], lc);
         let aol = Parts::new(&mut constants.area_over_length[..], lc);
         let no_cuts = &self.execution.zero_cuts[..=members];
-        let (trial_ep, trial_r) = if EXPLICIT {
+        let (trial_ep, trial_r) = if C::EXPLICIT {
             (
                 Parts::new(&mut state.trial_plastic_strain[..0], no_cuts),
                 Parts::new(&mut state.trial_ruptured[..0], no_cuts),
@@ -598,7 +607,7 @@ impl Sheet {
             &mut self.execution.workspaces[..members],
             &self.execution.member_cuts[..=members],
         );
-        let phase = LinkPhase::<L, EXPLICIT, PLASTIC, THERMAL, CONDUCT> {
+        let phase = LinkPhase::<C> {
             p,
             plan,
             segments,
@@ -631,7 +640,7 @@ impl Sheet {
         };
         self.execution.runner.run(members, &phase);
         let pass = self.pass_totals();
-        self.record_ruptures(EXPLICIT);
+        self.record_ruptures(C::EXPLICIT);
         pass
     }
 
