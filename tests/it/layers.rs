@@ -325,3 +325,84 @@ fn the_library_s_imports_form_layers_without_loops() {
         "imports across or up the layers: {upward:#?}"
     );
 }
+
+/// ARCHITECTURE.md's pictures of a step name the phases as the code does:
+/// every name in its `text` blocks that reads as code (`snake_case`, or
+/// `Type::name`) is a function, type, module or field in `src/` or `cli/src/`.
+#[test]
+fn architecture_s_step_pictures_name_what_the_code_has() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let doc = std::fs::read_to_string(root.join("ARCHITECTURE.md")).unwrap();
+    let mut all = Vec::new();
+    files(&root.join("src"), &mut all);
+    files(&root.join("cli/src"), &mut all);
+    let mut defined = std::collections::BTreeSet::new();
+    for f in &all {
+        let text = std::fs::read_to_string(f).unwrap();
+        if let Some(stem) = f.file_stem().and_then(|s| s.to_str()) {
+            defined.insert(stem.to_string());
+        }
+        for key in [
+            "fn ", "struct ", "enum ", "trait ", "mod ", "type ", "const ",
+        ] {
+            for (i, _) in text.match_indices(key) {
+                let name: String = text[i + key.len()..]
+                    .chars()
+                    .take_while(|c| is_ident(*c))
+                    .collect();
+                defined.insert(name);
+            }
+        }
+        // fields: `name:` at the start of a line
+        for line in text.lines() {
+            let t = line
+                .trim_start()
+                .trim_start_matches("pub(super) ")
+                .trim_start_matches("pub(crate) ")
+                .trim_start_matches("pub ");
+            let name: String = t.chars().take_while(|c| is_ident(*c)).collect();
+            if !name.is_empty() && t[name.len()..].starts_with(':') {
+                defined.insert(name);
+            }
+        }
+    }
+    let mut blocks = doc.split("```text\n").skip(1);
+    let mut missing = Vec::new();
+    let mut checked = 0;
+    for block in blocks.by_ref() {
+        let block = block.split("```").next().unwrap();
+        let chars: Vec<char> = block.chars().collect();
+        let mut i = 0;
+        while i < chars.len() {
+            let prev = if i > 0 { chars[i - 1] } else { ' ' };
+            if is_ident(chars[i]) && !is_ident(prev) && prev.is_ascii() && prev != '.' {
+                let mut j = i;
+                while j < chars.len()
+                    && (is_ident(chars[j]) || (chars[j] == ':' && chars.get(j + 1) == Some(&':')))
+                {
+                    j += if chars[j] == ':' { 2 } else { 1 };
+                }
+                let word: String = chars[i..j].iter().collect();
+                let next = chars.get(j).copied().unwrap_or(' ');
+                if (word.contains('_') || word.contains("::")) && next.is_ascii() && next != '.' {
+                    let last = word.rsplit("::").next().unwrap();
+                    checked += 1;
+                    if !defined.contains(last) {
+                        missing.push(word);
+                    }
+                }
+                i = j;
+            } else {
+                i += 1;
+            }
+        }
+    }
+    assert!(
+        checked > 40,
+        "only {checked} names found in ARCHITECTURE.md's pictures"
+    );
+    assert!(
+        missing.is_empty(),
+        "ARCHITECTURE.md's pictures name what the code lacks: {missing:?}"
+    );
+}
