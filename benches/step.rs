@@ -9,7 +9,7 @@
 //! of the per-round ratios, which is what holds still on a shared machine.
 //! `MAILLE_BENCH_QUICK=1` runs the small sizes only.
 
-use maille::studies::bench::{BenchSettings, run_bench};
+use maille_cli::studies::bench::{BenchSettings, run_bench};
 
 fn main() {
     let mut settings = BenchSettings::default();

@@ -62,11 +62,6 @@ pub mod simd;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub mod simulation;
 #[cfg(all(
-    feature = "studies",
-    any(feature = "rapier-f64", feature = "rapier-f32")
-))]
-pub mod studies;
-#[cfg(all(
     feature = "scenario-files",
     any(feature = "rapier-f64", feature = "rapier-f32")
 ))]

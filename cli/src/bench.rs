@@ -38,7 +38,7 @@ pub fn bench(args: BenchArgs) -> Result<Ended> {
     if threads.contains(&0) {
         anyhow::bail!("invalid `--threads` entry 0: 1 or more");
     }
-    let settings = maille::studies::bench::BenchSettings {
+    let settings = maille_cli::studies::bench::BenchSettings {
         sizes,
         threads,
         rounds: rounds.max(1),
@@ -46,7 +46,7 @@ pub fn bench(args: BenchArgs) -> Result<Ended> {
         rapier: !no_rapier,
     };
     let report =
-        maille::studies::bench::run_bench(&settings, |what| eprintln!("maille bench: {what}"))?;
+        maille_cli::studies::bench::run_bench(&settings, |what| eprintln!("maille bench: {what}"))?;
     if json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {

@@ -25,7 +25,7 @@ mod paper;
 mod reproduce;
 mod run;
 mod run_command;
-mod studies;
+mod study_reports;
 mod sweep;
 mod v50;
 
@@ -392,19 +392,19 @@ fn real_main() -> Result<Ended> {
             step_choice,
         } => {
             if step_choice {
-                studies::step_choice(&out)?
+                study_reports::step_choice(&out)?
             } else {
-                studies::accuracy(&out, smooth_only)?
+                study_reports::accuracy(&out, smooth_only)?
             }
         }
-        Command::Substeps { out } => studies::substeps(&out)?,
+        Command::Substeps { out } => study_reports::substeps(&out)?,
         Command::Bench(args) => return bench::bench(args),
         Command::Stress {
             out,
             threads,
             nodes,
             explicit_only,
-        } => studies::stress(&out, threads_or_cores(threads), nodes, explicit_only)?,
+        } => study_reports::stress(&out, threads_or_cores(threads), nodes, explicit_only)?,
         Command::Init(args) => return check::init(args),
         Command::Sweep {
             plan,

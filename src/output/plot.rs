@@ -7,7 +7,9 @@ use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
 
-pub(crate) fn register_font() {
+/// Registers the embedded DejaVu Sans as plotters' `sans-serif` (once per
+/// process), so figures need no system font.
+pub fn register_font() {
     static FONT: Once = Once::new();
     FONT.call_once(|| {
         // The embedded font always parses; if it did not, plotting would
@@ -20,14 +22,17 @@ pub(crate) fn register_font() {
     });
 }
 
-pub(crate) fn plot_error(path: &Path, e: impl std::fmt::Display) -> MailleError {
+/// A plotting failure `e` while writing `path`, as the I/O error naming the
+/// file.
+pub fn plot_error(path: &Path, e: impl std::fmt::Display) -> MailleError {
     MailleError::Io {
         path: path.to_path_buf(),
         source: std::io::Error::other(e.to_string()),
     }
 }
 
-pub(crate) fn decade(v: f64) -> String {
+/// A power of ten `v` as an axis label, `1e-3`.
+pub fn decade(v: f64) -> String {
     format!("1e{}", v.log10().round() as i32)
 }
 

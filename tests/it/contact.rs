@@ -8,7 +8,7 @@ use maille::MailleError;
 use maille::contact::{Ball, ContactBody, ContactShape, SurfacePoint};
 use maille::scenario::{Scenario, SupportCase, Supports};
 use maille::simulation::{Outcome, RunStatus, Simulation};
-use maille::studies::GridImpact;
+use maille_cli::studies::GridImpact;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 

@@ -614,7 +614,7 @@ fn the_shipped_scenes_build() {
 /// header.
 #[test]
 fn study_tables_are_csv_that_reads_back() {
-    use maille::studies::step_choice::{StepChoiceReport, StepChoiceRow, StepChoiceSettings};
+    use maille_cli::studies::step_choice::{StepChoiceReport, StepChoiceRow, StepChoiceSettings};
     let row = StepChoiceRow {
         case: "edges, \"600\"".into(),
         safety: 0.4,

@@ -13,7 +13,7 @@ use maille::material::{LinkLawKind, Material, ModelSwitches};
 use maille::scenario::{Scenario, SupportCase};
 use maille::sheet::Sheet;
 use maille::simulation::Simulation;
-use maille::studies::SmoothImpulse;
+use maille_cli::studies::SmoothImpulse;
 
 fn implicit(adaptive: bool, tolerance: f64) -> ImplicitMidpointSettings {
     ImplicitMidpointSettings {

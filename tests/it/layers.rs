@@ -26,7 +26,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("scenario", 5),
     ("simulation", 6),
     ("output", 7),
-    ("studies", 8),
+    ("studies", 8), // an older tree's (MAILLE_LAYERS_SRC): the studies now live in cli/src/studies
     ("sweep", 8),
 ];
 

@@ -4,7 +4,7 @@
 use crate::common::history_rows;
 use maille::scenario::{Projectile, Scenario, SupportCase};
 use maille::simulation::Simulation;
-use maille::studies::GridImpact;
+use maille_cli::studies::GridImpact;
 
 /// History rows (every column), final positions and temperatures to the
 /// bit, broken links, and the smallest fraction of nodes awake in the first

@@ -4,7 +4,7 @@
 
 use maille::integrators::IntegratorSettings;
 use maille::scenario::{Scenario, SupportCase};
-use maille::studies::stress::{judge, stability_scenario, stress_cases};
+use maille_cli::studies::stress::{judge, stability_scenario, stress_cases};
 
 #[test]
 fn central_differences_past_the_stable_step_stop_clearly() {

@@ -1,6 +1,8 @@
 //! The sheet is f64; rapier is f64 (`rapier-f64`) or f32 (`rapier-f32`).
 //! These conversions are the only place that knows which: everything else
-//! in the glue is written once.
+//! in the glue is written once, and a scene written against them builds
+//! with either (`vec_out(DVec3::new(0.0, 0.0, -9.81))` is rapier's gravity
+//! vector in both).
 
 use glam::{DMat3, DQuat, DVec3};
 

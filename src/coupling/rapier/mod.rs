@@ -15,7 +15,7 @@
 //! The sheet is always f64; rapier's scalar (f32 or f64) appears only in
 //! `convert.rs`.
 
-pub(crate) mod convert;
+pub mod convert;
 mod pipeline;
 pub(crate) mod shape;
 mod sheet_set;

@@ -1,11 +1,11 @@
 //! Stability, measured: the largest stable step of each integrator, what
 //! happens beyond it, and a stress set of impacts far from the paper's.
 
-use crate::error::Result;
-use crate::integrators::{ImplicitMidpointSettings, IntegratorSettings, TimeStep};
-use crate::scenario::{Scenario, SupportCase};
-use crate::simulation::Simulation;
 use glam::DVec3;
+use maille::error::Result;
+use maille::integrators::{ImplicitMidpointSettings, IntegratorSettings, TimeStep};
+use maille::scenario::{Scenario, SupportCase};
+use maille::simulation::Simulation;
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};

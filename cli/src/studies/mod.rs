@@ -7,7 +7,6 @@ pub mod smooth;
 pub mod step_choice;
 pub mod stress;
 pub mod substeps;
-#[cfg(feature = "plots")]
 pub mod work_precision;
 
 pub use accuracy::{AccuracyReport, AccuracySettings, run_accuracy};

@@ -1,10 +1,10 @@
 //! The smooth problem of the work–precision study.
 
-use crate::error::Result;
-use crate::material::{Material, ModelSwitches};
-use crate::network::{NodeSelection, SquareGrid};
-use crate::sheet::Sheet;
 use glam::DVec3;
+use maille::error::Result;
+use maille::material::{Material, ModelSwitches};
+use maille::network::{NodeSelection, SquareGrid};
+use maille::sheet::Sheet;
 use serde::{Deserialize, Serialize};
 
 /// A pre-tensioned elastic square sheet, edges fixed, struck at its centre
@@ -49,7 +49,7 @@ impl SmoothImpulse {
     /// uniformly to the pre-strain, edges fixed there, elastic links.
     ///
     /// # Errors
-    /// what [`Sheet::new`](crate::sheet::Sheet::new) refuses.
+    /// what [`Sheet::new`](maille::sheet::Sheet::new) refuses.
     pub fn sheet(&self) -> Result<Sheet> {
         let mut network = SquareGrid::paper()
             .nodes_per_side(self.nodes_per_side)

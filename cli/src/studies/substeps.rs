@@ -1,13 +1,13 @@
 //! What substepping the sheet inside one rapier step costs in accuracy.
 
-use crate::coupling::rapier::convert::{real_out, vec_in, vec_out};
-use crate::coupling::rapier::{ChainMailPipeline, ChainMailSheet, PoseMode, SheetSet};
-use crate::error::Result;
-use crate::network::NodeSelection;
-use crate::rapier::prelude::{PhysicsWorld, Real};
-use crate::scenario::{Scenario, SupportCase};
-use crate::sheet::Sheet;
-use crate::simulation::Simulation;
+use maille::coupling::rapier::convert::{real_out, vec_in, vec_out};
+use maille::coupling::rapier::{ChainMailPipeline, ChainMailSheet, PoseMode, SheetSet};
+use maille::error::Result;
+use maille::network::NodeSelection;
+use maille::rapier::prelude::{PhysicsWorld, Real};
+use maille::scenario::{Scenario, SupportCase};
+use maille::sheet::Sheet;
+use maille::simulation::Simulation;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -84,7 +84,7 @@ pub fn substep_study(counts: &[u32], modes: &[PoseMode], t_end: f64) -> Result<S
             world.integration_parameters.normalized_max_linear_velocity = Real::MAX;
             let dt = n as f64 * h;
             world.integration_parameters.dt = real_out(dt);
-            let (body, collider) = crate::simulation::projectile_body(scenario.projectile());
+            let (body, collider) = maille::simulation::projectile_body(scenario.projectile());
             let (ball, collider) = world.insert(body, collider);
             let mut pipeline = ChainMailPipeline::new();
             pipeline.params.pose_mode = mode;

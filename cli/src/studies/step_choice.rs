@@ -18,10 +18,10 @@
 //!
 //! and the chosen default is the largest safety that passes every case.
 
-use crate::error::{MailleError, Result};
-use crate::integrators::TimeStep;
-use crate::scenario::{Scenario, paper_cases};
-use crate::simulation::{RunOutput, run_batch};
+use maille::error::{MailleError, Result};
+use maille::integrators::TimeStep;
+use maille::scenario::{Scenario, paper_cases};
+use maille::simulation::{RunOutput, run_batch};
 use serde::{Deserialize, Serialize};
 
 /// The tolerances a safety must meet (defaults: the issue's, above).

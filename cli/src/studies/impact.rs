@@ -4,13 +4,13 @@
 //! speed benchmarks and of the tests that compare two ways of running one
 //! sheet.
 
-use crate::contact::{Ball, ContactBody};
-use crate::error::Result;
-use crate::integrators::{CentralDifference, Integrator};
-use crate::material::{Material, ModelSwitches};
-use crate::network::{NodeSelection, SquareGrid};
-use crate::sheet::Sheet;
 use glam::{DMat3, DVec3};
+use maille::contact::{Ball, ContactBody};
+use maille::error::Result;
+use maille::integrators::{CentralDifference, Integrator};
+use maille::material::{Material, ModelSwitches};
+use maille::network::{NodeSelection, SquareGrid};
+use maille::sheet::Sheet;
 use std::sync::Arc;
 
 /// What the impact is made of.

@@ -1,6 +1,6 @@
 //! Times steps of the paper's impact on an `n × n` sheet (default 105):
 //! `cargo run --release --example step_timing -- [N] [THREADS] [STEPS]`.
-use maille::studies::GridImpact;
+use maille_cli::studies::GridImpact;
 use std::time::Instant;
 
 fn main() -> maille::Result<()> {

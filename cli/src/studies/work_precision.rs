@@ -1,11 +1,11 @@
 //! The work–precision figure of the accuracy study: velocity-history
 //! error against wall time, log–log, one line per integrator family, one
 //! panel per problem (drawn with the pictures' helpers in
-//! [`crate::output::plot`]).
+//! [`maille::output::plot`]).
 
 use super::accuracy::{AccuracyReport, Family, Problem};
-use crate::error::Result;
-use crate::output::plot::{decade, plot_error, register_font};
+use maille::error::Result;
+use maille::output::plot::{decade, plot_error, register_font};
 use plotters::prelude::*;
 use std::path::Path;
 

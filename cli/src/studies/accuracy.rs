@@ -1,10 +1,10 @@
 //! Run time against error: the work–precision study of every integrator.
 
 use super::smooth::SmoothImpulse;
-use crate::error::{MailleError, Result};
-use crate::integrators::{ImplicitMidpointSettings, IntegratorSettings, TimeStep};
-use crate::scenario::{Scenario, SupportCase};
-use crate::simulation::Simulation;
+use maille::error::{MailleError, Result};
+use maille::integrators::{ImplicitMidpointSettings, IntegratorSettings, TimeStep};
+use maille::scenario::{Scenario, SupportCase};
+use maille::simulation::Simulation;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 

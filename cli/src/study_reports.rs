@@ -3,8 +3,8 @@
 
 use anyhow::{Context, Result};
 use maille::integrators::IntegratorSettings;
-use maille::studies::accuracy::{AccuracySettings, Family, LEVELS, run_accuracy};
-use maille::studies::stress::{
+use maille_cli::studies::accuracy::{AccuracySettings, Family, LEVELS, run_accuracy};
+use maille_cli::studies::stress::{
     STABLE_LEDGER, StabilityRow, StressOutcome, run_stress, stability_sweep, stress_cases,
 };
 use std::io::Write;
@@ -20,7 +20,7 @@ fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>> {
 }
 
 pub fn step_choice(out: &Path) -> Result<()> {
-    use maille::studies::step_choice::{StepChoiceSettings, run_step_choice};
+    use maille_cli::studies::step_choice::{StepChoiceSettings, run_step_choice};
     let settings = StepChoiceSettings::default();
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let report = run_step_choice(&settings, threads, |line| eprintln!("  {line}"))?;
@@ -103,7 +103,7 @@ pub fn accuracy(out: &Path, smooth_only: bool) -> Result<()> {
     });
     maille::output::write_json(&out.join("orders.json"), &json)?;
     let png = out.join("work_precision.png");
-    maille::studies::work_precision::work_precision_png(&report, &png)?;
+    maille_cli::studies::work_precision::work_precision_png(&report, &png)?;
 
     println!(
         "{:<16} {:<31} {:>6} {:>10} {:>7} {:>9} {:>8} {:>9} {:>9} {:>9} {:>8} {:>6} {:>9}",
@@ -291,7 +291,7 @@ pub fn stress(out: &Path, threads: usize, nodes: usize, explicit_only: bool) -> 
                 let mut s =
                     maille::scenario::Scenario::paper(maille::scenario::SupportCase::Edges, 600.0);
                 s.integrator = integrator.clone();
-                let o = maille::studies::stress::judge("adaptive", &s);
+                let o = maille_cli::studies::stress::judge("adaptive", &s);
                 let critical = rows[0].dt_s / rows[0].safety;
                 o.mean_dt_s
                     .map_or("- (the adaptive run failed)".into(), |dt| {
@@ -347,7 +347,7 @@ pub fn stress(out: &Path, threads: usize, nodes: usize, explicit_only: bool) -> 
 
 pub fn substeps(out: &Path) -> Result<()> {
     use maille::coupling::rapier::PoseMode;
-    let study = maille::studies::substeps::substep_study(
+    let study = maille_cli::studies::substeps::substep_study(
         &[1, 10, 100, 1000],
         &[PoseMode::Frozen, PoseMode::Advanced],
         60e-6,

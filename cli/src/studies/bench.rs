@@ -8,12 +8,12 @@
 //! per-round ratios).
 
 use super::impact::{GridImpact, ImpactState};
-use crate::error::Result;
-use crate::material::ModelSwitches;
-use crate::network::SquareGrid;
-use crate::scenario::{Scenario, SupportCase};
-use crate::simulation::Simulation;
 use glam::DVec3;
+use maille::error::Result;
+use maille::material::ModelSwitches;
+use maille::network::SquareGrid;
+use maille::scenario::{Scenario, SupportCase};
+use maille::simulation::Simulation;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -447,7 +447,7 @@ fn batch_steps(state: &mut ImpactState, target: f64) -> Result<usize> {
 /// # Errors
 /// what building a benchmark sheet or stepping it refuses.
 pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Result<BenchReport> {
-    let vector_path = crate::simd::vector_path().name().to_string();
+    let vector_path = maille::simd::vector_path().name().to_string();
     let rounds = settings.rounds.max(1);
     let progress: &mut dyn FnMut(&str) = &mut progress;
     // Memory first, while the process holds nothing else.
@@ -555,7 +555,7 @@ fn bench_switches(rounds: usize, progress: &mut dyn FnMut(&str)) -> Result<Vec<S
         }
         // The contact's box filter off, full model.
         let mut s = states[0].clone();
-        let params = crate::contact::ContactParameters {
+        let params = maille::contact::ContactParameters {
             aabb_filter: false,
             ..*s.sheet.contact_parameters()
         };
@@ -735,7 +735,7 @@ fn rest_timing(
 }
 
 /// The fraction of a sheet's nodes the next step updates.
-fn awake_fraction(sheet: &crate::sheet::Sheet) -> f64 {
+fn awake_fraction(sheet: &maille::sheet::Sheet) -> f64 {
     sheet.awake_nodes().len() as f64 / sheet.network().nodes().len() as f64
 }
 
@@ -753,8 +753,8 @@ pub fn peak_resident() -> Option<u64> {
 /// maille's full model on the same sheet.
 #[cfg(feature = "rapier-f64")]
 fn rapier_soft_body(n: usize, rounds: usize) -> Result<RapierTiming> {
-    use crate::coupling::rapier::convert::vec_out;
-    use crate::rapier::prelude::*;
+    use maille::coupling::rapier::convert::vec_out;
+    use maille::rapier::prelude::*;
     let mut maille = GridImpact {
         rest_skipping: false,
         ..GridImpact::new(n)
@@ -765,7 +765,7 @@ fn rapier_soft_body(n: usize, rounds: usize) -> Result<RapierTiming> {
     let h = SquareGrid::paper().spacing();
     let grid = GridImpact::new(n).grid();
     let network = grid.build()?;
-    let edges = crate::network::NodeSelection::edges(&network)?;
+    let edges = maille::network::NodeSelection::edges(&network)?;
     let positions: Vec<_> = network.nodes().positions().iter().map(vec_out).collect();
     let mut world = PhysicsWorld::new();
     world.gravity = vec_out(DVec3::ZERO);
@@ -807,7 +807,7 @@ fn rapier_soft_body(n: usize, rounds: usize) -> Result<RapierTiming> {
 
 #[cfg(not(feature = "rapier-f64"))]
 fn rapier_soft_body(_n: usize, _rounds: usize) -> Result<RapierTiming> {
-    Err(crate::error::MailleError::InvalidParameter {
+    Err(maille::error::MailleError::InvalidParameter {
         name: "rapier".into(),
         value: "true".into(),
         allowed: "false on the f32 build (the comparison is written against rapier3d-f64)",
