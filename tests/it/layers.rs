@@ -406,3 +406,66 @@ fn architecture_s_step_pictures_name_what_the_code_has() {
         "ARCHITECTURE.md's pictures name what the code lacks: {missing:?}"
     );
 }
+
+/// Steps read as their phases: at most three functions in `src/` run past
+/// 120 lines, none past 200 (issue 23's bar; a SIMD kernel that must stay
+/// long says why in its doc comment). Lengths are brace spans of `fn`
+/// items, comments and strings skipped.
+#[test]
+fn functions_stay_short() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../src");
+    let mut all = Vec::new();
+    files(&src, &mut all);
+    let mut long = Vec::new();
+    for f in &all {
+        let text = std::fs::read_to_string(f).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        for (i, line) in lines.iter().enumerate() {
+            let t = line.trim_start();
+            let t = t
+                .trim_start_matches("pub(crate) ")
+                .trim_start_matches("pub(super) ")
+                .trim_start_matches("pub ")
+                .trim_start_matches("const ")
+                .trim_start_matches("unsafe ");
+            if !t.starts_with("fn ") || t.trim_end().ends_with(';') {
+                continue;
+            }
+            let (mut depth, mut started, mut end) = (0i32, false, i);
+            'scan: for (j, l) in lines.iter().enumerate().skip(i) {
+                let l = code(l).replace("'{'", "").replace("'}'", "");
+                let mut in_string = false;
+                let mut prev = ' ';
+                for c in l.chars() {
+                    match c {
+                        '"' if prev != '\\' => in_string = !in_string,
+                        '{' if !in_string => {
+                            depth += 1;
+                            started = true;
+                        }
+                        '}' if !in_string => depth -= 1,
+                        _ => {}
+                    }
+                    prev = c;
+                    if started && depth == 0 {
+                        end = j;
+                        break 'scan;
+                    }
+                }
+            }
+            let n = end - i + 1;
+            if n > 120 {
+                let name: String = t[3..].chars().take_while(|c| is_ident(*c)).collect();
+                long.push((
+                    n,
+                    format!("{}: {name}", f.strip_prefix(&src).unwrap().display()),
+                ));
+            }
+        }
+    }
+    long.sort();
+    assert!(
+        long.len() <= 3 && long.iter().all(|(n, _)| *n <= 200),
+        "functions over 120 lines: {long:?}"
+    );
+}
