@@ -116,6 +116,31 @@ pub enum MailleError {
         body_at: glam::DVec3,
     },
 
+    /// A large implicit step's contact created energy: the sheet's contact
+    /// column went below zero. The large step moves a dynamic body only
+    /// after the sheet's step (its velocity lags its impulse by the step),
+    /// so a body pressed into the sheet over a long step is thrown.
+    #[error(
+        "a large step's contact created {energy:.3e} J at t = {time:.6e} s (step {step}, dt = {dt:.3e} s), changing the velocity of {body} by {speed:.3} m/s: a large step moves a dynamic body only after the sheet's step, so a body pressed into the sheet over {dt:.3e} s is thrown (its velocity lags its impulse by the step); step the sheet explicitly while a dynamic body touches it (StepMode::Explicit, or StepMode::Auto), or shorten the rapier step"
+    )]
+    LargeStepThrewBody {
+        /// Simulated time at the start of the step, s.
+        time: f64,
+        /// Index of the step.
+        step: u64,
+        /// The step size, s.
+        dt: f64,
+        /// The energy created, J.
+        energy: f64,
+        /// The body that gained the most, as its scene names it ("a body
+        /// at (x, y, z)" where the caller has no names).
+        body: String,
+        /// Where that body's centre of mass was at the start of the step, m.
+        body_at: glam::DVec3,
+        /// That body's velocity change in the step, m/s.
+        speed: f64,
+    },
+
     /// The contact column of the ledger went the wrong way: the bodies
     /// gained energy in rapier's contacts between them, or the sheet's
     /// contact column went below zero over the run.

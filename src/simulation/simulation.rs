@@ -519,30 +519,48 @@ impl Simulation {
                 energy,
                 body,
                 body_at,
-            } => {
-                let named = self
-                    .tracks
-                    .tracks
-                    .iter()
-                    .enumerate()
-                    .min_by(|a, b| {
-                        let d = |t: &crate::coupling::substeps::Track<RigidBodyHandle>| {
-                            t.start_com.distance(body_at)
-                        };
-                        d(a.1).total_cmp(&d(b.1))
-                    })
-                    .map_or(body, |(k, _)| self.body_name(k));
-                MailleError::ContactGainedEnergy {
-                    time,
-                    step,
-                    dt,
-                    energy,
-                    body: named,
-                    body_at,
-                }
-            }
+            } => MailleError::ContactGainedEnergy {
+                time,
+                step,
+                dt,
+                energy,
+                body: self.name_near(body, body_at),
+                body_at,
+            },
+            MailleError::LargeStepThrewBody {
+                time,
+                step,
+                dt,
+                energy,
+                body,
+                body_at,
+                speed,
+            } => MailleError::LargeStepThrewBody {
+                time,
+                step,
+                dt,
+                energy,
+                body: self.name_near(body, body_at),
+                body_at,
+                speed,
+            },
             e => e,
         }
+    }
+
+    /// The scenario's name of the tracked body whose centre of mass started
+    /// the step nearest `at` (`fallback` when nothing is tracked).
+    fn name_near(&self, fallback: String, at: DVec3) -> String {
+        self.tracks
+            .tracks
+            .iter()
+            .enumerate()
+            .min_by(|a, b| {
+                a.1.start_com
+                    .distance(at)
+                    .total_cmp(&b.1.start_com.distance(at))
+            })
+            .map_or(fallback, |(k, _)| self.body_name(k))
     }
 
     /// One step of sheet and rapier on the shared clock; also checks the end

@@ -298,3 +298,53 @@ fn backward_euler_from_a_scenario_file() {
         .to_string();
     assert!(e.contains("max_step"), "{e}");
 }
+
+/// A dynamic body landing on a large-step sheet is thrown by the staggered
+/// split (issue 24: a 0.5 kg box left a 21² sheet at +15.4 m/s, silently):
+/// the step now fails with `LargeStepThrewBody`, naming an energy far
+/// above the box's, and the ledger never saw the throw.
+#[cfg(feature = "rapier-f64")]
+#[test]
+fn a_box_dropped_on_a_large_step_sheet_is_refused_not_thrown() {
+    use maille::coupling::StepMode;
+    use maille::coupling::rapier::{ChainMailPipeline, ChainMailSheet, SheetSet};
+    use maille::integrators::BackwardEulerSettings;
+    use maille::rapier::prelude::*;
+    let grid = SquareGrid::paper_at(15);
+    let mut network = grid.build().unwrap();
+    network.fix(&grid.edges());
+    let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
+    let mut sheets = SheetSet::new();
+    sheets.insert(ChainMailSheet::new(sheet).with_mode(StepMode::LargeStep(
+        BackwardEulerSettings {
+            max_step: 1.0 / 60.0,
+            ..Default::default()
+        },
+    )));
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::new(0.0, 0.0, -9.81);
+    let (body, collider) = world.insert(
+        RigidBodyBuilder::dynamic().translation(Vector::new(0.0, 0.0, 0.03)),
+        ColliderBuilder::cuboid(0.01, 0.01, 0.01).mass(0.5),
+    );
+    let mut pipeline = ChainMailPipeline::new();
+    pipeline.couple(collider, &world.colliders).unwrap();
+    let mut fastest_up = 0.0_f64;
+    for _ in 0..30 {
+        let before = 0.5 * 0.5 * world.bodies[body].linvel().length_squared();
+        match pipeline.step_world(&mut world, &mut sheets) {
+            Ok(_) => fastest_up = fastest_up.max(world.bodies[body].linvel().z),
+            Err(maille::MailleError::LargeStepThrewBody { energy, speed, .. }) => {
+                assert!(energy > 10.0 * before, "{energy} J against {before} J");
+                assert!(speed > 1.0, "{speed} m/s");
+                assert!(
+                    fastest_up < 0.1,
+                    "thrown before the error: {fastest_up} m/s"
+                );
+                return;
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    panic!("the box landed and nothing was said (fastest upward {fastest_up} m/s)");
+}

@@ -75,6 +75,11 @@ pub(super) struct BodiesTook {
     pub(super) body_change: f64,
     /// Nodes that pushed a body.
     pub(super) nodes_in_contact: u32,
+    /// The bodies' kinetic energy before the impulses, J.
+    pub(super) body_energy: f64,
+    /// The body whose velocity changed the most: its index, its centre of
+    /// mass and the change, m/s.
+    pub(super) fastest_change: Option<(usize, DVec3, f64)>,
 }
 
 /// Gives the bodies the penalty's impulses `pushes`.
@@ -101,6 +106,7 @@ pub(super) fn push_bodies(
         .sum();
     let body_energy: f64 = bodies.iter().map(|b| b.kinetic_energy()).sum();
     let mut nodes_in_contact = 0;
+    let before: Vec<DVec3> = bodies.iter().map(|b| b.linvel).collect();
     for &(k, surface, j) in pushes {
         nodes_in_contact += 1;
         let b = &mut bodies[k];
@@ -112,10 +118,19 @@ pub(super) fn push_bodies(
         b.nodes_in_contact += 1;
     }
     let body_change = bodies.iter().map(|b| b.kinetic_energy()).sum::<f64>() - body_energy;
+    let fastest_change = bodies
+        .iter()
+        .zip(&before)
+        .enumerate()
+        .map(|(k, (b, v))| (k, b.center_of_mass, (b.linvel - *v).length()))
+        .filter(|c| c.2 > 0.0)
+        .max_by(|a, b| a.2.total_cmp(&b.2));
     BodiesTook {
         work_on_sheet,
         body_change,
         nodes_in_contact,
+        body_energy,
+        fastest_change,
     }
 }
 

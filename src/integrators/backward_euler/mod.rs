@@ -62,7 +62,7 @@ mod system;
 pub use super::large_step_settings::BackwardEulerSettings;
 use super::{Integrator, StepReport};
 use crate::contact::{ContactBody, ContactReport};
-use crate::error::Result;
+use crate::error::{MailleError, Result};
 use crate::sheet::Sheet;
 use booking::{StepEnergies, push_bodies};
 use links::LinkData;
@@ -153,6 +153,7 @@ impl Integrator for BackwardEuler {
             energies.penalty_change - took.work_on_sheet - took.body_change,
             took.nodes_in_contact,
         );
+        check_no_throw(sheet, &start, &energies, &took, solved.dt)?;
         let pass = sheet.large_step_links(solved.dt);
         // The supports held their nodes against the end forces.
         sheet.book_large_step(energies.gravity_work, solved.dt, &start.v0);
@@ -170,4 +171,60 @@ impl Integrator for BackwardEuler {
             },
         })
     }
+}
+
+/// The energy a large step's contact may create, relative to the energy in
+/// play, before the step fails. The staggered split's `|J|²/2M` (a body's
+/// velocity lags its impulse by the step) is known and shows in the
+/// contact column (README, "Large steps": 5 % of the energy in play for the
+/// paper's sphere resting on a 15² sheet at 0.5 ms); past all the energy
+/// in play it is a body thrown (issue 24's 0.5 kg box leaves a 21² sheet
+/// at +15.4 m/s with 340 times what was in play), not an error to live
+/// with.
+const ENERGY_GAIN_LIMIT: f64 = 1.0;
+
+/// Fails the step if its contact threw a body: the energy the bodies gave
+/// the sheet (`W`) plus their own kinetic energy's change, which a capture
+/// keeps at or below zero (the bodies lose at least what they give), above
+/// [`ENERGY_GAIN_LIMIT`] times the energy in play (the bodies' and the
+/// sheet's kinetic energy, `|W|`, the penalty's and gravity's work). A
+/// dynamic body pressed into the sheet over a long step takes the
+/// penalty's impulse after the step and is thrown.
+fn check_no_throw(
+    sheet: &Sheet,
+    start: &Start,
+    energies: &StepEnergies,
+    took: &booking::BodiesTook,
+    dt: f64,
+) -> Result<()> {
+    let created = took.work_on_sheet + took.body_change;
+    if created <= 0.0 {
+        return Ok(());
+    }
+    let kinetic: f64 = start
+        .v0
+        .iter()
+        .zip(&start.mass)
+        .map(|(v, m)| 0.5 * m * v.length_squared())
+        .sum();
+    let scale = took.body_energy
+        + kinetic
+        + took.work_on_sheet.abs()
+        + energies.penalty_change.abs()
+        + energies.gravity_work.abs();
+    if created <= ENERGY_GAIN_LIMIT * scale {
+        return Ok(());
+    }
+    let (at, speed) = took
+        .fastest_change
+        .map_or((glam::DVec3::ZERO, 0.0), |(_, c, dv)| (c, dv));
+    Err(MailleError::LargeStepThrewBody {
+        time: sheet.time(),
+        step: sheet.totals().steps,
+        dt,
+        energy: created,
+        body: format!("a body at {}", crate::error::shown_vector(at)),
+        body_at: at,
+        speed,
+    })
 }
