@@ -4,15 +4,13 @@
 //! 2 cm dynamic box dropped onto its centre from 5 cm, 300 frames.
 //!
 //! `cargo run --release --example box_on_sheet` (`N=21`, `MASS=0.005`,
-//! `FRAMES=…`). The last line gives the median and max frame time, the
+//! `PIN=corners`, `FRAMES=…`, `VERBOSE=1`). The last line gives the median and max frame time, the
 //! box's fastest upward speed, its final height above the sheet, and the
 //! scene's largest energy above its start (gravity's potential included).
-//! Today's large step staggers contact (the box's velocity lags its
-//! impulse by the step), so the box would be thrown (+15.4 m/s for the
-//! 0.5 kg box on 21²): the step now fails with
-//! `MailleError::LargeStepThrewBody` instead, and this example prints the
-//! frame and the message. It is issue 24's measure: bodies inside the
-//! large step's solve are what make the box rest.
+//! The box is solved with the sheet (its centre and rotation are unknowns
+//! of the large step's Newton solve, `integrators/backward_euler/bodies.rs`),
+//! so it is caught and rests; before, its velocity lagged its impulse by
+//! the step and it was thrown (+15.4 m/s for the 0.5 kg box on 21²).
 
 // The casts to `Real` keep the example right for the f32 build too.
 #![allow(clippy::unnecessary_cast)]
@@ -42,7 +40,15 @@ fn main() -> Result<(), maille::MailleError> {
     let grid = SquareGrid::paper_at(n);
     let pose = SheetPose::in_plane(DVec3::ZERO, DVec3::Y, DVec3::X)?;
     let mut network = grid.build_at(pose)?;
-    network.fix(&grid.edges());
+    // `PIN=corners`: two corners of one side pinned, the sheet hanging
+    // from them; else its four edges.
+    if std::env::var("PIN").is_ok_and(|p| p == "corners") {
+        let two =
+            maille::network::NodeSelection::from_indices("two corners", vec![0, n as u32 - 1])?;
+        network.fix(&two);
+    } else {
+        network.fix(&grid.edges());
+    }
     let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default())?;
     let mut sheets = SheetSet::new();
     let handle = sheets.insert(
@@ -85,19 +91,25 @@ fn main() -> Result<(), maille::MailleError> {
     let mut stopped = None;
     for frame in 0..frames {
         let t0 = Instant::now();
-        if let Err(e) = pipeline.step_world(&mut world, &mut sheets) {
-            println!("frame {frame}: {e}");
-            stopped = Some(frame);
-            break;
-        }
+        let report = match pipeline.step_world(&mut world, &mut sheets) {
+            Ok(r) => r,
+            Err(e) => {
+                println!("frame {frame}: {e}");
+                stopped = Some(frame);
+                break;
+            }
+        };
         walls.push(t0.elapsed().as_secs_f64() * 1e3);
         let vy = world.bodies[body].linvel().y as f64;
         fastest_up = fastest_up.max(vy);
         excess = excess.max(energy(&world, &sheets) - start_energy);
         if std::env::var("VERBOSE").is_ok() {
             println!(
-                "frame {frame}: box y {:.4} m, vy {vy:+.3} m/s; the sheet's contact column {:.3e} J, damping column {:.3e} J",
+                "frame {frame}: box y {:.4} m, vy {vy:+.3} m/s; {} sheet steps, {} Newton iterations, {} nodes in contact; the sheet's contact column {:.3e} J, damping column {:.3e} J",
                 world.bodies[body].translation().y,
+                report.sheets[0].steps,
+                report.sheets[0].iterations,
+                report.nodes_in_contact,
                 sheets[handle].sheet().totals().contact_dissipation,
                 sheets[handle].sheet().totals().damping_dissipation,
             );

@@ -299,13 +299,15 @@ fn backward_euler_from_a_scenario_file() {
     assert!(e.contains("max_step"), "{e}");
 }
 
-/// A dynamic body landing on a large-step sheet is thrown by the staggered
-/// split (issue 24: a 0.5 kg box left a 21² sheet at +15.4 m/s, silently):
-/// the step now fails with `LargeStepThrewBody`, naming an energy far
-/// above the box's, and the ledger never saw the throw.
+/// A dynamic body landing on a large-step sheet is solved with it (issue
+/// 24: with the body's velocity lagging its impulse by the step, a 0.5 kg
+/// box left a 21² sheet at +15.4 m/s, and 96.7 m/s off this 15² one): the
+/// box is caught and rests on the sheet, never thrown upward, and the
+/// scene's energy (the box's kinetic and gravity's potential, the sheet's
+/// kinetic, elastic, heat and gravity's potential) never exceeds its start.
 #[cfg(feature = "rapier-f64")]
 #[test]
-fn a_box_dropped_on_a_large_step_sheet_is_refused_not_thrown() {
+fn a_box_dropped_on_a_large_step_sheet_comes_to_rest() {
     use maille::coupling::StepMode;
     use maille::coupling::rapier::{ChainMailPipeline, ChainMailSheet, SheetSet};
     use maille::integrators::BackwardEulerSettings;
@@ -315,7 +317,7 @@ fn a_box_dropped_on_a_large_step_sheet_is_refused_not_thrown() {
     network.fix(&grid.edges());
     let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
     let mut sheets = SheetSet::new();
-    sheets.insert(ChainMailSheet::new(sheet).with_mode(StepMode::LargeStep(
+    let handle = sheets.insert(ChainMailSheet::new(sheet).with_mode(StepMode::LargeStep(
         BackwardEulerSettings {
             max_step: 1.0 / 60.0,
             ..Default::default()
@@ -323,28 +325,74 @@ fn a_box_dropped_on_a_large_step_sheet_is_refused_not_thrown() {
     )));
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -9.81);
+    let (mass, half) = (0.5, 0.01);
     let (body, collider) = world.insert(
         RigidBodyBuilder::dynamic().translation(Vector::new(0.0, 0.0, 0.03)),
-        ColliderBuilder::cuboid(0.01, 0.01, 0.01).mass(0.5),
+        ColliderBuilder::cuboid(half, half, half).mass(mass),
     );
     let mut pipeline = ChainMailPipeline::new();
     pipeline.couple(collider, &world.colliders).unwrap();
+    let energy = |world: &PhysicsWorld, sheets: &SheetSet| {
+        let rb = &world.bodies[body];
+        let s = sheets[handle].sheet();
+        let t = s.totals();
+        let nodes = s.network().nodes();
+        let potential: f64 = nodes
+            .positions()
+            .iter()
+            .zip(nodes.masses())
+            .map(|(x, m)| m * 9.81 * x.z)
+            .sum();
+        0.5 * mass * rb.linvel().length_squared()
+            + mass * 9.81 * rb.translation().z
+            + t.kinetic_energy
+            + t.elastic_energy
+            + t.heat_content
+            + potential
+    };
+    let start = energy(&world, &sheets);
     let mut fastest_up = 0.0_f64;
-    for _ in 0..30 {
-        let before = 0.5 * 0.5 * world.bodies[body].linvel().length_squared();
-        match pipeline.step_world(&mut world, &mut sheets) {
-            Ok(_) => fastest_up = fastest_up.max(world.bodies[body].linvel().z),
-            Err(maille::MailleError::LargeStepThrewBody { energy, speed, .. }) => {
-                assert!(energy > 10.0 * before, "{energy} J against {before} J");
-                assert!(speed > 1.0, "{speed} m/s");
-                assert!(
-                    fastest_up < 0.1,
-                    "thrown before the error: {fastest_up} m/s"
-                );
-                return;
-            }
-            Err(e) => panic!("{e}"),
-        }
+    for frame in 0..120 {
+        pipeline.step_world(&mut world, &mut sheets).unwrap();
+        fastest_up = fastest_up.max(world.bodies[body].linvel().z);
+        let e = energy(&world, &sheets);
+        assert!(
+            e <= start + 1e-9,
+            "frame {frame}: {e} J against {start} J at the start"
+        );
     }
-    panic!("the box landed and nothing was said (fastest upward {fastest_up} m/s)");
+    let rb = &world.bodies[body];
+    let bottom = rb.translation().z - half;
+    let zs = sheets[handle]
+        .sheet()
+        .network()
+        .nodes()
+        .positions()
+        .components()[2]
+        .to_vec();
+    let (lowest, highest) = zs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| {
+            (a.min(z), b.max(z))
+        });
+    eprintln!(
+        "box on a 15² large-step sheet: fastest upward {fastest_up:.3e} m/s, bottom at {:.3} mm (nodes from {:.3} to {:.3} mm), vz {:.3e} m/s, tilted {:.2e} rad",
+        bottom * 1e3,
+        lowest * 1e3,
+        highest * 1e3,
+        rb.linvel().z,
+        rb.rotation().to_axis_angle().1
+    );
+    assert!(fastest_up < 0.05, "thrown up at {fastest_up} m/s");
+    // on the sheet (z = 0, sagging a little), not through it
+    assert!(
+        (-3e-3..1e-3).contains(&bottom),
+        "the box's bottom at {bottom} m"
+    );
+    // at rest: its velocity after rapier's step is one frame of gravity
+    assert!(
+        rb.linvel().z.abs() < 9.81 / 60.0 + 1e-3,
+        "vz {}",
+        rb.linvel().z
+    );
 }

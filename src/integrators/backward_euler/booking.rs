@@ -23,6 +23,9 @@ pub(super) struct StepEnergies {
     /// Per node inside a body: the body, the surface point, the impulse
     /// on the body, N·s.
     pub(super) pushes: Vec<(usize, DVec3, DVec3)>,
+    /// The implicit bodies' end velocities `(c¹ − c⁰)/Δt` (m/s) and spins
+    /// `ω + θ/Δt` (rad/s), by body.
+    pub(super) body_velocities: Vec<(usize, DVec3, DVec3)>,
 }
 
 impl StepEnergies {
@@ -35,7 +38,7 @@ impl StepEnergies {
         let n = x0.len();
         let psi_start =
             data.energy(x0, false) + data.penalty.as_ref().map_or(0.0, |p| p.energy_at_start(x0));
-        let mut force = vec![DVec3::ZERO; n];
+        let mut force = vec![DVec3::ZERO; x.len()];
         let psi_end = data.energy_and_forces(x, &mut force, true);
         let mut bregman = psi_start - psi_end;
         let mut kinetic_jump = 0.0;
@@ -56,7 +59,25 @@ impl StepEnergies {
             Some(p) => (p.energy(x) - p.energy_at_start(x0), p.impulses(x, dt)),
             None => (0.0, Vec::new()),
         };
+        // The implicit bodies: their end velocities, kinetic jump and share
+        // of the Bregman term (the potential's gradient in their centres
+        // and rotations; at the start, a body's rotation is `−Δt·ω`).
+        let mut body_velocities = Vec::new();
+        if let Some(p) = &data.penalty {
+            for (j, m) in p.movers.iter().enumerate() {
+                let b = &p.bodies()[m.body];
+                let (c1, theta1) = (x[n + 2 * j], x[n + 2 * j + 1]);
+                let v = (c1 - b.center_of_mass) / dt;
+                let w = b.angvel + theta1 / dt;
+                kinetic_jump += 0.5 * m.mass * (v - b.linvel).length_squared()
+                    + 0.5 * (w - b.angvel).dot(m.inertia * (w - b.angvel));
+                bregman += force[n + 2 * j].dot(b.center_of_mass - c1)
+                    + force[n + 2 * j + 1].dot(-dt * b.angvel - theta1);
+                body_velocities.push((m.body, v, w));
+            }
+        }
         Self {
+            body_velocities,
             v1,
             kinetic_jump,
             bregman,
@@ -71,8 +92,10 @@ impl StepEnergies {
 pub(super) struct BodiesTook {
     /// The bodies' work on the sheet, `W = Σ −J·u`, J.
     pub(super) work_on_sheet: f64,
-    /// The bodies' kinetic energy change, J.
+    /// The bodies' kinetic energy change, J (an implicit body's spin only).
     pub(super) body_change: f64,
+    /// The prescribed-motion bodies' share of `body_change`, J.
+    pub(super) prescribed_change: f64,
     /// Nodes that pushed a body.
     pub(super) nodes_in_contact: u32,
     /// The bodies' kinetic energy before the impulses, J.
@@ -96,17 +119,34 @@ pub(super) struct BodiesTook {
 pub(super) fn push_bodies(
     bodies: &mut [ContactBody],
     pushes: &[(usize, DVec3, DVec3)],
+    implicit: &[(usize, DVec3, DVec3)],
 ) -> BodiesTook {
+    let solved = |k: usize| implicit.iter().find(|(i, ..)| *i == k).map(|(_, v, _)| *v);
     let work_on_sheet: f64 = pushes
         .iter()
+        .filter(|(k, ..)| solved(*k).is_none())
         .map(|&(k, surface, j)| {
             let b = &bodies[k];
             -j.dot(b.linvel + b.angvel.cross(surface - b.center_of_mass))
         })
         .sum();
-    let body_energy: f64 = bodies.iter().map(|b| b.kinetic_energy()).sum();
+    // (an implicit body's kinetic energy is in the step's own balance:
+    // its kinetic jump and Bregman share)
+    let energy = |b: &ContactBody, prescribed: bool| {
+        if prescribed { b.kinetic_energy() } else { 0.0 }
+    };
+    let energies_before: Vec<f64> = bodies
+        .iter()
+        .enumerate()
+        .map(|(k, b)| energy(b, solved(k).is_none()))
+        .collect();
+    let body_energy: f64 = energies_before.iter().sum();
     let mut nodes_in_contact = 0;
     let before: Vec<DVec3> = bodies.iter().map(|b| b.linvel).collect();
+    let implicit_before: Vec<(DVec3, DVec3)> = implicit
+        .iter()
+        .map(|&(k, ..)| (bodies[k].linvel, bodies[k].angvel))
+        .collect();
     for &(k, surface, j) in pushes {
         nodes_in_contact += 1;
         let b = &mut bodies[k];
@@ -117,17 +157,40 @@ pub(super) fn push_bodies(
         b.angvel += b.inv_inertia * torque;
         b.nodes_in_contact += 1;
     }
-    let body_change = bodies.iter().map(|b| b.kinetic_energy()).sum::<f64>() - body_energy;
+    // An implicit body ends at its solved velocities: its impulse is what
+    // changed them (the pushes' sum to the solve's tolerance).
+    for (&(k, v, w), (v0, w0)) in implicit.iter().zip(&implicit_before) {
+        let b = &mut bodies[k];
+        b.impulse = (v - *v0) / b.inv_mass.x;
+        b.angular_impulse = b.inv_inertia.inverse() * (w - *w0);
+        b.linvel = v;
+        b.angvel = w;
+    }
+    let energies_after: Vec<f64> = bodies
+        .iter()
+        .enumerate()
+        .map(|(k, b)| energy(b, solved(k).is_none()))
+        .collect();
+    let body_change = energies_after.iter().sum::<f64>() - body_energy;
+    let prescribed_change = energies_after
+        .iter()
+        .zip(&energies_before)
+        .enumerate()
+        .filter(|(k, _)| solved(*k).is_none())
+        .map(|(_, (a, b))| a - b)
+        .sum();
     let fastest_change = bodies
         .iter()
         .zip(&before)
         .enumerate()
+        .filter(|(k, _)| solved(*k).is_none())
         .map(|(k, (b, v))| (k, b.center_of_mass, (b.linvel - *v).length()))
         .filter(|c| c.2 > 0.0)
         .max_by(|a, b| a.2.total_cmp(&b.2));
     BodiesTook {
         work_on_sheet,
         body_change,
+        prescribed_change,
         nodes_in_contact,
         body_energy,
         fastest_change,
@@ -137,7 +200,7 @@ pub(super) fn push_bodies(
 /// The sheet's nodes at the step's end: positions `x`, velocities `v`.
 pub(super) fn set_nodes(sheet: &mut Sheet, x: &[DVec3], v: &[DVec3]) {
     let nodes = sheet.nodes_mut();
-    for i in 0..x.len() {
+    for i in 0..v.len() {
         nodes.position.set(i, x[i]);
         nodes.velocity.set(i, v[i]);
     }

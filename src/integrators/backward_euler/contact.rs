@@ -14,8 +14,17 @@ use glam::DVec3;
 /// holds.
 pub(super) struct Penalty<'a> {
     bodies: &'a [ContactBody],
-    /// Each body's end pose (rotation, translation).
+    /// Each body's end pose (rotation, translation) at its start velocity.
     poses: Vec<(glam::DQuat, DVec3)>,
+    /// The dynamic bodies solved with the sheet: per body, its index among
+    /// them (`None`: its motion is prescribed, kinematic and fixed bodies).
+    /// Implicit body `j`'s end centre of mass is the unknown `x[n + 2j]`,
+    /// its rotation past the one its start spin gives, `θ`, `x[n + 2j + 1]`.
+    pub(super) implicit: Vec<Option<usize>>,
+    /// The implicit bodies.
+    pub(super) movers: Vec<Mover>,
+    /// The sheet's node count `n`.
+    pub(super) n: usize,
     /// The nodes whose path may meet a body.
     pub(super) nodes: Vec<u32>,
     /// κ, N/m.
@@ -24,6 +33,23 @@ pub(super) struct Penalty<'a> {
     max_depth: Vec<f64>,
     /// Per body, its world box at the end pose.
     boxes: Vec<(DVec3, DVec3)>,
+}
+
+/// A dynamic body inside the solve.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Mover {
+    /// Its index among the bodies.
+    pub(super) body: usize,
+    /// Its mass, kg.
+    pub(super) mass: f64,
+    /// Its inertia tensor (world, at the step's start), kg·m².
+    pub(super) inertia: glam::DMat3,
+    /// Its centre of mass where its start velocity takes it, `ĉ`, m.
+    pub(super) target: DVec3,
+    /// Its rotation where its start spin takes it.
+    pub(super) rotation: glam::DQuat,
+    /// Its frame's origin from its centre of mass, in its own frame, m.
+    pub(super) origin: DVec3,
 }
 
 impl<'a> Penalty<'a> {
@@ -74,10 +100,30 @@ impl<'a> Penalty<'a> {
             .zip(&poses)
             .map(|(b, &(r, t))| b.world_aabb(r, t))
             .collect();
+        let mut implicit = vec![None; bodies.len()];
+        let mut movers = Vec::new();
+        for (k, b) in bodies.iter().enumerate() {
+            let w = b.inv_mass;
+            if w.x > 0.0 && w.x == w.y && w.y == w.z && b.inv_inertia.determinant() > 0.0 {
+                implicit[k] = Some(movers.len());
+                let (rotation, _, target) = b.predicted_pose(b.linvel, b.angvel, dt);
+                movers.push(Mover {
+                    body: k,
+                    mass: 1.0 / w.x,
+                    inertia: b.inv_inertia.inverse(),
+                    target,
+                    rotation,
+                    origin: b.rotation.inverse() * (b.translation - b.center_of_mass),
+                });
+            }
+        }
         Some(Penalty {
             bodies,
             boxes,
             poses,
+            implicit,
+            movers,
+            n: x0.len(),
             nodes,
             stiffness,
             max_depth,
@@ -108,21 +154,27 @@ impl<'a> Penalty<'a> {
     /// `delta` from `x` that takes no node deeper into a body than a
     /// quarter of its thinnest half-size: the penalty is convex only near
     /// the surface (deep inside, the nearest surface point jumps).
-    /// `step_of(i)` is node `i`'s Newton step (`None`: constrained).
+    /// `step_of(i)` is node `i`'s Newton step (`None`: constrained), and
+    /// implicit body `j`'s at `i = n + j`.
     pub(super) fn longest_step(
         &self,
         x: &[DVec3],
         step_of: impl Fn(usize) -> Option<DVec3>,
     ) -> f64 {
         let mut top = 1.0f64;
+        let mut trial = x.to_vec();
         for _ in 0..40 {
+            for (j, t) in trial[self.n..].iter_mut().enumerate() {
+                *t = x[self.n + j] + top * step_of(self.n + j).unwrap_or(DVec3::ZERO);
+            }
+            // (a body slot is its centre or its rotation)
             let deep = self.nodes.iter().any(|&i| {
                 let i = i as usize;
                 let Some(step) = step_of(i) else {
                     return false;
                 };
                 let y = x[i] + top * step;
-                self.surface_of(y)
+                self.surface_of(y, &trial)
                     .is_some_and(|(k, s)| (s - y).length() > self.max_depth[k])
             });
             if !deep {
@@ -140,28 +192,57 @@ impl<'a> Penalty<'a> {
         let mut pushes = Vec::new();
         for &i in &self.nodes {
             let i = i as usize;
-            if let Some((k, surface)) = self.surface_of(x[i]) {
+            if let Some((k, surface)) = self.surface_of(x[i], x) {
                 pushes.push((k, surface, -dt * self.stiffness * (surface - x[i])));
             }
         }
         pushes
     }
 
-    /// The deepest surface point of any body for `x`, if inside one.
-    pub(super) fn surface(&self, x: DVec3) -> Option<DVec3> {
-        self.surface_of(x).map(|(_, s)| s)
+    /// The bodies.
+    pub(super) fn bodies(&self) -> &'a [ContactBody] {
+        self.bodies
+    }
+
+    /// Body `k`'s pose `(rotation, translation)` in the iterate `all` (the
+    /// nodes and, after them, the implicit bodies' centres and rotations),
+    /// and its box there (a prescribed body's, at its end pose, cached).
+    #[inline]
+    pub(super) fn pose(&self, k: usize, all: &[DVec3]) -> (glam::DQuat, DVec3, (DVec3, DVec3)) {
+        match self.implicit[k] {
+            Some(j) => {
+                let m = &self.movers[j];
+                let (c, theta) = (all[self.n + 2 * j], all[self.n + 2 * j + 1]);
+                let r = (glam::DQuat::from_scaled_axis(theta) * m.rotation).normalize();
+                let t = c + r * m.origin;
+                (r, t, self.bodies[k].world_aabb(r, t))
+            }
+            None => (self.poses[k].0, self.poses[k].1, self.boxes[k]),
+        }
+    }
+
+    /// Implicit body `j`'s centre of mass in the iterate `all`, m.
+    pub(super) fn centre(&self, j: usize, all: &[DVec3]) -> DVec3 {
+        all[self.n + 2 * j]
+    }
+
+    /// The deepest surface point of any body for the point `x`, if inside
+    /// one, with the bodies where the iterate `all` has them.
+    pub(super) fn surface(&self, x: DVec3, all: &[DVec3]) -> Option<DVec3> {
+        self.surface_of(x, all).map(|(_, s)| s)
     }
 
     /// [`Self::surface`] with the body's index (a body whose end box
     /// misses `x` is not queried).
-    pub(super) fn surface_of(&self, x: DVec3) -> Option<(usize, DVec3)> {
-        self.bodies
-            .iter()
-            .zip(&self.poses)
-            .zip(&self.boxes)
-            .enumerate()
-            .filter(|(_, (_, (lo, hi)))| x.cmpge(*lo).all() && x.cmple(*hi).all())
-            .filter_map(|(k, ((b, &(r, t)), _))| b.surface_point(x, r, t).map(|s| (k, s)))
+    pub(super) fn surface_of(&self, x: DVec3, all: &[DVec3]) -> Option<(usize, DVec3)> {
+        (0..self.bodies.len())
+            .filter_map(|k| {
+                let (r, t, (lo, hi)) = self.pose(k, all);
+                if !(x.cmpge(lo).all() && x.cmple(hi).all()) {
+                    return None;
+                }
+                self.bodies[k].surface_point(x, r, t).map(|s| (k, s))
+            })
             .max_by(|a, b| {
                 (a.1 - x)
                     .length_squared()
@@ -189,7 +270,7 @@ impl<'a> Penalty<'a> {
         self.nodes
             .iter()
             .filter_map(|&i| {
-                self.surface(x[i as usize])
+                self.surface(x[i as usize], x)
                     .map(|s| 0.5 * self.stiffness * (s - x[i as usize]).length_squared())
             })
             .sum()

@@ -8,6 +8,7 @@
 //! step is free fall, which overshoots by far. Then never an increase of
 //! `Φ` (Armijo), whatever the slope said.
 
+use super::bodies::Bodies;
 use super::links::LinkData;
 use super::start::Start;
 use super::system::System;
@@ -23,26 +24,38 @@ pub(super) struct Line<'a> {
     pub(super) delta: &'a [f64],
     /// Δt², s².
     pub(super) dt2: f64,
+    /// The implicit bodies (their centres of mass after the nodes in `x`)
+    /// and their step.
+    pub(super) bodies: &'a Bodies,
+    pub(super) body_delta: &'a [DVec3],
 }
 
 impl Line<'_> {
     /// `φ'(α)`, with `trial = x + αδ` and the forces `f` there.
     fn slope_at(&self, alpha: f64, trial: &mut [DVec3], f: &mut [DVec3]) -> f64 {
         let (x, mass, target) = (self.x, &self.start.mass, self.target);
-        for i in 0..x.len() {
+        let n = target.len();
+        for i in 0..n {
             trial[i] = match self.system.node_step(i, self.delta) {
                 None => x[i],
                 Some(step) => x[i] + alpha * step,
             };
         }
+        for (j, d) in self.body_delta.iter().enumerate() {
+            trial[n + j] = x[n + j] + alpha * *d;
+        }
         self.data.energy_and_forces(trial, f, true);
         let mut slope = 0.0;
-        for i in 0..x.len() {
+        for i in 0..n {
             let Some(step) = self.system.node_step(i, self.delta) else {
                 continue;
             };
             let grad = mass[i] * (trial[i] - target[i]) - self.dt2 * f[i];
             slope += grad.dot(step);
+        }
+        for (j, d) in self.body_delta.chunks(2).enumerate() {
+            let grad = self.bodies.gradient(j, trial, f, self.dt2, n);
+            slope += grad[0].dot(d[0]) + grad[1].dot(d[1]);
         }
         slope
     }
@@ -68,7 +81,8 @@ impl Line<'_> {
         for _ in 0..40 {
             let phi_trial =
                 self.start
-                    .objective(self.target, trial, self.dt2, self.data.energy(trial, true));
+                    .objective(self.target, trial, self.dt2, self.data.energy(trial, true))
+                    + self.bodies.inertia(trial, self.target.len());
             *evaluations += 1;
             if phi_trial <= phi + 1e-4 * alpha * descent {
                 break;

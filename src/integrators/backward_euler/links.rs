@@ -197,7 +197,8 @@ impl<'a> LinkData<'a> {
     }
 
     /// `Σ ψ` and the link forces on every node at `x` (with the contact
-    /// penalty's, when `contact`).
+    /// penalty's, when `contact`: on the nodes, and its reaction on the
+    /// implicit bodies, `force[n + j]`).
     pub(super) fn energy_and_forces(&self, x: &[DVec3], force: &mut [DVec3], contact: bool) -> f64 {
         force.fill(DVec3::ZERO);
         let mut energy = 0.0;
@@ -214,9 +215,16 @@ impl<'a> LinkData<'a> {
         if contact && let Some(p) = &self.penalty {
             for &i in &p.nodes {
                 let i = i as usize;
-                if let Some(surface) = p.surface(x[i]) {
+                if let Some((k, surface)) = p.surface_of(x[i], x) {
                     let d = surface - x[i];
                     force[i] += p.stiffness * d;
+                    if let Some(j) = p.implicit[k] {
+                        // the reaction on the body at the surface point:
+                        // a force on its centre, a torque about it
+                        let on_body = -p.stiffness * d;
+                        force[p.n + 2 * j] += on_body;
+                        force[p.n + 2 * j + 1] += (surface - p.centre(j, x)).cross(on_body);
+                    }
                     energy += 0.5 * p.stiffness * d.length_squared();
                 }
             }

@@ -50,6 +50,7 @@
 // The assembly walks parallel arrays (nodes, their unknowns, slots) by index.
 #![allow(clippy::needless_range_loop)]
 
+mod bodies;
 mod booking;
 mod contact;
 mod line_search;
@@ -144,7 +145,7 @@ impl Integrator for BackwardEuler {
         self.control_next_step(&solved);
         let energies = StepEnergies::of(&data, &start, &solved.x, solved.dt);
         drop(data);
-        let took = push_bodies(bodies, &energies.pushes);
+        let took = push_bodies(bodies, &energies.pushes, &energies.body_velocities);
         booking::set_nodes(sheet, &solved.x, &energies.v1);
         sheet.book_numerical_dissipation(
             energies.kinetic_jump + energies.bregman + took.work_on_sheet,
@@ -197,7 +198,7 @@ fn check_no_throw(
     took: &booking::BodiesTook,
     dt: f64,
 ) -> Result<()> {
-    let created = took.work_on_sheet + took.body_change;
+    let created = took.work_on_sheet + took.prescribed_change;
     if created <= 0.0 {
         return Ok(());
     }

@@ -2,6 +2,7 @@
 //! `M + Δt²K` and `−∇Φ`, solve, stop when the full step is below the
 //! tolerance, else search the line and go on.
 
+use super::bodies::Bodies;
 use super::line_search::Line;
 use super::links::LinkData;
 use super::start::Start;
@@ -42,7 +43,12 @@ impl Attempt<'_> {
         if let Some(p) = &data.penalty {
             p.start_at_entries(&start.x0, &mut x);
         }
-        let mut force = vec![DVec3::ZERO; n];
+        // The implicit bodies: their end centres of mass after the nodes,
+        // starting where they are (where their start velocity would take
+        // them, the nodes in their way would start deep inside).
+        let bodies = Bodies::of(data, dt);
+        x.extend(bodies.starts.iter().flatten().copied());
+        let mut force = vec![DVec3::ZERO; x.len()];
         let unknowns = system.unknowns();
         let mut rhs = vec![0.0; unknowns];
         let mut trial = x.clone();
@@ -61,17 +67,31 @@ impl Attempt<'_> {
             iterations += 1;
             let psi = data.energy_and_forces(&x, &mut force, true);
             *evaluations += 1;
-            let phi = start.objective(&target, &x, dt2, psi);
+            let phi = start.objective(&target, &x, dt2, psi) + bodies.inertia(&x, n);
             let modified =
                 system.assemble(data, start, &target, &x, &force, dt2, near_slack, &mut rhs);
-            let mut delta = rhs.clone();
-            system.solve(self.sheet, dt, &mut delta)?;
+            let (delta, body_delta, body_rhs) = if bodies.is_empty() {
+                let mut delta = rhs.clone();
+                system.solve(self.sheet, dt, &mut delta)?;
+                (delta, Vec::new(), Vec::new())
+            } else {
+                bodies.schur_solve(data, self.sheet, dt, system, &x, &force, &rhs)?
+            };
             // gᵀδ (< 0: a descent direction).
-            let descent: f64 = -rhs.iter().zip(&delta).map(|(r, d)| r * d).sum::<f64>();
+            let descent: f64 = -rhs.iter().zip(&delta).map(|(r, d)| r * d).sum::<f64>()
+                - body_rhs
+                    .iter()
+                    .zip(&body_delta)
+                    .map(|(r, d): (&DVec3, &DVec3)| r.dot(*d))
+                    .sum::<f64>();
             // Converged when the full Newton step is below the tolerance
             // (it measures the distance to the solution; a step the line
             // search shortened does not).
-            let newton_step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+            let newton_step = body_delta
+                .iter()
+                .fold(delta.iter().fold(0.0f64, |m, d| m.max(d.abs())), |m, d| {
+                    m.max(d.abs().max_element())
+                });
             if newton_step < 1e3 * tolerance {
                 near_slack = false;
             }
@@ -81,13 +101,23 @@ impl Attempt<'_> {
                         *xi += step;
                     }
                 }
+                for (j, d) in body_delta.iter().enumerate() {
+                    x[n + j] += *d;
+                }
                 converged = true;
                 continue;
             }
+            let step_of = |i: usize| {
+                if i >= n {
+                    body_delta.get(i - n).copied()
+                } else {
+                    system.node_step(i, &delta)
+                }
+            };
             let top = data
                 .penalty
                 .as_ref()
-                .map_or(1.0, |p| p.longest_step(&x, |i| system.node_step(i, &delta)));
+                .map_or(1.0, |p| p.longest_step(&x, step_of));
             let line = Line {
                 system,
                 data,
@@ -96,6 +126,8 @@ impl Attempt<'_> {
                 x: &x,
                 delta: &delta,
                 dt2,
+                bodies: &bodies,
+                body_delta: &body_delta,
             };
             let alpha = line.search(descent, phi, top, &mut trial, &mut force, evaluations);
             if alpha < 0.5 && newton_step > 1e3 * tolerance {

@@ -56,7 +56,7 @@ impl Start {
 
     /// `Φ(x)` given the links' (and penalty's) energy `links` at `x`, J·s².
     pub(super) fn objective(&self, target: &[DVec3], x: &[DVec3], dt2: f64, links: f64) -> f64 {
-        let inertia: f64 = (0..x.len())
+        let inertia: f64 = (0..target.len())
             .filter(|&i| self.free[i])
             .map(|i| 0.5 * self.mass[i] * (x[i] - target[i]).length_squared())
             .sum();

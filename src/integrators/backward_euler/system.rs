@@ -218,6 +218,9 @@ impl System {
     /// `None` for a constrained node.
     #[inline]
     pub(super) fn node_step(&self, i: usize, delta: &[f64]) -> Option<DVec3> {
+        if i >= self.dof.len() {
+            return None;
+        }
         let p = self.dof[i];
         if p == u32::MAX {
             return None;
@@ -260,7 +263,7 @@ impl System {
         rhs: &mut [f64],
     ) {
         let mass = &start.mass;
-        for i in 0..x.len() {
+        for i in 0..self.dof.len() {
             let p = self.dof[i];
             if p == u32::MAX {
                 continue;
@@ -322,7 +325,7 @@ impl System {
         for &i in &p.nodes {
             let i = i as usize;
             let dof = self.dof[i];
-            let Some(surface) = p.surface(x[i]) else {
+            let Some(surface) = p.surface(x[i], x) else {
                 continue;
             };
             let d = surface - x[i];
@@ -342,8 +345,9 @@ impl System {
         }
     }
 
-    /// Factorises the assembled matrix and solves it for `delta` in place
-    /// (`delta` holds the right-hand side on entry).
+    /// Factorises the assembled matrix and solves it in place for each
+    /// column of `delta` (`unknowns` long each, one after the other; the
+    /// right-hand sides on entry).
     pub(super) fn solve(&mut self, sheet: &Sheet, dt: f64, delta: &mut [f64]) -> Result<()> {
         let unknowns = self.unknowns();
         let Self {
@@ -377,12 +381,17 @@ impl System {
                     "the large step's matrix M + Δt²K is not positive definite: {e:?}"
                 ),
             })?;
-        llt.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(delta, unknowns, 1),
-            Par::Seq,
-            MemStack::new(scratch),
-        );
+        if unknowns == 0 {
+            return Ok(());
+        }
+        for column in delta.chunks_mut(unknowns) {
+            llt.solve_in_place_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(column, unknowns, 1),
+                Par::Seq,
+                MemStack::new(scratch),
+            );
+        }
         Ok(())
     }
 }

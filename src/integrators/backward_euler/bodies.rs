@@ -1,0 +1,240 @@
+//! The dynamic bodies inside the large step's solve: each body's end
+//! centre of mass `c` and its rotation `θ` past the one its start spin
+//! gives join the unknowns, with the inertia
+//! `½·M·|c − ĉ|² + ½·θᵀ·I·θ` (`ĉ` where its start velocity takes it),
+//! coupled to the nodes through the contact penalty, so the contact
+//! impulse is implicit on both sides: a body pressed into the sheet is
+//! held, not thrown.
+//!
+//! A node in contact at the surface point `s` moves with the body's
+//! twist as `δs = δc + δθ × r` (`r = s − c`), so its penalty couples the
+//! node to the body through `a = Gᵀn` (`G = [I, −[r]×]`). The Newton
+//! system is the nodes' `K` (sparse, factorised once an iteration)
+//! bordered by the bodies:
+//!
+//! ```text
+//! [ K   C ] [δx]   [r_x]      C = −Δt²κ·n·aᵀ at each node in contact with a body
+//! [ Cᵀ  B ] [δq] = [r_q]      B = diag(M·I, I) + Σ Δt²κ·a·aᵀ
+//!
+//! K·y = r_x,  K·Z = C,  (B − CᵀZ)·δq = r_q − Cᵀy,  δx = y − Z·δq      (a Schur complement)
+//! ```
+
+use super::links::LinkData;
+use super::system::System;
+use crate::error::Result;
+use crate::sheet::Sheet;
+use glam::{DMat3, DVec3};
+
+/// The implicit bodies of an attempt; body `j`'s centre is the unknown
+/// `x[n + 2j]` and its rotation `x[n + 2j + 1]`.
+pub(super) struct Bodies {
+    /// Each body's mass, kg.
+    pub(super) masses: Vec<f64>,
+    /// Each body's inertia tensor, kg·m².
+    pub(super) inertias: Vec<DMat3>,
+    /// Each body's centre of mass at its start velocity, `ĉ`, m.
+    pub(super) targets: Vec<DVec3>,
+    /// Where Newton starts each body: its centre of mass now, and the
+    /// rotation back to where it is now (`−Δt·ω`).
+    pub(super) starts: Vec<[DVec3; 2]>,
+}
+
+impl Bodies {
+    /// The implicit bodies of `data`'s penalty (none without one), for a
+    /// step of `dt` (s).
+    pub(super) fn of(data: &LinkData, dt: f64) -> Self {
+        let Some(p) = &data.penalty else {
+            return Self {
+                masses: Vec::new(),
+                inertias: Vec::new(),
+                targets: Vec::new(),
+                starts: Vec::new(),
+            };
+        };
+        Self {
+            masses: p.movers.iter().map(|m| m.mass).collect(),
+            inertias: p.movers.iter().map(|m| m.inertia).collect(),
+            targets: p.movers.iter().map(|m| m.target).collect(),
+            starts: p
+                .movers
+                .iter()
+                .map(|m| {
+                    let b = &p.bodies()[m.body];
+                    [b.center_of_mass, -dt * b.angvel]
+                })
+                .collect(),
+        }
+    }
+
+    /// Whether there are none.
+    pub(super) fn is_empty(&self) -> bool {
+        self.masses.is_empty()
+    }
+
+    /// The bodies' inertia terms with their unknowns after the `n` nodes
+    /// of `x`, J·s².
+    pub(super) fn inertia(&self, x: &[DVec3], n: usize) -> f64 {
+        (0..self.masses.len())
+            .map(|j| {
+                let (c, theta) = (x[n + 2 * j], x[n + 2 * j + 1]);
+                0.5 * self.masses[j] * (c - self.targets[j]).length_squared()
+                    + 0.5 * theta.dot(self.inertias[j] * theta)
+            })
+            .sum()
+    }
+
+    /// `∂Φ/∂c_j = M·(c − ĉ) − Δt²·F` and `∂Φ/∂θ_j = I·θ − Δt²·τ` (`F`, `τ`
+    /// the penalty's force and torque on the body, in `f` after the nodes).
+    pub(super) fn gradient(
+        &self,
+        j: usize,
+        x: &[DVec3],
+        f: &[DVec3],
+        dt2: f64,
+        n: usize,
+    ) -> [DVec3; 2] {
+        [
+            self.masses[j] * (x[n + 2 * j] - self.targets[j]) - dt2 * f[n + 2 * j],
+            self.inertias[j] * x[n + 2 * j + 1] - dt2 * f[n + 2 * j + 1],
+        ]
+    }
+
+    /// The Newton step of nodes and bodies by the Schur complement of the
+    /// bodies' block (module docs), `system` assembled at `x` with the
+    /// right-hand side `rhs` and the forces `force`. Returns the nodes'
+    /// step, the bodies' (centre, rotation; two slots a body) and their
+    /// right-hand side `−∂Φ/∂q`, in the same slots (`sheet` and `dt`, s,
+    /// name the step in an error).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn schur_solve(
+        &self,
+        data: &LinkData,
+        sheet: &Sheet,
+        dt: f64,
+        system: &mut System,
+        x: &[DVec3],
+        force: &[DVec3],
+        rhs: &[f64],
+    ) -> Result<(Vec<f64>, Vec<DVec3>, Vec<DVec3>)> {
+        let p = data.penalty.as_ref().expect("bodies come with a penalty");
+        let dt2 = dt * dt;
+        let n = p.n;
+        let nb = self.masses.len();
+        let m = 6 * nb;
+        let unknowns = system.unknowns();
+        // The couplings: (node's first unknown, body, n, a = Gᵀn, Δt²κ).
+        let mut couplings = Vec::new();
+        for &i in &p.nodes {
+            let i = i as usize;
+            let dof = system.dof[i];
+            if dof == u32::MAX {
+                continue;
+            }
+            let Some((k, surface)) = p.surface_of(x[i], x) else {
+                continue;
+            };
+            let Some(j) = p.implicit[k] else { continue };
+            let d = surface - x[i];
+            let depth = d.length();
+            if depth == 0.0 {
+                continue;
+            }
+            let nn = d / depth;
+            let r = surface - p.centre(j, x);
+            // a = Gᵀn: n for the centre, r × n for the rotation
+            let rn = r.cross(nn);
+            let a = [nn.x, nn.y, nn.z, rn.x, rn.y, rn.z];
+            couplings.push((3 * dof as usize, j, nn, a, dt2 * p.stiffness));
+        }
+        // [r_x, C's 6·nb columns], solved with one factorisation.
+        let mut columns = vec![0.0; unknowns * (1 + m)];
+        columns[..unknowns].copy_from_slice(rhs);
+        for &(row, j, nn, a, kk) in &couplings {
+            for (c, ac) in a.iter().enumerate() {
+                let col = &mut columns[unknowns * (1 + 6 * j + c)..];
+                for r in 0..3 {
+                    col[row + r] -= kk * nn[r] * ac;
+                }
+            }
+        }
+        system.solve(sheet, dt, &mut columns)?;
+        let (y, z) = columns.split_at(unknowns);
+        // S = B − CᵀZ and its right-hand side r_q − Cᵀy.
+        let mut s = vec![vec![0.0; m]; m];
+        let mut b = vec![0.0; m];
+        let mut body_rhs = Vec::with_capacity(2 * nb);
+        for j in 0..nb {
+            let g = self.gradient(j, x, force, dt2, n);
+            body_rhs.push(-g[0]);
+            body_rhs.push(-g[1]);
+            for r in 0..3 {
+                s[6 * j + r][6 * j + r] += self.masses[j];
+                for c in 0..3 {
+                    s[6 * j + 3 + r][6 * j + 3 + c] += self.inertias[j].col(c)[r];
+                }
+                b[6 * j + r] = -g[0][r];
+                b[6 * j + 3 + r] = -g[1][r];
+            }
+        }
+        for &(row, j, nn, a, kk) in &couplings {
+            let nv = |v: &[f64]| nn.x * v[row] + nn.y * v[row + 1] + nn.z * v[row + 2];
+            let ny = nv(y);
+            let nz: Vec<f64> = (0..m)
+                .map(|col| nv(&z[unknowns * col..unknowns * (col + 1)]))
+                .collect();
+            for (r, ar) in a.iter().enumerate() {
+                for (c, ac) in a.iter().enumerate() {
+                    s[6 * j + r][6 * j + c] += kk * ar * ac;
+                }
+                // (Cᵀv)_(j,r) = −kk·a_r·(n·v_p)
+                b[6 * j + r] += kk * ar * ny;
+                for (col, nzc) in nz.iter().enumerate() {
+                    s[6 * j + r][col] += kk * ar * nzc;
+                }
+            }
+        }
+        let dq = dense_solve(s, b).unwrap_or_else(|| vec![0.0; m]);
+        let mut delta = y.to_vec();
+        for (col, &v) in dq.iter().enumerate() {
+            if v != 0.0 {
+                let zc = &z[unknowns * col..unknowns * (col + 1)];
+                for (d, zv) in delta.iter_mut().zip(zc) {
+                    *d -= zv * v;
+                }
+            }
+        }
+        let body_delta = (0..2 * nb)
+            .map(|k| DVec3::new(dq[3 * k], dq[3 * k + 1], dq[3 * k + 2]))
+            .collect();
+        Ok((delta, body_delta, body_rhs))
+    }
+}
+
+/// `x` with `a·x = b` by Gaussian elimination with partial pivoting;
+/// `None` if `a` is singular.
+fn dense_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+    let m = b.len();
+    for c in 0..m {
+        let p = (c..m).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[p][c] == 0.0 {
+            return None;
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..m {
+            let f = a[r][c] / a[c][c];
+            if f != 0.0 {
+                for k in c..m {
+                    a[r][k] -= f * a[c][k];
+                }
+                b[r] -= f * b[c];
+            }
+        }
+    }
+    let mut x = vec![0.0; m];
+    for r in (0..m).rev() {
+        let s: f64 = (r + 1..m).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    Some(x)
+}
