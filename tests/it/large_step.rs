@@ -244,9 +244,10 @@ fn a_sheet_falling_on_a_sphere_at_a_large_step_stays_outside_it() {
 /// The large step from a scenario file: `kind = "backward-euler"` with its
 /// keys reads, a bad value is refused naming it, and a `Simulation` steps
 /// the sheet with it (a few steps for 5 ms, far past the explicit limit),
-/// the projectile resting on the sheet. (Its ledger is not asserted: with
-/// a *dynamic* body the large step's contact does not yet book the energy
-/// its inelastic capture removes — README, "Large steps".)
+/// the projectile resting on the sheet. The sphere is solved with the
+/// sheet (a dynamic body inside the large step's Newton solve): the ledger
+/// closes and the contact column never goes below zero (with the body
+/// staggered it reached −1.57 mJ of the 2.2 mJ the sphere brought).
 #[test]
 fn backward_euler_from_a_scenario_file() {
     let text = "name = \"slow\"\nrecord_interval = 1e-3\ngravity = [0.0, 0.0, -9.81]\n\
@@ -257,10 +258,8 @@ fn backward_euler_from_a_scenario_file() {
     let mut sim = maille::simulation::Simulation::new(&scenario).unwrap();
     let critical = sim.sheet().critical_time_step();
     sim.step().unwrap();
-    // The dynamic sphere's contact is booked: its work on the sheet and
-    // its own loss (the ledger was 27.5 % short here before); what the
-    // split creates (the sphere's velocity lags its impulse by the step)
-    // shows as a negative contact column (README's figures).
+    // The dynamic sphere's contact is booked with the solve's own
+    // balance (README's figures).
     let first = sim.ledger();
     eprintln!(
         "dynamic sphere, one large step of {:.1e} s: ledger error {:.3e}, contact column {:.3e} J",
@@ -281,6 +280,11 @@ fn backward_euler_from_a_scenario_file() {
         sim.ledger().damping
     );
     assert!(worst < 1e-3, "ledger error {worst:e}");
+    assert!(
+        sim.ledger().contact_dissipation > -1e-9,
+        "contact created {:e} J",
+        -sim.ledger().contact_dissipation
+    );
     assert!(1e-3 / critical > 1e3, "not a large step");
     assert!(
         sim.sheet()
