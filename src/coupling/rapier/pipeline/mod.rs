@@ -58,14 +58,14 @@ pub struct PipelineParameters {
     /// step is an error naming the substep it would need.
     pub max_substeps: u32,
     /// Most link updates (links × substeps) one rapier step may spend on a
-    /// [`StepMode::Explicit`] sheet (default: `Some(20_000_000)`, about
+    /// [`StepMode::Explicit`](crate::coupling::StepMode::Explicit) sheet (default: `Some(20_000_000)`, about
     /// half a second of one core at the measured ~25 ns a link update);
     /// beyond, that sheet's rapier step is taken by large implicit steps
     /// (feature `large-step`) and [`Warning::SubstepBudget`] says so once.
     /// `None`: no budget (explicit whatever it costs). Not applied while a
-    /// body faster than [`FAST_BODY_SPEED`] (50 m/s)
+    /// body faster than [`FAST_BODY_SPEED`](crate::coupling::step_mode::FAST_BODY_SPEED) (50 m/s)
     /// is near the sheet (an impact, which a large step would get wrong),
-    /// nor to [`StepMode::Auto`]'s explicit steps through an event.
+    /// nor to [`StepMode::Auto`](crate::coupling::StepMode::Auto)'s explicit steps through an event.
     ///
     /// [`Warning::SubstepBudget`]: crate::Warning::SubstepBudget
     pub substep_budget: Option<u64>,
@@ -106,7 +106,7 @@ pub struct PipelineReport {
 pub struct SheetStepReport {
     /// Explicit substeps or large steps.
     pub kind: StepKind,
-    /// Why ([`StepReason::Forced`] unless the mode is [`StepMode::Auto`] or
+    /// Why ([`StepReason::Forced`] unless the mode is [`StepMode::Auto`](crate::coupling::StepMode::Auto) or
     /// the substep budget was exceeded).
     pub reason: StepReason,
     /// The sheet's integrator steps (substeps, or large steps and their cuts).
