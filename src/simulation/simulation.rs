@@ -510,42 +510,13 @@ impl Simulation {
     }
 
     /// `e` with the body it concerns named as the scenario names it.
-    fn name_body(&self, e: MailleError) -> MailleError {
-        match e {
-            MailleError::ContactGainedEnergy {
-                time,
-                step,
-                dt,
-                energy,
-                body,
-                body_at,
-            } => MailleError::ContactGainedEnergy {
-                time,
-                step,
-                dt,
-                energy,
-                body: self.name_near(body, body_at),
-                body_at,
-            },
-            MailleError::LargeStepThrewBody {
-                time,
-                step,
-                dt,
-                energy,
-                body,
-                body_at,
-                speed,
-            } => MailleError::LargeStepThrewBody {
-                time,
-                step,
-                dt,
-                energy,
-                body: self.name_near(body, body_at),
-                body_at,
-                speed,
-            },
-            e => e,
+    fn name_body(&self, mut e: MailleError) -> MailleError {
+        if let MailleError::ContactGainedEnergy { body, body_at, .. }
+        | MailleError::LargeStepThrewBody { body, body_at, .. } = &mut e
+        {
+            *body = self.name_near(std::mem::take(body), *body_at);
         }
+        e
     }
 
     /// The scenario's name of the tracked body whose centre of mass started

@@ -303,15 +303,19 @@ fn backward_euler_from_a_scenario_file() {
     assert!(e.contains("max_step"), "{e}");
 }
 
-/// A dynamic body landing on a large-step sheet is solved with it (issue
-/// 24: with the body's velocity lagging its impulse by the step, a 0.5 kg
-/// box left a 21² sheet at +15.4 m/s, and 96.7 m/s off this 15² one): the
-/// box is caught and rests on the sheet, never thrown upward, and the
-/// scene's energy (the box's kinetic and gravity's potential, the sheet's
-/// kinetic, elastic, heat and gravity's potential) never exceeds its start.
+/// A 15² sheet of the paper's aluminium, edges pinned, stepped in large
+/// steps of 1/60 s, and a 0.5 kg 2 cm box (`body`, at rest) with its
+/// bottom 2 cm above it, coupled.
 #[cfg(feature = "rapier-f64")]
-#[test]
-fn a_box_dropped_on_a_large_step_sheet_comes_to_rest() {
+fn box_over_a_large_step_sheet(
+    body: maille::rapier::prelude::RigidBodyBuilder,
+) -> (
+    maille::coupling::rapier::SheetSet,
+    maille::coupling::rapier::SheetHandle,
+    maille::rapier::prelude::PhysicsWorld,
+    maille::rapier::prelude::RigidBodyHandle,
+    maille::coupling::rapier::ChainMailPipeline,
+) {
     use maille::coupling::StepMode;
     use maille::coupling::rapier::{ChainMailPipeline, ChainMailSheet, SheetSet};
     use maille::integrators::BackwardEulerSettings;
@@ -329,13 +333,30 @@ fn a_box_dropped_on_a_large_step_sheet_comes_to_rest() {
     )));
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -9.81);
-    let (mass, half) = (0.5, 0.01);
     let (body, collider) = world.insert(
-        RigidBodyBuilder::dynamic().translation(Vector::new(0.0, 0.0, 0.03)),
-        ColliderBuilder::cuboid(half, half, half).mass(mass),
+        body.translation(Vector::new(0.0, 0.0, 0.03)),
+        ColliderBuilder::cuboid(0.01, 0.01, 0.01).mass(0.5),
     );
     let mut pipeline = ChainMailPipeline::new();
     pipeline.couple(collider, &world.colliders).unwrap();
+    (sheets, handle, world, body, pipeline)
+}
+
+/// A dynamic body landing on a large-step sheet is solved with it (issue
+/// 24: with the body's velocity lagging its impulse by the step, a 0.5 kg
+/// box left a 21² sheet at +15.4 m/s, and this 15² one at 96.7 m/s at
+/// 2180dc9 with its guard switched off): the
+/// box is caught and rests on the sheet, never thrown upward, and the
+/// scene's energy (the box's kinetic and gravity's potential, the sheet's
+/// kinetic, elastic, heat and gravity's potential) never exceeds its start.
+#[cfg(feature = "rapier-f64")]
+#[test]
+fn a_box_dropped_on_a_large_step_sheet_comes_to_rest() {
+    use maille::coupling::rapier::SheetSet;
+    use maille::rapier::prelude::*;
+    let (mut sheets, handle, mut world, body, mut pipeline) =
+        box_over_a_large_step_sheet(RigidBodyBuilder::dynamic());
+    let (mass, half) = (0.5, 0.01);
     let energy = |world: &PhysicsWorld, sheets: &SheetSet| {
         let rb = &world.bodies[body];
         let s = sheets[handle].sheet();
@@ -399,4 +420,32 @@ fn a_box_dropped_on_a_large_step_sheet_comes_to_rest() {
         "vz {}",
         rb.linvel().z
     );
+}
+
+/// A dynamic body the large step cannot solve with the sheet (its rotations
+/// locked: no inertia to invert) keeps the staggered split, and a box
+/// landing that way would be thrown: the step fails with
+/// `LargeStepThrewBody` instead, naming far more energy than the box had.
+#[cfg(feature = "rapier-f64")]
+#[test]
+fn a_box_the_large_step_cannot_solve_is_refused_not_thrown() {
+    use maille::rapier::prelude::*;
+    let (mut sheets, _, mut world, body, mut pipeline) =
+        box_over_a_large_step_sheet(RigidBodyBuilder::dynamic().lock_rotations());
+    for _ in 0..30 {
+        let before = 0.5 * 0.5 * world.bodies[body].linvel().length_squared();
+        match pipeline.step_world(&mut world, &mut sheets) {
+            Ok(_) => assert!(
+                world.bodies[body].linvel().z < 0.1,
+                "thrown before the error"
+            ),
+            Err(maille::MailleError::LargeStepThrewBody { energy, speed, .. }) => {
+                assert!(energy > 10.0 * before, "{energy} J against {before} J");
+                assert!(speed > 1.0, "{speed} m/s");
+                return;
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    panic!("the box landed and nothing was said");
 }

@@ -19,42 +19,34 @@
 //! K·y = r_x,  K·Z = C,  (B − CᵀZ)·δq = r_q − Cᵀy,  δx = y − Z·δq      (a Schur complement)
 //! ```
 
+use super::contact::Mover;
 use super::links::LinkData;
 use super::system::System;
 use crate::error::Result;
 use crate::sheet::Sheet;
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 
-/// The implicit bodies of an attempt; body `j`'s centre is the unknown
-/// `x[n + 2j]` and its rotation `x[n + 2j + 1]`.
-pub(super) struct Bodies {
-    /// Each body's mass, kg.
-    pub(super) masses: Vec<f64>,
-    /// Each body's inertia tensor, kg·m².
-    pub(super) inertias: Vec<DMat3>,
-    /// Each body's centre of mass at its start velocity, `ĉ`, m.
-    pub(super) targets: Vec<DVec3>,
+/// The implicit bodies of an attempt (the penalty's [`Mover`]s); body
+/// `j`'s centre is the unknown `x[n + 2j]` and its rotation `x[n + 2j + 1]`.
+pub(super) struct Bodies<'a> {
+    movers: &'a [Mover],
     /// Where Newton starts each body: its centre of mass now, and the
     /// rotation back to where it is now (`−Δt·ω`).
     pub(super) starts: Vec<[DVec3; 2]>,
 }
 
-impl Bodies {
+impl<'a> Bodies<'a> {
     /// The implicit bodies of `data`'s penalty (none without one), for a
     /// step of `dt` (s).
-    pub(super) fn of(data: &LinkData, dt: f64) -> Self {
+    pub(super) fn of(data: &'a LinkData, dt: f64) -> Self {
         let Some(p) = &data.penalty else {
             return Self {
-                masses: Vec::new(),
-                inertias: Vec::new(),
-                targets: Vec::new(),
+                movers: &[],
                 starts: Vec::new(),
             };
         };
         Self {
-            masses: p.movers.iter().map(|m| m.mass).collect(),
-            inertias: p.movers.iter().map(|m| m.inertia).collect(),
-            targets: p.movers.iter().map(|m| m.target).collect(),
+            movers: &p.movers,
             starts: p
                 .movers
                 .iter()
@@ -68,17 +60,18 @@ impl Bodies {
 
     /// Whether there are none.
     pub(super) fn is_empty(&self) -> bool {
-        self.masses.is_empty()
+        self.movers.is_empty()
     }
 
     /// The bodies' inertia terms with their unknowns after the `n` nodes
     /// of `x`, J·s².
     pub(super) fn inertia(&self, x: &[DVec3], n: usize) -> f64 {
-        (0..self.masses.len())
-            .map(|j| {
+        self.movers
+            .iter()
+            .enumerate()
+            .map(|(j, m)| {
                 let (c, theta) = (x[n + 2 * j], x[n + 2 * j + 1]);
-                0.5 * self.masses[j] * (c - self.targets[j]).length_squared()
-                    + 0.5 * theta.dot(self.inertias[j] * theta)
+                0.5 * m.mass * (c - m.target).length_squared() + 0.5 * theta.dot(m.inertia * theta)
             })
             .sum()
     }
@@ -93,9 +86,10 @@ impl Bodies {
         dt2: f64,
         n: usize,
     ) -> [DVec3; 2] {
+        let m = &self.movers[j];
         [
-            self.masses[j] * (x[n + 2 * j] - self.targets[j]) - dt2 * f[n + 2 * j],
-            self.inertias[j] * x[n + 2 * j + 1] - dt2 * f[n + 2 * j + 1],
+            m.mass * (x[n + 2 * j] - m.target) - dt2 * f[n + 2 * j],
+            m.inertia * x[n + 2 * j + 1] - dt2 * f[n + 2 * j + 1],
         ]
     }
 
@@ -119,7 +113,7 @@ impl Bodies {
         let p = data.penalty.as_ref().expect("bodies come with a penalty");
         let dt2 = dt * dt;
         let n = p.n;
-        let nb = self.masses.len();
+        let nb = self.movers.len();
         let m = 6 * nb;
         let unknowns = system.unknowns();
         // The couplings: (node's first unknown, body, n, a = Gᵀn, Δt²κ).
@@ -168,20 +162,21 @@ impl Bodies {
             body_rhs.push(-g[0]);
             body_rhs.push(-g[1]);
             for r in 0..3 {
-                s[6 * j + r][6 * j + r] += self.masses[j];
+                s[6 * j + r][6 * j + r] += self.movers[j].mass;
                 for c in 0..3 {
-                    s[6 * j + 3 + r][6 * j + 3 + c] += self.inertias[j].col(c)[r];
+                    s[6 * j + 3 + r][6 * j + 3 + c] += self.movers[j].inertia.col(c)[r];
                 }
                 b[6 * j + r] = -g[0][r];
                 b[6 * j + 3 + r] = -g[1][r];
             }
         }
+        let mut nz = vec![0.0; m];
         for &(row, j, nn, a, kk) in &couplings {
             let nv = |v: &[f64]| nn.x * v[row] + nn.y * v[row + 1] + nn.z * v[row + 2];
             let ny = nv(y);
-            let nz: Vec<f64> = (0..m)
-                .map(|col| nv(&z[unknowns * col..unknowns * (col + 1)]))
-                .collect();
+            for (col, v) in nz.iter_mut().enumerate() {
+                *v = nv(&z[unknowns * col..unknowns * (col + 1)]);
+            }
             for (r, ar) in a.iter().enumerate() {
                 for (c, ac) in a.iter().enumerate() {
                     s[6 * j + r][6 * j + c] += kk * ar * ac;

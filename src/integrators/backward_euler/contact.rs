@@ -162,19 +162,25 @@ impl<'a> Penalty<'a> {
         step_of: impl Fn(usize) -> Option<DVec3>,
     ) -> f64 {
         let mut top = 1.0f64;
-        let mut trial = x.to_vec();
+        // The implicit bodies' slots (centre, rotation) at the trial step;
+        // without them the iterate itself (no copy a Newton iteration).
+        let mut trial = if self.movers.is_empty() {
+            Vec::new()
+        } else {
+            x.to_vec()
+        };
         for _ in 0..40 {
-            for (j, t) in trial[self.n..].iter_mut().enumerate() {
-                *t = x[self.n + j] + top * step_of(self.n + j).unwrap_or(DVec3::ZERO);
+            for (j, t) in trial.iter_mut().enumerate().skip(self.n) {
+                *t = x[j] + top * step_of(j).unwrap_or(DVec3::ZERO);
             }
-            // (a body slot is its centre or its rotation)
+            let all = if trial.is_empty() { x } else { &trial[..] };
             let deep = self.nodes.iter().any(|&i| {
                 let i = i as usize;
                 let Some(step) = step_of(i) else {
                     return false;
                 };
                 let y = x[i] + top * step;
-                self.surface_of(y, &trial)
+                self.surface_of(y, all)
                     .is_some_and(|(k, s)| (s - y).length() > self.max_depth[k])
             });
             if !deep {

@@ -26,7 +26,7 @@ pub(super) struct Line<'a> {
     pub(super) dt2: f64,
     /// The implicit bodies (their centres of mass after the nodes in `x`)
     /// and their step.
-    pub(super) bodies: &'a Bodies,
+    pub(super) bodies: &'a Bodies<'a>,
     pub(super) body_delta: &'a [DVec3],
 }
 
