@@ -7,7 +7,9 @@
 //! explicit step would need 290 000 substeps a rapier step here.
 //!
 //! `cargo run --release --example drape_paper_sheet` (slow: see README,
-//! "Large steps", for what it measures and why)
+//! "Large steps", for what it measures and why). `FRAMES` (default 60)
+//! rapier steps, `TOLERANCE` Newton's (default `1e-6` of the shortest
+//! link), `VERBOSE` a line per rapier step.
 
 // The casts to `Real` keep the example right for the f32 build too.
 #![allow(clippy::unnecessary_cast)]
@@ -35,13 +37,19 @@ fn main() -> Result<(), maille::MailleError> {
     let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default())?;
     let explicit_substeps = (dt / (0.4 * sheet.critical_time_step())).ceil();
     let mut sheets = SheetSet::new();
-    let handle = sheets.insert(ChainMailSheet::new(sheet).with_integrator(
-        &IntegratorSettings::BackwardEuler(BackwardEulerSettings {
-            max_step: dt,
-            ..Default::default()
-        }),
-        TimeStep::default(),
-    ));
+    let handle = sheets.insert(
+        ChainMailSheet::new(sheet).with_integrator(
+            &IntegratorSettings::BackwardEuler(BackwardEulerSettings {
+                max_step: dt,
+                tolerance: std::env::var("TOLERANCE")
+                    .ok()
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or(1e-6),
+                ..Default::default()
+            }),
+            TimeStep::default(),
+        ),
+    );
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -9.81);
     world.integration_parameters.dt = dt as Real;
@@ -59,7 +67,11 @@ fn main() -> Result<(), maille::MailleError> {
     let initial = sheets[handle].sheet().ledger(0.0, 0.0).total();
     let start_steps = sheets[handle].sheet().totals().steps;
     let mut steps_before = start_steps;
-    for step in 1..=60 {
+    let frames: usize = std::env::var("FRAMES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60);
+    for step in 1..=frames {
         let t = Instant::now();
         let report = pipeline.step_world(&mut world, &mut sheets)?;
         let wall = t.elapsed().as_secs_f64() * 1e3;

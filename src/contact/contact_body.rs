@@ -164,6 +164,39 @@ impl ContactBody {
         })
     }
 
+    /// The surface point (world, m) nearest to `x` when the body frame is at
+    /// `(rotation, translation)`: inside one of the body's shapes, that
+    /// shape's nearest surface point (`is_inside`); outside all of them,
+    /// the nearest of their surface points. `None` without shapes.
+    pub fn nearest_surface(
+        &self,
+        x: DVec3,
+        rotation: DQuat,
+        translation: DVec3,
+    ) -> Option<super::SurfacePoint> {
+        let mut best: Option<super::SurfacePoint> = None;
+        for k in 0..self.shapes.len() {
+            let (r, t) = self.shape_pose(k, rotation, translation);
+            let p = self.shapes[k]
+                .shape
+                .project_local_point(r.inverse() * (x - t));
+            let point = r * p.point + t;
+            if p.is_inside {
+                return Some(super::SurfacePoint {
+                    point,
+                    is_inside: true,
+                });
+            }
+            if best.is_none_or(|b| (b.point - x).length_squared() > (point - x).length_squared()) {
+                best = Some(super::SurfacePoint {
+                    point,
+                    is_inside: false,
+                });
+            }
+        }
+        best
+    }
+
     /// The smallest half-side of the shapes' local boxes, m (infinite
     /// without shapes).
     pub fn thinnest_half_size(&self) -> f64 {

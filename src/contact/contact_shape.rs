@@ -30,6 +30,53 @@ pub trait ContactShape: Send + Sync {
         None
     }
 
+    /// The first time `t ∈ [0, max_time]` at which the point `origin + t·dir`
+    /// (local frame, m; `origin` outside the shape) reaches the shape's
+    /// surface, or `None` if it does not by `max_time`. Exact for a sphere;
+    /// otherwise conservative advancement on the distance (1-Lipschitz):
+    /// `t += d(t)/|dir|` until `d` is below a nanometre (at most 64 steps,
+    /// the last reached time returned). parry shapes cast a ray.
+    fn cast_local_ray(&self, origin: DVec3, dir: DVec3, max_time: f64) -> Option<f64> {
+        let speed = dir.length();
+        if speed == 0.0 {
+            return None;
+        }
+        if let Some(r) = self.sphere_radius() {
+            // |o + t·d|² = r²: the smaller root
+            let (a, b, c) = (
+                speed * speed,
+                origin.dot(dir),
+                origin.length_squared() - r * r,
+            );
+            let disc = b * b - a * c;
+            if disc < 0.0 {
+                return None;
+            }
+            let t = (-b - disc.sqrt()) / a;
+            return (t >= 0.0 && t <= max_time)
+                .then_some(t)
+                .or((c <= 0.0).then_some(0.0));
+        }
+        let mut t = 0.0;
+        for _ in 0..64 {
+            let x = origin + t * dir;
+            let p = self.project_local_point(x);
+            let d = if p.is_inside {
+                0.0
+            } else {
+                p.point.distance(x)
+            };
+            if d < 1e-9 {
+                return Some(t);
+            }
+            t += d / speed;
+            if t > max_time {
+                return None;
+            }
+        }
+        Some(t)
+    }
+
     /// Whether the straight path from `a` to `b` (local frame, m) passes
     /// deeper than `tolerance` (m) into the shape: a point its surface swept
     /// past. Exact for a sphere; otherwise the path is tested at a quarter,

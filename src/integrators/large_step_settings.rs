@@ -22,6 +22,11 @@ pub struct BackwardEulerSettings {
     /// Smallest step, s (default: `1e-7`): a step that would have to be
     /// halved below it is an error.
     pub min_step: f64,
+    /// The contact barrier's gap `d̂`, m: nodes feel a body from this far
+    /// off its surface and rest a little inside it (default: `None`, 10⁻³
+    /// of the sheet's bounding-box diagonal, at most a tenth of its
+    /// shortest link: 0.11 mm for the paper's sheet).
+    pub contact_gap: Option<f64>,
 }
 
 impl Default for BackwardEulerSettings {
@@ -31,6 +36,7 @@ impl Default for BackwardEulerSettings {
             tolerance: 1e-6,
             max_iterations: 25,
             min_step: 1e-7,
+            contact_gap: None,
         }
     }
 }
@@ -64,6 +70,11 @@ impl BackwardEulerSettings {
                 self.min_step,
                 "a step above 0 and at most max_step",
             );
+        }
+        if let Some(gap) = self.contact_gap
+            && !(gap > 0.0 && gap <= 0.1)
+        {
+            return bad("contact_gap", gap, "a gap above 0 and at most 0.1 m");
         }
         if self.max_iterations == 0 || self.max_iterations > 10_000 {
             return bad(

@@ -215,7 +215,7 @@ fn a_sheet_falling_on_a_sphere_at_a_large_step_stays_outside_it() {
         for (i, x) in sheet.network().nodes().positions().iter().enumerate() {
             let d = (x - centre).length();
             assert!(
-                d > radius - 1e-9,
+                d > radius,
                 "step {step}: node {i} is {:e} m inside",
                 radius - d
             );
@@ -223,16 +223,20 @@ fn a_sheet_falling_on_a_sphere_at_a_large_step_stays_outside_it() {
     }
     let nodes = sheet.network().nodes();
     let middle = nodes.position(nodes.len() / 2);
+    // The barrier holds the middle node above the top within its gap
+    // d̂ = 10⁻³ of the sheet's diagonal (22.6 µm), never on or below it.
+    let above = middle.z - (centre.z + radius);
+    eprintln!("falling sheet on a sphere: the middle node {above:.3e} m above the top");
     assert!(
-        (middle.z - (centre.z + radius)).abs() < 1e-4,
-        "the centre is not on top: {middle}"
+        above > 0.0 && above < 1e-3 * 0.016 * 2f64.sqrt(),
+        "the centre is not resting on top within the gap: {above:e} m above"
     );
     assert!(
         nodes.position(0).z < middle.z - 1e-3,
         "the corner did not fall past"
     );
-    // (4.5e-8 measured: the contact penalty is solved to the Newton
-    // tolerance, not exactly)
+    // (the contact barrier is solved to the Newton tolerance, not
+    // exactly)
     let l = sheet.ledger(0.0, initial);
     eprintln!(
         "falling sheet on a sphere: ledger error {:.2e}",

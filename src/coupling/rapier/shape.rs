@@ -1,6 +1,6 @@
 //! parry shapes as [`ContactShape`]s, and which of them the sheet can touch.
 
-use super::convert::{real_in, vec_in, vec_out};
+use super::convert::{real_in, real_out, vec_in, vec_out};
 use crate::contact::{ContactShape, SurfacePoint};
 use crate::error::{MailleError, Result};
 use crate::rapier::geometry::{SharedShape, TriMeshFlags};
@@ -28,6 +28,13 @@ impl ContactShape for ParryShape {
 
     fn sphere_radius(&self) -> Option<f64> {
         self.0.as_ball().map(|b| real_in(b.radius))
+    }
+
+    fn cast_local_ray(&self, origin: DVec3, dir: DVec3, max_time: f64) -> Option<f64> {
+        let ray = crate::rapier::parry::query::Ray::new(vec_out(origin), vec_out(dir));
+        self.0
+            .cast_local_ray(&ray, real_out(max_time), true)
+            .map(real_in)
     }
 }
 

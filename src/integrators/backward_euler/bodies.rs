@@ -2,19 +2,19 @@
 //! centre of mass `c` and its rotation `θ` past the one its start spin
 //! gives join the unknowns, with the inertia
 //! `½·M·|c − ĉ|² + ½·θᵀ·I·θ` (`ĉ` where its start velocity takes it),
-//! coupled to the nodes through the contact penalty, so the contact
+//! coupled to the nodes through the contact barrier, so the contact
 //! impulse is implicit on both sides: a body pressed into the sheet is
 //! held, not thrown.
 //!
 //! A node in contact at the surface point `s` moves with the body's
-//! twist as `δs = δc + δθ × r` (`r = s − c`), so its penalty couples the
+//! twist as `δs = δc + δθ × r` (`r = s − c`), so its barrier couples the
 //! node to the body through `a = Gᵀn` (`G = [I, −[r]×]`). The Newton
 //! system is the nodes' `K` (sparse, factorised once an iteration)
 //! bordered by the bodies:
 //!
 //! ```text
-//! [ K   C ] [δx]   [r_x]      C = −Δt²κ·n·aᵀ at each node in contact with a body
-//! [ Cᵀ  B ] [δq] = [r_q]      B = diag(M·I, I) + Σ Δt²κ·a·aᵀ
+//! [ K   C ] [δx]   [r_x]      C = −Δt²κb″·n·aᵀ at each node in contact with a body
+//! [ Cᵀ  B ] [δq] = [r_q]      B = diag(M·I, I) + Σ Δt²κb″·a·aᵀ
 //!
 //! K·y = r_x,  K·Z = C,  (B − CᵀZ)·δq = r_q − Cᵀy,  δx = y − Z·δq      (a Schur complement)
 //! ```
@@ -26,7 +26,7 @@ use crate::error::Result;
 use crate::sheet::Sheet;
 use glam::DVec3;
 
-/// The implicit bodies of an attempt (the penalty's [`Mover`]s); body
+/// The implicit bodies of an attempt (the barrier's [`Mover`]s); body
 /// `j`'s centre is the unknown `x[n + 2j]` and its rotation `x[n + 2j + 1]`.
 pub(super) struct Bodies<'a> {
     movers: &'a [Mover],
@@ -36,10 +36,10 @@ pub(super) struct Bodies<'a> {
 }
 
 impl<'a> Bodies<'a> {
-    /// The implicit bodies of `data`'s penalty (none without one), for a
+    /// The implicit bodies of `data`'s barrier (none without one), for a
     /// step of `dt` (s).
     pub(super) fn of(data: &'a LinkData, dt: f64) -> Self {
-        let Some(p) = &data.penalty else {
+        let Some(p) = &data.barrier else {
             return Self {
                 movers: &[],
                 starts: Vec::new(),
@@ -77,7 +77,7 @@ impl<'a> Bodies<'a> {
     }
 
     /// `∂Φ/∂c_j = M·(c − ĉ) − Δt²·F` and `∂Φ/∂θ_j = I·θ − Δt²·τ` (`F`, `τ`
-    /// the penalty's force and torque on the body, in `f` after the nodes).
+    /// the barrier's force and torque on the body, in `f` after the nodes).
     pub(super) fn gradient(
         &self,
         j: usize,
@@ -110,13 +110,13 @@ impl<'a> Bodies<'a> {
         force: &[DVec3],
         rhs: &[f64],
     ) -> Result<(Vec<f64>, Vec<DVec3>, Vec<DVec3>)> {
-        let p = data.penalty.as_ref().expect("bodies come with a penalty");
+        let p = data.barrier.as_ref().expect("bodies come with a barrier");
         let dt2 = dt * dt;
         let n = p.n;
         let nb = self.movers.len();
         let m = 6 * nb;
         let unknowns = system.unknowns();
-        // The couplings: (node's first unknown, body, n, a = Gᵀn, Δt²κ).
+        // The couplings: (node's first unknown, body, n, a = Gᵀn, Δt²κb″).
         let mut couplings = Vec::new();
         for &i in &p.nodes {
             let i = i as usize;
@@ -124,21 +124,17 @@ impl<'a> Bodies<'a> {
             if dof == u32::MAX {
                 continue;
             }
-            let Some((k, surface)) = p.surface_of(x[i], x) else {
-                continue;
-            };
-            let Some(j) = p.implicit[k] else { continue };
-            let d = surface - x[i];
-            let depth = d.length();
-            if depth == 0.0 {
-                continue;
-            }
-            let nn = d / depth;
-            let r = surface - p.centre(j, x);
-            // a = Gᵀn: n for the centre, r × n for the rotation
-            let rn = r.cross(nn);
-            let a = [nn.x, nn.y, nn.z, rn.x, rn.y, rn.z];
-            couplings.push((3 * dof as usize, j, nn, a, dt2 * p.stiffness));
+            p.touches(x[i], x, |t| {
+                let Some(j) = p.implicit[t.body] else {
+                    return;
+                };
+                let nn = t.normal;
+                let r = t.surface - p.centre(j, x);
+                // a = Gᵀn: n for the centre, r × n for the rotation
+                let rn = r.cross(nn);
+                let a = [nn.x, nn.y, nn.z, rn.x, rn.y, rn.z];
+                couplings.push((3 * dof as usize, j, nn, a, dt2 * p.of(&t)[2]));
+            });
         }
         // [r_x, C's 6·nb columns], solved with one factorisation.
         let mut columns = vec![0.0; unknowns * (1 + m)];

@@ -1,6 +1,6 @@
 //! The step's energies and what the bodies take: the numerical
 //! dissipation (module docs) at the step's start plastic strains, the
-//! penalty's impulses on the bodies, and the contact's share.
+//! barrier's impulses on the bodies, and the contact's share.
 
 use super::links::LinkData;
 use super::start::Start;
@@ -14,12 +14,12 @@ pub(super) struct StepEnergies {
     pub(super) v1: Vec<DVec3>,
     /// `½·|vⁿ⁺¹ − vⁿ|²_M`, J.
     pub(super) kinetic_jump: f64,
-    /// The links' and penalty's Bregman divergence, J.
+    /// The links' and barrier's Bregman divergence, J.
     pub(super) bregman: f64,
     /// Gravity's work on the free nodes, J.
     pub(super) gravity_work: f64,
-    /// What the penalty holds at the end against the start, J.
-    pub(super) penalty_change: f64,
+    /// What the barrier holds at the end against the start, J.
+    pub(super) barrier_change: f64,
     /// Per node inside a body: the body, the surface point, the impulse
     /// on the body, N·s.
     pub(super) pushes: Vec<(usize, DVec3, DVec3)>,
@@ -29,7 +29,7 @@ pub(super) struct StepEnergies {
 }
 
 impl StepEnergies {
-    /// The energies of the step `dt` from `start` to `x`. (The penalty at
+    /// The energies of the step `dt` from `start` to `x`. (The barrier at
     /// the start with the bodies where they start: a moving body's end
     /// pose would count the nodes it is about to meet as already deep
     /// inside it.)
@@ -37,7 +37,7 @@ impl StepEnergies {
         let (x0, v0, mass, g) = (&start.x0, &start.v0, &start.mass, start.g);
         let n = x0.len();
         let psi_start =
-            data.energy(x0, false) + data.penalty.as_ref().map_or(0.0, |p| p.energy_at_start(x0));
+            data.energy(x0, false) + data.barrier.as_ref().map_or(0.0, |p| p.energy_at_start(x0));
         let mut force = vec![DVec3::ZERO; x.len()];
         let psi_end = data.energy_and_forces(x, &mut force, true);
         let mut bregman = psi_start - psi_end;
@@ -55,7 +55,7 @@ impl StepEnergies {
                 v1[i] = v0[i];
             }
         }
-        let (penalty_change, pushes) = match &data.penalty {
+        let (barrier_change, pushes) = match &data.barrier {
             Some(p) => (p.energy(x) - p.energy_at_start(x0), p.impulses(x, dt)),
             None => (0.0, Vec::new()),
         };
@@ -63,7 +63,7 @@ impl StepEnergies {
         // of the Bregman term (the potential's gradient in their centres
         // and rotations; at the start, a body's rotation is `−Δt·ω`).
         let mut body_velocities = Vec::new();
-        if let Some(p) = &data.penalty {
+        if let Some(p) = &data.barrier {
             for (j, m) in p.movers.iter().enumerate() {
                 let b = &p.bodies()[m.body];
                 let (c1, theta1) = (x[n + 2 * j], x[n + 2 * j + 1]);
@@ -82,13 +82,13 @@ impl StepEnergies {
             kinetic_jump,
             bregman,
             gravity_work,
-            penalty_change,
+            barrier_change,
             pushes,
         }
     }
 }
 
-/// What the bodies took from the penalty's impulses.
+/// What the bodies took from the barrier's impulses.
 pub(super) struct BodiesTook {
     /// The bodies' work on the sheet, `W = Σ −J·u`, J.
     pub(super) work_on_sheet: f64,
@@ -105,7 +105,7 @@ pub(super) struct BodiesTook {
     pub(super) fastest_change: Option<(usize, DVec3, f64)>,
 }
 
-/// Gives the bodies the penalty's impulses `pushes`.
+/// Gives the bodies the barrier's impulses `pushes`.
 ///
 /// The bodies moved through the step at their start velocities and take
 /// the impulses after it. Their work on the sheet, `W = Σ −J·u` (`J` the

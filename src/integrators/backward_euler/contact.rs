@@ -1,18 +1,67 @@
-//! Contact inside the large step: the bodies at their poses at the
-//! step's end, a penalty on the nodes inside them, where Newton starts a
-//! node whose move would cross a body, and how far a Newton step may take
-//! a node into one.
+//! Contact inside the large step: a smooth barrier on each near node's
+//! distance to each body (Li et al. 2020, *Incremental Potential
+//! Contact*), the bodies at their poses at the step's end, where Newton
+//! starts a node whose move would cross a body, and the longest fraction
+//! of a Newton step that keeps every node outside (continuous collision
+//! detection).
+//!
+//! ```text
+//! B(x) = κ·Σ_(node, body) b(d)      b(d) = −(d − d̂)²·ln(d/d̂)  for 0 < d < d̂,  0 beyond
+//! b'(d) = (d̂ − d)·(2 ln(d/d̂) − d̂/d + 1)      b''(d) = (d̂/d + 2)·d̂/d − 2 ln(d/d̂) − 3
+//! ```
+//!
+//! `d` the distance from the node to the body's surface, `d̂` the gap
+//! within which the barrier acts, `κ` its stiffness (N/m). `B` is C² at
+//! `d̂` and infinite at `d = 0`: Newton sees the contact's curvature before
+//! a node arrives, and no iterate reaches a surface (the line search is
+//! cut to 0.9 of the first time any node would). The force on a node is
+//! `−κ·b'(d)·n` (`n` the outward normal), its stiffness `κ·b''(d)·n⊗n`
+//! (the curvature term `κ·b'·∇²d` is negative for a convex body and
+//! dropped, IPC's projection to a positive semi-definite Hessian).
 
 use super::start::Start;
 use crate::contact::ContactBody;
 use glam::DVec3;
 
+/// IPC's barrier `b(d)` and its first two derivatives for the gap `dhat`
+/// (m): `[b, b', b'']` in m², m, 1 (zero at and beyond `dhat`, `b = ∞` at
+/// and below zero).
+#[inline]
+pub(super) fn barrier(d: f64, dhat: f64) -> [f64; 3] {
+    if d >= dhat {
+        return [0.0; 3];
+    }
+    if d <= 0.0 {
+        return [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY];
+    }
+    let ln = (d / dhat).ln();
+    let u = dhat - d;
+    let q = dhat / d;
+    [
+        -u * u * ln,
+        u * (2.0 * ln - q + 1.0),
+        (q + 2.0) * q - 2.0 * ln - 3.0,
+    ]
+}
+
+/// One node within the barrier's gap of one body.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Touch {
+    /// The body's index.
+    pub(super) body: usize,
+    /// Its surface point nearest the node (world), m.
+    pub(super) surface: DVec3,
+    /// The body's outward normal there.
+    pub(super) normal: DVec3,
+    /// The node's distance to it, m (≤ 0: inside, which no iterate is).
+    pub(super) distance: f64,
+}
+
 /// Contact inside the solve: each body at its pose at the step's end, and
-/// a penalty `½κ·d²` on a node `d` deep in it (frictionless; `κ` a
-/// ten times the stiffest link's, so a node sinks about
-/// `load/κ`). Convex for convex shapes, so the line search's argument
-/// holds.
-pub(super) struct Penalty<'a> {
+/// the barrier on the nodes within `d̂` of one (frictionless). Convex for
+/// convex shapes once projected (module docs), so the line search's
+/// argument holds.
+pub(super) struct Barrier<'a> {
     bodies: &'a [ContactBody],
     /// Each body's end pose (rotation, translation) at its start velocity.
     poses: Vec<(glam::DQuat, DVec3)>,
@@ -29,8 +78,8 @@ pub(super) struct Penalty<'a> {
     pub(super) nodes: Vec<u32>,
     /// κ, N/m.
     pub(super) stiffness: f64,
-    /// Per body, the deepest a Newton iterate may take a node into it, m.
-    max_depth: Vec<f64>,
+    /// d̂, m.
+    pub(super) gap: f64,
     /// Per body, its world box at the end pose.
     boxes: Vec<(DVec3, DVec3)>,
 }
@@ -52,17 +101,57 @@ pub(super) struct Mover {
     pub(super) origin: DVec3,
 }
 
-impl<'a> Penalty<'a> {
-    /// The penalty of a step `dt` from `start`: the bodies where they
+/// The barrier's stiffness κ (N/m) for a step `dt` (s) and gap `gap` (m):
+/// the load the contact may have to carry, `F = |g|·(m_sheet + Σ M) +
+/// Σ M·|v|/Δt` (the sheet's and the implicit bodies' weight, and the
+/// momentum of the bodies over the step; a prescribed body's speed
+/// against the sheet's mass), over `d̂`, so that one node carrying all of
+/// it rests at about 0.6 `d̂` (`|b'(d)| = d̂` there) and a node carrying its
+/// share rests near `d̂`. The log barrier holds any load at some distance
+/// above zero; κ sets how far, and how much energy a node that starts
+/// close to a body holds.
+fn barrier_stiffness(
+    bodies: &[ContactBody],
+    movers: &[Mover],
+    start: &Start,
+    dt: f64,
+    gap: f64,
+) -> f64 {
+    let sheet: f64 = start
+        .mass
+        .iter()
+        .zip(&start.free)
+        .filter(|(_, free)| **free)
+        .map(|(m, _)| m)
+        .sum();
+    let g = start.g.length();
+    let mut load = g * sheet;
+    for m in movers {
+        load += m.mass * (g + bodies[m.body].linvel.length() / dt);
+    }
+    for b in bodies.iter().filter(|b| b.inv_mass == DVec3::ZERO) {
+        load += sheet * b.linvel.length() / dt;
+    }
+    load.max(f64::MIN_POSITIVE) / gap
+}
+
+/// The distance from `x` to the box `(lo, hi)`, m (zero inside).
+fn box_distance(x: DVec3, (lo, hi): (DVec3, DVec3)) -> f64 {
+    (lo - x).max(x - hi).max(DVec3::ZERO).length()
+}
+
+impl<'a> Barrier<'a> {
+    /// The barrier of a step `dt` from `start`: the bodies where they
     /// will be at its end, and the free nodes that may reach them (moving
     /// at their start velocity under gravity, within half the shortest
-    /// link `shortest`); `None` without bodies. `stiffness` is κ, N/m.
+    /// link `shortest`); `None` without bodies. `gap` is d̂, m; the
+    /// stiffness κ is [`barrier_stiffness`]'s.
     pub(super) fn near(
         bodies: &'a [ContactBody],
         start: &Start,
         dt: f64,
         shortest: f64,
-        stiffness: f64,
+        gap: f64,
     ) -> Option<Self> {
         if bodies.is_empty() {
             return None;
@@ -86,14 +175,11 @@ impl<'a> Penalty<'a> {
         let nodes: Vec<u32> = (0..x0.len())
             .filter(|&i| start.free[i])
             .filter(|&i| {
-                let reach = DVec3::splat(dt * v0[i].length() + dt2 * g.length() + 0.5 * shortest);
+                let reach =
+                    DVec3::splat(dt * v0[i].length() + dt2 * g.length() + 0.5 * shortest + gap);
                 (x0[i] + reach).cmpge(lo).all() && (x0[i] - reach).cmple(hi).all()
             })
             .map(|i| i as u32)
-            .collect();
-        let max_depth = bodies
-            .iter()
-            .map(|b| 0.25 * b.thinnest_half_size())
             .collect();
         let boxes = bodies
             .iter()
@@ -117,7 +203,8 @@ impl<'a> Penalty<'a> {
                 });
             }
         }
-        Some(Penalty {
+        let stiffness = barrier_stiffness(bodies, &movers, start, dt, gap);
+        Some(Barrier {
             bodies,
             boxes,
             poses,
@@ -126,81 +213,231 @@ impl<'a> Penalty<'a> {
             n: x0.len(),
             nodes,
             stiffness,
-            max_depth,
+            gap,
         })
     }
 
-    /// Moves Newton's start `x` of a node whose move from `x0` would carry
-    /// it through a body to where it enters the first one.
-    pub(super) fn start_at_entries(&self, x0: &[DVec3], x: &mut [DVec3]) {
+    /// Moves Newton's start `x` (nodes, then the implicit bodies' slots)
+    /// of a node whose move from `x0` would carry it through a body back
+    /// to `x0`, and of a node then inside a body (one moved onto it) out
+    /// to half the gap above its surface: every iterate is outside.
+    pub(super) fn start_outside(&self, x0: &[DVec3], x: &mut [DVec3]) {
         for &i in &self.nodes {
             let i = i as usize;
-            if let Some(entry) = self
+            if self
                 .bodies
                 .iter()
-                .filter_map(|b| b.first_inside(x0[i], x[i]))
-                .min_by(|a, b| {
-                    (*a - x0[i])
-                        .length_squared()
-                        .total_cmp(&(*b - x0[i]).length_squared())
-                })
+                .any(|b| b.first_inside(x0[i], x[i]).is_some())
             {
-                x[i] = entry;
+                x[i] = x0[i];
+            }
+            for k in 0..self.bodies.len() {
+                let (r, t, bx) = self.pose(k, x);
+                if box_distance(x[i], bx) > 0.0 {
+                    continue;
+                }
+                let Some(s) = self.bodies[k].nearest_surface(x[i], r, t) else {
+                    continue;
+                };
+                let out = s.point - x[i];
+                if !s.is_inside && out.length() >= 1e-3 * self.gap {
+                    continue;
+                }
+                // inside, or on the surface: out along the surface normal
+                // (on it, away from the body's box centre)
+                let normal = if s.is_inside && out.length() > 0.0 {
+                    out.normalize()
+                } else if out.length() > 0.0 {
+                    -out.normalize()
+                } else {
+                    (x[i] - 0.5 * (bx.0 + bx.1))
+                        .try_normalize()
+                        .unwrap_or(DVec3::Z)
+                };
+                x[i] = s.point + 0.5 * self.gap * normal;
             }
         }
     }
 
-    /// The longest fraction (1, halved up to 40 times) of the Newton step
-    /// `delta` from `x` that takes no node deeper into a body than a
-    /// quarter of its thinnest half-size: the penalty is convex only near
-    /// the surface (deep inside, the nearest surface point jumps).
-    /// `step_of(i)` is node `i`'s Newton step (`None`: constrained), and
-    /// implicit body `j`'s at `i = n + j`.
+    /// Calls `f` with each body within the gap of the point `y`, the
+    /// bodies at `(pose, box)` given by `pose_of(k)`.
+    #[inline]
+    fn touches_with(
+        &self,
+        y: DVec3,
+        pose_of: impl Fn(usize) -> (glam::DQuat, DVec3, (DVec3, DVec3)),
+        mut f: impl FnMut(Touch),
+    ) {
+        for k in 0..self.bodies.len() {
+            let (r, t, bx) = pose_of(k);
+            if box_distance(y, bx) >= self.gap {
+                continue;
+            }
+            let Some(s) = self.bodies[k].nearest_surface(y, r, t) else {
+                continue;
+            };
+            let to = y - s.point;
+            let d = to.length();
+            if s.is_inside {
+                f(Touch {
+                    body: k,
+                    surface: s.point,
+                    normal: if d > 0.0 { -to / d } else { DVec3::Z },
+                    distance: -d,
+                });
+            } else if d < self.gap && d > 0.0 {
+                f(Touch {
+                    body: k,
+                    surface: s.point,
+                    normal: to / d,
+                    distance: d,
+                });
+            }
+        }
+    }
+
+    /// Calls `f` with each body within the gap of the point `y`, the
+    /// bodies where the iterate `all` has them.
+    #[inline]
+    pub(super) fn touches(&self, y: DVec3, all: &[DVec3], f: impl FnMut(Touch)) {
+        self.touches_with(y, |k| self.pose(k, all), f);
+    }
+
+    /// `[κ·b, −κ·b', κ·b'']` of `touch`: its energy (J), the force on the
+    /// node along the normal (N) and the stiffness (N/m). Energy infinite
+    /// for a node inside (the line search then refuses the iterate); the
+    /// force and stiffness there those at a millionth of the gap, finite.
+    #[inline]
+    pub(super) fn of(&self, touch: &Touch) -> [f64; 3] {
+        let [b, _, _] = barrier(touch.distance, self.gap);
+        let [_, b1, b2] = barrier(touch.distance.max(1e-6 * self.gap), self.gap);
+        [
+            self.stiffness * b,
+            -self.stiffness * b1,
+            self.stiffness * b2,
+        ]
+    }
+
+    /// The longest fraction (at most 1) of the Newton step from `x` that
+    /// keeps every node outside every body: 0.9 of the first time a node
+    /// would reach a surface, by a ray cast against a body whose motion is
+    /// prescribed and by conservative advancement (additive CCD) against
+    /// an implicit body, which moves with the step. `step_of(i)` is node
+    /// `i`'s Newton step (`None`: constrained), and implicit body `j`'s
+    /// centre's and rotation's at `i = n + 2j`, `n + 2j + 1`.
     pub(super) fn longest_step(
         &self,
         x: &[DVec3],
         step_of: impl Fn(usize) -> Option<DVec3>,
     ) -> f64 {
         let mut top = 1.0f64;
-        // The implicit bodies' slots (centre, rotation) at the trial step;
-        // without them the iterate itself (no copy a Newton iteration).
-        let mut trial = if self.movers.is_empty() {
-            Vec::new()
-        } else {
-            x.to_vec()
-        };
-        for _ in 0..40 {
-            for (j, t) in trial.iter_mut().enumerate().skip(self.n) {
-                *t = x[j] + top * step_of(j).unwrap_or(DVec3::ZERO);
-            }
-            let all = if trial.is_empty() { x } else { &trial[..] };
-            let deep = self.nodes.iter().any(|&i| {
-                let i = i as usize;
-                let Some(step) = step_of(i) else {
-                    return false;
+        for &i in &self.nodes {
+            let i = i as usize;
+            let Some(step) = step_of(i) else {
+                continue;
+            };
+            for k in 0..self.bodies.len() {
+                let t = match self.implicit[k] {
+                    None => self.ray_time(k, x[i], step, top),
+                    Some(j) => {
+                        let dc = step_of(self.n + 2 * j).unwrap_or(DVec3::ZERO);
+                        let dth = step_of(self.n + 2 * j + 1).unwrap_or(DVec3::ZERO);
+                        self.advance_time(k, j, x, i, step, (dc, dth), top)
+                    }
                 };
-                let y = x[i] + top * step;
-                self.surface_of(y, all)
-                    .is_some_and(|(k, s)| (s - y).length() > self.max_depth[k])
-            });
-            if !deep {
-                break;
+                if let Some(t) = t {
+                    top = top.min(0.9 * t);
+                }
             }
-            top *= 0.5;
         }
         top
     }
 
-    /// The penalty's impulses over a step `dt` at the end positions `x`:
-    /// per node inside, the body's index, the surface point and the
-    /// impulse on the body, N·s.
+    /// When the node at `y` moving by `step` reaches prescribed body `k`'s
+    /// surface, before `top`.
+    fn ray_time(&self, k: usize, y: DVec3, step: DVec3, top: f64) -> Option<f64> {
+        let (r, t) = self.poses[k];
+        let reach = top * step.length();
+        if box_distance(y, self.boxes[k]) > reach {
+            return None;
+        }
+        let b = &self.bodies[k];
+        (0..b.shapes.len())
+            .filter_map(|s| {
+                let (rs, ts) = b.shape_pose(s, r, t);
+                let inv = rs.inverse();
+                b.shapes[s]
+                    .shape
+                    .cast_local_ray(inv * (y - ts), inv * step, top)
+            })
+            .reduce(f64::min)
+    }
+
+    /// When node `i` of `x`, moving by `step` while implicit body `j`
+    /// (body `k`) moves by `(δc, δθ)`, first comes within a tenth of its
+    /// distance now of the body, before `top`: conservative advancement
+    /// on the distance, which the relative motion changes at most at
+    /// `|δx − δc| + |δθ|·ρ` (ρ the node's greatest distance from the
+    /// centre, with a half more for the rotation vector's bend).
+    #[allow(clippy::too_many_arguments)]
+    fn advance_time(
+        &self,
+        k: usize,
+        j: usize,
+        x: &[DVec3],
+        i: usize,
+        step: DVec3,
+        (dc, dth): (DVec3, DVec3),
+        top: f64,
+    ) -> Option<f64> {
+        let (c, theta) = (x[self.n + 2 * j], x[self.n + 2 * j + 1]);
+        let relative = (step - dc).length();
+        let rho = (x[i] - c).length() + relative;
+        let rate = relative + 1.5 * dth.length() * rho;
+        if rate == 0.0 {
+            return None;
+        }
+        let distance_at = |t: f64| {
+            let (r, tr) = self.pose_from(j, c + t * dc, theta + t * dth);
+            let y = x[i] + t * step;
+            let s = self.bodies[k].nearest_surface(y, r, tr)?;
+            Some(if s.is_inside {
+                0.0
+            } else {
+                (y - s.point).length()
+            })
+        };
+        let (_, _, bx) = self.pose(k, x);
+        if box_distance(x[i], bx) > top * rate {
+            return None;
+        }
+        let d0 = distance_at(0.0)?;
+        let goal = 0.1 * d0;
+        let (mut t, mut d) = (0.0, d0);
+        for _ in 0..64 {
+            let advance = (d - goal) / rate;
+            if t + advance >= top {
+                return None;
+            }
+            t += advance;
+            d = distance_at(t)?;
+            if d - goal <= 1e-3 * (d0 - goal) {
+                break;
+            }
+        }
+        Some(t / 0.9)
+    }
+
+    /// The barrier's impulses over a step `dt` at the end positions `x`:
+    /// per node within the gap of a body, the body's index, the surface
+    /// point and the impulse on the body, N·s.
     pub(super) fn impulses(&self, x: &[DVec3], dt: f64) -> Vec<(usize, DVec3, DVec3)> {
         let mut pushes = Vec::new();
         for &i in &self.nodes {
-            let i = i as usize;
-            if let Some((k, surface)) = self.surface_of(x[i], x) {
-                pushes.push((k, surface, -dt * self.stiffness * (surface - x[i])));
-            }
+            self.touches(x[i as usize], x, |t| {
+                let [_, force, _] = self.of(&t);
+                pushes.push((t.body, t.surface, -dt * force * t.normal));
+            });
         }
         pushes
     }
@@ -210,6 +447,15 @@ impl<'a> Penalty<'a> {
         self.bodies
     }
 
+    /// Implicit body `j`'s pose `(rotation, translation)` at the centre
+    /// `c` and rotation `θ`.
+    #[inline]
+    fn pose_from(&self, j: usize, c: DVec3, theta: DVec3) -> (glam::DQuat, DVec3) {
+        let m = &self.movers[j];
+        let r = (glam::DQuat::from_scaled_axis(theta) * m.rotation).normalize();
+        (r, c + r * m.origin)
+    }
+
     /// Body `k`'s pose `(rotation, translation)` in the iterate `all` (the
     /// nodes and, after them, the implicit bodies' centres and rotations),
     /// and its box there (a prescribed body's, at its end pose, cached).
@@ -217,10 +463,7 @@ impl<'a> Penalty<'a> {
     pub(super) fn pose(&self, k: usize, all: &[DVec3]) -> (glam::DQuat, DVec3, (DVec3, DVec3)) {
         match self.implicit[k] {
             Some(j) => {
-                let m = &self.movers[j];
-                let (c, theta) = (all[self.n + 2 * j], all[self.n + 2 * j + 1]);
-                let r = (glam::DQuat::from_scaled_axis(theta) * m.rotation).normalize();
-                let t = c + r * m.origin;
+                let (r, t) = self.pose_from(j, all[self.n + 2 * j], all[self.n + 2 * j + 1]);
                 (r, t, self.bodies[k].world_aabb(r, t))
             }
             None => (self.poses[k].0, self.poses[k].1, self.boxes[k]),
@@ -232,53 +475,76 @@ impl<'a> Penalty<'a> {
         all[self.n + 2 * j]
     }
 
-    /// The deepest surface point of any body for the point `x`, if inside
-    /// one, with the bodies where the iterate `all` has them.
-    pub(super) fn surface(&self, x: DVec3, all: &[DVec3]) -> Option<DVec3> {
-        self.surface_of(x, all).map(|(_, s)| s)
-    }
-
-    /// [`Self::surface`] with the body's index (a body whose end box
-    /// misses `x` is not queried).
-    pub(super) fn surface_of(&self, x: DVec3, all: &[DVec3]) -> Option<(usize, DVec3)> {
-        (0..self.bodies.len())
-            .filter_map(|k| {
-                let (r, t, (lo, hi)) = self.pose(k, all);
-                if !(x.cmpge(lo).all() && x.cmple(hi).all()) {
-                    return None;
-                }
-                self.bodies[k].surface_point(x, r, t).map(|s| (k, s))
-            })
-            .max_by(|a, b| {
-                (a.1 - x)
-                    .length_squared()
-                    .total_cmp(&(b.1 - x).length_squared())
-            })
-    }
-
-    /// The penalty's energy at `x` with the bodies where they start, J.
+    /// The barrier's energy at `x` with the bodies where they start, J. A
+    /// node that starts on or inside a body (a scene set up touching, or a
+    /// body rapier moved differently from its predicted pose) holds none:
+    /// Newton starts it half the gap out, a correction of its position,
+    /// and what the barrier holds after is booked as the contact's.
     pub(super) fn energy_at_start(&self, x: &[DVec3]) -> f64 {
-        self.nodes
-            .iter()
-            .filter_map(|&i| {
-                let y = x[i as usize];
-                self.bodies
-                    .iter()
-                    .filter_map(|b| b.surface_point(y, b.rotation, b.translation))
-                    .map(|s| 0.5 * self.stiffness * (s - y).length_squared())
-                    .reduce(f64::max)
-            })
-            .sum()
+        let mut energy = 0.0;
+        for &i in &self.nodes {
+            self.touches_with(
+                x[i as usize],
+                |k| {
+                    let b = &self.bodies[k];
+                    (
+                        b.rotation,
+                        b.translation,
+                        b.world_aabb(b.rotation, b.translation),
+                    )
+                },
+                |t| {
+                    if t.distance > 0.0 {
+                        energy += self.stiffness * barrier(t.distance, self.gap)[0];
+                    }
+                },
+            );
+        }
+        energy
     }
 
-    /// The penalty's energy at `x`, J.
+    /// The barrier's energy at `x`, J (infinite if a node is inside).
     pub(super) fn energy(&self, x: &[DVec3]) -> f64 {
-        self.nodes
-            .iter()
-            .filter_map(|&i| {
-                self.surface(x[i as usize], x)
-                    .map(|s| 0.5 * self.stiffness * (s - x[i as usize]).length_squared())
-            })
-            .sum()
+        let mut energy = 0.0;
+        for &i in &self.nodes {
+            self.touches(x[i as usize], x, |t| energy += self.of(&t)[0]);
+        }
+        energy
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::barrier;
+
+    /// `b` is C² at `d̂` (zero with both derivatives) and its derivatives
+    /// are the formulas' (central differences, to 1e-6 relative).
+    #[test]
+    fn the_barrier_s_derivatives_are_its_own() {
+        let dhat = 1e-4;
+        let [b, b1, b2] = barrier(dhat * (1.0 - 1e-12), dhat);
+        assert!(
+            b.abs() < 1e-30 && b1.abs() < 1e-18 && b2.abs() < 1e-9,
+            "{b} {b1} {b2}"
+        );
+        for d in [1e-7, 1e-6, 1e-5, 5e-5, 9e-5] {
+            let h = 1e-6 * d;
+            let [b, b1, b2] = barrier(d, dhat);
+            let [bp, b1p, _] = barrier(d + h, dhat);
+            let [bm, b1m, _] = barrier(d - h, dhat);
+            let fd1 = (bp - bm) / (2.0 * h);
+            let fd2 = (b1p - b1m) / (2.0 * h);
+            assert!(b > 0.0 && b1 < 0.0 && b2 > 0.0, "d {d}: {b} {b1} {b2}");
+            assert!(
+                (fd1 - b1).abs() < 1e-6 * b1.abs(),
+                "d {d}: b' {b1} against {fd1}"
+            );
+            assert!(
+                (fd2 - b2).abs() < 1e-6 * b2.abs(),
+                "d {d}: b'' {b2} against {fd2}"
+            );
+        }
+        assert_eq!(barrier(0.0, dhat)[0], f64::INFINITY);
+        assert_eq!(barrier(2.0 * dhat, dhat), [0.0; 3]);
     }
 }

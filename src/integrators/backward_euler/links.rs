@@ -1,8 +1,8 @@
 //! What Newton needs of the links: each link's energy, force and
 //! stiffness at some positions (tension-only, at the step's start plastic
-//! strain), and their sums with the contact penalty's.
+//! strain), and their sums with the contact barrier's.
 
-use super::contact::Penalty;
+use super::contact::Barrier;
 use crate::material::LinkLawKind;
 use crate::sheet::Sheet;
 use glam::DVec3;
@@ -92,8 +92,8 @@ pub(super) struct LinkData<'a> {
     pub(super) area: &'a [f64],
     pub(super) plastic: &'a [f64],
     pub(super) intact: &'a [bool],
-    /// The contact penalty of the attempt in hand, if a body is near.
-    pub(super) penalty: Option<Penalty<'a>>,
+    /// The contact barrier of the attempt in hand, if a body is near.
+    pub(super) barrier: Option<Barrier<'a>>,
 }
 
 impl<'a> LinkData<'a> {
@@ -109,15 +109,8 @@ impl<'a> LinkData<'a> {
             area: links.areas(),
             plastic: links.plastic_strains(),
             intact: links.intact(),
-            penalty: None,
+            barrier: None,
         }
-    }
-
-    /// The stiffest link's axial stiffness `𝔼·A0/L0`, N/m.
-    pub(super) fn stiffest(&self) -> f64 {
-        (0..self.ends.len())
-            .map(|l| self.youngs * self.area[l] / self.rest[l])
-            .fold(0.0, f64::max)
     }
 
     /// The shortest intact link's rest length, m.
@@ -197,7 +190,7 @@ impl<'a> LinkData<'a> {
     }
 
     /// `Σ ψ` and the link forces on every node at `x` (with the contact
-    /// penalty's, when `contact`: on the nodes, and its reaction on the
+    /// barrier's, when `contact`: on the nodes, and its reaction on the
     /// implicit bodies, `force[n + j]`).
     pub(super) fn energy_and_forces(&self, x: &[DVec3], force: &mut [DVec3], contact: bool) -> f64 {
         force.fill(DVec3::ZERO);
@@ -212,36 +205,36 @@ impl<'a> LinkData<'a> {
             force[b as usize] -= s.force_on_a;
             energy += s.energy;
         }
-        if contact && let Some(p) = &self.penalty {
+        if contact && let Some(p) = &self.barrier {
             for &i in &p.nodes {
                 let i = i as usize;
-                if let Some((k, surface)) = p.surface_of(x[i], x) {
-                    let d = surface - x[i];
-                    force[i] += p.stiffness * d;
-                    if let Some(j) = p.implicit[k] {
+                p.touches(x[i], x, |t| {
+                    let [e, push, _] = p.of(&t);
+                    force[i] += push * t.normal;
+                    if let Some(j) = p.implicit[t.body] {
                         // the reaction on the body at the surface point:
                         // a force on its centre, a torque about it
-                        let on_body = -p.stiffness * d;
+                        let on_body = -push * t.normal;
                         force[p.n + 2 * j] += on_body;
-                        force[p.n + 2 * j + 1] += (surface - p.centre(j, x)).cross(on_body);
+                        force[p.n + 2 * j + 1] += (t.surface - p.centre(j, x)).cross(on_body);
                     }
-                    energy += 0.5 * p.stiffness * d.length_squared();
-                }
+                    energy += e;
+                });
             }
         }
         energy
     }
 
-    /// `Σ ψ` at `x` (with the contact penalty's, when `contact`).
+    /// `Σ ψ` at `x` (with the contact barrier's, when `contact`).
     pub(super) fn energy(&self, x: &[DVec3], contact: bool) -> f64 {
         let links: f64 = (0..self.ends.len())
             .filter(|&l| self.intact[l])
             .map(|l| self.state(l, x).energy)
             .sum();
-        let penalty = match (&self.penalty, contact) {
+        let barrier = match (&self.barrier, contact) {
             (Some(p), true) => p.energy(x),
             _ => 0.0,
         };
-        links + penalty
+        links + barrier
     }
 }

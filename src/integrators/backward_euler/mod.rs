@@ -30,10 +30,13 @@
 //! paper's aluminium: a direct factorisation does not mind, an iterative
 //! solver would.
 //!
-//! Then, staggered as the paper staggers its fields: contact (the same
-//! predictor–corrector projection as the explicit step, from `xⁿ` to
-//! `xⁿ⁺¹`), the flow rule, plastic heat and rupture over the step
-//! (`Sheet::large_step_links`), and conduction, solved implicitly.
+//! Contact is inside `Φ`: IPC's barrier `κ·b(d)` on each near node's
+//! distance `d` to each body, at its end pose or, for a dynamic body, at
+//! its own unknown centre and rotation (`contact.rs`, `bodies.rs`), and a
+//! line search cut short of any node reaching a surface. Then, staggered
+//! as the paper staggers its fields: the flow rule, plastic heat and
+//! rupture over the step (`Sheet::large_step_links`), and conduction,
+//! solved implicitly.
 //!
 //! Backward Euler dissipates: per step exactly
 //!
@@ -116,7 +119,7 @@ impl Integrator for BackwardEuler {
     }
 
     /// ```text
-    /// system (once per sheet) → start → solve_step: [Penalty::near → Newton: assemble → solve → line search]
+    /// system (once per sheet) → start → solve_step: [Barrier::near → Newton: assemble → solve → line search]
     ///   → control_next_step → StepEnergies → push_bodies → nodes ← x, v → booking → large_step_links → clock
     /// ```
     fn step(
@@ -151,7 +154,7 @@ impl Integrator for BackwardEuler {
             energies.kinetic_jump + energies.bregman + took.work_on_sheet,
         );
         sheet.book_contact_hold(
-            energies.penalty_change - took.work_on_sheet - took.body_change,
+            energies.barrier_change - took.work_on_sheet - took.body_change,
             took.nodes_in_contact,
         );
         check_no_throw(sheet, &start, &energies, &took, solved.dt)?;
@@ -188,9 +191,9 @@ const ENERGY_GAIN_LIMIT: f64 = 1.0;
 /// the sheet (`W`) plus their own kinetic energy's change, which a capture
 /// keeps at or below zero (the bodies lose at least what they give), above
 /// [`ENERGY_GAIN_LIMIT`] times the energy in play (the bodies' and the
-/// sheet's kinetic energy, `|W|`, the penalty's and gravity's work). A
+/// sheet's kinetic energy, `|W|`, the barrier's and gravity's work). A
 /// dynamic body pressed into the sheet over a long step takes the
-/// penalty's impulse after the step and is thrown.
+/// barrier's impulse after the step and is thrown.
 fn check_no_throw(
     sheet: &Sheet,
     start: &Start,
@@ -211,7 +214,7 @@ fn check_no_throw(
     let scale = took.body_energy
         + kinetic
         + took.work_on_sheet.abs()
-        + energies.penalty_change.abs()
+        + energies.barrier_change.abs()
         + energies.gravity_work.abs();
     if created <= ENERGY_GAIN_LIMIT * scale {
         return Ok(());

@@ -37,17 +37,17 @@ impl Attempt<'_> {
         let dt2 = dt * dt;
         let n = start.x0.len();
         let target = start.target(dt);
-        // A node whose move would carry it through a body starts where it
-        // enters it.
-        let mut x = start.inertial_move(dt);
-        if let Some(p) = &data.penalty {
-            p.start_at_entries(&start.x0, &mut x);
-        }
         // The implicit bodies: their end centres of mass after the nodes,
         // starting where they are (where their start velocity would take
         // them, the nodes in their way would start deep inside).
+        let mut x = start.inertial_move(dt);
         let bodies = Bodies::of(data, dt);
         x.extend(bodies.starts.iter().flatten().copied());
+        // A node whose move would carry it through a body starts where it
+        // was; none starts inside one.
+        if let Some(p) = &data.barrier {
+            p.start_outside(&start.x0, &mut x);
+        }
         let mut force = vec![DVec3::ZERO; x.len()];
         let unknowns = system.unknowns();
         let mut rhs = vec![0.0; unknowns];
@@ -115,7 +115,7 @@ impl Attempt<'_> {
                 }
             };
             let top = data
-                .penalty
+                .barrier
                 .as_ref()
                 .map_or(1.0, |p| p.longest_step(&x, step_of));
             let line = Line {

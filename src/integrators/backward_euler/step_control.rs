@@ -3,7 +3,7 @@
 //! gravity is the hard one: the membrane stiffens as the cube of its
 //! sag); a converged one lets the next step grow back.
 
-use super::contact::Penalty;
+use super::contact::Barrier;
 use super::links::LinkData;
 use super::newton::Attempt;
 use super::start::Start;
@@ -45,13 +45,15 @@ pub(super) fn solve_step<'a>(
     data: &mut LinkData<'a>,
     mut dt: f64,
 ) -> Result<Solved> {
-    let stiffness = 10.0 * data.stiffest();
     let shortest = data.shortest();
+    let gap = settings
+        .contact_gap
+        .unwrap_or_else(|| automatic_gap(start, shortest));
     let tolerance = settings.tolerance * shortest.min(1.0);
     let mut rejected = 0;
     let mut force_evaluations = 0;
     loop {
-        data.penalty = Penalty::near(bodies, start, dt, shortest, stiffness);
+        data.barrier = Barrier::near(bodies, start, dt, shortest, gap);
         let attempt = Attempt {
             sheet,
             data,
@@ -80,6 +82,17 @@ pub(super) fn solve_step<'a>(
             )));
         }
     }
+}
+
+/// The barrier's gap `d̂` when the settings leave it open: IPC's 10⁻³ of
+/// the sheet's bounding-box diagonal at the step's start, at most a tenth
+/// of the shortest link `shortest` (m).
+fn automatic_gap(start: &Start, shortest: f64) -> f64 {
+    let (lo, hi) = start.x0.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    (1e-3 * (hi - lo).length()).min(0.1 * shortest)
 }
 
 impl BackwardEuler {

@@ -231,7 +231,7 @@ impl System {
 
     /// Assembles `rhs = −∇Φ` and `M + Δt²K` at `x` from the forces `force`
     /// there: the nodes' masses, the links' (near-slack, when `near_slack`)
-    /// stiffnesses and the contact penalty's `κ·n⊗n`. Returns whether a
+    /// stiffnesses and the contact barrier's `κ·b''·n⊗n`. Returns whether a
     /// near-slack stiffness entered the matrix.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn assemble(
@@ -248,7 +248,7 @@ impl System {
         self.values.fill(0.0);
         self.add_inertia(start, target, x, force, dt2, rhs);
         let modified = self.add_links(data, x, dt2, near_slack);
-        self.add_penalty(data, x, dt2);
+        self.add_barrier(data, x, dt2);
         modified
     }
 
@@ -317,31 +317,30 @@ impl System {
         modified
     }
 
-    /// The contact penalty's stiffness `Δt²κ·n⊗n` on the nodes inside.
-    fn add_penalty(&mut self, data: &LinkData, x: &[DVec3], dt2: f64) {
-        let Some(p) = &data.penalty else {
+    /// The contact barrier's stiffness `Δt²κ·b''(d)·n⊗n` on the nodes
+    /// within its gap of a body.
+    fn add_barrier(&mut self, data: &LinkData, x: &[DVec3], dt2: f64) {
+        let Some(p) = &data.barrier else {
             return;
         };
         for &i in &p.nodes {
             let i = i as usize;
             let dof = self.dof[i];
-            let Some(surface) = p.surface(x[i], x) else {
-                continue;
-            };
-            let d = surface - x[i];
-            let depth = d.length();
-            if depth == 0.0 || dof == u32::MAX {
+            if dof == u32::MAX {
                 continue;
             }
-            let nn = d / depth;
-            let k = dt2 * p.stiffness;
             let slot = &self.diagonal[dof as usize];
-            self.values[slot[0]] += k * nn.x * nn.x;
-            self.values[slot[1]] += k * nn.y * nn.x;
-            self.values[slot[2]] += k * nn.z * nn.x;
-            self.values[slot[3]] += k * nn.y * nn.y;
-            self.values[slot[4]] += k * nn.z * nn.y;
-            self.values[slot[5]] += k * nn.z * nn.z;
+            let values = &mut self.values;
+            p.touches(x[i], x, |t| {
+                let k = dt2 * p.of(&t)[2];
+                let nn = t.normal;
+                values[slot[0]] += k * nn.x * nn.x;
+                values[slot[1]] += k * nn.y * nn.x;
+                values[slot[2]] += k * nn.z * nn.x;
+                values[slot[3]] += k * nn.y * nn.y;
+                values[slot[4]] += k * nn.z * nn.y;
+                values[slot[5]] += k * nn.z * nn.z;
+            });
         }
     }
 
