@@ -53,6 +53,12 @@ fn main() -> Result<(), maille::MailleError> {
     let mut sheets = SheetSet::new();
     let handle = sheets.insert(
         ChainMailSheet::new(sheet)
+            .with_friction(
+                std::env::var("FRICTION")
+                    .ok()
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or(0.0),
+            )
             .with_mode(StepMode::LargeStep(BackwardEulerSettings {
                 max_step: dt,
                 ..Default::default()

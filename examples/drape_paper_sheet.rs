@@ -9,7 +9,8 @@
 //! `cargo run --release --example drape_paper_sheet` (slow: see README,
 //! "Large steps", for what it measures and why). `FRAMES` (default 60)
 //! rapier steps, `TOLERANCE` Newton's (default `1e-6` of the shortest
-//! link), `VERBOSE` a line per rapier step.
+//! link), `FRICTION` the sheet's Coulomb coefficient with the sphere
+//! (default 0), `VERBOSE` a line per rapier step.
 
 // The casts to `Real` keep the example right for the f32 build too.
 #![allow(clippy::unnecessary_cast)]
@@ -37,18 +38,24 @@ fn main() -> Result<(), maille::MailleError> {
     let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default())?;
     let explicit_substeps = (dt / (0.4 * sheet.critical_time_step())).ceil();
     let mut sheets = SheetSet::new();
+    let friction: f64 = std::env::var("FRICTION")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0);
     let handle = sheets.insert(
-        ChainMailSheet::new(sheet).with_integrator(
-            &IntegratorSettings::BackwardEuler(BackwardEulerSettings {
-                max_step: dt,
-                tolerance: std::env::var("TOLERANCE")
-                    .ok()
-                    .and_then(|s| s.parse().ok())
-                    .unwrap_or(1e-6),
-                ..Default::default()
-            }),
-            TimeStep::default(),
-        ),
+        ChainMailSheet::new(sheet)
+            .with_friction(friction)
+            .with_integrator(
+                &IntegratorSettings::BackwardEuler(BackwardEulerSettings {
+                    max_step: dt,
+                    tolerance: std::env::var("TOLERANCE")
+                        .ok()
+                        .and_then(|s| s.parse().ok())
+                        .unwrap_or(1e-6),
+                    ..Default::default()
+                }),
+                TimeStep::default(),
+            ),
     );
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -9.81);

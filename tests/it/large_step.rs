@@ -453,3 +453,88 @@ fn a_box_the_large_step_cannot_solve_is_refused_not_thrown() {
     }
     panic!("the box landed and nothing was said");
 }
+
+/// A small free sheet on a slope (a 10 m ball, its normal tilted 20° from
+/// the vertical where the sheet sits), stepped at 1/240 s: without
+/// friction and with μ = 0.2 (below tan 20° = 0.364) it slides down with
+/// backward Euler's closed form for a constant acceleration
+/// `a = g(sin θ − μ cos θ)`, `s = a·Δt²·N(N + 1)/2`, to 3 %; with μ = 0.5
+/// it holds (static friction: less than 10 µm in 0.25 s). The ledger
+/// closes with friction's work booked. A solver without friction, or with
+/// it applied as a force the step did not see, fails one of the three.
+#[test]
+fn a_sheet_on_a_slope_slides_or_holds_as_coulomb_says() {
+    let theta = 20f64.to_radians();
+    let g = 9.81;
+    let radius = 10.0;
+    let normal = DVec3::new(theta.sin(), 0.0, theta.cos());
+    let down = DVec3::new(theta.cos(), 0.0, -theta.sin());
+    let (dt, steps) = (1.0 / 240.0, 60);
+    let slide = |mu: f64| -> (f64, f64) {
+        let grid = SquareGrid {
+            side: 0.004,
+            ..SquareGrid::paper().nodes_per_side(3)
+        };
+        let mut network = grid.build().unwrap();
+        // lay the sheet on the ball's surface, 2 µm above it
+        let rotation = maille::glam::DQuat::from_rotation_y(theta);
+        for i in 0..network.nodes().len() {
+            let p = network.nodes().position(i);
+            network
+                .nodes_mut()
+                .positions_mut()
+                .set(i, rotation * p + normal * 2e-6);
+        }
+        let mut sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::elastic())
+            .unwrap()
+            .with_gravity(DVec3::new(0.0, 0.0, -g));
+        let mut ball = ContactBody::new(
+            std::sync::Arc::new(Ball { radius }),
+            -normal * radius,
+            f64::INFINITY,
+            maille::glam::DMat3::ZERO,
+        )
+        .with_friction(mu);
+        let initial = sheet.ledger(0.0, 0.0).total();
+        let centroid = |s: &Sheet| {
+            let nodes = s.network().nodes();
+            nodes.positions().iter().sum::<DVec3>() / nodes.len() as f64
+        };
+        let c0 = centroid(&sheet);
+        let mut be = BackwardEuler::new(BackwardEulerSettings {
+            max_step: dt,
+            tolerance: 1e-8,
+            ..Default::default()
+        });
+        for _ in 0..steps {
+            let mut done = 0.0;
+            while done < dt * (1.0 - 1e-12) {
+                done += be
+                    .step(&mut sheet, std::slice::from_mut(&mut ball), dt - done)
+                    .unwrap()
+                    .dt;
+            }
+        }
+        let moved = (centroid(&sheet) - c0).dot(down);
+        (moved, sheet.ledger(0.0, initial).balance_error())
+    };
+    let closed_form = |mu: f64| {
+        g * (theta.sin() - mu * theta.cos()) * dt * dt * (steps * (steps + 1)) as f64 / 2.0
+    };
+    for mu in [0.0, 0.2] {
+        let (moved, ledger) = slide(mu);
+        let expected = closed_form(mu);
+        eprintln!(
+            "slope, μ = {mu}: slid {moved:.5} m against {expected:.5} m, ledger {ledger:.2e}"
+        );
+        assert!(
+            rel(moved, expected) < 0.03,
+            "μ = {mu}: slid {moved} m, not {expected} m"
+        );
+        assert!(ledger.abs() < 1e-4, "μ = {mu}: ledger {ledger:e}");
+    }
+    let (held, ledger) = slide(0.5);
+    eprintln!("slope, μ = 0.5: moved {held:.3e} m, ledger {ledger:.2e}");
+    assert!(held.abs() < 1e-5, "μ = 0.5 slid {held} m");
+    assert!(ledger.abs() < 1e-4, "μ = 0.5: ledger {ledger:e}");
+}

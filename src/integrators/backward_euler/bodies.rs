@@ -136,6 +136,24 @@ impl<'a> Bodies<'a> {
                 couplings.push((3 * dof as usize, j, nn, a, dt2 * p.of(&t)[2]));
             });
         }
+        // friction with an implicit body: its two tangent directions
+        for c in &p.slips {
+            let dof = system.dof[c.node as usize];
+            let Some(j) = p.implicit[c.body] else {
+                continue;
+            };
+            if dof == u32::MAX {
+                continue;
+            }
+            let st = p.slip_state(c, x);
+            let r = st.point - p.centre(j, x);
+            let (t1, t2) = c.normal.any_orthonormal_pair();
+            for t in [t1, t2] {
+                let rt = r.cross(t);
+                let a = [t.x, t.y, t.z, rt.x, rt.y, rt.z];
+                couplings.push((3 * dof as usize, j, t, a, dt2 * st.stiffness));
+            }
+        }
         // [r_x, C's 6·nb columns], solved with one factorisation.
         let mut columns = vec![0.0; unknowns * (1 + m)];
         columns[..unknowns].copy_from_slice(rhs);

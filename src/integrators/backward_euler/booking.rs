@@ -20,9 +20,13 @@ pub(super) struct StepEnergies {
     pub(super) gravity_work: f64,
     /// What the barrier holds at the end against the start, J.
     pub(super) barrier_change: f64,
-    /// Per node inside a body: the body, the surface point, the impulse
-    /// on the body, N·s.
+    /// What friction dissipated, `Σ μλ·f₁(|u|)·|u|`, J.
+    pub(super) friction_work: f64,
+    /// Per node within the gap of a body: the body, the surface point,
+    /// the impulse on the body, N·s; then, per slip, friction's.
     pub(super) pushes: Vec<(usize, DVec3, DVec3)>,
+    /// How many of `pushes` are the barrier's (the rest friction's).
+    pub(super) normal_pushes: usize,
     /// The implicit bodies' end velocities `(c¹ − c⁰)/Δt` (m/s) and spins
     /// `ω + θ/Δt` (rad/s), by body.
     pub(super) body_velocities: Vec<(usize, DVec3, DVec3)>,
@@ -39,7 +43,9 @@ impl StepEnergies {
         let psi_start =
             data.energy(x0, false) + data.barrier.as_ref().map_or(0.0, |p| p.energy_at_start(x0));
         let mut force = vec![DVec3::ZERO; x.len()];
-        let psi_end = data.energy_and_forces(x, &mut force, true);
+        // (friction is no potential energy of the sheet: its work is booked)
+        let friction_energy = data.barrier.as_ref().map_or(0.0, |p| p.friction_energy(x));
+        let psi_end = data.energy_and_forces(x, &mut force, true) - friction_energy;
         let mut bregman = psi_start - psi_end;
         let mut kinetic_jump = 0.0;
         let mut gravity_work = 0.0;
@@ -55,10 +61,16 @@ impl StepEnergies {
                 v1[i] = v0[i];
             }
         }
-        let (barrier_change, pushes) = match &data.barrier {
+        let (barrier_change, mut pushes) = match &data.barrier {
             Some(p) => (p.energy(x) - p.energy_at_start(x0), p.impulses(x, dt)),
             None => (0.0, Vec::new()),
         };
+        let normal_pushes = pushes.len();
+        let mut friction_work = 0.0;
+        if let Some(p) = &data.barrier {
+            pushes.extend(p.friction_impulses(x, dt));
+            friction_work = p.friction_work(x);
+        }
         // The implicit bodies: their end velocities, kinetic jump and share
         // of the Bregman term (the potential's gradient in their centres
         // and rotations; at the start, a body's rotation is `−Δt·ω`).
@@ -76,11 +88,16 @@ impl StepEnergies {
                 body_velocities.push((m.body, v, w));
             }
         }
+        // The end forces held friction's: its share of the Bregman term is
+        // what it dissipated, booked as friction's work instead.
+        bregman -= friction_work;
         Self {
             body_velocities,
             v1,
             kinetic_jump,
             bregman,
+            friction_work,
+            normal_pushes,
             gravity_work,
             barrier_change,
             pushes,
@@ -105,7 +122,8 @@ pub(super) struct BodiesTook {
     pub(super) fastest_change: Option<(usize, DVec3, f64)>,
 }
 
-/// Gives the bodies the barrier's impulses `pushes`.
+/// Gives the bodies the barrier's impulses `pushes` (the first
+/// `normal_pushes` of them the normal ones, a node each; then friction's).
 ///
 /// The bodies moved through the step at their start velocities and take
 /// the impulses after it. Their work on the sheet, `W = Σ −J·u` (`J` the
@@ -119,6 +137,7 @@ pub(super) struct BodiesTook {
 pub(super) fn push_bodies(
     bodies: &mut [ContactBody],
     pushes: &[(usize, DVec3, DVec3)],
+    normal_pushes: usize,
     implicit: &[(usize, DVec3, DVec3)],
 ) -> BodiesTook {
     let solved = |k: usize| implicit.iter().find(|(i, ..)| *i == k).map(|(_, v, _)| *v);
@@ -147,15 +166,17 @@ pub(super) fn push_bodies(
         .iter()
         .map(|&(k, ..)| (bodies[k].linvel, bodies[k].angvel))
         .collect();
-    for &(k, surface, j) in pushes {
-        nodes_in_contact += 1;
+    for (n, &(k, surface, j)) in pushes.iter().enumerate() {
         let b = &mut bodies[k];
+        if n < normal_pushes {
+            nodes_in_contact += 1;
+            b.nodes_in_contact += 1;
+        }
         let torque = (surface - b.center_of_mass).cross(j);
         b.impulse += j;
         b.angular_impulse += torque;
         b.linvel += b.inv_mass * j;
         b.angvel += b.inv_inertia * torque;
-        b.nodes_in_contact += 1;
     }
     // An implicit body ends at its solved velocities: its impulse is what
     // changed them (the pushes' sum to the solve's tolerance).

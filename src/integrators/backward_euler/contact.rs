@@ -82,6 +82,56 @@ pub(super) struct Barrier<'a> {
     pub(super) gap: f64,
     /// Per body, its world box at the end pose.
     boxes: Vec<(DVec3, DVec3)>,
+    /// The nodes in contact at the step's start with a body that has
+    /// friction, their friction frozen for the step.
+    pub(super) slips: Vec<Slip>,
+    /// The slip `ε = ε_v·Δt` below which friction is static, m.
+    slip_threshold: f64,
+}
+
+/// A node in contact with a body at the step's start, with IPC's lagged
+/// friction: its normal and its normal force frozen for the step (Li et
+/// al. 2020, §5), so that friction is a potential of the end positions,
+///
+/// ```text
+/// D = μλ·f₀(|u|)      u = (I − n⊗n)·[(x − x⁰) − (s − s⁰)]
+/// f₀(y) = −y³/(3ε²) + y²/ε + ε/3  (y < ε),  y  (y ≥ ε)
+/// ```
+///
+/// (`s` the body's material point under the node, `λ` the barrier's
+/// normal force at the start): Coulomb's `μλ` against any slip past `ε`,
+/// a stiff spring `2μλ/ε` below it, static friction.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Slip {
+    /// The node.
+    pub(super) node: u32,
+    /// The body's index.
+    pub(super) body: usize,
+    /// The contact point in the body's frame (from its frame's origin), m.
+    local: DVec3,
+    /// Where that point is at the step's start (world), m.
+    start_point: DVec3,
+    /// Where the node is at the step's start, m.
+    node_start: DVec3,
+    /// The normal, frozen.
+    pub(super) normal: DVec3,
+    /// `μλ`, N.
+    limit: f64,
+}
+
+/// A slip's state at some positions: the body's material point under the
+/// node, the tangential slip `u`, and `[μλ·f₀, μλ·f₁/|u|]` (J, N/m).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct SlipState {
+    /// The body's material point (world), m.
+    pub(super) point: DVec3,
+    /// The tangential slip over the step, m.
+    pub(super) slip: DVec3,
+    /// The friction energy, J.
+    pub(super) energy: f64,
+    /// `μλ·f₁(|u|)/|u|`, N/m: the friction force is `−this·u`, its
+    /// stiffness (projected) `this·(I − n⊗n)`.
+    pub(super) stiffness: f64,
 }
 
 /// A dynamic body inside the solve.
@@ -204,7 +254,7 @@ impl<'a> Barrier<'a> {
             }
         }
         let stiffness = barrier_stiffness(bodies, &movers, start, dt, gap);
-        Some(Barrier {
+        let mut barrier = Barrier {
             bodies,
             boxes,
             poses,
@@ -214,7 +264,12 @@ impl<'a> Barrier<'a> {
             nodes,
             stiffness,
             gap,
-        })
+            slips: Vec::new(),
+            // IPC's ε_v: 10⁻³ of the scene's size a second; d̂ is that size's 10⁻³
+            slip_threshold: gap * dt,
+        };
+        barrier.slips = barrier.slips_at_start(x0);
+        Some(barrier)
     }
 
     /// Moves Newton's start `x` (nodes, then the implicit bodies' slots)
@@ -440,6 +495,134 @@ impl<'a> Barrier<'a> {
             });
         }
         pushes
+    }
+
+    /// The nodes of `x0` within the gap of a body with friction where the
+    /// body starts, and their frozen normal force `λ = −κ·b'(d)`.
+    fn slips_at_start(&self, x0: &[DVec3]) -> Vec<Slip> {
+        let mut slips = Vec::new();
+        if self.bodies.iter().all(|b| b.friction <= 0.0) {
+            return slips;
+        }
+        for &i in &self.nodes {
+            self.touches_with(
+                x0[i as usize],
+                |k| {
+                    let b = &self.bodies[k];
+                    (
+                        b.rotation,
+                        b.translation,
+                        b.world_aabb(b.rotation, b.translation),
+                    )
+                },
+                |t| {
+                    let b = &self.bodies[t.body];
+                    if t.distance <= 0.0 || b.friction <= 0.0 {
+                        return;
+                    }
+                    let [_, push, _] = self.of(&t);
+                    slips.push(Slip {
+                        node: i,
+                        body: t.body,
+                        local: b.rotation.inverse() * (t.surface - b.translation),
+                        start_point: t.surface,
+                        node_start: x0[i as usize],
+                        normal: t.normal,
+                        limit: b.friction * push,
+                    });
+                },
+            );
+        }
+        slips
+    }
+
+    /// Takes each slip's normal and normal force `λ` again at the iterate
+    /// `x` (a node no longer within the gap of its body has none) if `μλ`
+    /// changes there by more than `threshold` of the largest `μλ` before;
+    /// returns whether it did (else the slips are as they were, those the
+    /// solve at `x` had).
+    pub(super) fn update_slips(&mut self, x: &[DVec3], threshold: f64) -> bool {
+        let before = self.slips.iter().map(|c| c.limit).fold(0.0, f64::max);
+        if before == 0.0 {
+            return false;
+        }
+        let mut change = 0.0f64;
+        let mut updated = self.slips.clone();
+        for c in &mut updated {
+            let mu = self.bodies[c.body].friction;
+            let (mut limit, mut normal) = (0.0, c.normal);
+            self.touches(x[c.node as usize], x, |t| {
+                if t.body == c.body {
+                    limit = mu * self.of(&t)[1];
+                    normal = t.normal;
+                }
+            });
+            change = change.max((limit - c.limit).abs());
+            c.limit = limit;
+            c.normal = normal;
+        }
+        if change <= threshold * before {
+            return false;
+        }
+        self.slips = updated;
+        true
+    }
+
+    /// Slip `c`'s state with the nodes and the bodies where the iterate
+    /// `all` has them.
+    #[inline]
+    pub(super) fn slip_state(&self, c: &Slip, all: &[DVec3]) -> SlipState {
+        let (r, t, _) = self.pose(c.body, all);
+        let point = r * c.local + t;
+        let moved = (all[c.node as usize] - c.node_start) - (point - c.start_point);
+        let slip = moved - c.normal * c.normal.dot(moved);
+        let (y, eps) = (slip.length(), self.slip_threshold);
+        let (f0, f1_over_y) = if y < eps {
+            (
+                -y * y * y / (3.0 * eps * eps) + y * y / eps + eps / 3.0,
+                -y / (eps * eps) + 2.0 / eps,
+            )
+        } else {
+            (y, 1.0 / y)
+        };
+        SlipState {
+            point,
+            slip,
+            energy: c.limit * f0,
+            stiffness: c.limit * f1_over_y,
+        }
+    }
+
+    /// The friction's energy at `x`, J.
+    pub(super) fn friction_energy(&self, x: &[DVec3]) -> f64 {
+        self.slips
+            .iter()
+            .map(|c| self.slip_state(c, x).energy)
+            .sum()
+    }
+
+    /// What friction dissipates over the step to `x`, `Σ μλ·f₁(|u|)·|u|`, J.
+    pub(super) fn friction_work(&self, x: &[DVec3]) -> f64 {
+        self.slips
+            .iter()
+            .map(|c| {
+                let s = self.slip_state(c, x);
+                s.stiffness * s.slip.length_squared()
+            })
+            .sum()
+    }
+
+    /// The friction's impulses over a step `dt` at the end positions `x`:
+    /// per slip, the body's index, its material point and the impulse on
+    /// the body, N·s.
+    pub(super) fn friction_impulses(&self, x: &[DVec3], dt: f64) -> Vec<(usize, DVec3, DVec3)> {
+        self.slips
+            .iter()
+            .map(|c| {
+                let s = self.slip_state(c, x);
+                (c.body, s.point, dt * s.stiffness * s.slip)
+            })
+            .collect()
     }
 
     /// The bodies.

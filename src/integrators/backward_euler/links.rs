@@ -221,6 +221,17 @@ impl<'a> LinkData<'a> {
                     energy += e;
                 });
             }
+            for c in &p.slips {
+                let i = c.node as usize;
+                let st = p.slip_state(c, x);
+                let on_node = -st.stiffness * st.slip;
+                force[i] += on_node;
+                if let Some(j) = p.implicit[c.body] {
+                    force[p.n + 2 * j] -= on_node;
+                    force[p.n + 2 * j + 1] += (st.point - p.centre(j, x)).cross(-on_node);
+                }
+                energy += st.energy;
+            }
         }
         energy
     }
@@ -232,7 +243,7 @@ impl<'a> LinkData<'a> {
             .map(|l| self.state(l, x).energy)
             .sum();
         let barrier = match (&self.barrier, contact) {
-            (Some(p), true) => p.energy(x),
+            (Some(p), true) => p.energy(x) + p.friction_energy(x),
             _ => 0.0,
         };
         links + barrier

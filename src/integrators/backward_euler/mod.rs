@@ -148,13 +148,20 @@ impl Integrator for BackwardEuler {
         self.control_next_step(&solved);
         let energies = StepEnergies::of(&data, &start, &solved.x, solved.dt);
         drop(data);
-        let took = push_bodies(bodies, &energies.pushes, &energies.body_velocities);
+        let took = push_bodies(
+            bodies,
+            &energies.pushes,
+            energies.normal_pushes,
+            &energies.body_velocities,
+        );
         booking::set_nodes(sheet, &solved.x, &energies.v1);
         sheet.book_numerical_dissipation(
             energies.kinetic_jump + energies.bregman + took.work_on_sheet,
         );
         sheet.book_contact_hold(
-            energies.barrier_change - took.work_on_sheet - took.body_change,
+            energies.barrier_change + energies.friction_work
+                - took.work_on_sheet
+                - took.body_change,
             took.nodes_in_contact,
         );
         check_no_throw(sheet, &start, &energies, &took, solved.dt)?;

@@ -26,12 +26,15 @@ pub(super) struct Attempt<'a> {
 
 impl Attempt<'_> {
     /// The end positions and the iterations taken, or `None` when Newton
-    /// did not converge within `max_iterations`. Counts the force and
-    /// energy evaluations in `evaluations`.
+    /// did not converge within `max_iterations`, from `warm` (a solution
+    /// of the same step before friction's normal forces were updated) or
+    /// else the inertial move. Counts the force and energy evaluations in
+    /// `evaluations`.
     pub(super) fn newton(
         &self,
         system: &mut System,
         evaluations: &mut u32,
+        warm: Option<Vec<DVec3>>,
     ) -> Result<Option<(Vec<DVec3>, u32)>> {
         let (start, data, dt, tolerance) = (self.start, self.data, self.dt, self.tolerance);
         let dt2 = dt * dt;
@@ -40,14 +43,20 @@ impl Attempt<'_> {
         // The implicit bodies: their end centres of mass after the nodes,
         // starting where they are (where their start velocity would take
         // them, the nodes in their way would start deep inside).
-        let mut x = start.inertial_move(dt);
         let bodies = Bodies::of(data, dt);
-        x.extend(bodies.starts.iter().flatten().copied());
-        // A node whose move would carry it through a body starts where it
-        // was; none starts inside one.
-        if let Some(p) = &data.barrier {
-            p.start_outside(&start.x0, &mut x);
-        }
+        let mut x = match warm {
+            Some(x) => x,
+            None => {
+                let mut x = start.inertial_move(dt);
+                x.extend(bodies.starts.iter().flatten().copied());
+                // A node whose move would carry it through a body starts
+                // where it was; none starts inside one.
+                if let Some(p) = &data.barrier {
+                    p.start_outside(&start.x0, &mut x);
+                }
+                x
+            }
+        };
         let mut force = vec![DVec3::ZERO; x.len()];
         let unknowns = system.unknowns();
         let mut rhs = vec![0.0; unknowns];

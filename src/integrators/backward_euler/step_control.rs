@@ -20,6 +20,10 @@ use glam::DVec3;
 /// each time.
 const GROW_AFTER: u32 = 4;
 
+/// Times a step is solved again with friction's normal forces taken at
+/// its solution (IPC's lagged iterations).
+const FRICTION_UPDATES: u32 = 3;
+
 /// A step Newton solved.
 pub(super) struct Solved {
     /// The end positions, m.
@@ -54,15 +58,37 @@ pub(super) fn solve_step<'a>(
     let mut force_evaluations = 0;
     loop {
         data.barrier = Barrier::near(bodies, start, dt, shortest, gap);
-        let attempt = Attempt {
-            sheet,
-            data,
-            start,
-            dt,
-            tolerance,
-            max_iterations: settings.max_iterations,
-        };
-        if let Some((x, iterations)) = attempt.newton(system, &mut force_evaluations)? {
+        // (a macro: the attempt borrows `data`, which friction's updates
+        // change between attempts)
+        macro_rules! attempt {
+            () => {
+                Attempt {
+                    sheet,
+                    data: &*data,
+                    start,
+                    dt,
+                    tolerance,
+                    max_iterations: settings.max_iterations,
+                }
+            };
+        }
+        let mut solved = attempt!().newton(system, &mut force_evaluations, None)?;
+        // IPC's lagged friction: its normal forces again at the solution,
+        // and the step solved again from there while they change by more
+        // than a percent of the largest.
+        for _ in 0..FRICTION_UPDATES {
+            let (Some((x, iterations)), Some(p)) = (&solved, data.barrier.as_mut()) else {
+                break;
+            };
+            if !p.update_slips(x, 0.01) {
+                break;
+            }
+            let (warm, before) = (x.clone(), *iterations);
+            solved = attempt!()
+                .newton(system, &mut force_evaluations, Some(warm))?
+                .map(|(x, more)| (x, before + more));
+        }
+        if let Some((x, iterations)) = solved {
             return Ok(Solved {
                 x,
                 dt,
@@ -74,8 +100,7 @@ pub(super) fn solve_step<'a>(
         rejected += 1;
         dt *= 0.5;
         if dt < settings.min_step {
-            let attempt = Attempt { dt, ..attempt };
-            return Err(attempt.unstable(format!(
+            return Err(attempt!().unstable(format!(
                 "backward Euler's Newton iteration did not converge in {} iterations \
                  even at a step of {:.3e} s (integrator.min_step)",
                 settings.max_iterations, settings.min_step

@@ -318,7 +318,7 @@ impl System {
     }
 
     /// The contact barrier's stiffness `Δt²κ·b''(d)·n⊗n` on the nodes
-    /// within its gap of a body.
+    /// within its gap of a body, and friction's `Δt²μλ·f₁/|u|·(I − n⊗n)`.
     fn add_barrier(&mut self, data: &LinkData, x: &[DVec3], dt2: f64) {
         let Some(p) = &data.barrier else {
             return;
@@ -341,6 +341,22 @@ impl System {
                 values[slot[4]] += k * nn.z * nn.y;
                 values[slot[5]] += k * nn.z * nn.z;
             });
+        }
+        // friction: Δt²·μλ·f₁/|u|·(I − n⊗n)
+        for c in &p.slips {
+            let dof = self.dof[c.node as usize];
+            if dof == u32::MAX {
+                continue;
+            }
+            let k = dt2 * p.slip_state(c, x).stiffness;
+            let nn = c.normal;
+            let slot = &self.diagonal[dof as usize];
+            self.values[slot[0]] += k * (1.0 - nn.x * nn.x);
+            self.values[slot[1]] -= k * nn.y * nn.x;
+            self.values[slot[2]] -= k * nn.z * nn.x;
+            self.values[slot[3]] += k * (1.0 - nn.y * nn.y);
+            self.values[slot[4]] -= k * nn.z * nn.y;
+            self.values[slot[5]] += k * (1.0 - nn.z * nn.z);
         }
     }
 
