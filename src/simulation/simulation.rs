@@ -420,7 +420,9 @@ impl Simulation {
         // What rapier is handed, to restore after its step (advanced poses:
         // the velocity that lands each body where the sheet saw it, then
         // the body's own velocity back).
-        self.tracks.hand_back(&mut self.world.bodies, dt, advanced);
+        let iterations = self.world.integration_parameters.num_solver_iterations;
+        self.tracks
+            .hand_back(&mut self.world.bodies, dt, advanced, iterations);
         // The integrator may have taken less than asked (an adaptive one
         // cuts): rapier follows. (With attached nodes the sheet fills the
         // step instead: their bodies were moved over all of it.)

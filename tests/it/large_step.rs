@@ -381,8 +381,12 @@ fn a_box_dropped_on_a_large_step_sheet_comes_to_rest() {
     };
     let start = energy(&world, &sheets);
     let mut fastest_up = 0.0_f64;
+    let mut resting_iterations = 0;
     for frame in 0..120 {
-        pipeline.step_world(&mut world, &mut sheets).unwrap();
+        let report = pipeline.step_world(&mut world, &mut sheets).unwrap();
+        if frame >= 90 {
+            resting_iterations = resting_iterations.max(report.sheets[0].iterations);
+        }
         fastest_up = fastest_up.max(world.bodies[body].linvel().z);
         let e = energy(&world, &sheets);
         assert!(
@@ -413,6 +417,36 @@ fn a_box_dropped_on_a_large_step_sheet_comes_to_rest() {
         rb.rotation().to_axis_angle().1
     );
     assert!(fastest_up < 0.05, "thrown up at {fastest_up} m/s");
+    // Where the sheet holds it: within the barrier's gap (10⁻³ of the
+    // sheet's diagonal, 0.108 mm) above the nodes under it, so a resting
+    // frame starts at its own solution and takes one Newton iteration.
+    // (Handing rapier the velocity that lands a body by one symplectic
+    // step, not rapier's four substeps, left it 1.0 mm above every frame:
+    // 6 iterations.)
+    let (c, h) = (rb.translation(), half);
+    let under = sheets[handle]
+        .sheet()
+        .network()
+        .nodes()
+        .positions()
+        .iter()
+        .filter(|p| (p.x - c.x).abs() < h && (p.y - c.y).abs() < h)
+        .map(|p| p.z)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let gap = 1e-3 * 0.076 * 2f64.sqrt();
+    eprintln!(
+        "the box rests {:.3e} m above the nodes under it; resting frames take at most {resting_iterations} Newton iterations",
+        bottom - under
+    );
+    assert!(
+        bottom > under && bottom - under < gap,
+        "the box's bottom {:e} m above the nodes under it",
+        bottom - under
+    );
+    assert!(
+        resting_iterations <= 2,
+        "{resting_iterations} Newton iterations at rest"
+    );
     // on the sheet (z = 0, sagging a little), not through it
     assert!(
         (-3e-3..1e-3).contains(&bottom),

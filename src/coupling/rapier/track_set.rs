@@ -142,10 +142,24 @@ impl TrackSet {
     /// Gives each tracked dynamic body what the substeps did to it over
     /// the rapier step `dt` (s): a supported holder its summed impulses
     /// (rapier solves them with its contacts); with `advanced` poses the
-    /// velocity that lands rapier's body where the substeps left it
-    /// (rapier adds gravity before it moves the body), the substeps' own
-    /// velocity kept for [`Self::finish`]; with frozen poses the impulses.
-    pub(crate) fn hand_back(&mut self, bodies: &mut RigidBodySet, dt: f64, advanced: bool) {
+    /// velocity that lands rapier's body where the substeps left it, the
+    /// substeps' own velocity kept for [`Self::finish`]; with frozen poses
+    /// the impulses.
+    ///
+    /// rapier steps a body in `n` substeps of `h = dt/n` (`n` its
+    /// `num_solver_iterations` plus the body's additional ones), each
+    /// adding gravity's `g·h` before it moves the body, so a body handed
+    /// `v` lands at `x + v·dt + g·dt²·(n + 1)/(2n)`; the handed velocity is
+    /// `Δx/dt − g·dt·(n + 1)/(2n)`. (Taking rapier for one symplectic step,
+    /// `g·dt²`, left a body resting on a large-step sheet 0.375·g·dt² —
+    /// 1.0 mm at 1/60 s — above where the sheet held it every frame.)
+    pub(crate) fn hand_back(
+        &mut self,
+        bodies: &mut RigidBodySet,
+        dt: f64,
+        advanced: bool,
+        solver_iterations: usize,
+    ) {
         for t in &self.tracks {
             let Some(handle) = t.handle else { continue };
             let Some(rb) = bodies.get_mut(handle) else {
@@ -158,7 +172,9 @@ impl TrackSet {
                 rb.apply_impulse(vec_out(t.impulse), true);
                 rb.apply_torque_impulse(vec_out(t.angular_impulse), true);
             } else if advanced {
-                let linvel = (t.body.center_of_mass - t.start_com) / dt - t.gravity * dt;
+                let n = (solver_iterations + rb.additional_solver_iterations()).max(1) as f64;
+                let linvel = (t.body.center_of_mass - t.start_com) / dt
+                    - t.gravity * dt * (n + 1.0) / (2.0 * n);
                 let turn = t.body.rotation * t.start_rotation.inverse();
                 let angvel = turn.to_scaled_axis() / dt;
                 rb.set_linvel(vec_out(linvel), true);

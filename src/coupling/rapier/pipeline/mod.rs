@@ -281,7 +281,8 @@ impl ChainMailPipeline {
         let n = self.substeps(sheets, &mut kinds, &fastest_near, dt, &mut report.warnings)?;
         self.run_sheets(sheets, &kinds, n, dt / n as f64, &mut report)?;
         let advanced = self.params.pose_mode == PoseMode::Advanced;
-        self.tracks.hand_back(bodies, dt, advanced);
+        self.tracks
+            .hand_back(bodies, dt, advanced, params.num_solver_iterations);
         self.warn_melting(sheets, &mut report.warnings);
         self.steps += 1;
         Ok(report)
