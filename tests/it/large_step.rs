@@ -572,3 +572,28 @@ fn a_sheet_on_a_slope_slides_or_holds_as_coulomb_says() {
     assert!(held.abs() < 1e-5, "μ = 0.5 slid {held} m");
     assert!(ledger.abs() < 1e-4, "μ = 0.5: ledger {ledger:e}");
 }
+
+/// The barrier's gap is checked: negative, zero, NaN and past 0.1 m are
+/// refused naming `contact_gap` and what is allowed; a gap in range and
+/// the default (`None`, from the sheet's size) are accepted.
+#[test]
+fn a_bad_contact_gap_is_refused_naming_it() {
+    for gap in [-1e-4, 0.0, f64::NAN, 0.5, f64::INFINITY] {
+        let settings = BackwardEulerSettings {
+            contact_gap: Some(gap),
+            ..Default::default()
+        };
+        let e = settings.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("contact_gap") && e.contains("at most 0.1 m"),
+            "{gap}: {e}"
+        );
+    }
+    for gap in [None, Some(1e-4)] {
+        let settings = BackwardEulerSettings {
+            contact_gap: gap,
+            ..Default::default()
+        };
+        assert!(settings.validate().is_ok(), "{gap:?}");
+    }
+}
