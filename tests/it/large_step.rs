@@ -21,6 +21,15 @@ fn backward_euler(dt: f64) -> BackwardEuler {
     })
 }
 
+/// Steps `sheet` through `dt` (s) with `be`, however many steps its step
+/// control takes.
+fn step_through(be: &mut BackwardEuler, sheet: &mut Sheet, bodies: &mut [ContactBody], dt: f64) {
+    let mut done = 0.0;
+    while done < dt * (1.0 - 1e-12) {
+        done += be.step(sheet, bodies, dt - done).unwrap().dt;
+    }
+}
+
 /// One Hookean spring, one end fixed, the other pulled along it by a
 /// strong field (5e5 m/s², a static stretch `u* = m·g/k` of 1e-8 m) from
 /// rest at the reference length, stepped at 100 periods a step: backward
@@ -130,10 +139,7 @@ fn the_static_sag_at_rapier_s_step_is_the_explicit_solver_s() {
     let mut be = BackwardEuler::new(BackwardEulerSettings::default());
     let dt = 1.0 / 240.0;
     for _ in 0..60 {
-        let mut done = 0.0;
-        while done < dt * (1.0 - 1e-12) {
-            done += be.step(&mut implicit, &mut [], dt - done).unwrap().dt;
-        }
+        step_through(&mut be, &mut implicit, &mut [], dt);
     }
     let sag = implicit.network().nodes().position(centre).z;
     assert!(reference < -1e-5, "no sag: {reference:e}");
@@ -205,13 +211,7 @@ fn a_sheet_falling_on_a_sphere_at_a_large_step_stays_outside_it() {
     });
     let dt = 1.0 / 240.0;
     for step in 0..8 {
-        let mut done = 0.0;
-        while done < dt * (1.0 - 1e-12) {
-            done += be
-                .step(&mut sheet, std::slice::from_mut(&mut sphere), dt - done)
-                .unwrap()
-                .dt;
-        }
+        step_through(&mut be, &mut sheet, std::slice::from_mut(&mut sphere), dt);
         for (i, x) in sheet.network().nodes().positions().iter().enumerate() {
             let d = (x - centre).length();
             assert!(
@@ -541,13 +541,7 @@ fn a_sheet_on_a_slope_slides_or_holds_as_coulomb_says() {
             ..Default::default()
         });
         for _ in 0..steps {
-            let mut done = 0.0;
-            while done < dt * (1.0 - 1e-12) {
-                done += be
-                    .step(&mut sheet, std::slice::from_mut(&mut ball), dt - done)
-                    .unwrap()
-                    .dt;
-            }
+            step_through(&mut be, &mut sheet, std::slice::from_mut(&mut ball), dt);
         }
         let moved = (centroid(&sheet) - c0).dot(down);
         (moved, sheet.ledger(0.0, initial).balance_error())

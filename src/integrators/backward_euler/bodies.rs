@@ -118,13 +118,14 @@ impl<'a> Bodies<'a> {
         let unknowns = system.unknowns();
         // The couplings: (node's first unknown, body, n, a = Gᵀn, Δt²κb″).
         let mut couplings = Vec::new();
+        let placed = p.placed(x);
         for &i in &p.nodes {
             let i = i as usize;
             let dof = system.dof[i];
             if dof == u32::MAX {
                 continue;
             }
-            p.touches(x[i], x, |t| {
+            p.touches(x[i], &placed, |t| {
                 let Some(j) = p.implicit[t.body] else {
                     return;
                 };
@@ -145,7 +146,7 @@ impl<'a> Bodies<'a> {
             if dof == u32::MAX {
                 continue;
             }
-            let st = p.slip_state(c, x);
+            let st = p.slip_state(c, x, &placed);
             let r = st.point - p.centre(j, x);
             let (t1, t2) = c.normal.any_orthonormal_pair();
             for t in [t1, t2] {

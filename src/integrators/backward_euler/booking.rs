@@ -40,8 +40,8 @@ impl StepEnergies {
     pub(super) fn of(data: &LinkData, start: &Start, x: &[DVec3], dt: f64) -> Self {
         let (x0, v0, mass, g) = (&start.x0, &start.v0, &start.mass, start.g);
         let n = x0.len();
-        let psi_start =
-            data.energy(x0, false) + data.barrier.as_ref().map_or(0.0, |p| p.energy_at_start(x0));
+        let barrier_start = data.barrier.as_ref().map_or(0.0, |p| p.energy_at_start(x0));
+        let psi_start = data.energy(x0, false) + barrier_start;
         let mut force = vec![DVec3::ZERO; x.len()];
         // (friction is no potential energy of the sheet: its work is booked)
         let friction_energy = data.barrier.as_ref().map_or(0.0, |p| p.friction_energy(x));
@@ -62,7 +62,7 @@ impl StepEnergies {
             }
         }
         let (barrier_change, mut pushes) = match &data.barrier {
-            Some(p) => (p.energy(x) - p.energy_at_start(x0), p.impulses(x, dt)),
+            Some(p) => (p.energy(x) - barrier_start, p.impulses(x, dt)),
             None => (0.0, Vec::new()),
         };
         let normal_pushes = pushes.len();

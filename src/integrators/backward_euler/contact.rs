@@ -44,6 +44,9 @@ pub(super) fn barrier(d: f64, dhat: f64) -> [f64; 3] {
     ]
 }
 
+/// A body placed: its rotation, translation and world box.
+pub(super) type Placed = (glam::DQuat, DVec3, (DVec3, DVec3));
+
 /// One node within the barrier's gap of one body.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Touch {
@@ -82,6 +85,8 @@ pub(super) struct Barrier<'a> {
     pub(super) gap: f64,
     /// Per body, its world box at the end pose.
     boxes: Vec<(DVec3, DVec3)>,
+    /// Per body, where it is at the step's start.
+    at_start: Vec<Placed>,
     /// The nodes in contact at the step's start with a body that has
     /// friction, their friction frozen for the step.
     pub(super) slips: Vec<Slip>,
@@ -254,9 +259,17 @@ impl<'a> Barrier<'a> {
             }
         }
         let stiffness = barrier_stiffness(bodies, &movers, start, dt, gap);
+        let at_start = bodies
+            .iter()
+            .map(|b| {
+                let bx = b.world_aabb(b.rotation, b.translation);
+                (b.rotation, b.translation, bx)
+            })
+            .collect();
         let mut barrier = Barrier {
             bodies,
             boxes,
+            at_start,
             poses,
             implicit,
             movers,
@@ -277,6 +290,8 @@ impl<'a> Barrier<'a> {
     /// to `x0`, and of a node then inside a body (one moved onto it) out
     /// to half the gap above its surface: every iterate is outside.
     pub(super) fn start_outside(&self, x0: &[DVec3], x: &mut [DVec3]) {
+        // (the bodies' slots stay as they are: placed once)
+        let placed = self.placed(x);
         for &i in &self.nodes {
             let i = i as usize;
             if self
@@ -286,8 +301,7 @@ impl<'a> Barrier<'a> {
             {
                 x[i] = x0[i];
             }
-            for k in 0..self.bodies.len() {
-                let (r, t, bx) = self.pose(k, x);
+            for (k, &(r, t, bx)) in placed.iter().enumerate() {
                 if box_distance(x[i], bx) > 0.0 {
                     continue;
                 }
@@ -314,17 +328,19 @@ impl<'a> Barrier<'a> {
         }
     }
 
+    /// Each body where the iterate `all` has it (see [`Self::pose`]), for
+    /// [`Self::touches`] and [`Self::slip_state`]: placed once an
+    /// iterate, not once a node.
+    pub(super) fn placed(&self, all: &[DVec3]) -> Vec<Placed> {
+        (0..self.bodies.len()).map(|k| self.pose(k, all)).collect()
+    }
+
     /// Calls `f` with each body within the gap of the point `y`, the
-    /// bodies at `(pose, box)` given by `pose_of(k)`.
+    /// bodies where `placed` has them (a body whose box is farther than
+    /// the gap is not queried).
     #[inline]
-    fn touches_with(
-        &self,
-        y: DVec3,
-        pose_of: impl Fn(usize) -> (glam::DQuat, DVec3, (DVec3, DVec3)),
-        mut f: impl FnMut(Touch),
-    ) {
-        for k in 0..self.bodies.len() {
-            let (r, t, bx) = pose_of(k);
+    pub(super) fn touches(&self, y: DVec3, placed: &[Placed], mut f: impl FnMut(Touch)) {
+        for (k, &(r, t, bx)) in placed.iter().enumerate() {
             if box_distance(y, bx) >= self.gap {
                 continue;
             }
@@ -351,21 +367,17 @@ impl<'a> Barrier<'a> {
         }
     }
 
-    /// Calls `f` with each body within the gap of the point `y`, the
-    /// bodies where the iterate `all` has them.
-    #[inline]
-    pub(super) fn touches(&self, y: DVec3, all: &[DVec3], f: impl FnMut(Touch)) {
-        self.touches_with(y, |k| self.pose(k, all), f);
-    }
-
     /// `[κ·b, −κ·b', κ·b'']` of `touch`: its energy (J), the force on the
     /// node along the normal (N) and the stiffness (N/m). Energy infinite
     /// for a node inside (the line search then refuses the iterate); the
     /// force and stiffness there those at a millionth of the gap, finite.
     #[inline]
     pub(super) fn of(&self, touch: &Touch) -> [f64; 3] {
-        let [b, _, _] = barrier(touch.distance, self.gap);
-        let [_, b1, b2] = barrier(touch.distance.max(1e-6 * self.gap), self.gap);
+        let floor = 1e-6 * self.gap;
+        let [b, mut b1, mut b2] = barrier(touch.distance, self.gap);
+        if touch.distance < floor {
+            [_, b1, b2] = barrier(floor, self.gap);
+        }
         [
             self.stiffness * b,
             -self.stiffness * b1,
@@ -386,6 +398,11 @@ impl<'a> Barrier<'a> {
         step_of: impl Fn(usize) -> Option<DVec3>,
     ) -> f64 {
         let mut top = 1.0f64;
+        let placed = if self.movers.is_empty() {
+            Vec::new()
+        } else {
+            self.placed(x)
+        };
         for &i in &self.nodes {
             let i = i as usize;
             let Some(step) = step_of(i) else {
@@ -397,7 +414,7 @@ impl<'a> Barrier<'a> {
                     Some(j) => {
                         let dc = step_of(self.n + 2 * j).unwrap_or(DVec3::ZERO);
                         let dth = step_of(self.n + 2 * j + 1).unwrap_or(DVec3::ZERO);
-                        self.advance_time(k, j, x, i, step, (dc, dth), top)
+                        self.advance_time(k, j, x, i, step, (dc, dth), placed[k].2, top)
                     }
                 };
                 if let Some(t) = t {
@@ -433,7 +450,8 @@ impl<'a> Barrier<'a> {
     /// distance now of the body, before `top`: conservative advancement
     /// on the distance, which the relative motion changes at most at
     /// `|δx − δc| + |δθ|·ρ` (ρ the node's greatest distance from the
-    /// centre, with a half more for the rotation vector's bend).
+    /// centre, with a half more for the rotation vector's bend). `bx` is
+    /// the body's box at `x`.
     #[allow(clippy::too_many_arguments)]
     fn advance_time(
         &self,
@@ -443,6 +461,7 @@ impl<'a> Barrier<'a> {
         i: usize,
         step: DVec3,
         (dc, dth): (DVec3, DVec3),
+        bx: (DVec3, DVec3),
         top: f64,
     ) -> Option<f64> {
         let (c, theta) = (x[self.n + 2 * j], x[self.n + 2 * j + 1]);
@@ -462,7 +481,6 @@ impl<'a> Barrier<'a> {
                 (y - s.point).length()
             })
         };
-        let (_, _, bx) = self.pose(k, x);
         if box_distance(x[i], bx) > top * rate {
             return None;
         }
@@ -488,8 +506,9 @@ impl<'a> Barrier<'a> {
     /// point and the impulse on the body, N·s.
     pub(super) fn impulses(&self, x: &[DVec3], dt: f64) -> Vec<(usize, DVec3, DVec3)> {
         let mut pushes = Vec::new();
+        let placed = self.placed(x);
         for &i in &self.nodes {
-            self.touches(x[i as usize], x, |t| {
+            self.touches(x[i as usize], &placed, |t| {
                 let [_, force, _] = self.of(&t);
                 pushes.push((t.body, t.surface, -dt * force * t.normal));
             });
@@ -505,33 +524,22 @@ impl<'a> Barrier<'a> {
             return slips;
         }
         for &i in &self.nodes {
-            self.touches_with(
-                x0[i as usize],
-                |k| {
-                    let b = &self.bodies[k];
-                    (
-                        b.rotation,
-                        b.translation,
-                        b.world_aabb(b.rotation, b.translation),
-                    )
-                },
-                |t| {
-                    let b = &self.bodies[t.body];
-                    if t.distance <= 0.0 || b.friction <= 0.0 {
-                        return;
-                    }
-                    let [_, push, _] = self.of(&t);
-                    slips.push(Slip {
-                        node: i,
-                        body: t.body,
-                        local: b.rotation.inverse() * (t.surface - b.translation),
-                        start_point: t.surface,
-                        node_start: x0[i as usize],
-                        normal: t.normal,
-                        limit: b.friction * push,
-                    });
-                },
-            );
+            self.touches(x0[i as usize], &self.at_start, |t| {
+                let b = &self.bodies[t.body];
+                if t.distance <= 0.0 || b.friction <= 0.0 {
+                    return;
+                }
+                let [_, push, _] = self.of(&t);
+                slips.push(Slip {
+                    node: i,
+                    body: t.body,
+                    local: b.rotation.inverse() * (t.surface - b.translation),
+                    start_point: t.surface,
+                    node_start: x0[i as usize],
+                    normal: t.normal,
+                    limit: b.friction * push,
+                });
+            });
         }
         slips
     }
@@ -548,10 +556,11 @@ impl<'a> Barrier<'a> {
         }
         let mut change = 0.0f64;
         let mut updated = self.slips.clone();
+        let placed = self.placed(x);
         for c in &mut updated {
             let mu = self.bodies[c.body].friction;
             let (mut limit, mut normal) = (0.0, c.normal);
-            self.touches(x[c.node as usize], x, |t| {
+            self.touches(x[c.node as usize], &placed, |t| {
                 if t.body == c.body {
                     limit = mu * self.of(&t)[1];
                     normal = t.normal;
@@ -568,11 +577,11 @@ impl<'a> Barrier<'a> {
         true
     }
 
-    /// Slip `c`'s state with the nodes and the bodies where the iterate
-    /// `all` has them.
+    /// Slip `c`'s state with the nodes where the iterate `all` has them
+    /// and the bodies where `placed` has them.
     #[inline]
-    pub(super) fn slip_state(&self, c: &Slip, all: &[DVec3]) -> SlipState {
-        let (r, t, _) = self.pose(c.body, all);
+    pub(super) fn slip_state(&self, c: &Slip, all: &[DVec3], placed: &[Placed]) -> SlipState {
+        let (r, t, _) = placed[c.body];
         let point = r * c.local + t;
         let moved = (all[c.node as usize] - c.node_start) - (point - c.start_point);
         let slip = moved - c.normal * c.normal.dot(moved);
@@ -595,18 +604,20 @@ impl<'a> Barrier<'a> {
 
     /// The friction's energy at `x`, J.
     pub(super) fn friction_energy(&self, x: &[DVec3]) -> f64 {
+        let placed = self.placed(x);
         self.slips
             .iter()
-            .map(|c| self.slip_state(c, x).energy)
+            .map(|c| self.slip_state(c, x, &placed).energy)
             .sum()
     }
 
     /// What friction dissipates over the step to `x`, `Σ μλ·f₁(|u|)·|u|`, J.
     pub(super) fn friction_work(&self, x: &[DVec3]) -> f64 {
+        let placed = self.placed(x);
         self.slips
             .iter()
             .map(|c| {
-                let s = self.slip_state(c, x);
+                let s = self.slip_state(c, x, &placed);
                 s.stiffness * s.slip.length_squared()
             })
             .sum()
@@ -616,10 +627,11 @@ impl<'a> Barrier<'a> {
     /// per slip, the body's index, its material point and the impulse on
     /// the body, N·s.
     pub(super) fn friction_impulses(&self, x: &[DVec3], dt: f64) -> Vec<(usize, DVec3, DVec3)> {
+        let placed = self.placed(x);
         self.slips
             .iter()
             .map(|c| {
-                let s = self.slip_state(c, x);
+                let s = self.slip_state(c, x, &placed);
                 (c.body, s.point, dt * s.stiffness * s.slip)
             })
             .collect()
@@ -664,33 +676,26 @@ impl<'a> Barrier<'a> {
     /// Newton starts it half the gap out, a correction of its position,
     /// and what the barrier holds after is booked as the contact's.
     pub(super) fn energy_at_start(&self, x: &[DVec3]) -> f64 {
-        let mut energy = 0.0;
-        for &i in &self.nodes {
-            self.touches_with(
-                x[i as usize],
-                |k| {
-                    let b = &self.bodies[k];
-                    (
-                        b.rotation,
-                        b.translation,
-                        b.world_aabb(b.rotation, b.translation),
-                    )
-                },
-                |t| {
-                    if t.distance > 0.0 {
-                        energy += self.stiffness * barrier(t.distance, self.gap)[0];
-                    }
-                },
-            );
-        }
-        energy
+        self.energy_with(x, &self.at_start, true)
     }
 
     /// The barrier's energy at `x`, J (infinite if a node is inside).
     pub(super) fn energy(&self, x: &[DVec3]) -> f64 {
+        self.energy_with(x, &self.placed(x), false)
+    }
+
+    /// The barrier's energy of the nodes of `x` with the bodies where
+    /// `placed` has them, J: a node on or inside a body holds none with
+    /// `skip_inside` ([`Self::energy_at_start`]), an infinite energy
+    /// without.
+    fn energy_with(&self, x: &[DVec3], placed: &[Placed], skip_inside: bool) -> f64 {
         let mut energy = 0.0;
         for &i in &self.nodes {
-            self.touches(x[i as usize], x, |t| energy += self.of(&t)[0]);
+            self.touches(x[i as usize], placed, |t| {
+                if !(skip_inside && t.distance <= 0.0) {
+                    energy += self.of(&t)[0];
+                }
+            });
         }
         energy
     }

@@ -206,9 +206,10 @@ impl<'a> LinkData<'a> {
             energy += s.energy;
         }
         if contact && let Some(p) = &self.barrier {
+            let placed = p.placed(x);
             for &i in &p.nodes {
                 let i = i as usize;
-                p.touches(x[i], x, |t| {
+                p.touches(x[i], &placed, |t| {
                     let [e, push, _] = p.of(&t);
                     force[i] += push * t.normal;
                     if let Some(j) = p.implicit[t.body] {
@@ -223,7 +224,7 @@ impl<'a> LinkData<'a> {
             }
             for c in &p.slips {
                 let i = c.node as usize;
-                let st = p.slip_state(c, x);
+                let st = p.slip_state(c, x, &placed);
                 let on_node = -st.stiffness * st.slip;
                 force[i] += on_node;
                 if let Some(j) = p.implicit[c.body] {

@@ -323,6 +323,7 @@ impl System {
         let Some(p) = &data.barrier else {
             return;
         };
+        let placed = p.placed(x);
         for &i in &p.nodes {
             let i = i as usize;
             let dof = self.dof[i];
@@ -331,7 +332,7 @@ impl System {
             }
             let slot = &self.diagonal[dof as usize];
             let values = &mut self.values;
-            p.touches(x[i], x, |t| {
+            p.touches(x[i], &placed, |t| {
                 let k = dt2 * p.of(&t)[2];
                 let nn = t.normal;
                 values[slot[0]] += k * nn.x * nn.x;
@@ -348,7 +349,7 @@ impl System {
             if dof == u32::MAX {
                 continue;
             }
-            let k = dt2 * p.slip_state(c, x).stiffness;
+            let k = dt2 * p.slip_state(c, x, &placed).stiffness;
             let nn = c.normal;
             let slot = &self.diagonal[dof as usize];
             self.values[slot[0]] += k * (1.0 - nn.x * nn.x);
