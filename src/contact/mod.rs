@@ -11,11 +11,13 @@ mod ball;
 mod candidate;
 mod contact_body;
 mod contact_shape;
+mod pair_grid;
 mod projection;
 
 pub use ball::Ball;
 pub(crate) use candidate::Candidate;
 pub use contact_body::{BodyShape, ContactBody};
 pub use contact_shape::{ContactShape, SurfacePoint};
+pub(crate) use pair_grid::PairGrid;
 pub(crate) use projection::ContactSolver;
 pub use projection::{ContactParameters, ContactReport};

@@ -132,6 +132,8 @@ pub(crate) struct ContactSolver {
     inside: Vec<bool>,
     /// The candidates projected, body after body.
     hits: Vec<u32>,
+    /// The body that projected each of `hits`.
+    hit_bodies: Vec<u32>,
     /// World pose (rotation, its inverse, translation) of each shape of the
     /// body being solved, at the current iterate.
     shape_poses: Vec<(DQuat, DQuat, DVec3)>,
@@ -158,9 +160,11 @@ impl ContactSolver {
     ) -> ContactReport {
         let mut report = ContactReport::default();
         self.hits.clear();
-        for body in bodies.iter_mut() {
+        self.hit_bodies.clear();
+        for (k, body) in bodies.iter_mut().enumerate() {
             body.nodes_in_contact = 0;
             self.solve_body(candidates, body, dt, params, &mut report);
+            self.hit_bodies.resize(self.hits.len(), k as u32);
         }
         report
     }
@@ -170,6 +174,12 @@ impl ContactSolver {
     /// twice).
     pub fn hits(&self) -> &[u32] {
         &self.hits
+    }
+
+    /// The body (its index in the list given to [`Self::solve`]) that
+    /// projected each of [`Self::hits`].
+    pub fn hit_bodies(&self) -> &[u32] {
+        &self.hit_bodies
     }
 
     /// One body's projection (module docs), as phases: the nodes and

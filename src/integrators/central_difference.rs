@@ -66,6 +66,7 @@ impl Integrator for CentralDifference {
         {
             return Err(e);
         }
+        sheet.project_self_contact(bodies, dt);
         sheet.links_heat_kick(dt);
         sheet.advance_clock(dt);
         if let Some(quantity) = sheet.non_finite_quantity() {

@@ -136,8 +136,10 @@ impl Material {
     }
 }
 
-/// Which parts of the model a run computes. Everything is on by default (the
-/// paper's model); a switched-off part is not computed at all.
+/// Which parts of the model a run computes. Everything is on by default: the
+/// paper's model, and contact between the sheet's own nodes, which the
+/// paper leaves out (its six cases switch it off: [`Self::paper`]); a
+/// switched-off part is not computed at all.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ModelSwitches {
@@ -163,6 +165,18 @@ pub struct ModelSwitches {
     /// step's contact hold, stay booked as contact dissipation; a scenario
     /// refuses the reading with them).
     pub contact_heat: bool,
+    /// Contact between the sheet's own nodes (default: `true`): the
+    /// layers of a layered sheet, and the parts of one that fold onto each
+    /// other, kept twice the contact radius apart
+    /// ([`crate::sheet::Sheet::with_contact_radius`]). The explicit step
+    /// only. Off: nodes pass through each other, as before it existed.
+    #[serde(skip_serializing_if = "is_true")]
+    pub self_contact: bool,
+}
+
+/// `*b` (serde's test for leaving a default `true` out of a file).
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 impl Default for ModelSwitches {
@@ -173,11 +187,20 @@ impl Default for ModelSwitches {
             conduction: true,
             rupture: true,
             contact_heat: false,
+            self_contact: true,
         }
     }
 }
 
 impl ModelSwitches {
+    /// The paper's model: everything on but [`Self::self_contact`].
+    pub fn paper() -> Self {
+        Self {
+            self_contact: false,
+            ..Self::default()
+        }
+    }
+
     /// Elastic links only: no plasticity, heat or rupture.
     pub fn elastic() -> Self {
         Self {
@@ -186,6 +209,7 @@ impl ModelSwitches {
             conduction: false,
             rupture: false,
             contact_heat: false,
+            self_contact: true,
         }
     }
 }

@@ -137,9 +137,10 @@ fn shipped(file: &str) -> Scenario {
 impl Scenario {
     /// The paper's case with the given supports, at impact speed `speed`
     /// (m/s): the defaults (the paper's sheet, material and sphere) with the
-    /// case's supports and the speed, named `{supports}-{speed}`. The
-    /// shipped files (`scenarios/`) say the same in TOML; a test holds them
-    /// equal.
+    /// case's supports and the speed, named `{supports}-{speed}`, and the
+    /// paper's model: no contact between the sheet's own nodes
+    /// (`switches.self_contact = false`). The shipped files (`scenarios/`)
+    /// say the same in TOML; a test holds them equal.
     pub fn paper(case: SupportCase, speed: f64) -> Self {
         let mut s = Scenario {
             name: format!("{}-{}", case.supports().label(), speed),
@@ -147,6 +148,7 @@ impl Scenario {
             ..Scenario::default()
         };
         s.projectiles[0].speed = speed;
+        s.switches.self_contact = false;
         s
     }
 }

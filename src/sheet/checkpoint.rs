@@ -62,6 +62,7 @@ impl Sheet {
         e.plan = Default::default();
         self.step_dt = c.step_dt;
         self.links_stale = c.links_stale;
+        self.rehash_self_contact();
         Ok(())
     }
 

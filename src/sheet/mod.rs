@@ -23,6 +23,7 @@ mod node_phase;
 mod parts;
 mod rest;
 mod schedule;
+mod self_contact;
 mod sheet;
 mod stages;
 mod state;

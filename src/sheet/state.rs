@@ -20,6 +20,11 @@ pub struct RuptureEvent {
 pub struct SheetTotals {
     /// Simulated time, s.
     pub time: f64,
+    /// The smallest gap `d − 2r` between the contact surfaces of two
+    /// nodes of the sheet that its self contact keeps apart, m, over every
+    /// step so far (see [`crate::sheet::Sheet::min_contact_gap`]); `None`
+    /// before any pair came within the broad phase's reach.
+    pub min_contact_gap: Option<f64>,
     /// Steps taken.
     pub steps: u64,
     /// Kinetic energy of the nodes at the current time, J.
@@ -57,6 +62,13 @@ pub struct SheetTotals {
     pub contact_cap_hits: u64,
     /// Nodes projected by contact in the last step.
     pub nodes_in_contact: u32,
+}
+
+impl SheetTotals {
+    /// Lowers the smallest contact gap seen to `gap` (m) if it is smaller.
+    pub(crate) fn lower_contact_gap(&mut self, gap: f64) {
+        self.min_contact_gap = Some(self.min_contact_gap.map_or(gap, |g| g.min(gap)));
+    }
 }
 
 /// Per-link constants derived from the reference geometry, and the state

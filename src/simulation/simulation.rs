@@ -840,6 +840,7 @@ impl Simulation {
             dt_min_s: self.dt_range.0,
             dt_max_s: self.dt_range.1,
             contact_cap_hits: t.contact_cap_hits,
+            min_gap_m: t.min_contact_gap,
             support_impulse_n_s: t.support_impulse,
             warnings: self.warnings.clone(),
             status: self.status,

@@ -111,6 +111,12 @@ pub struct Summary {
     /// Steps whose contact iteration reached its cap without converging (a
     /// run stops at the first: always 0 in a complete run).
     pub contact_cap_hits: u64,
+    /// The smallest gap `d − 2r` between the contact surfaces of two
+    /// nodes the sheet's self contact keeps apart (layers, folds), m, over
+    /// the run (see [`crate::sheet::Sheet::min_contact_gap`]); none with
+    /// self contact off or no pair ever near.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_gap_m: Option<f64>,
     /// The impulse the supports gave the sheet over the run, N·s: what held
     /// it against the links' pull and against bodies that met fixed nodes.
     #[serde(default)]

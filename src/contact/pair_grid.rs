@@ -1,0 +1,308 @@
+//! The broad phase of contact between nodes: which pairs of nodes could
+//! be closer than the contact distance `2r`.
+//!
+//! A Verlet list with a skin `s` kept per node. Each node is *hashed* at a
+//! position `h` into a uniform grid of cells `2r + s` wide, and the list
+//! holds every pair with `|h_i − h_j| < 2r + s` that the topology does not
+//! exempt. A node is hashed again (moved to its new cell, its pairs looked
+//! up there) only once it has moved more than `s/4` from its `h`, so
+//! every node stays within `s/4` of where it was hashed, and
+//!
+//! ```text
+//! |x_i − x_j| < 2r + s/2   ⇒   |h_i − h_j| < 2r + s   ⇒   (i, j) is listed:
+//! ```
+//!
+//! which pairs are listed depends on the history of the hashing, which
+//! pairs closer than `2r + s/2` are never does.
+//!
+//! No global rebuild: the nodes a body sets moving are hashed again as
+//! they go, the rest of the sheet costs one distance test a step. The
+//! cells live in a spatial hash table (Ten Minute Physics' dense hash:
+//! `2N` buckets of doubly linked nodes, a cell's bucket the xor of its
+//! coordinates times three large primes), so hashing a node again costs
+//! 27 bucket walks and no allocation. Pairs
+//! that have drifted apart (`|x_i − x_j| > 2r + 1.5s`, so `|h_i − h_j| >
+//! 2r + s`) may be dropped when met ([`PairGrid::drop_pair`]).
+//!
+//! Exempt: two linked nodes and two nodes linked to a common node (a
+//! sheet's rings touch their neighbours through their links, and the
+//! diagonal of a square cell is `√2·L`). The exemptions are the network's
+//! at the start, broken links included.
+
+use glam::DVec3;
+use std::collections::HashSet;
+use std::hash::{BuildHasherDefault, Hasher};
+use std::ops::Range;
+
+/// No node (an empty link of a bucket's list).
+const NONE: u32 = u32::MAX;
+
+/// A multiply–rotate hasher for the listed pairs' keys (rustc's Fx hash):
+/// the keys are node indices, which no one chooses to collide.
+#[derive(Default)]
+struct PairHasher(u64);
+
+impl Hasher for PairHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u64(&mut self, k: u64) {
+        self.0 = (self.0.rotate_left(5) ^ k).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+/// The pairs of nodes that could touch (module docs).
+#[derive(Clone, Debug)]
+pub(crate) struct PairGrid {
+    /// The contact distance `2r`, m.
+    reach: f64,
+    /// The skin `s`, m.
+    skin: f64,
+    /// Each node's hashed position `h`, m.
+    hashed: Vec<DVec3>,
+    /// The same by component, for [`Self::refresh`]'s vector loop.
+    hashed_by_axis: [Vec<f64>; 3],
+    /// Each bucket's first node.
+    head: Vec<u32>,
+    /// Each node's bucket, and its neighbours in the bucket's list.
+    bucket: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    /// The listed pairs, `i < j`.
+    pairs: Vec<[u32; 2]>,
+    /// The listed pairs as `i << 32 | j`.
+    known: HashSet<u64, BuildHasherDefault<PairHasher>>,
+    /// The exempt nodes of each node (compressed rows, sorted): node `i`'s
+    /// are `exempt[start[i]..start[i + 1]]`.
+    start: Vec<u32>,
+    exempt: Vec<u32>,
+    /// Nodes hashed again since the start.
+    rehashed: u64,
+}
+
+impl PairGrid {
+    /// The grid of `positions` with links `ends`, contact distance `reach`
+    /// (`2r`, m) and skin `skin` (m).
+    pub(crate) fn new(positions: &[DVec3], ends: &[[u32; 2]], reach: f64, skin: f64) -> Self {
+        let n = positions.len();
+        let (start, exempt) = exemptions(n, ends);
+        let buckets = (2 * n).next_power_of_two().max(1);
+        let mut grid = Self {
+            reach,
+            skin,
+            hashed: positions.to_vec(),
+            hashed_by_axis: [
+                positions.iter().map(|p| p.x).collect(),
+                positions.iter().map(|p| p.y).collect(),
+                positions.iter().map(|p| p.z).collect(),
+            ],
+            head: vec![NONE; buckets],
+            bucket: vec![0; n],
+            next: vec![NONE; n],
+            prev: vec![NONE; n],
+            pairs: Vec::new(),
+            known: HashSet::default(),
+            start,
+            exempt,
+            rehashed: 0,
+        };
+        for i in 0..n {
+            let b = grid.bucket_of(grid.cell(grid.hashed[i]));
+            grid.insert(i, b);
+        }
+        for i in 0..n {
+            grid.look_around(i);
+        }
+        grid
+    }
+
+    /// The contact distance `2r`, m.
+    pub(crate) fn reach(&self) -> f64 {
+        self.reach
+    }
+
+    /// The listed pairs, `i < j`.
+    pub(crate) fn pairs(&self) -> &[[u32; 2]] {
+        &self.pairs
+    }
+
+    /// Nodes hashed again since the start (the broad phase's work).
+    pub(crate) fn rehashed(&self) -> u64 {
+        self.rehashed
+    }
+
+    fn cell(&self, p: DVec3) -> [i64; 3] {
+        let w = self.reach + self.skin;
+        [
+            (p.x / w).floor() as i64,
+            (p.y / w).floor() as i64,
+            (p.z / w).floor() as i64,
+        ]
+    }
+
+    fn bucket_of(&self, [x, y, z]: [i64; 3]) -> u32 {
+        let h = x.wrapping_mul(92_837_111) ^ y.wrapping_mul(689_287_499) ^ z.wrapping_mul(283_923_481);
+        (h as u64 & (self.head.len() as u64 - 1)) as u32
+    }
+
+    fn insert(&mut self, i: usize, b: u32) {
+        let first = self.head[b as usize];
+        self.bucket[i] = b;
+        self.prev[i] = NONE;
+        self.next[i] = first;
+        if first != NONE {
+            self.prev[first as usize] = i as u32;
+        }
+        self.head[b as usize] = i as u32;
+    }
+
+    fn remove(&mut self, i: usize) {
+        let (p, n) = (self.prev[i], self.next[i]);
+        if p == NONE {
+            self.head[self.bucket[i] as usize] = n;
+        } else {
+            self.next[p as usize] = n;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
+    }
+
+    /// Whether the topology exempts `(i, j)`: linked, or both linked to a
+    /// common node.
+    fn exempt(&self, i: usize, j: usize) -> bool {
+        self.exempt[self.start[i] as usize..self.start[i + 1] as usize]
+            .binary_search(&(j as u32))
+            .is_ok()
+    }
+
+    /// Lists every pair of `i` with a node hashed within `2r + s` of `h_i`.
+    fn look_around(&mut self, i: usize) {
+        let w = self.reach + self.skin;
+        let h = self.hashed[i];
+        let c = self.cell(h);
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    // (two cells sharing a bucket walk it twice: `known`
+                    // lists a pair once)
+                    let b = self.bucket_of([c[0] + dx, c[1] + dy, c[2] + dz]);
+                    let mut j = self.head[b as usize];
+                    while j != NONE {
+                        let k = j as usize;
+                        j = self.next[k];
+                        if k == i
+                            || (self.hashed[k] - h).length_squared() >= w * w
+                            || self.exempt(i, k)
+                        {
+                            continue;
+                        }
+                        let (a, b) = (i.min(k) as u32, i.max(k) as u32);
+                        let key = (u64::from(a) << 32) | u64::from(b);
+                        if !self.known.contains(&key) {
+                            self.known.insert(key);
+                            self.pairs.push([a, b]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Hashes again every node of `awake` that has moved more than `s/4`
+    /// from where it was hashed, `x` its positions by component.
+    pub(crate) fn refresh(&mut self, awake: Range<usize>, x: [&[f64]; 3]) {
+        let limit = 0.0625 * self.skin * self.skin;
+        let (lo, hi) = (awake.start, awake.end);
+        let mut i = lo;
+        while i < hi {
+            // Eight at a time without a branch (a vector loop), then the
+            // movers of a block that has one.
+            let end = (i + 8).min(hi);
+            let mut far = false;
+            for k in i..end {
+                far |= self.drift2(x, k) > limit;
+            }
+            if far {
+                for k in i..end {
+                    if self.drift2(x, k) > limit {
+                        self.rehash(k, DVec3::new(x[0][k], x[1][k], x[2][k]));
+                    }
+                }
+            }
+            i = end;
+        }
+    }
+
+    /// `|x_k − h_k|²`, m².
+    #[inline(always)]
+    fn drift2(&self, x: [&[f64]; 3], k: usize) -> f64 {
+        let h = &self.hashed_by_axis;
+        (x[0][k] - h[0][k]).powi(2) + (x[1][k] - h[1][k]).powi(2) + (x[2][k] - h[2][k]).powi(2)
+    }
+
+    /// Hashes node `i` again at `p`.
+    fn rehash(&mut self, i: usize, p: DVec3) {
+        let b = self.bucket_of(self.cell(p));
+        if b != self.bucket[i] {
+            self.remove(i);
+            self.insert(i, b);
+        }
+        self.hashed[i] = p;
+        for (axis, v) in self.hashed_by_axis.iter_mut().zip([p.x, p.y, p.z]) {
+            axis[i] = v;
+        }
+        self.rehashed += 1;
+        self.look_around(i);
+    }
+
+    /// Drops the listed pair `k` (its nodes have drifted apart); the last
+    /// pair takes its place.
+    pub(crate) fn drop_pair(&mut self, k: usize) {
+        let [a, b] = self.pairs.swap_remove(k);
+        self.known.remove(&((u64::from(a) << 32) | u64::from(b)));
+    }
+
+    /// The first listed pair closer than `2r` at `positions`, with its
+    /// distance (m), the pairs in index order.
+    pub(crate) fn first_overlap(&self, positions: &[DVec3]) -> Option<(u32, u32, f64)> {
+        let mut pairs = self.pairs.clone();
+        pairs.sort_unstable();
+        pairs.into_iter().find_map(|[a, b]| {
+            let d = (positions[b as usize] - positions[a as usize]).length();
+            (d < self.reach).then_some((a, b, d))
+        })
+    }
+}
+
+/// Each node's exempt nodes (compressed rows, each row sorted): its
+/// neighbours and theirs, itself left out.
+fn exemptions(n: usize, ends: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>) {
+    let mut neighbours = vec![Vec::new(); n];
+    for &[a, b] in ends {
+        neighbours[a as usize].push(b);
+        neighbours[b as usize].push(a);
+    }
+    let mut start = Vec::with_capacity(n + 1);
+    let mut exempt = Vec::new();
+    start.push(0);
+    let mut row = Vec::new();
+    for (i, ni) in neighbours.iter().enumerate() {
+        row.clear();
+        row.extend_from_slice(ni);
+        for &k in ni {
+            row.extend_from_slice(&neighbours[k as usize]);
+        }
+        row.sort_unstable();
+        row.dedup();
+        row.retain(|&k| k as usize != i);
+        exempt.extend_from_slice(&row);
+        start.push(exempt.len() as u32);
+    }
+    (start, exempt)
+}
