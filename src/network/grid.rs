@@ -56,6 +56,37 @@ pub struct SquareGrid {
     pub link_area: LinkArea,
     /// Initial temperature of every node, K (default: `300`).
     pub temperature: f64,
+    /// Layers of the sheet (default: `1`), from 1 to 16: layered armour,
+    /// the same grid repeated `layer_spacing` behind the first along the
+    /// sheet's normal (`+z` in the grid's frame, the way the paper's
+    /// projectile flies), unlinked to each other.
+    /// Layer `k`'s node `(i, j)` has index `k·n² + i + n·j`, its links
+    /// follow layer `k − 1`'s. The layers touch through the sheet's self
+    /// contact ([`crate::material::ModelSwitches::self_contact`]).
+    #[serde(skip_serializing_if = "is_one")]
+    pub layers: usize,
+    /// Distance between neighbouring layers, m (default: `1e-3`); at
+    /// least twice the contact radius, so the layers do not start
+    /// overlapping.
+    #[serde(skip_serializing_if = "is_default_spacing")]
+    pub layer_spacing: f64,
+    /// Each node's contact radius `r` for the sheet's self contact, m
+    /// (default: none, half the link spacing `h/2`, so nodes are kept a
+    /// link apart: see [`crate::sheet::Sheet::with_contact_radius`]); above
+    /// zero and at most `h`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_radius: Option<f64>,
+}
+
+/// The default layer spacing, m.
+const LAYER_SPACING: f64 = 1e-3;
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
+}
+
+fn is_default_spacing(s: &f64) -> bool {
+    *s == LAYER_SPACING
 }
 
 impl Default for SquareGrid {
@@ -68,6 +99,9 @@ impl Default for SquareGrid {
             density: None,
             link_area: LinkArea::SheetSection,
             temperature: 300.0,
+            layers: 1,
+            layer_spacing: LAYER_SPACING,
+            contact_radius: None,
         }
     }
 }
@@ -175,6 +209,35 @@ impl SquareGrid {
             positive("link_area.from_node_mass.density", density)?;
         }
         positive("link_area", self.area())?;
+        if !(1..=16).contains(&self.layers) {
+            return Err(MailleError::InvalidParameter {
+                name: "sheet.layers".into(),
+                value: self.layers.to_string(),
+                allowed: "an integer from 1 to 16",
+            });
+        }
+        let h = self.spacing();
+        if let Some(r) = self.contact_radius
+            && !(r > 0.0 && r <= h)
+        {
+            return Err(MailleError::InvalidParameter {
+                name: "sheet.contact_radius".into(),
+                value: format!("{} (the link spacing h: {h} m)", crate::error::shown_number(r)),
+                allowed: "a contact radius above zero and at most the link spacing h",
+            });
+        }
+        let reach = 2.0 * self.contact_radius.unwrap_or(0.5 * h);
+        if self.layers > 1 && !(self.layer_spacing >= reach && self.layer_spacing <= 1.0) {
+            return Err(MailleError::InvalidParameter {
+                name: "sheet.layer_spacing".into(),
+                value: format!(
+                    "{} (twice the contact radius: {reach} m)",
+                    crate::error::shown_number(self.layer_spacing)
+                ),
+                allowed: "a spacing of at least twice the contact radius (the layers may not \
+                          start overlapping) and at most 1 m",
+            });
+        }
         Ok(())
     }
 
@@ -207,11 +270,13 @@ impl SquareGrid {
         let rotation = pose.rotation.normalize();
         self.validate()?;
         let n = self.nodes_per_side;
-        if let Some((needed, available)) =
-            crate::machine::sheet_memory_shortfall((n * n) as u64, (2 * n * (n - 1)) as u64)
-        {
+        let layers = self.layers;
+        if let Some((needed, available)) = crate::machine::sheet_memory_shortfall(
+            (layers * n * n) as u64,
+            (layers * 2 * n * (n - 1)) as u64,
+        ) {
             return Err(MailleError::TooLarge {
-                what: format!("a {n} × {n} sheet"),
+                what: format!("a {n} × {n} sheet of {layers} layer(s)"),
                 needed,
                 available,
             });
@@ -221,37 +286,48 @@ impl SquareGrid {
         let h = self.spacing();
         let c = (n as f64 - 1.0) / 2.0;
         let mut nodes = Nodes::default();
-        for j in 0..n {
-            for i in 0..n {
-                let p = DVec3::new((i as f64 - c) * h, (j as f64 - c) * h, 0.0);
-                nodes.push(rotation * p + pose.centre, mass, self.temperature);
-            }
-        }
-        let mut links = Links::default();
-        let id = |i: usize, j: usize| (i + n * j) as u32;
-        // Row by row: the row's links along x, then those from it to the
-        // next row along y — two runs of consecutive nodes per row, in
-        // increasing node order, which the link pass streams through.
-        for j in 0..n {
-            for i in 0..n - 1 {
-                links.push(id(i, j), id(i + 1, j), area);
-            }
-            if j + 1 < n {
+        for k in 0..layers {
+            let z = k as f64 * self.layer_spacing;
+            for j in 0..n {
                 for i in 0..n {
-                    links.push(id(i, j), id(i, j + 1), area);
+                    let p = DVec3::new((i as f64 - c) * h, (j as f64 - c) * h, z);
+                    nodes.push(rotation * p + pose.centre, mass, self.temperature);
                 }
             }
         }
-        Network::new(nodes, links)
+        let mut links = Links::default();
+        for k in 0..layers {
+            let id = |i: usize, j: usize| (k * n * n + i + n * j) as u32;
+            // Row by row: the row's links along x, then those from it to
+            // the next row along y — two runs of consecutive nodes per
+            // row, in increasing node order, which the link pass streams
+            // through.
+            for j in 0..n {
+                for i in 0..n - 1 {
+                    links.push(id(i, j), id(i + 1, j), area);
+                }
+                if j + 1 < n {
+                    for i in 0..n {
+                        links.push(id(i, j), id(i, j + 1), area);
+                    }
+                }
+            }
+        }
+        let network = Network::new(nodes, links)?;
+        Ok(match self.contact_radius {
+            Some(r) => network.with_contact_radius(r),
+            None => network,
+        })
     }
 
-    /// The nodes on the grid's four edges, by their grid indices: the same
-    /// nodes at any pose (`NodeSelection::edges` looks at x–y positions).
+    /// The nodes on the grid's four edges, by their grid indices, in every
+    /// layer: the same nodes at any pose (`NodeSelection::edges` looks at
+    /// x–y positions).
     pub fn edges(&self) -> NodeSelection {
         let n = self.nodes_per_side;
-        let idx = (0..(n * n) as u32)
+        let idx = (0..(self.layers.max(1) * n * n) as u32)
             .filter(|&k| {
-                let (i, j) = (k as usize % n, k as usize / n);
+                let (i, j) = (k as usize % n, k as usize / n % n);
                 i == 0 || j == 0 || i + 1 == n || j + 1 == n
             })
             .collect();
@@ -259,7 +335,7 @@ impl SquareGrid {
     }
 
     /// The nodes within `radius` (m) of one of the grid's four corners, in
-    /// the grid's own frame: the same nodes at any pose.
+    /// the grid's own frame, in every layer: the same nodes at any pose.
     ///
     /// # Errors
     /// If no node lies that close, or `radius` is not positive.
@@ -268,9 +344,9 @@ impl SquareGrid {
         let n = self.nodes_per_side;
         let h = self.spacing();
         let last = (n - 1) as f64;
-        let idx: Vec<u32> = (0..(n * n) as u32)
+        let idx: Vec<u32> = (0..(self.layers.max(1) * n * n) as u32)
             .filter(|&k| {
-                let (i, j) = ((k as usize % n) as f64, (k as usize / n) as f64);
+                let (i, j) = ((k as usize % n) as f64, (k as usize / n % n) as f64);
                 [(0.0, 0.0), (last, 0.0), (0.0, last), (last, last)]
                     .iter()
                     .any(|&(ci, cj)| {

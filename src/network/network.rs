@@ -14,6 +14,10 @@ use glam::DVec3;
 pub struct Network {
     pub(crate) nodes: Nodes,
     pub(crate) links: Links,
+    /// Each node's contact radius for the sheet's self contact, m (none:
+    /// the sheet's default, half the shortest link).
+    #[serde(default)]
+    pub(crate) contact_radius: Option<f64>,
 }
 
 impl Network {
@@ -96,7 +100,25 @@ impl Network {
             }
             links.rest_length[l] = length;
         }
-        Ok(Self { nodes, links })
+        Ok(Self {
+            nodes,
+            links,
+            contact_radius: None,
+        })
+    }
+
+    /// Gives every node the contact radius `radius` (m) the sheet's self
+    /// contact keeps them `2·radius` apart by (default: none, half the
+    /// shortest link; checked by [`crate::sheet::Sheet::new`]).
+    #[must_use]
+    pub fn with_contact_radius(mut self, radius: f64) -> Self {
+        self.contact_radius = Some(radius);
+        self
+    }
+
+    /// The contact radius set with [`Self::with_contact_radius`], m.
+    pub fn contact_radius(&self) -> Option<f64> {
+        self.contact_radius
     }
 
     /// The nodes.

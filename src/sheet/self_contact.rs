@@ -17,8 +17,10 @@
 //! pair's closing speed along `n` drops to what brings it to `2r`, a
 //! perfectly inelastic capture, and the kinetic energy it loses goes to
 //! the ledger's contact column. A pair that already started the step
-//! closer than `2r` is held at its start distance (pushing it out to `2r`
-//! would create energy). A fixed node and a node a body projected this
+//! closer than `2r` (a conflict an earlier step could not resolve) is
+//! pushed with velocity only back to its start distance (pushing it out
+//! to `2r` with velocity would create energy), and the rest of the way
+//! to `2r` moves its nodes without changing their velocities. A fixed node and a node a body projected this
 //! step are immovable (`w = 0`): the other node takes the whole
 //! correction, and the support or the body the reaction. Gauss–Seidel
 //! sweeps over the pairs within `1.25·2r` (all of which the broad phase
@@ -105,9 +107,6 @@ impl Sheet {
         let awake = self.execution.rest.awake();
         let nodes = &mut self.state.network.nodes;
         sc.grid.refresh(awake.clone(), nodes.position.components());
-        if std::env::var("SCTRACE").is_ok() && self.state.totals.steps % 50 == 0 {
-            eprintln!("step {} rehashed {} pairs {} tested {} touching {} awake {:?}", self.state.totals.steps, sc.grid.rehashed(), sc.grid.pairs().len(), sc.pairs_tested, sc.pairs_touching, awake);
-        }
         // The narrow phase: every listed pair with an awake node.
         let reach = sc.grid.reach();
         // (skin r: every pair within 2.5r is listed; one beyond 3.5r is not needed)
@@ -161,8 +160,11 @@ impl Sheet {
                 if d >= reach {
                     continue;
                 }
+                // (two nodes a body holds both move: apart along their
+                // chord, off a convex surface, never into it)
+                let both_held = sc.held[a] != u32::MAX && sc.held[b] != u32::MAX;
                 let weight = |i: usize| {
-                    if sc.held[i] == u32::MAX {
+                    if sc.held[i] == u32::MAX || both_held {
                         nodes.inv_mass[i]
                     } else {
                         0.0
@@ -175,9 +177,12 @@ impl Sheet {
                 let (va, vb) = (nodes.velocity.get(a), nodes.velocity.get(b));
                 let start = (xb - dt * vb) - (xa - dt * va);
                 let d0 = start.length();
-                let target = if d0 >= reach { reach } else { d0 };
-                let c = target - d;
-                if c <= 0.0 {
+                // The part of the push that carries velocity: to `2r`, or
+                // for a pair that started closer only to its start
+                // distance; the rest moves the nodes without it.
+                let c = d0.min(reach) - d;
+                let heal = reach - d.max(d0);
+                if c <= 0.0 && heal <= 0.0 {
                     continue;
                 }
                 let n = if d > 0.0 {
@@ -190,19 +195,18 @@ impl Sheet {
                 moved = true;
                 // The impulse node b takes from a (a takes its opposite).
                 let mut j_b = DVec3::ZERO;
-                for (i, dx, sign) in [
-                    (a, -c * wa / (wa + wb) * n, -1.0),
-                    (b, c * wb / (wa + wb) * n, 1.0),
-                ] {
-                    if dx == DVec3::ZERO {
+                let (c, heal) = (c.max(0.0), heal.max(0.0));
+                for (i, share, sign) in [(a, -wa / (wa + wb), -1.0), (b, wb / (wa + wb), 1.0)] {
+                    if share == 0.0 {
                         continue;
                     }
+                    let (dx, shift) = (c * share * n, heal * share * n);
                     let m = nodes.mass[i];
                     let (u, dv) = (nodes.velocity.get(i), dx / dt);
                     let kick = 0.5 * dt * (nodes.inv_mass[i] * force.get(i) + g);
                     sums.de += 0.5 * m * (2.0 * u + dv).dot(dv) - m * dv.dot(kick);
-                    sums.gravity_work += m * g.dot(dx);
-                    nodes.position.add(i, dx);
+                    sums.gravity_work += m * g.dot(dx + shift);
+                    nodes.position.add(i, dx + shift);
                     nodes.velocity.add(i, dv);
                     j_b += sign * m * dv;
                     self.execution.rest.wake(i, i);

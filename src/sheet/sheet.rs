@@ -79,10 +79,9 @@ impl Sheet {
         sheet.state.refresh_supports();
         sheet.links_heat_kick(0.0);
         sheet.classify_rest();
-        if switches.self_contact
-            && let Some(shortest) = sheet.shortest_link()
-        {
-            sheet.set_contact_radius(0.5 * shortest)?;
+        if let Some(shortest) = sheet.shortest_link() {
+            let radius = sheet.state.network.contact_radius.unwrap_or(0.5 * shortest);
+            sheet.set_contact_radius(radius)?;
         }
         Ok(sheet)
     }

@@ -27,6 +27,9 @@ pub(super) fn build_sheet(
         )?,
         None => scenario.sheet.build()?,
     };
+    if let Some(r) = scenario.sheet.contact_radius {
+        network = network.with_contact_radius(r);
+    }
     let mut fixed: Vec<u32> = Vec::new();
     for (k, s) in scenario.supports.iter().enumerate() {
         let selection = select(&network, s, &format!("supports[{k}]"))?;
