@@ -13,6 +13,7 @@ mod contact_body;
 mod contact_shape;
 mod pair_grid;
 mod projection;
+mod self_contact;
 
 pub use ball::Ball;
 pub(crate) use candidate::Candidate;
@@ -20,4 +21,5 @@ pub use contact_body::{BodyShape, ContactBody};
 pub use contact_shape::{ContactShape, SurfacePoint};
 pub(crate) use pair_grid::PairGrid;
 pub(crate) use projection::ContactSolver;
+pub(crate) use self_contact::{FREE, SelfContact};
 pub use projection::{ContactParameters, ContactReport};

@@ -6,73 +6,48 @@
 //! apart. The stage runs after the bodies' projection, on the predicted
 //! positions `x*` and half-step velocities `v^{n+½}`: the paper's
 //! corrector generalised to two finite masses. A pair closer than `2r` is
-//! pushed apart along its line `n` by `c = 2r − d`, shared by inverse
-//! mass,
+//! pushed apart along the line `n⁰` of its start positions
+//! `x^n = x* − Δt·v^{n+½}` by the `c` that brings it to `2r`, shared by
+//! inverse mass,
 //!
 //! ```text
-//! Δx_a = −c·w_a/(w_a + w_b)·n,   Δx_b = c·w_b/(w_a + w_b)·n,   Δv = Δx/Δt,
+//! Δx_a = −c·w_a/(w_a + w_b)·n⁰,   Δx_b = c·w_b/(w_a + w_b)·n⁰,   Δv = Δx/Δt,
 //! ```
 //!
-//! equal and opposite impulses `m·Δv`, so momentum is kept exactly; the
-//! pair's closing speed along `n` drops to what brings it to `2r`, a
-//! perfectly inelastic capture, and the kinetic energy it loses goes to
-//! the ledger's contact column. A pair that already started the step
+//! equal and opposite impulses `m·Δv` along the line of the nodes' start
+//! positions, so the step keeps momentum and the kick–drift–kick's
+//! angular momentum `Σ m·x^n × v^{n+½}` exactly; the pair's closing speed
+//! drops to what brings it to `2r`, a perfectly inelastic capture, and the
+//! kinetic energy it loses goes to the ledger's contact column. A pair that already started the step
 //! closer than `2r` (a conflict an earlier step could not resolve) is
 //! pushed with velocity only back to its start distance (pushing it out
 //! to `2r` with velocity would create energy), and the rest of the way
-//! to `2r` moves its nodes without changing their velocities. A fixed node and a node a body projected this
-//! step are immovable (`w = 0`): the other node takes the whole
-//! correction, and the support or the body the reaction. Gauss–Seidel
+//! to `2r` moves its nodes without changing their velocities. A fixed node
+//! and a node a body projected this step are immovable (`w = 0`): the other node takes the whole
+//! correction, and the support or the body the reaction (two nodes the
+//! same or two bodies hold both move: apart along their chord, off a
+//! convex surface, never into it). Gauss–Seidel
 //! sweeps over the pairs within `1.25·2r` (all of which the broad phase
 //! lists, whatever its history: a resumed run projects what the run it
 //! resumes would have), in index order, until none moves (at most
 //! [`SWEEPS`]).
 
 use super::Sheet;
-use super::state::ExternalTerms;
-use crate::contact::{ContactBody, PairGrid};
+use super::rest::Rest;
+use super::state::{ExternalTerms, Supports};
+use crate::contact::{ContactBody, FREE, SelfContact};
+use crate::error::{MailleError, Result};
+use crate::network::{Nodes, Vec3s};
 use glam::{DMat3, DVec3};
 
 /// Gauss–Seidel sweeps over the touching pairs at most, a step.
 const SWEEPS: usize = 8;
 
-/// A sheet's contact between its own nodes: the broad phase and what the
-/// stage measured.
-#[derive(Clone, Debug)]
-pub(crate) struct SelfContact {
-    pub(crate) grid: PairGrid,
-    /// The pairs within `1.25·2r` this step, in index order (scratch).
-    near: Vec<[u32; 2]>,
-    /// The body index holding each node this step (`u32::MAX`: none);
-    /// only the entries of `held_list` are set.
-    held: Vec<u32>,
-    held_list: Vec<u32>,
-    /// Listed pairs tested in the narrow phase, since the start.
-    pub(crate) pairs_tested: u64,
-    /// Pairs found closer than `2r`, since the start.
-    pub(crate) pairs_touching: u64,
-}
-
-impl SelfContact {
-    /// The contact of `positions`, linked by `ends`, at contact radius
-    /// `radius` (m): skin `r`, so cells `3r` wide.
-    pub(crate) fn new(positions: &[DVec3], ends: &[[u32; 2]], radius: f64) -> Self {
-        Self {
-            grid: PairGrid::new(positions, ends, 2.0 * radius, radius),
-            near: Vec::new(),
-            held: vec![u32::MAX; positions.len()],
-            held_list: Vec::new(),
-            pairs_tested: 0,
-            pairs_touching: 0,
-        }
-    }
-}
-
 /// What the stage books, summed over its corrections.
 #[derive(Default)]
 struct Sums {
     gravity_work: f64,
-    /// Work of immovable bodies and supports on the nodes, J.
+    /// Work of immovable bodies on the nodes, J.
     work: f64,
     support_work: f64,
     support_impulse: DVec3,
@@ -81,20 +56,95 @@ struct Sums {
     de: f64,
 }
 
+/// One step's corrections: what a pair's push reads and changes.
+struct Push<'a> {
+    nodes: &'a mut Nodes,
+    force: &'a Vec3s,
+    held: &'a [u32],
+    supports: &'a mut Supports,
+    bodies: &'a mut [ContactBody],
+    rest: &'a mut Rest,
+    gravity: DVec3,
+    dt: f64,
+    /// The contact distance `2r`, m.
+    reach: f64,
+    sums: Sums,
+}
+
 impl Sheet {
     /// The contact radius `r` of every node, m, if contact between the
     /// sheet's own nodes is on ([`crate::material::ModelSwitches::self_contact`]).
     pub fn contact_radius(&self) -> Option<f64> {
-        self.self_contact.as_ref().map(|s| 0.5 * s.grid.reach())
+        self.self_contact.as_ref().map(SelfContact::radius)
     }
 
     /// The smallest gap between the contact surfaces of two non-exempt
-    /// nodes seen so far, `d − 2r` (m), over the pairs the broad phase
-    /// listed; `None` before any pair was listed, or with self contact off.
-    /// Every pair closer than `2r` is listed, so a negative gap is the
-    /// deepest overlap at the end of any step.
+    /// nodes seen at the end of a step so far, `d − 2r` (m), over the
+    /// pairs the broad phase listed; `None` before any pair was listed, or
+    /// with self contact off. Every pair closer than `2.5r` is listed, so a
+    /// negative gap is the deepest overlap any step left.
     pub fn min_contact_gap(&self) -> Option<f64> {
         self.state.totals.min_contact_gap
+    }
+
+    /// Gives every node the contact radius `radius` (m) of its self
+    /// contact (default: half the shortest link, so two nodes are kept a
+    /// link apart, the distance of neighbours, as XPBD cloth keeps
+    /// `min(2r, L)`; the centre of a square cell is `0.71·L` from its
+    /// corners, so a node cannot pass through a cell of another layer).
+    /// With self contact switched off this switches nothing on and only
+    /// checks `radius`.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] naming `sheet.contact_radius`
+    /// for a radius that is not a number in `(0, L]`, `L` the shortest
+    /// link; naming both nodes if two nodes the topology does not exempt
+    /// start closer than `2r` (overlapping layers).
+    pub fn with_contact_radius(mut self, radius: f64) -> Result<Self> {
+        self.set_contact_radius(radius)?;
+        Ok(self)
+    }
+
+    /// The self contact's broad phase built afresh at the current
+    /// positions (after a checkpoint is put back), with the same radius.
+    pub(super) fn rehash_self_contact(&mut self) {
+        if let Some(radius) = self.contact_radius() {
+            let positions = self.state.network.nodes.position.to_vec();
+            let ends = self.state.network.links.ends();
+            self.self_contact = Some(SelfContact::new(&positions, ends, radius));
+        }
+    }
+
+    pub(super) fn set_contact_radius(&mut self, radius: f64) -> Result<()> {
+        let shortest = self.shortest_link().unwrap_or(f64::INFINITY);
+        if !(radius > 0.0 && radius <= shortest) {
+            return Err(MailleError::InvalidParameter {
+                name: "sheet.contact_radius".into(),
+                value: format!("{radius} m (the shortest link: {shortest} m)"),
+                allowed: "a contact radius above zero and at most the shortest link's length",
+            });
+        }
+        if !self.switches.self_contact {
+            return Ok(());
+        }
+        let positions = self.state.network.nodes.position.to_vec();
+        let contact = SelfContact::new(&positions, self.state.network.links.ends(), radius);
+        if let Some((a, b, d)) = contact.grid.first_overlap(&positions) {
+            return Err(MailleError::InvalidParameter {
+                name: "sheet.contact_radius".into(),
+                value: format!(
+                    "nodes {a} and {b} start {:.4} mm apart, less than twice the contact radius \
+                     ({:.4} mm)",
+                    d * 1e3,
+                    2e3 * radius
+                ),
+                allowed: "nodes not linked to each other or to a common node at least twice the \
+                          contact radius apart at the start (layers farther apart, or a smaller \
+                          radius)",
+            });
+        }
+        self.self_contact = Some(contact);
+        Ok(())
     }
 
     /// The self-contact stage (module docs), after the bodies' projection:
@@ -105,151 +155,49 @@ impl Sheet {
             return;
         };
         let awake = self.execution.rest.awake();
-        let nodes = &mut self.state.network.nodes;
-        sc.grid.refresh(awake.clone(), nodes.position.components());
-        // The narrow phase: every listed pair with an awake node.
+        let x = self.state.network.nodes.position.components();
+        let closest = sc.narrow_phase(awake, x);
         let reach = sc.grid.reach();
-        // (skin r: every pair within 2.5r is listed; one beyond 3.5r is not needed)
-        let (near2, far2) = ((1.25 * reach).powi(2), (2.0 * reach).powi(2));
-        sc.near.clear();
-        let mut closest2 = f64::INFINITY;
-        let mut k = 0;
-        while k < sc.grid.pairs().len() {
-            let [a, b] = sc.grid.pairs()[k];
-            let (a_, b_) = (a as usize, b as usize);
-            if !(awake.contains(&a_) || awake.contains(&b_)) {
-                k += 1;
-                continue;
-            }
-            let d2 = (nodes.position.get(b_) - nodes.position.get(a_)).length_squared();
-            sc.pairs_tested += 1;
-            if d2 > far2 {
-                sc.grid.drop_pair(k);
-                continue;
-            }
-            if d2 < near2 {
-                sc.near.push([a, b]);
-            } else {
-                closest2 = closest2.min(d2);
-            }
-            k += 1;
-        }
         let totals = &mut self.state.totals;
-        if closest2.is_finite() {
-            totals.lower_contact_gap(closest2.sqrt() - reach);
+        if closest.is_finite() {
+            totals.lower_contact_gap(closest - reach);
         }
         if sc.near.is_empty() {
             return;
         }
-        sc.near.sort_unstable();
         for (c, &body) in self.contact.hits().iter().zip(self.contact.hit_bodies()) {
-            let i = self.candidates[*c as usize].node;
-            sc.held[i as usize] = body;
-            sc.held_list.push(i);
+            sc.hold(self.candidates[*c as usize].node, body);
         }
-        let g = self.state.gravity;
-        let force = &self.state.force;
-        let supports = &mut self.state.supports;
-        let mut sums = Sums::default();
+        let mut push = Push {
+            nodes: &mut self.state.network.nodes,
+            force: &self.state.force,
+            held: &sc.held,
+            supports: &mut self.state.supports,
+            bodies,
+            rest: &mut self.execution.rest,
+            gravity: self.state.gravity,
+            dt,
+            reach,
+            sums: Sums::default(),
+        };
         for _ in 0..SWEEPS {
             let mut moved = false;
             for &[a, b] in &sc.near {
-                let (a, b) = (a as usize, b as usize);
-                let (xa, xb) = (nodes.position.get(a), nodes.position.get(b));
-                let d = (xb - xa).length();
-                if d >= reach {
-                    continue;
-                }
-                // (two nodes a body holds both move: apart along their
-                // chord, off a convex surface, never into it)
-                let both_held = sc.held[a] != u32::MAX && sc.held[b] != u32::MAX;
-                let weight = |i: usize| {
-                    if sc.held[i] == u32::MAX || both_held {
-                        nodes.inv_mass[i]
-                    } else {
-                        0.0
-                    }
-                };
-                let (wa, wb) = (weight(a), weight(b));
-                if wa + wb == 0.0 {
-                    continue;
-                }
-                let (va, vb) = (nodes.velocity.get(a), nodes.velocity.get(b));
-                let start = (xb - dt * vb) - (xa - dt * va);
-                let d0 = start.length();
-                // The part of the push that carries velocity: to `2r`, or
-                // for a pair that started closer only to its start
-                // distance; the rest moves the nodes without it.
-                let c = d0.min(reach) - d;
-                let heal = reach - d.max(d0);
-                if c <= 0.0 && heal <= 0.0 {
-                    continue;
-                }
-                let n = if d > 0.0 {
-                    (xb - xa) / d
-                } else if d0 > 0.0 {
-                    start / d0
-                } else {
-                    DVec3::Z
-                };
-                moved = true;
-                // The impulse node b takes from a (a takes its opposite).
-                let mut j_b = DVec3::ZERO;
-                let (c, heal) = (c.max(0.0), heal.max(0.0));
-                for (i, share, sign) in [(a, -wa / (wa + wb), -1.0), (b, wb / (wa + wb), 1.0)] {
-                    if share == 0.0 {
-                        continue;
-                    }
-                    let (dx, shift) = (c * share * n, heal * share * n);
-                    let m = nodes.mass[i];
-                    let (u, dv) = (nodes.velocity.get(i), dx / dt);
-                    let kick = 0.5 * dt * (nodes.inv_mass[i] * force.get(i) + g);
-                    sums.de += 0.5 * m * (2.0 * u + dv).dot(dv) - m * dv.dot(kick);
-                    sums.gravity_work += m * g.dot(dx + shift);
-                    nodes.position.add(i, dx + shift);
-                    nodes.velocity.add(i, dv);
-                    j_b += sign * m * dv;
-                    self.execution.rest.wake(i, i);
-                }
-                // The reaction on an immovable end, with `j` the impulse
-                // the pair's other node gave it.
-                for (i, j) in [(a, -j_b), (b, j_b)] {
-                    if weight(i) > 0.0 {
-                        continue;
-                    }
-                    let at = nodes.position.get(i);
-                    if sc.held[i] != u32::MAX {
-                        react_body(&mut bodies[sc.held[i] as usize], at, j, &mut sums);
-                    } else {
-                        // A support holds it: it gives the node −j.
-                        let u = nodes.velocity.get(i);
-                        sums.support_impulse -= j;
-                        sums.support_work -= j.dot(u);
-                        if supports.track_impulses
-                            && let Ok(s) = supports.nodes.binary_search(&(i as u32))
-                        {
-                            supports.step_impulse[s] -= j;
-                            supports.contact_impulse[s] -= j;
-                        }
-                    }
-                }
+                moved |= push.pair(a as usize, b as usize);
             }
             if !moved {
                 break;
             }
         }
-        let mut closest2 = f64::INFINITY;
-        for &[a, b] in &sc.near {
-            closest2 = closest2
-                .min((nodes.position.get(b as usize) - nodes.position.get(a as usize)).length_squared());
-        }
-        let touching = sc.near.len() as u64;
-        sc.pairs_touching += touching;
-        totals.lower_contact_gap(closest2.sqrt() - reach);
-        for &i in &sc.held_list {
-            sc.held[i as usize] = u32::MAX;
-        }
-        sc.held_list.clear();
+        let p = &push.nodes.position;
+        let closest = sc
+            .near
+            .iter()
+            .map(|&[a, b]| (p.get(b as usize) - p.get(a as usize)).length())
+            .fold(f64::INFINITY, f64::min);
+        totals.lower_contact_gap(closest - reach);
+        let sums = push.sums;
+        sc.release();
         self.state.book(ExternalTerms {
             gravity_work: sums.gravity_work,
             contact_work: sums.work,
@@ -258,6 +206,148 @@ impl Sheet {
             support_work: sums.support_work,
             ..ExternalTerms::default()
         });
+    }
+}
+
+impl Push<'_> {
+    /// The inverse mass node `i` moves with in a pair with `other`.
+    fn weight(&self, i: usize, other: usize) -> f64 {
+        if self.held[i] == FREE || self.held[other] != FREE {
+            self.nodes.inv_mass[i]
+        } else {
+            0.0
+        }
+    }
+
+    /// Pushes the pair `(a, b)` to `2r` if it is closer (module docs);
+    /// whether it moved.
+    fn pair(&mut self, a: usize, b: usize) -> bool {
+        let (reach, dt) = (self.reach, self.dt);
+        let p = &self.nodes.position;
+        let (xa, xb) = (p.get(a), p.get(b));
+        let d = (xb - xa).length();
+        if d >= reach {
+            return false;
+        }
+        let (wa, wb) = (self.weight(a, b), self.weight(b, a));
+        if wa + wb == 0.0 {
+            return false;
+        }
+        let v = &self.nodes.velocity;
+        let start = (xb - dt * v.get(b)) - (xa - dt * v.get(a));
+        let d0 = start.length();
+        // The velocity-carrying push along the start line n⁰, to `2r` or,
+        // for a pair that started closer, to its start distance; the rest
+        // of the way to `2r` along the chord, without velocity.
+        let (c, n0) = if d0 > 0.0 {
+            let n0 = start / d0;
+            let along = (xb - xa).dot(n0);
+            let target = d0.min(reach);
+            let disc = along * along - d * d + target * target;
+            (if disc > 0.0 { disc.sqrt() - along } else { 0.0 }, n0)
+        } else {
+            (0.0, DVec3::Z)
+        };
+        let c = c.max(0.0);
+        let pushed = (xb - xa) + c * n0;
+        let dp = pushed.length();
+        let chord = if dp > 0.0 { pushed / dp } else { n0 };
+        let heal = (reach - dp.max(d0)).max(0.0);
+        if c == 0.0 && heal == 0.0 {
+            return false;
+        }
+        let mut j_b = DVec3::ZERO;
+        for (i, share, sign) in [(a, -wa / (wa + wb), -1.0), (b, wb / (wa + wb), 1.0)] {
+            if share != 0.0 {
+                j_b += sign * self.move_node(i, c * share * n0, heal * share * chord);
+            }
+        }
+        if heal > 0.0 && wa > 0.0 && wb > 0.0 {
+            // The shift turned the pair's angular momentum by
+            // μ·s·n × v_rel; equal and opposite tangential impulses
+            // q = μ·s/(d + s)·v_rel⊥ turn it back exactly (and slow the
+            // pair's sliding: they dissipate).
+            let v = &self.nodes.velocity;
+            let rel = v.get(b) - v.get(a);
+            let tangential = rel - rel.dot(chord) * chord;
+            let mu = 1.0 / (wa + wb);
+            let q = mu * heal / (dp + heal) * tangential;
+            self.kick_node(a, q * wa);
+            self.kick_node(b, -q * wb);
+        } else if heal > 0.0 {
+            // One end immovable: the free one's shift turned
+            // `m·s·n × v`; a tangential impulse `q = −m·s/(d + s)·v⊥`
+            // between it and the body holding the other turns it back
+            // (a support takes it as it takes any impulse).
+            let (free, fixed) = if wa > 0.0 { (a, b) } else { (b, a) };
+            let v = self.nodes.velocity.get(free);
+            let m = self.nodes.mass[free];
+            let q = -m * heal / (dp + heal) * (v - v.dot(chord) * chord);
+            self.kick_node(free, q / m);
+            let at = self.nodes.position.get(fixed);
+            self.react_at(fixed, -q, at);
+        }
+        // The reaction on an immovable end, `j` the impulse the pair's
+        // other node gave it.
+        for (i, other, j) in [(a, b, -j_b), (b, a, j_b)] {
+            if self.weight(i, other) == 0.0 {
+                self.react(i, j);
+            }
+        }
+        true
+    }
+
+    /// Moves node `i` by `dx` with velocity `dx/Δt` and by `shift`
+    /// without; returns the impulse it took, N·s.
+    fn move_node(&mut self, i: usize, dx: DVec3, shift: DVec3) -> DVec3 {
+        let nodes = &mut *self.nodes;
+        let m = nodes.mass[i];
+        let (u, dv) = (nodes.velocity.get(i), dx / self.dt);
+        let kick = 0.5 * self.dt * (nodes.inv_mass[i] * self.force.get(i) + self.gravity);
+        self.sums.de += 0.5 * m * (2.0 * u + dv).dot(dv) - m * dv.dot(kick);
+        self.sums.gravity_work += m * self.gravity.dot(dx + shift);
+        nodes.position.add(i, dx + shift);
+        nodes.velocity.add(i, dv);
+        self.rest.wake(i, i);
+        m * dv
+    }
+
+    /// Changes node `i`'s velocity by `dv` where it is.
+    fn kick_node(&mut self, i: usize, dv: DVec3) {
+        let nodes = &mut *self.nodes;
+        let m = nodes.mass[i];
+        let u = nodes.velocity.get(i);
+        let kick = 0.5 * self.dt * (nodes.inv_mass[i] * self.force.get(i) + self.gravity);
+        self.sums.de += 0.5 * m * (2.0 * u + dv).dot(dv) - m * dv.dot(kick);
+        nodes.velocity.add(i, dv);
+    }
+
+    /// The immovable node `i` got the impulse `j` from its pair: the body
+    /// holding it, or its support, cancels it.
+    fn react(&mut self, i: usize, j: DVec3) {
+        // (about its start position, as the bodies' stage takes a node's
+        // lever arm: the discrete angular momentum is kept)
+        let at = self.nodes.position.get(i) - self.dt * self.nodes.velocity.get(i);
+        self.react_at(i, j, at);
+    }
+
+    /// As [`Self::react`], the body's lever arm to `at`.
+    fn react_at(&mut self, i: usize, j: DVec3, at: DVec3) {
+        if self.held[i] != FREE {
+            react_body(&mut self.bodies[self.held[i] as usize], at, j, &mut self.sums);
+            return;
+        }
+        // A support holds it: it gives the node −j.
+        let u = self.nodes.velocity.get(i);
+        self.sums.support_impulse -= j;
+        self.sums.support_work -= j.dot(u);
+        let supports = &mut *self.supports;
+        if supports.track_impulses
+            && let Ok(s) = supports.nodes.binary_search(&(i as u32))
+        {
+            supports.step_impulse[s] -= j;
+            supports.contact_impulse[s] -= j;
+        }
     }
 }
 

@@ -7,9 +7,8 @@ use super::link_pass::SegmentSums;
 use super::node_pass::NODE_BLOCK;
 use super::rest::Rest;
 use super::schedule::LinkSchedule;
-use super::self_contact::SelfContact;
 use super::state::{SheetState, SheetTotals};
-use crate::contact::Candidate;
+use crate::contact::{Candidate, SelfContact};
 use crate::contact::{ContactParameters, ContactSolver};
 use crate::error::Result;
 use crate::ledger::EnergyLedger;
@@ -87,7 +86,7 @@ impl Sheet {
     }
 
     /// The shortest rest length of an intact link, m; `None` without one.
-    fn shortest_link(&self) -> Option<f64> {
+    pub(super) fn shortest_link(&self) -> Option<f64> {
         let links = &self.state.network.links;
         links
             .rest_lengths()
@@ -98,65 +97,6 @@ impl Sheet {
             .reduce(f64::min)
     }
 
-    /// Gives every node the contact radius `radius` (m) of its self
-    /// contact (default: half the shortest link, so two nodes are kept a
-    /// link apart, the distance of neighbours, as XPBD cloth keeps
-    /// `min(2r, L)`; the centre of a square cell is `0.71·L` from its
-    /// corners, so a node cannot pass through a cell of another layer).
-    /// With self contact switched off this switches nothing on and only
-    /// checks `radius`.
-    ///
-    /// # Errors
-    /// [`crate::MailleError::InvalidParameter`] naming `sheet.contact_radius`
-    /// for a radius that is not a number in `(0, L]`, `L` the shortest
-    /// link; naming both nodes if two nodes the topology does not exempt
-    /// start closer than `2r` (overlapping layers).
-    pub fn with_contact_radius(mut self, radius: f64) -> Result<Self> {
-        self.set_contact_radius(radius)?;
-        Ok(self)
-    }
-
-    /// The self contact's broad phase built afresh at the current
-    /// positions (after a checkpoint is put back), with the same radius.
-    pub(super) fn rehash_self_contact(&mut self) {
-        if let Some(radius) = self.contact_radius() {
-            let positions = self.state.network.nodes.position.to_vec();
-            let ends = self.state.network.links.ends();
-            self.self_contact = Some(SelfContact::new(&positions, ends, radius));
-        }
-    }
-
-    fn set_contact_radius(&mut self, radius: f64) -> Result<()> {
-        let shortest = self.shortest_link().unwrap_or(f64::INFINITY);
-        if !(radius > 0.0 && radius <= shortest) {
-            return Err(crate::MailleError::InvalidParameter {
-                name: "sheet.contact_radius".into(),
-                value: format!("{radius} m (the shortest link: {shortest} m)"),
-                allowed: "a contact radius above zero and at most the shortest link's length",
-            });
-        }
-        if !self.switches.self_contact {
-            return Ok(());
-        }
-        let positions = self.state.network.nodes.position.to_vec();
-        let contact = SelfContact::new(&positions, self.state.network.links.ends(), radius);
-        if let Some((a, b, d)) = contact.grid.first_overlap(&positions) {
-            return Err(crate::MailleError::InvalidParameter {
-                name: "sheet.contact_radius".into(),
-                value: format!(
-                    "nodes {a} and {b} start {:.4} mm apart, less than twice the contact radius \
-                     ({:.4} mm)",
-                    d * 1e3,
-                    2e3 * radius
-                ),
-                allowed: "nodes not linked to each other or to a common node at least twice the \
-                          contact radius apart at the start (layers farther apart, or a smaller \
-                          radius)",
-            });
-        }
-        self.self_contact = Some(contact);
-        Ok(())
-    }
 
     /// Skips the nodes at rest (default: on): nodes and links the
     /// disturbance has not reached yet are left out of the step, which

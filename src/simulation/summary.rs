@@ -115,7 +115,7 @@ pub struct Summary {
     /// nodes the sheet's self contact keeps apart (layers, folds), m, over
     /// the run (see [`crate::sheet::Sheet::min_contact_gap`]); none with
     /// self contact off or no pair ever near.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub min_gap_m: Option<f64>,
     /// The impulse the supports gave the sheet over the run, N·s: what held
     /// it against the links' pull and against bodies that met fixed nodes.

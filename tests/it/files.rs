@@ -3,6 +3,7 @@
 //! to itself; pictures and ParaView series decode to what was simulated; a
 //! stopped run leaves a readable history and a summary that says so.
 
+use maille::material::ModelSwitches;
 use maille::output::plot::{MapView, heat_colour, temperature_map_png};
 use maille::output::vtk::VtkSeries;
 use maille::scenario::{
@@ -261,10 +262,17 @@ fn shipped_scenarios_and_the_template_read_back_to_themselves() {
     expected.sheet.nodes_per_side = 31;
     assert_eq!(printed, expected);
     // The template is the defaults, and the defaults are the paper's edge
-    // case at 600 m/s.
+    // case at 600 m/s with the sheet's self contact on, which the paper's
+    // model leaves out.
     let template = parse(TEMPLATE, Path::new("template.toml")).unwrap();
     assert_eq!(template, Scenario::default());
-    assert_eq!(template, Scenario::paper(SupportCase::Edges, 600.0));
+    assert_eq!(
+        Scenario {
+            switches: ModelSwitches::paper(),
+            ..template
+        },
+        Scenario::paper(SupportCase::Edges, 600.0)
+    );
     // The six files on disk are the six presets, and each is the default
     // scenario with only its supports, speed and name changed.
     let cases = paper_cases();
@@ -280,6 +288,7 @@ fn shipped_scenarios_and_the_template_read_back_to_themselves() {
         assert_eq!(&disk, case, "{file}");
         let mut expected = Scenario {
             name: file.trim_end_matches(".toml").to_string(),
+            switches: ModelSwitches::paper(),
             ..Scenario::default()
         };
         let (supports, speed) = expected.name.split_once('-').unwrap();

@@ -1,0 +1,100 @@
+//! What a sheet keeps for contact between its own nodes: the broad phase,
+//! the narrow phase's pairs, and which nodes a body holds this step. The
+//! stage that uses it is the sheet's (`sheet/self_contact.rs`).
+
+use super::PairGrid;
+use glam::DVec3;
+use std::ops::Range;
+
+/// No body holds the node.
+pub(crate) const FREE: u32 = u32::MAX;
+
+/// A sheet's contact between its own nodes (module docs).
+#[derive(Clone, Debug)]
+pub(crate) struct SelfContact {
+    pub(crate) grid: PairGrid,
+    /// The pairs within `1.25·2r` this step, in index order.
+    pub(crate) near: Vec<[u32; 2]>,
+    /// The body index holding each node this step ([`FREE`]: none); only
+    /// the entries of `held_list` are set.
+    pub(crate) held: Vec<u32>,
+    held_list: Vec<u32>,
+    /// Listed pairs tested in the narrow phase, since the start.
+    pub(crate) pairs_tested: u64,
+    /// Pairs the narrow phase found within `1.25·2r`, since the start.
+    pub(crate) pairs_near: u64,
+}
+
+impl SelfContact {
+    /// The contact of `positions`, linked by `ends`, at contact radius
+    /// `radius` (m): skin `r`, so cells `3r` wide.
+    pub(crate) fn new(positions: &[DVec3], ends: &[[u32; 2]], radius: f64) -> Self {
+        Self {
+            grid: PairGrid::new(positions, ends, 2.0 * radius, radius),
+            near: Vec::new(),
+            held: vec![FREE; positions.len()],
+            held_list: Vec::new(),
+            pairs_tested: 0,
+            pairs_near: 0,
+        }
+    }
+
+    /// The contact radius `r`, m.
+    pub(crate) fn radius(&self) -> f64 {
+        0.5 * self.grid.reach()
+    }
+
+    /// The broad phase brought up to date with the positions `x` (by
+    /// component) of the `awake` nodes, then the narrow phase: `near`
+    /// becomes the listed pairs with an awake node within `1.25·2r`
+    /// (every one of which is listed, whatever the hashing's history), in
+    /// index order. Returns the smallest distance of the others, m.
+    pub(crate) fn narrow_phase(&mut self, awake: Range<usize>, x: [&[f64]; 3]) -> f64 {
+        self.grid.refresh(awake.clone(), x);
+        let reach = self.grid.reach();
+        // (skin r: every pair within 2.5r is listed; one beyond 3.5r is
+        // not needed)
+        let (near2, far2) = ((1.25 * reach).powi(2), (2.0 * reach).powi(2));
+        let at = |i: usize| DVec3::new(x[0][i], x[1][i], x[2][i]);
+        self.near.clear();
+        let mut closest2 = f64::INFINITY;
+        let mut k = 0;
+        while k < self.grid.pairs().len() {
+            let [a, b] = self.grid.pairs()[k];
+            let (a_, b_) = (a as usize, b as usize);
+            if !(awake.contains(&a_) || awake.contains(&b_)) {
+                k += 1;
+                continue;
+            }
+            let d2 = (at(b_) - at(a_)).length_squared();
+            self.pairs_tested += 1;
+            if d2 > far2 {
+                self.grid.drop_pair(k);
+                continue;
+            }
+            if d2 < near2 {
+                self.near.push([a, b]);
+            } else {
+                closest2 = closest2.min(d2);
+            }
+            k += 1;
+        }
+        self.near.sort_unstable();
+        self.pairs_near += self.near.len() as u64;
+        closest2.sqrt()
+    }
+
+    /// Marks `node` as held by body `body` for this step.
+    pub(crate) fn hold(&mut self, node: u32, body: u32) {
+        self.held[node as usize] = body;
+        self.held_list.push(node);
+    }
+
+    /// Clears the step's holds.
+    pub(crate) fn release(&mut self) {
+        for &i in &self.held_list {
+            self.held[i as usize] = FREE;
+        }
+        self.held_list.clear();
+    }
+}
