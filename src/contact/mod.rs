@@ -21,5 +21,5 @@ pub use contact_body::{BodyShape, ContactBody};
 pub use contact_shape::{ContactShape, SurfacePoint};
 pub(crate) use pair_grid::PairGrid;
 pub(crate) use projection::ContactSolver;
-pub(crate) use self_contact::{FREE, SelfContact};
 pub use projection::{ContactParameters, ContactReport};
+pub(crate) use self_contact::{FREE, SelfContact};

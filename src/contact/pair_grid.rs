@@ -146,7 +146,8 @@ impl PairGrid {
     }
 
     fn bucket_of(&self, [x, y, z]: [i64; 3]) -> u32 {
-        let h = x.wrapping_mul(92_837_111) ^ y.wrapping_mul(689_287_499) ^ z.wrapping_mul(283_923_481);
+        let h =
+            x.wrapping_mul(92_837_111) ^ y.wrapping_mul(689_287_499) ^ z.wrapping_mul(283_923_481);
         (h as u64 & (self.head.len() as u64 - 1)) as u32
     }
 

@@ -8,13 +8,15 @@ use crate::sheet::Sheet;
 /// Explicit central difference: second order, symplectic for the elastic
 /// part, stable for `Δt < 2/ω_max` (see [`Sheet::critical_time_step`]).
 ///
-/// One step from `t_n` to `t_n+1 = t_n + Δt`, four stages of the sheet:
+/// One step from `t_n` to `t_n+1 = t_n + Δt`, the stages of the sheet:
 ///
 /// ```text
 /// 1 kick–drift  v^{n+½} = v^n + ½Δt·f^n/m,  x* = x^n + Δt·v^{n+½}   (free nodes; supports book −f)
 /// 2 contact     project x* out of every body's predicted pose;
 ///               x^{n+1} = the projection, v^{n+½} += (x^{n+1} − x*)/Δt;
 ///               the bodies take −J                         (predictor–corrector)
+///   self contact  pairs of the sheet's own nodes closer than 2r pushed apart by
+///               equal and opposite inelastic impulses   (switches.self_contact)
 /// 3 links       at x^{n+1}: flow rule Ep^n → Ep^{n+1} (mid-step strain, θ^n),
 ///               rupture, plastic heat, conduction; link forces f^{n+1}
 /// 4 heat–kick   θ^{n+1} = θ^n + Q/(m·c),  v^{n+1} = v^{n+½} + ½Δt·f^{n+1}/m,

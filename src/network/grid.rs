@@ -222,7 +222,10 @@ impl SquareGrid {
         {
             return Err(MailleError::InvalidParameter {
                 name: "sheet.contact_radius".into(),
-                value: format!("{} (the link spacing h: {h} m)", crate::error::shown_number(r)),
+                value: format!(
+                    "{} (the link spacing h: {h} m)",
+                    crate::error::shown_number(r)
+                ),
                 allowed: "a contact radius above zero and at most the link spacing h",
             });
         }

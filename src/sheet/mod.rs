@@ -33,6 +33,7 @@ pub(crate) use booking::LinkPass;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 pub(crate) use checkpoint::SheetCheckpoint;
 pub use link_pass::LANES;
+pub use self_contact::SelfContactWork;
 pub use sheet::Sheet;
 pub(crate) use state::ExternalTerms;
 pub use state::{RuptureEvent, SheetTotals};

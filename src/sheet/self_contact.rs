@@ -41,7 +41,7 @@ use crate::network::{Nodes, Vec3s};
 use glam::{DMat3, DVec3};
 
 /// Gauss–Seidel sweeps over the touching pairs at most, a step.
-const SWEEPS: usize = 8;
+const SWEEPS: usize = 32;
 
 /// What the stage books, summed over its corrections.
 #[derive(Default)]
@@ -71,7 +71,32 @@ struct Push<'a> {
     sums: Sums,
 }
 
+/// What a sheet's self contact has done since it was built (the broad
+/// and narrow phases' work, for benchmarks).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SelfContactWork {
+    /// Nodes hashed again by the broad phase (each a walk of 27 cells).
+    pub rehashed: u64,
+    /// Pairs the broad phase lists now.
+    pub pairs_listed: usize,
+    /// Listed pairs the narrow phase measured, over all steps.
+    pub pairs_tested: u64,
+    /// Of those, the pairs within `1.25·2r` that the stage pushed or
+    /// checked, over all steps.
+    pub pairs_near: u64,
+}
+
 impl Sheet {
+    /// The self contact's work so far (`None` with it off).
+    pub fn self_contact_work(&self) -> Option<SelfContactWork> {
+        self.self_contact.as_ref().map(|s| SelfContactWork {
+            rehashed: s.grid.rehashed(),
+            pairs_listed: s.grid.pairs().len(),
+            pairs_tested: s.pairs_tested,
+            pairs_near: s.pairs_near,
+        })
+    }
+
     /// The contact radius `r` of every node, m, if contact between the
     /// sheet's own nodes is on ([`crate::material::ModelSwitches::self_contact`]).
     pub fn contact_radius(&self) -> Option<f64> {
@@ -334,7 +359,12 @@ impl Push<'_> {
     /// As [`Self::react`], the body's lever arm to `at`.
     fn react_at(&mut self, i: usize, j: DVec3, at: DVec3) {
         if self.held[i] != FREE {
-            react_body(&mut self.bodies[self.held[i] as usize], at, j, &mut self.sums);
+            react_body(
+                &mut self.bodies[self.held[i] as usize],
+                at,
+                j,
+                &mut self.sums,
+            );
             return;
         }
         // A support holds it: it gives the node −j.

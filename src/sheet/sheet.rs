@@ -97,7 +97,6 @@ impl Sheet {
             .reduce(f64::min)
     }
 
-
     /// Skips the nodes at rest (default: on): nodes and links the
     /// disturbance has not reached yet are left out of the step, which
     /// changes no bit of the result (see [`Self::awake_nodes`]). Off: every

@@ -841,6 +841,17 @@ impl Simulation {
             dt_max_s: self.dt_range.1,
             contact_cap_hits: t.contact_cap_hits,
             min_gap_m: t.min_contact_gap,
+            broken_links_per_layer: {
+                let layers = match self.scenario.network_file {
+                    None => self.scenario.sheet.layers.max(1),
+                    Some(_) => 1,
+                };
+                links
+                    .intact()
+                    .chunks(links.len().div_ceil(layers))
+                    .map(|c| c.iter().filter(|ok| !**ok).count())
+                    .collect()
+            },
             support_impulse_n_s: t.support_impulse,
             warnings: self.warnings.clone(),
             status: self.status,

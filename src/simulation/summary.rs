@@ -117,6 +117,11 @@ pub struct Summary {
     /// self contact off or no pair ever near.
     #[serde(default)]
     pub min_gap_m: Option<f64>,
+    /// Links broken in each layer of a layered grid (`sheet.layers`), the
+    /// first layer first; one entry, `broken_links`, for a single layer or
+    /// a network file.
+    #[serde(default)]
+    pub broken_links_per_layer: Vec<usize>,
     /// The impulse the supports gave the sheet over the run, N·s: what held
     /// it against the links' pull and against bodies that met fixed nodes.
     #[serde(default)]

@@ -29,6 +29,7 @@ mod reference;
 mod resolution;
 mod rest;
 mod robustness;
+mod self_contact;
 mod smith1958;
 mod stability;
 mod supports;

@@ -115,6 +115,34 @@ pub struct RestTiming {
     pub awake_at_end: f64,
 }
 
+/// Contact between a sheet's own nodes on one case: the run with it
+/// against a reference run, and the broad and narrow phases' work.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SelfContactTiming {
+    /// What was timed.
+    pub case: String,
+    /// What it is set against.
+    pub against: String,
+    /// Median wall time of the case, s.
+    pub wall_s: f64,
+    /// Median wall time of the reference, s.
+    pub reference_s: f64,
+    /// Median of the per-round ratios case over reference (interleaved).
+    pub ratio: f64,
+    /// Steps of the case.
+    pub steps: u64,
+    /// Nodes of the case.
+    pub nodes: usize,
+    /// Nodes the broad phase hashed again, a node-step.
+    pub rehashed_per_node_step: f64,
+    /// Pairs the narrow phase measured, a node-step.
+    pub tested_per_node_step: f64,
+    /// Pairs within `1.25·2r` (pushed or checked), over the run.
+    pub pairs_near: u64,
+    /// The wall time the case adds over the reference, ns a node-step.
+    pub added_ns_per_node_step: f64,
+}
+
 /// The memory of a large sheet.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MemoryUse {
@@ -149,6 +177,10 @@ pub struct BenchReport {
     pub rest_skipping: Vec<RestTiming>,
     /// The whole paper case.
     pub paper: Vec<PaperTiming>,
+    /// Contact between a sheet's own nodes: the paper case with it on and
+    /// off, two layers against one.
+    #[serde(default)]
+    pub self_contact: Vec<SelfContactTiming>,
     /// rapier's soft body against maille.
     pub rapier: Option<RapierTiming>,
     /// The memory of the largest sheet.
@@ -456,6 +488,7 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
     let scaling = bench_scaling(settings, rounds, progress)?;
     let paper = bench_paper(settings, progress)?;
     let rest_skipping = bench_rest_skipping(settings, rounds, progress)?;
+    let self_contact = bench_self_contact(settings, progress)?;
     let rapier = if settings.rapier {
         progress("rapier's soft body on the paper sheet");
         Some(rapier_soft_body(105, rounds.min(5))?)
@@ -471,9 +504,82 @@ pub fn run_bench(settings: &BenchSettings, mut progress: impl FnMut(&str)) -> Re
         scaling,
         rest_skipping,
         paper,
+        self_contact,
         rapier,
         memory,
     })
+}
+
+/// A run of `s` to its end: wall time (s), steps, nodes and its self
+/// contact's work.
+fn self_contact_run(
+    s: &Scenario,
+) -> Result<(f64, u64, usize, Option<maille::sheet::SelfContactWork>)> {
+    let start = Instant::now();
+    let mut sim = Simulation::new(s)?;
+    while sim.outcome().is_none() {
+        sim.step()?;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let sheet = sim.sheet();
+    Ok((
+        wall,
+        sheet.totals().steps,
+        sheet.network().nodes().len(),
+        sheet.self_contact_work(),
+    ))
+}
+
+/// Self contact: the paper case (105², edges, 600 m/s) with it on against
+/// off, and the paper's sheet in two layers 1 mm apart against one layer,
+/// each pair of runs interleaved.
+fn bench_self_contact(
+    settings: &BenchSettings,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Vec<SelfContactTiming>> {
+    let paper = Scenario::paper(SupportCase::Edges, 600.0);
+    let on = Scenario {
+        switches: maille::material::ModelSwitches::default(),
+        ..paper.clone()
+    };
+    let mut two = on.clone();
+    two.sheet.layers = 2;
+    let cases = [
+        ("the paper case, self contact on", "off", on.clone(), paper),
+        ("two layers 1 mm apart", "one layer", two, on),
+    ];
+    let mut rows = Vec::new();
+    for (case, against, s, reference) in cases {
+        progress(&format!("self contact: {case} against {against}"));
+        let (mut walls, mut refs, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+        let mut last = None;
+        for _ in 0..settings.paper_runs.max(1) {
+            let run = self_contact_run(&s)?;
+            let (r, ..) = self_contact_run(&reference)?;
+            walls.push(run.0);
+            refs.push(r);
+            ratios.push(run.0 / r);
+            last = Some(run);
+        }
+        let (_, steps, nodes, work) = last.expect("one run at least");
+        let work = work.unwrap_or_default();
+        let node_steps = (steps.max(1) as f64) * nodes as f64;
+        let (wall_s, reference_s) = (median(walls), median(refs));
+        rows.push(SelfContactTiming {
+            case: case.into(),
+            against: against.into(),
+            wall_s,
+            reference_s,
+            ratio: median(ratios),
+            steps,
+            nodes,
+            rehashed_per_node_step: work.rehashed as f64 / node_steps,
+            tested_per_node_step: work.pairs_tested as f64 / node_steps,
+            pairs_near: work.pairs_near,
+            added_ns_per_node_step: (wall_s - reference_s) * 1e9 / node_steps,
+        });
+    }
+    Ok(rows)
 }
 
 /// The memory of the largest sheet: bytes a node and a link, and the
@@ -870,6 +976,40 @@ impl BenchReport {
                 p.ns_per_link_step / floor,
                 p.speed_up
             );
+        }
+        if !self.self_contact.is_empty() {
+            let _ = writeln!(
+                s,
+                "\ncontact between a sheet's own nodes (interleaved runs to the end; the broad phase's work in nodes hashed again, the narrow phase's in pairs measured)"
+            );
+            let _ = writeln!(
+                s,
+                "{:<34} {:>10} {:>8} {:>8} {:>7} {:>10} {:>10} {:>10} {:>11}",
+                "",
+                "against",
+                "case, s",
+                "ref, s",
+                "ratio",
+                "rehash/ns",
+                "tested/ns",
+                "near",
+                "+ns/node·st"
+            );
+            for r in &self.self_contact {
+                let _ = writeln!(
+                    s,
+                    "{:<34} {:>10} {:>8.3} {:>8.3} {:>7.2} {:>10.4} {:>10.4} {:>10} {:>11.1}",
+                    r.case,
+                    r.against,
+                    r.wall_s,
+                    r.reference_s,
+                    r.ratio,
+                    r.rehashed_per_node_step,
+                    r.tested_per_node_step,
+                    r.pairs_near,
+                    r.added_ns_per_node_step
+                );
+            }
         }
         if !self.rest_skipping.is_empty() {
             let _ = writeln!(

@@ -1,0 +1,267 @@
+//! Contact between a sheet's own nodes: the layers of layered armour and
+//! the halves of a folding sheet stay twice the contact radius apart, with
+//! momentum kept and the ledger closed; where no two parts come near, the
+//! stage changes no bit; bad radii and overlapping layers are refused by
+//! name.
+
+use maille::MailleError;
+use maille::glam::DVec3;
+use maille::material::{Material, ModelSwitches};
+use maille::network::SquareGrid;
+use maille::scenario::{EndConditions, ProjectileShape, Scenario, SupportCase};
+use maille::sheet::Sheet;
+use maille::simulation::Simulation;
+
+/// The paper's fixed-edge case on two 41² layers `spacing` apart (m),
+/// contact radius 0.9 mm (links 1.9 mm), struck at `speed` for 40 µs.
+fn two_layers(speed: f64, spacing: f64, self_contact: bool) -> Scenario {
+    let mut s = Scenario::paper(SupportCase::Edges, speed);
+    s.sheet.nodes_per_side = 41;
+    s.sheet.layers = 2;
+    s.sheet.layer_spacing = spacing;
+    s.sheet.contact_radius = Some(0.9e-3);
+    s.switches.self_contact = self_contact;
+    s.end.t_end = 40e-6;
+    s.end.stop_on_perforation = false;
+    s
+}
+
+/// Nodes of the first layer that are on the far side (larger z) of the
+/// second layer's node at the same grid place.
+fn passed_through(sim: &Simulation, per_layer: usize) -> usize {
+    let p = sim.sheet().network().nodes().positions();
+    (0..per_layer)
+        .filter(|&k| p.get(k).z > p.get(k + per_layer).z)
+        .count()
+}
+
+#[test]
+fn two_stacked_sheets_struck_at_300_m_s_stay_apart_and_keep_momentum() {
+    let per_layer = 41 * 41;
+    let mut sim = Simulation::new(&two_layers(300.0, 2e-3, true)).unwrap();
+    let p0 = sim.sheet().momentum() + sim.projectile_momentum();
+    let (mut worst_p, mut worst_ledger, mut worst_passed) = (0.0f64, 0.0f64, 0);
+    while sim.outcome().is_none() && sim.sheet().time() < 40e-6 {
+        sim.step().unwrap();
+        let support = sim.sheet().totals().support_impulse;
+        let p = sim.sheet().momentum() + sim.projectile_momentum();
+        worst_p = worst_p.max((p - p0 - support).length() / p0.length());
+        worst_ledger = worst_ledger.max(sim.ledger().balance_error().abs());
+        worst_passed = worst_passed.max(passed_through(&sim, per_layer));
+    }
+    assert!(worst_p < 1e-9, "momentum off by {worst_p:e}");
+    assert!(worst_ledger < 1e-3, "ledger off by {worst_ledger:e}");
+    assert_eq!(
+        worst_passed, 0,
+        "nodes of the first layer went through the second"
+    );
+    let gap = sim.sheet().min_contact_gap().expect("the layers came near");
+    assert!(
+        gap >= -1e-6,
+        "the layers overlapped by {:.3} µm",
+        -gap * 1e6
+    );
+    // They did touch: the projectile pressed the first onto the second.
+    assert!(
+        gap < 1e-6,
+        "the layers never touched (closest gap {gap:e} m)"
+    );
+    // The contact took energy: its column holds more than without it.
+    let with = sim.ledger().contact_dissipation;
+
+    // Without self contact the same impact sends the first layer through.
+    let mut off = Simulation::new(&two_layers(300.0, 2e-3, false)).unwrap();
+    let mut passed = 0;
+    while off.outcome().is_none() && off.sheet().time() < 40e-6 {
+        off.step().unwrap();
+        passed = passed.max(passed_through(&off, per_layer));
+    }
+    assert!(
+        passed > 10,
+        "only {passed} nodes passed through without self contact"
+    );
+    assert!(
+        with > off.ledger().contact_dissipation,
+        "self contact dissipated nothing: {with:e} J against {:e} J",
+        off.ledger().contact_dissipation
+    );
+}
+
+/// A free 15² sheet (1 mm links, contact radius 0.5 mm) met by a heavy thin
+/// rod (radius 0.3 mm, along y) at 30 m/s: its halves wrap round the rod
+/// and meet behind it.
+fn fold_over_a_rod(self_contact: bool) -> Simulation {
+    let mut s = Scenario::paper(SupportCase::Edges, 30.0);
+    s.name = "fold".into();
+    s.sheet = SquareGrid {
+        side: 0.014,
+        ..SquareGrid::paper().nodes_per_side(15)
+    };
+    s.supports.clear();
+    s.switches.self_contact = self_contact;
+    let rod = &mut s.projectiles[0];
+    rod.shape = ProjectileShape::Capsule {
+        radius: 0.3e-3,
+        half_length: 10e-3,
+    };
+    rod.mass = 1.0;
+    rod.orientation = DVec3::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0);
+    s.end = EndConditions {
+        t_end: 0.5e-3,
+        stop_on_perforation: false,
+        stop_on_rebound: false,
+        ..EndConditions::default()
+    };
+    let mut sim = Simulation::new(&s).unwrap();
+    while sim.outcome().is_none() && sim.sheet().time() < s.end.t_end {
+        sim.step().unwrap();
+    }
+    sim
+}
+
+/// The smallest distance between two nodes at least three grid steps
+/// apart, m.
+fn closest_far_pair(sim: &Simulation, n: usize) -> f64 {
+    let p = sim.sheet().network().nodes().positions();
+    let mut closest = f64::INFINITY;
+    for a in 0..n * n {
+        for b in a + 1..n * n {
+            let (ia, ja, ib, jb) = (a % n, a / n, b % n, b / n);
+            if ia.abs_diff(ib) + ja.abs_diff(jb) >= 3 {
+                closest = closest.min((p.get(a) - p.get(b)).length());
+            }
+        }
+    }
+    closest
+}
+
+#[test]
+fn a_sheet_folding_round_a_thin_rod_does_not_pass_through_itself() {
+    let on = fold_over_a_rod(true);
+    let gap = on.sheet().min_contact_gap().expect("the halves came near");
+    assert!(
+        gap >= -1e-6,
+        "the sheet overlapped itself by {:.3} µm",
+        -gap * 1e6
+    );
+    assert!(gap < 1e-6, "the halves never met (closest gap {gap:e} m)");
+    assert!(
+        closest_far_pair(&on, 15) > 1e-3 - 1e-6,
+        "two far nodes closer than 2r"
+    );
+    assert!(on.ledger().balance_error().abs() < 1e-3);
+    // Without it, the halves cross.
+    let off = fold_over_a_rod(false);
+    let closest = closest_far_pair(&off, 15);
+    assert!(
+        closest < 0.5e-3,
+        "without self contact the halves stayed {closest:e} m apart"
+    );
+}
+
+#[test]
+fn where_no_two_parts_come_near_self_contact_changes_no_bit() {
+    let run = |self_contact: bool| {
+        let mut s = Scenario::paper(SupportCase::Edges, 150.0);
+        s.sheet.nodes_per_side = 21;
+        s.switches.self_contact = self_contact;
+        s.end.t_end = 15e-6;
+        let mut sim = Simulation::new(&s).unwrap();
+        while sim.outcome().is_none() && sim.sheet().time() < 15e-6 {
+            sim.step().unwrap();
+        }
+        let nodes = sim.sheet().network().nodes();
+        let state: Vec<u64> = nodes
+            .positions()
+            .iter()
+            .chain(nodes.velocities().iter())
+            .flat_map(|v| v.to_array().map(f64::to_bits))
+            .collect();
+        (
+            state,
+            sim.sheet().min_contact_gap(),
+            sim.sheet().totals().steps,
+        )
+    };
+    let (on, gap, steps) = run(true);
+    let (off, none, _) = run(false);
+    assert!(steps > 50);
+    assert_eq!(none, None);
+    // No pair was ever listed, or none came within 2r.
+    assert!(gap.is_none_or(|g| g > 0.0), "a pair touched: {gap:?}");
+    assert!(on == off, "self contact changed bits where nothing touched");
+}
+
+fn refused(e: MailleError, name: &str, says: &str) {
+    match &e {
+        MailleError::InvalidParameter {
+            name: n, allowed, ..
+        } => {
+            assert_eq!(n, name);
+            assert!(allowed.contains(says), "{allowed}");
+        }
+        e => panic!("{name}: not refused by name: {e}"),
+    }
+}
+
+#[test]
+fn bad_radii_and_overlapping_layers_are_refused_by_name() {
+    let grid = SquareGrid::paper().nodes_per_side(11);
+    let h = grid.spacing();
+    for r in [-1e-3, 0.0, f64::NAN, f64::INFINITY, 1.5 * h] {
+        let e = SquareGrid {
+            contact_radius: Some(r),
+            ..grid.clone()
+        }
+        .build()
+        .unwrap_err();
+        refused(e, "sheet.contact_radius", "at most the link spacing");
+        let sheet = Sheet::new(
+            grid.build().unwrap(),
+            Material::aluminium(),
+            ModelSwitches::default(),
+        )
+        .unwrap();
+        refused(
+            sheet.with_contact_radius(r).unwrap_err(),
+            "sheet.contact_radius",
+            "at most the shortest link",
+        );
+    }
+    // Layers closer than twice the radius (h by default).
+    let e = SquareGrid {
+        layers: 2,
+        layer_spacing: 0.5 * h,
+        ..grid.clone()
+    }
+    .build()
+    .unwrap_err();
+    refused(e, "sheet.layer_spacing", "may not start overlapping");
+    for layers in [0, 17] {
+        let e = SquareGrid {
+            layers,
+            ..grid.clone()
+        }
+        .build()
+        .unwrap_err();
+        refused(e, "sheet.layers", "from 1 to 16");
+    }
+    // Two sheets given as one network, overlapping at the start: both
+    // nodes named.
+    let mut close = SquareGrid {
+        layers: 2,
+        layer_spacing: 1.2 * h,
+        ..grid.clone()
+    }
+    .build()
+    .unwrap();
+    close.nodes_mut().positions_mut().components_mut()[2][121 + 60] -= 0.5 * h;
+    let e = Sheet::new(close, Material::aluminium(), ModelSwitches::default()).unwrap_err();
+    match &e {
+        MailleError::InvalidParameter { name, value, .. } => {
+            assert_eq!(name, "sheet.contact_radius");
+            assert!(value.contains("nodes 60 and 181"), "{value}");
+        }
+        e => panic!("overlap not refused by name: {e}"),
+    }
+}
