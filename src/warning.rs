@@ -76,6 +76,17 @@ pub enum Warning {
         /// Threads used.
         used: usize,
     },
+    /// The boxes of two sheets of a `SheetSet` came within a link of each
+    /// other (so may the sheets): sheets do not touch each other, so their rings can pass through each
+    /// other. Layers that can meet belong in one sheet
+    /// (`SquareGrid::layers`, or one network holding both), whose self
+    /// contact keeps them apart.
+    SheetsMeet {
+        /// The two sheets (their indices in the `SheetSet`).
+        sheets: [usize; 2],
+        /// Simulated time, s.
+        time: f64,
+    },
 }
 
 impl std::fmt::Display for Warning {
@@ -116,6 +127,13 @@ impl std::fmt::Display for Warning {
                 "sheet {sheet}: one rapier step needs {substeps} explicit substeps ({needed} link updates, \
                  more than substep_budget = {budget}): the sheet takes large implicit steps instead \
                  (StepMode::Auto switches back to explicit for impacts; substep_budget = None keeps it explicit)"
+            ),
+            Warning::SheetsMeet { sheets, time } => write!(
+                f,
+                "the boxes of sheets {} and {} came within a link of each other at t = {time:.3e} s: \
+                 two sheets do not touch each other, so their rings can pass through; put layers that can meet \
+                 in one sheet (SquareGrid::layers), whose self contact keeps them apart",
+                sheets[0], sheets[1]
             ),
             Warning::ThreadsClamped { asked, cores, used } => write!(
                 f,

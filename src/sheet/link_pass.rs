@@ -572,10 +572,15 @@ fn chunk<C: PassConfig>(p: &LinkParameters, c: ChunkIn, sums: &mut LaneSums) -> 
     if C::THERMAL {
         let mut conducted = zero;
         // Equal end temperatures conduct nothing: most of a cold sheet.
+        // The length is held above a thousandth of L0: a link crushed to
+        // nothing (its rings pressed together by their neighbours' contact)
+        // would conduct without bound and the explicit update blow up;
+        // above it the conduction step limit, `m·c·ℓ/(2kA)`, stays far
+        // above the elastic one.
         if C::CONDUCT && c.theta_b.ne(c.theta_a).any() {
             conducted = keep
                 * (p.conductivity_dt * c.area_over_length * (c.theta_b - c.theta_a)
-                    / stretch_sq.sqrt());
+                    / stretch_sq.max(V8::splat(1e-6)).sqrt());
         }
         let share = p.heat_share * heat;
         heat_a = conducted + share;

@@ -49,6 +49,9 @@ struct Sums {
     gravity_work: f64,
     /// Work of immovable bodies on the nodes, J.
     work: f64,
+    /// The links' energy change from the moves without velocity,
+    /// `−f·shift` (first order), J: the contact's work on them.
+    heal_work: f64,
     support_work: f64,
     support_impulse: DVec3,
     /// The nodes' energy change (at `v^n`, as the bodies' stage books it)
@@ -225,7 +228,7 @@ impl Sheet {
         sc.release();
         self.state.book(ExternalTerms {
             gravity_work: sums.gravity_work,
-            contact_work: sums.work,
+            contact_work: sums.work + sums.heal_work,
             contact_dissipation: sums.work + sums.support_work - sums.de,
             support_impulse: sums.support_impulse,
             support_work: sums.support_work,
@@ -331,6 +334,7 @@ impl Push<'_> {
         let kick = 0.5 * self.dt * (nodes.inv_mass[i] * self.force.get(i) + self.gravity);
         self.sums.de += 0.5 * m * (2.0 * u + dv).dot(dv) - m * dv.dot(kick);
         self.sums.gravity_work += m * self.gravity.dot(dx + shift);
+        self.sums.heal_work -= self.force.get(i).dot(shift);
         nodes.position.add(i, dx + shift);
         nodes.velocity.add(i, dv);
         self.rest.wake(i, i);

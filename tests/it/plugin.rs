@@ -679,3 +679,36 @@ fn an_adaptive_sheet_keeps_rapier_s_clock_through_its_cuts() {
         totals.time
     );
 }
+
+#[test]
+fn two_sheets_that_can_meet_are_warned_of_and_far_ones_are_not() {
+    // Sheets of one SheetSet do not touch each other: when their boxes come
+    // within a link, the pipeline says so once.
+    let sheet_at = |z: f64| {
+        let mut network = grid(11, 0.01);
+        for p in network.nodes_mut().positions_mut().components_mut()[2].iter_mut() {
+            *p += z;
+        }
+        ChainMailSheet::new(
+            Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap(),
+        )
+    };
+    for (gap, warned) in [(1e-3, true), (0.05, false)] {
+        let mut sheets = SheetSet::new();
+        sheets.insert(sheet_at(0.0));
+        sheets.insert(sheet_at(gap));
+        let mut w = world();
+        w.integration_parameters.dt = 1e-6;
+        let mut pipeline = ChainMailPipeline::new();
+        let mut said = 0;
+        for _ in 0..3 {
+            let report = pipeline.step_world(&mut w, &mut sheets).unwrap();
+            said += report
+                .warnings
+                .iter()
+                .filter(|x| matches!(x, maille::Warning::SheetsMeet { sheets: [0, 1], .. }))
+                .count();
+        }
+        assert_eq!(said, usize::from(warned), "sheets {gap} m apart");
+    }
+}

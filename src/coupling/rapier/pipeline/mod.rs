@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! reach::sheet_boxes → near: near_colliders → settle_mass_properties → track_colliders → track_holders
-//!   → mode: choose_kinds → substeps → substep::run_sheets → TrackSet::hand_back → warnings::warn_melting
+//!   → mode: choose_kinds → substeps → substep::run_sheets → TrackSet::hand_back → warnings::warn_melting → warnings::warn_meeting
 //! (rapier's step)
 //! finish (TrackSet::finish)
 //! ```
@@ -160,6 +160,8 @@ pub struct ChainMailPipeline {
     warned_melting: Vec<bool>,
     /// The sheets whose substep-budget warning was given.
     warned_budget: Vec<bool>,
+    /// The pairs of sheets whose meeting was said.
+    warned_meeting: Vec<[usize; 2]>,
     steps: u64,
     fastest: f64,
 }
@@ -284,6 +286,7 @@ impl ChainMailPipeline {
         self.tracks
             .hand_back(bodies, dt, advanced, params.num_solver_iterations);
         self.warn_melting(sheets, &mut report.warnings);
+        self.warn_meeting(sheets, &mut report.warnings);
         self.steps += 1;
         Ok(report)
     }
