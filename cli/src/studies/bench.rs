@@ -990,8 +990,8 @@ impl BenchReport {
                 "case, s",
                 "ref, s",
                 "ratio",
-                "rehash/ns",
-                "tested/ns",
+                "rehash/n·st",
+                "tested/n·st",
                 "near",
                 "+ns/node·st"
             );
