@@ -211,7 +211,7 @@ impl SquareGrid {
         positive("link_area", self.area())?;
         if !(1..=16).contains(&self.layers) {
             return Err(MailleError::InvalidParameter {
-                name: "sheet.layers".into(),
+                name: "layers".into(),
                 value: self.layers.to_string(),
                 allowed: "an integer from 1 to 16",
             });
@@ -221,7 +221,7 @@ impl SquareGrid {
             && !(r > 0.0 && r <= h)
         {
             return Err(MailleError::InvalidParameter {
-                name: "sheet.contact_radius".into(),
+                name: "contact_radius".into(),
                 value: format!(
                     "{} (the link spacing h: {h} m)",
                     crate::error::shown_number(r)
@@ -232,7 +232,7 @@ impl SquareGrid {
         let reach = 2.0 * self.contact_radius.unwrap_or(0.5 * h);
         if self.layers > 1 && !(self.layer_spacing >= reach && self.layer_spacing <= 1.0) {
             return Err(MailleError::InvalidParameter {
-                name: "sheet.layer_spacing".into(),
+                name: "layer_spacing".into(),
                 value: format!(
                     "{} (twice the contact radius: {reach} m)",
                     crate::error::shown_number(self.layer_spacing)

@@ -215,7 +215,7 @@ fn bad_radii_and_overlapping_layers_are_refused_by_name() {
         }
         .build()
         .unwrap_err();
-        refused(e, "sheet.contact_radius", "at most the link spacing");
+        refused(e, "contact_radius", "at most the link spacing");
         let sheet = Sheet::new(
             grid.build().unwrap(),
             Material::aluminium(),
@@ -236,7 +236,7 @@ fn bad_radii_and_overlapping_layers_are_refused_by_name() {
     }
     .build()
     .unwrap_err();
-    refused(e, "sheet.layer_spacing", "may not start overlapping");
+    refused(e, "layer_spacing", "may not start overlapping");
     for layers in [0, 17] {
         let e = SquareGrid {
             layers,
@@ -244,7 +244,7 @@ fn bad_radii_and_overlapping_layers_are_refused_by_name() {
         }
         .build()
         .unwrap_err();
-        refused(e, "sheet.layers", "from 1 to 16");
+        refused(e, "layers", "from 1 to 16");
     }
     // Two sheets given as one network, overlapping at the start: both
     // nodes named.
@@ -264,4 +264,17 @@ fn bad_radii_and_overlapping_layers_are_refused_by_name() {
         }
         e => panic!("overlap not refused by name: {e}"),
     }
+}
+
+#[test]
+fn a_scenario_names_the_layer_key_it_refuses() {
+    // In a file the grid's keys are under `sheet.`: a 41² sheet's links are
+    // 1.9 mm, too long for layers 1 mm apart.
+    let mut s = Scenario::paper(SupportCase::Edges, 600.0);
+    s.sheet.nodes_per_side = 41;
+    s.sheet.layers = 2;
+    let e = Simulation::new(&s).err().expect("refused");
+    let text = e.to_string();
+    assert!(text.contains("`sheet.layer_spacing`"), "{text}");
+    assert!(!text.contains("sheet.sheet"), "{text}");
 }
