@@ -254,7 +254,9 @@ impl Push<'_> {
         let p = &self.nodes.position;
         let (xa, xb) = (p.get(a), p.get(b));
         let d = (xb - xa).length();
-        if d >= reach {
+        // (a pair pushed to 2r reads a hair inside it from rounding: left
+        // alone, or every sweep would push it again by nothing)
+        if d >= reach * (1.0 - 1e-9) {
             return false;
         }
         let (wa, wb) = (self.weight(a, b), self.weight(b, a));
@@ -281,7 +283,7 @@ impl Push<'_> {
         let dp = pushed.length();
         let chord = if dp > 0.0 { pushed / dp } else { n0 };
         let heal = (reach - dp.max(d0)).max(0.0);
-        if c == 0.0 && heal == 0.0 {
+        if c <= 1e-9 * reach && heal <= 1e-9 * reach {
             return false;
         }
         let mut j_b = DVec3::ZERO;
