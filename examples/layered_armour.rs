@@ -62,13 +62,7 @@ pub fn main() -> Result<(), maille::MailleError> {
         }
     }
     let sheet = sheets[handle].sheet();
-    let links = sheet.network().links();
-    let per_layer_links = links.len() / layers;
-    let broken: Vec<usize> = links
-        .intact()
-        .chunks(per_layer_links)
-        .map(|c| c.iter().filter(|ok| !**ok).count())
-        .collect();
+    let broken = sheet.network().links().broken_counts(layers);
     println!(
         "{layers} layer(s) after 60 µs: sphere at {:.1} m/s; links broken per layer {broken:?}; \
          smallest gap between rings {}",

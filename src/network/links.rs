@@ -67,6 +67,27 @@ impl Links {
         &self.intact
     }
 
+    /// The shortest intact link's rest length, m; `None` once none is
+    /// intact.
+    pub fn shortest_intact(&self) -> Option<f64> {
+        self.rest_length
+            .iter()
+            .zip(&self.intact)
+            .filter(|(_, ok)| **ok)
+            .map(|(l, _)| *l)
+            .reduce(f64::min)
+    }
+
+    /// Ruptured links in each of `parts` equal runs of the links, in
+    /// order: per layer for a layered grid (`SquareGrid::layers`, whose
+    /// layers' links follow each other), `[broken_count]` for one.
+    pub fn broken_counts(&self, parts: usize) -> Vec<usize> {
+        self.intact
+            .chunks(self.intact.len().div_ceil(parts.max(1)).max(1))
+            .map(|c| c.iter().filter(|ok| !**ok).count())
+            .collect()
+    }
+
     /// Number of ruptured links.
     pub fn broken_count(&self) -> usize {
         self.intact.iter().filter(|&&ok| !ok).count()

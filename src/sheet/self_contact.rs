@@ -144,7 +144,12 @@ impl Sheet {
     }
 
     pub(super) fn set_contact_radius(&mut self, radius: f64) -> Result<()> {
-        let shortest = self.shortest_link().unwrap_or(f64::INFINITY);
+        let shortest = self
+            .state
+            .network
+            .links
+            .shortest_intact()
+            .unwrap_or(f64::INFINITY);
         if !(radius > 0.0 && radius <= shortest) {
             return Err(MailleError::InvalidParameter {
                 name: "sheet.contact_radius".into(),

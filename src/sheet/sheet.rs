@@ -78,23 +78,11 @@ impl Sheet {
         sheet.state.refresh_supports();
         sheet.links_heat_kick(0.0);
         sheet.classify_rest();
-        if let Some(shortest) = sheet.shortest_link() {
+        if let Some(shortest) = sheet.state.network.links.shortest_intact() {
             let radius = sheet.state.network.contact_radius.unwrap_or(0.5 * shortest);
             sheet.set_contact_radius(radius)?;
         }
         Ok(sheet)
-    }
-
-    /// The shortest rest length of an intact link, m; `None` without one.
-    pub(super) fn shortest_link(&self) -> Option<f64> {
-        let links = &self.state.network.links;
-        links
-            .rest_lengths()
-            .iter()
-            .zip(links.intact())
-            .filter(|(_, ok)| **ok)
-            .map(|(l, _)| *l)
-            .reduce(f64::min)
     }
 
     /// Skips the nodes at rest (default: on): nodes and links the

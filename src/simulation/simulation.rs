@@ -846,11 +846,7 @@ impl Simulation {
                     None => self.scenario.sheet.layers.max(1),
                     Some(_) => 1,
                 };
-                links
-                    .intact()
-                    .chunks(links.len().div_ceil(layers))
-                    .map(|c| c.iter().filter(|ok| !**ok).count())
-                    .collect()
+                links.broken_counts(layers)
             },
             support_impulse_n_s: t.support_impulse,
             warnings: self.warnings.clone(),

@@ -92,6 +92,8 @@ pub(super) struct LinkData<'a> {
     pub(super) area: &'a [f64],
     pub(super) plastic: &'a [f64],
     pub(super) intact: &'a [bool],
+    /// The shortest intact link's rest length, m (∞ without one).
+    shortest: f64,
     /// The contact barrier of the attempt in hand, if a body is near.
     pub(super) barrier: Option<Barrier<'a>>,
 }
@@ -109,18 +111,14 @@ impl<'a> LinkData<'a> {
             area: links.areas(),
             plastic: links.plastic_strains(),
             intact: links.intact(),
+            shortest: links.shortest_intact().unwrap_or(f64::INFINITY),
             barrier: None,
         }
     }
 
     /// The shortest intact link's rest length, m.
     pub(super) fn shortest(&self) -> f64 {
-        self.rest
-            .iter()
-            .zip(self.intact)
-            .filter(|(_, ok)| **ok)
-            .map(|(l, _)| *l)
-            .fold(f64::INFINITY, f64::min)
+        self.shortest
     }
 
     fn state(&self, l: usize, x: &[DVec3]) -> LinkState {

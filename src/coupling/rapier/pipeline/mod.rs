@@ -286,7 +286,7 @@ impl ChainMailPipeline {
         self.tracks
             .hand_back(bodies, dt, advanced, params.num_solver_iterations);
         self.warn_melting(sheets, &mut report.warnings);
-        self.warn_meeting(sheets, &mut report.warnings);
+        self.warn_meeting(sheets, &reach.boxes, &mut report.warnings);
         self.steps += 1;
         Ok(report)
     }

@@ -1,6 +1,7 @@
 //! The last phase of a pipeline step: what to say.
 
 use super::ChainMailPipeline;
+use super::reach::Aabb3;
 use crate::coupling::rapier::sheet_set::SheetSet;
 use crate::warning::Warning;
 use glam::DVec3;
@@ -21,37 +22,27 @@ impl ChainMailPipeline {
         }
     }
 
-    /// Two sheets whose boxes, each grown by its shortest link, overlap:
+    /// Two sheets whose boxes over the step (`boxes`, from
+    /// `reach::sheet_boxes`), each grown by its shortest link, overlap:
     /// said once per pair.
-    pub(super) fn warn_meeting(&mut self, sheets: &mut SheetSet, warnings: &mut Vec<Warning>) {
-        if sheets.len() < 2 {
-            return;
-        }
-        let boxes: Vec<(DVec3, DVec3, f64)> = sheets
-            .sheets_mut()
-            .map(|s| {
-                let sheet = s.sheet();
-                let (lo, hi) = sheet.network().nodes().positions().iter().fold(
-                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-                    |(lo, hi), p| (lo.min(p), hi.max(p)),
-                );
-                let links = sheet.network().links();
-                let reach = links
-                    .rest_lengths()
-                    .iter()
-                    .copied()
-                    .fold(f64::INFINITY, f64::min);
-                (lo, hi, if reach.is_finite() { reach } else { 0.0 })
-            })
+    pub(super) fn warn_meeting(
+        &mut self,
+        sheets: &SheetSet,
+        boxes: &[Aabb3],
+        warnings: &mut Vec<Warning>,
+    ) {
+        let grow: Vec<f64> = sheets
+            .iter()
+            .map(|(_, s)| s.sheet().network().links().shortest_intact().unwrap_or(0.0))
             .collect();
         for a in 0..boxes.len() {
             for b in a + 1..boxes.len() {
-                let ((la, ha, ra), (lb, hb, rb)) = (boxes[a], boxes[b]);
-                let grow = DVec3::splat(ra.max(rb));
-                let meet = (la - grow).cmple(hb).all() && (lb - grow).cmple(ha).all();
+                let ((la, ha), (lb, hb)) = (boxes[a], boxes[b]);
+                let g = DVec3::splat(grow[a].max(grow[b]));
+                let meet = (la - g).cmple(hb).all() && (lb - g).cmple(ha).all();
                 if meet && !self.warned_meeting.contains(&[a, b]) {
                     self.warned_meeting.push([a, b]);
-                    let time = sheets.sheets_mut().nth(a).map_or(0.0, |s| s.sheet().time());
+                    let time = sheets.iter().nth(a).map_or(0.0, |(_, s)| s.sheet().time());
                     warnings.push(Warning::SheetsMeet {
                         sheets: [a, b],
                         time,
