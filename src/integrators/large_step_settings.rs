@@ -27,6 +27,22 @@ pub struct BackwardEulerSettings {
     /// of the sheet's bounding-box diagonal, at most a tenth of its
     /// shortest link: 0.11 mm for the paper's sheet).
     pub contact_gap: Option<f64>,
+    /// A step in which a link ruptures is cut back and solved again until
+    /// the first rupture falls in its last `rupture_window` (a fraction of
+    /// the step; default: `0.1`), so that the link is let go within a
+    /// tenth of a step of its event; `1` takes every step as it comes.
+    #[serde(skip_serializing_if = "is_default_window")]
+    pub rupture_window: f64,
+}
+
+/// The default [`BackwardEulerSettings::rupture_window`].
+const RUPTURE_WINDOW: f64 = 0.1;
+
+/// Whether `w` is the default window (left out of written files, so that a
+/// file or a sweep case written before the setting reads and hashes as it
+/// did).
+fn is_default_window(w: &f64) -> bool {
+    *w == RUPTURE_WINDOW
 }
 
 impl Default for BackwardEulerSettings {
@@ -37,6 +53,7 @@ impl Default for BackwardEulerSettings {
             max_iterations: 25,
             min_step: 1e-7,
             contact_gap: None,
+            rupture_window: RUPTURE_WINDOW,
         }
     }
 }
@@ -75,6 +92,13 @@ impl BackwardEulerSettings {
             && !(gap > 0.0 && gap <= 0.1)
         {
             return bad("contact_gap", gap, "a gap above 0 and at most 0.1 m");
+        }
+        if !(self.rupture_window > 0.0 && self.rupture_window <= 1.0) {
+            return bad(
+                "rupture_window",
+                self.rupture_window,
+                "a fraction of the step above 0 and at most 1",
+            );
         }
         if self.max_iterations == 0 || self.max_iterations > 10_000 {
             return bad(

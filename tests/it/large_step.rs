@@ -571,7 +571,7 @@ fn a_sheet_on_a_slope_slides_or_holds_as_coulomb_says() {
 /// refused naming `contact_gap` and what is allowed; a gap in range and
 /// the default (`None`, from the sheet's size) are accepted.
 #[test]
-fn a_bad_contact_gap_is_refused_naming_it() {
+fn a_bad_contact_gap_or_rupture_window_is_refused_naming_it() {
     for gap in [-1e-4, 0.0, f64::NAN, 0.5, f64::INFINITY] {
         let settings = BackwardEulerSettings {
             contact_gap: Some(gap),
@@ -590,4 +590,119 @@ fn a_bad_contact_gap_is_refused_naming_it() {
         };
         assert!(settings.validate().is_ok(), "{gap:?}");
     }
+    for window in [0.0, -0.1, 1.5, f64::NAN] {
+        let settings = BackwardEulerSettings {
+            rupture_window: window,
+            ..Default::default()
+        };
+        let e = settings.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("rupture_window") && e.contains("at most 1"),
+            "{window}: {e}"
+        );
+    }
+    // A file without the key reads the default, and one written with the
+    // default leaves it out (a sweep case's hash is what it was).
+    let read: BackwardEulerSettings = serde_json::from_str("{}").unwrap();
+    assert_eq!(read.rupture_window, 0.1);
+    let written = serde_json::to_string(&read).unwrap();
+    assert!(!written.contains("rupture_window"), "{written}");
+}
+
+/// The creeping link of [`creep_to_rupture`]: the paper's aluminium with
+/// a flow rate of 10 /s (relaxation `a·𝔼/σy` of 1750 /s, so that a
+/// 25 µs step sees the flow rule's rate, not its relaxation), the pull
+/// `g` (m/s²) on the free node that loads it at 3 σy.
+fn creeping_material() -> (Material, f64) {
+    let material = Material {
+        flow_rate: 10.0,
+        ..Material::aluminium()
+    };
+    let field = 3.0 * material.yield_stress * AREA / NODE_MASS;
+    (material, field)
+}
+
+/// One link, one end fixed, the free node pulled along it at 3 σy
+/// (isothermal) from rest at its static stretch, stepped to `t_end` (s)
+/// with `integrator` at `dt` (s): the first rupture's time (s) and the
+/// node's end velocity (m/s).
+fn creep_to_rupture(integrator: &mut dyn Integrator, dt: f64, t_end: f64) -> (f64, f64) {
+    let (material, field) = creeping_material();
+    let mut network = chain(2);
+    network.nodes_mut().fix(0);
+    // A·λ·𝔼·½(λ² − 1) = m·g: the static stretch, by Newton.
+    let force = NODE_MASS * field / (AREA * material.youngs_modulus);
+    let mut stretch = 1.0;
+    for _ in 0..50 {
+        let r = 0.5 * stretch * (stretch * stretch - 1.0) - force;
+        stretch -= r / (1.5 * stretch * stretch - 0.5);
+    }
+    network
+        .nodes_mut()
+        .positions_mut()
+        .set(1, DVec3::new(stretch * SPACING, 0.0, 0.0));
+    let switches = ModelSwitches {
+        thermal: false,
+        conduction: false,
+        ..ModelSwitches::default()
+    };
+    let mut sheet = Sheet::new(network, material, switches)
+        .unwrap()
+        .with_gravity(DVec3::new(field, 0.0, 0.0));
+    while sheet.time() < t_end * (1.0 - 1e-12) {
+        let h = dt.min(integrator.preferred_step(&sheet));
+        let left = t_end - sheet.time();
+        integrator.step(&mut sheet, &mut [], h.min(left)).unwrap();
+    }
+    let rupture = sheet.ruptures().first().expect("the link ruptures").time;
+    (rupture, sheet.network().nodes().velocity(1).x)
+}
+
+/// A link creeping at 3 σy ruptures inside a large step (25 µs, 7000
+/// explicit steps). The step is cut back to the rupture, so the node is
+/// let go within the window (a tenth of a step) of the event: its free
+/// flight after, `v = g·(t − t_r)`, holds to 0.3 %. Taken as it comes
+/// (`rupture_window = 1`) the link holds the node to the end of the
+/// rupture's step, and the flight is short by the rest of that step (2 %
+/// here). The large step's creep is slower than the explicit solver's by
+/// its frozen-strain flow, `(1 − e^{−x})/x` at `x = a·Δt·𝔼/σy = 0.044`: its
+/// rupture comes 4 % later (explicit: 1.5 ms, `a·(σ/σy − 1)·t = Ep*`).
+#[test]
+fn a_rupture_inside_a_large_step_is_cut_back_to_its_event() {
+    let t_end = 2.5e-3;
+    let mut explicit = CentralDifference::new(TimeStep::default());
+    let (t_ref, v_ref) = creep_to_rupture(&mut explicit, 1e-3, t_end);
+    let dt = 2.5e-5;
+    let large = |window: f64| {
+        let mut be = BackwardEuler::new(BackwardEulerSettings {
+            max_step: dt,
+            tolerance: 1e-10,
+            rupture_window: window,
+            ..Default::default()
+        });
+        creep_to_rupture(&mut be, dt, t_end)
+    };
+    let (t_cut, v_cut) = large(0.1);
+    let (t_whole, v_whole) = large(1.0);
+    let g = creeping_material().1;
+    let flight = |t_r: f64| g * (t_end - t_r);
+    eprintln!(
+        "rupture at {t_ref:.6e} s (explicit), {t_cut:.6e} s (cut back), {t_whole:.6e} s (whole \
+         steps); end velocity against free flight from the rupture: {:.2e}, {:.2e}, {:.2e}",
+        rel(v_ref, flight(t_ref)),
+        rel(v_cut, flight(t_cut)),
+        rel(v_whole, flight(t_whole)),
+    );
+    assert!(rel(t_ref, 1.5e-3) < 1e-3, "explicit rupture at {t_ref}");
+    assert!(rel(v_ref, flight(t_ref)) < 1e-3, "{v_ref}");
+    assert!(rel(t_cut, t_ref) < 0.05, "{t_cut} against {t_ref}");
+    assert!(rel(t_whole, t_cut) < 1e-3, "{t_whole} against {t_cut}");
+    // The event sits inside a large step, not at its end.
+    let inside = (t_cut / dt).fract();
+    assert!(
+        inside > 0.2 && inside < 0.8,
+        "the event at {inside} of a step"
+    );
+    assert!(rel(v_cut, flight(t_cut)) < 3e-3, "{v_cut}");
+    assert!(rel(v_whole, flight(t_whole)) > 0.015, "{v_whole}");
 }

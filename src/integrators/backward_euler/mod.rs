@@ -59,6 +59,7 @@ mod contact;
 mod line_search;
 mod links;
 mod newton;
+mod rupture;
 mod start;
 mod step_control;
 mod system;
@@ -119,7 +120,7 @@ impl Integrator for BackwardEuler {
     }
 
     /// ```text
-    /// system (once per sheet) → start → solve_step: [Barrier::near → Newton: assemble → solve → line search]
+    /// system (once per sheet) → start → cut_to_rupture: [solve_step: [Barrier::near → Newton: assemble → solve → line search] → first_rupture]
     ///   → control_next_step → StepEnergies → push_bodies → nodes ← x, v → booking → large_step_links → clock
     /// ```
     fn step(
@@ -136,7 +137,7 @@ impl Integrator for BackwardEuler {
         let system = self.system.as_mut().expect("built above");
         let start = Start::of(sheet);
         let mut data = LinkData::of(sheet);
-        let solved = solve_step(
+        let solved = cut_to_rupture(
             &self.settings,
             system,
             sheet,
@@ -181,6 +182,42 @@ impl Integrator for BackwardEuler {
                 ..Default::default()
             },
         })
+    }
+}
+
+/// [`solve_step`] from `dt` (s), then again shorter while a link would
+/// rupture before the step's last `rupture_window` (`rupture.rs`), at most
+/// [`rupture::MAX_CUTS`] times and never below `min_step`; each cut counts
+/// as a rejected attempt.
+fn cut_to_rupture<'a>(
+    settings: &BackwardEulerSettings,
+    system: &mut System,
+    sheet: &'a Sheet,
+    bodies: &'a [ContactBody],
+    start: &Start,
+    data: &mut LinkData<'a>,
+    mut dt: f64,
+) -> Result<step_control::Solved> {
+    let window = settings.rupture_window;
+    let (mut cuts, mut evaluations) = (0, 0);
+    loop {
+        let mut solved = solve_step(settings, system, sheet, bodies, start, data, dt)?;
+        solved.rejected += cuts;
+        evaluations += solved.force_evaluations;
+        solved.force_evaluations = evaluations;
+        let shorter = (window < 1.0 && cuts < rupture::MAX_CUTS)
+            .then(|| rupture::first_rupture(sheet, &solved.x, solved.dt))
+            .flatten()
+            .filter(|&f| f < 1.0 - window)
+            .map(|f| solved.dt * f / (1.0 - 0.5 * window))
+            .filter(|&shorter| shorter >= settings.min_step);
+        match shorter {
+            Some(shorter) => {
+                dt = shorter;
+                cuts += 1;
+            }
+            None => return Ok(solved),
+        }
     }
 }
 
