@@ -107,6 +107,61 @@ impl Network {
         })
     }
 
+    /// The networks `parts` side by side as one (their nodes, then their
+    /// links, in order: part `k`'s node `i` becomes node `i + Σ_{j<k} n_j`),
+    /// each part stress-free where its nodes are now (its current
+    /// positions become the reference), with its masses, temperatures and
+    /// fixed nodes. One sheet of several parts keeps them apart by its
+    /// self contact ([`crate::sheet::Sheet::with_contact_radius`]): two
+    /// sheets that touch, a ply over another.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] naming `sheets` for no part, and
+    /// `sheets[k].contact_radius` for a part whose contact radius is not
+    /// the first part's; else as [`Self::new`].
+    pub fn join(parts: &[Network]) -> Result<Self> {
+        let Some(first) = parts.first() else {
+            return Err(MailleError::InvalidParameter {
+                name: "sheets".into(),
+                value: "none".into(),
+                allowed: "at least one sheet",
+            });
+        };
+        let radius = first.contact_radius;
+        let mut nodes = Nodes::default();
+        let mut links = Links::default();
+        let mut fixed = Vec::new();
+        for (k, part) in parts.iter().enumerate() {
+            if part.contact_radius != radius {
+                return Err(MailleError::InvalidParameter {
+                    name: format!("sheets[{k}].contact_radius"),
+                    value: format!(
+                        "{:?} m, the first sheet's {radius:?} m",
+                        part.contact_radius
+                    ),
+                    allowed: "the same contact radius for every sheet (one sheet of several parts keeps one radius)",
+                });
+            }
+            let offset = nodes.len() as u32;
+            let n = &part.nodes;
+            for i in 0..n.len() {
+                let j = nodes.push(n.position.get(i), n.mass[i], n.temperature[i]);
+                if n.fixed[i] {
+                    fixed.push((j, n.velocity.get(i)));
+                }
+            }
+            for (l, &[a, b]) in part.links.ends.iter().enumerate() {
+                links.push(a + offset, b + offset, part.links.area[l]);
+            }
+        }
+        for (i, velocity) in fixed {
+            nodes.prescribe_velocity(i, velocity);
+        }
+        let mut joined = Self::new(nodes, links)?;
+        joined.contact_radius = radius;
+        Ok(joined)
+    }
+
     /// Gives every node the contact radius `radius` (m) the sheet's self
     /// contact keeps them `2·radius` apart by (default: none, half the
     /// shortest link; checked by [`crate::sheet::Sheet::new`]).

@@ -13,5 +13,5 @@ pub use paper::paper_cases;
 pub use paper::{PAPER_FILES, PAPER_REPORTS, PAPER_SPEEDS, PaperReport, SupportCase, paper_report};
 pub use scenario::{
     AttachmentSpec, BodyKind, EndConditions, OutputSettings, Projectile, ProjectileShape, Scenario,
-    SceneBody, Supports,
+    SceneBody, SheetPart, Supports,
 };

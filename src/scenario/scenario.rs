@@ -325,6 +325,50 @@ pub struct OutputSettings {
     pub pictures: bool,
 }
 
+/// One of several sheets of a scenario (`[[sheets]]`): a square grid put
+/// where its pose says, with its own supports. The sheets are the parts of
+/// one sheet, in order (part `k`'s nodes and links follow part `k − 1`'s),
+/// sharing its material, switches, threads and contact radius.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SheetPart {
+    /// The grid (default: the paper's 105 × 105), built in the x–y plane
+    /// about the origin and then posed.
+    pub grid: SquareGrid,
+    /// Where the grid's centre goes, m (default: the origin).
+    pub centre: DVec3,
+    /// The grid's unit normal, its +z (default: `[0, 0, 1]`); the grid's x
+    /// axis is the world's x projected into its plane (the world's y for a
+    /// normal within 25° of x).
+    pub normal: DVec3,
+    /// The node sets held fixed, selected on the grid before it is posed
+    /// (default: its edges; empty: a free sheet).
+    pub supports: Vec<Supports>,
+}
+
+impl Default for SheetPart {
+    fn default() -> Self {
+        Self {
+            grid: SquareGrid::paper(),
+            centre: DVec3::ZERO,
+            normal: DVec3::Z,
+            supports: vec![Supports::Edges {}],
+        }
+    }
+}
+
+impl SheetPart {
+    /// The pose of the grid (module docs of [`SheetPart::normal`]).
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] for a zero normal.
+    pub fn pose(&self) -> Result<crate::network::SheetPose> {
+        let n = self.normal.normalize_or_zero();
+        let x_axis = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+        crate::network::SheetPose::in_plane(self.centre, self.normal, x_axis)
+    }
+}
+
 /// Everything a run needs. The defaults are the paper's edge-supported case
 /// at 600 m/s; a scenario file (TOML) holds the same fields, any of them
 /// left out taking its default.
@@ -339,6 +383,14 @@ pub struct Scenario {
     /// (`position`, `mass`) and links (`a`, `b`, `area`), relative to the
     /// scenario file (default: none).
     pub network_file: Option<PathBuf>,
+    /// Several sheets instead of the one `sheet` (default: none), at most
+    /// 16: each its own grid, pose and supports, all of the one
+    /// `material`, stepped as the parts of one sheet so that its self
+    /// contact keeps them apart (`[[sheets]]` in a file; see
+    /// [`SheetPart`]). With them, `sheet`, `network_file` and the
+    /// top-level `supports` are left out.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub sheets: Vec<SheetPart>,
     /// The link material (default: the paper's aluminium).
     pub material: Material,
     /// Which parts of the model are computed (default: all).
@@ -386,6 +438,7 @@ impl Default for Scenario {
             name: "edges-600".into(),
             sheet: SquareGrid::paper(),
             network_file: None,
+            sheets: Vec::new(),
             material: Material::aluminium(),
             switches: ModelSwitches::default(),
             supports: vec![Supports::Edges {}],
@@ -484,8 +537,12 @@ impl Scenario {
     /// The sheet (unless a network file gives it), the material, the step
     /// rule, the integrator and the switches that depend on them.
     fn validate_parts(&self) -> Result<()> {
-        if self.network_file.is_none() {
-            self.sheet.validate().map_err(|e| prefix("sheet.", e))?;
+        if self.sheets.is_empty() {
+            if self.network_file.is_none() {
+                self.sheet.validate().map_err(|e| prefix("sheet.", e))?;
+            }
+        } else {
+            self.validate_sheets()?;
         }
         self.material
             .validate()
@@ -744,6 +801,67 @@ fn length(name: String, value: f64) -> Result<f64> {
 }
 
 /// Puts `table` in front of the parameter's name of an error.
+impl Scenario {
+    /// `[[sheets]]`: at most 16, each grid and pose valid, and none of
+    /// the one-sheet keys beside them.
+    fn validate_sheets(&self) -> Result<()> {
+        let refuse = |name: &str, value: String, allowed: &'static str| {
+            Err(MailleError::InvalidParameter {
+                name: name.into(),
+                value,
+                allowed,
+            })
+        };
+        if self.network_file.is_some() {
+            return refuse(
+                "network_file",
+                "given beside [[sheets]]".into(),
+                "a network file or [[sheets]], not both",
+            );
+        }
+        if self.sheet != SquareGrid::paper() {
+            return refuse(
+                "sheet",
+                "given beside [[sheets]] (or set by --nodes)".into(),
+                "no [sheet] table beside [[sheets]]: each sheet has its own grid (sheets[k].grid)",
+            );
+        }
+        if self.supports != [Supports::Edges {}] {
+            return refuse(
+                "supports",
+                "given beside [[sheets]]".into(),
+                "no top-level supports beside [[sheets]]: each sheet has its own (sheets[k].supports)",
+            );
+        }
+        if self.sheets.len() > 16 {
+            return refuse(
+                "sheets",
+                format!("{} sheets", self.sheets.len()),
+                "1 to 16 sheets",
+            );
+        }
+        for (k, part) in self.sheets.iter().enumerate() {
+            part.grid
+                .validate()
+                .map_err(|e| prefix(&format!("sheets[{k}].grid."), e))?;
+            bounded_vector(
+                format!("sheets[{k}].centre"),
+                part.centre,
+                1e3,
+                "three finite numbers, each at most 1e3 m in size",
+            )?;
+            if !(part.normal.is_finite() && part.normal.length() > 1e-9) {
+                return refuse(
+                    &format!("sheets[{k}].normal"),
+                    crate::error::shown_vector(part.normal),
+                    "a finite, non-zero vector",
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
 fn prefix(table: &str, e: MailleError) -> MailleError {
     match e {
         MailleError::InvalidParameter {

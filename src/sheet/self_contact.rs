@@ -26,7 +26,13 @@
 //! and a node a body projected this step are immovable (`w = 0`): the other node takes the whole
 //! correction, and the support or the body the reaction (two nodes the
 //! same or two bodies hold both move: apart along their chord, off a
-//! convex surface, never into it). Gauss–Seidel
+//! convex surface, never into it). A free node that its push would take
+//! inside a body (at the body's pose at the step's end) is held by that
+//! body for the pair: the next step's projection would find it inside and
+//! throw it out with the overlap's energy. A body driving nodes onto
+//! immovable ones (a support of another part under the projectile) is
+//! beyond these sequential projections: the pair waits, its overlap grows,
+//! and the run's ledger says so. Gauss–Seidel
 //! sweeps over the pairs within `1.25·2r` (all of which the broad phase
 //! lists, whatever its history: a resumed run projects what the run it
 //! resumes would have), in index order, until none moves (at most
@@ -38,7 +44,7 @@ use super::state::{ExternalTerms, Supports};
 use crate::contact::{ContactBody, FREE, SelfContact};
 use crate::error::{MailleError, Result};
 use crate::network::{Nodes, Vec3s};
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 
 /// Gauss–Seidel sweeps over the touching pairs at most, a step.
 const SWEEPS: usize = 32;
@@ -63,9 +69,12 @@ struct Sums {
 struct Push<'a> {
     nodes: &'a mut Nodes,
     force: &'a Vec3s,
-    held: &'a [u32],
+    held: &'a mut [u32],
     supports: &'a mut Supports,
     bodies: &'a mut [ContactBody],
+    /// Each body's pose at the step's end (rotation, translation) and its
+    /// box there, as the bodies' projection left them.
+    body_poses: Vec<(DQuat, DVec3, DVec3, DVec3)>,
     rest: &'a mut Rest,
     gravity: DVec3,
     dt: f64,
@@ -201,12 +210,21 @@ impl Sheet {
         for (c, &body) in self.contact.hits().iter().zip(self.contact.hit_bodies()) {
             sc.hold(self.candidates[*c as usize].node, body);
         }
+        let body_poses = bodies
+            .iter()
+            .map(|b| {
+                let (r, t, _) = b.predicted_pose(b.linvel, b.angvel, dt);
+                let (lo, hi) = b.world_aabb(r, t);
+                (r, t, lo, hi)
+            })
+            .collect();
         let mut push = Push {
             nodes: &mut self.state.network.nodes,
             force: &self.state.force,
-            held: &sc.held,
+            held: &mut sc.held,
             supports: &mut self.state.supports,
             bodies,
+            body_poses,
             rest: &mut self.execution.rest,
             gravity: self.state.gravity,
             dt,
@@ -255,7 +273,7 @@ impl Push<'_> {
     /// Pushes the pair `(a, b)` to `2r` if it is closer (module docs);
     /// whether it moved.
     fn pair(&mut self, a: usize, b: usize) -> bool {
-        let (reach, dt) = (self.reach, self.dt);
+        let reach = self.reach;
         let p = &self.nodes.position;
         let (xa, xb) = (p.get(a), p.get(b));
         let d = (xb - xa).length();
@@ -264,6 +282,42 @@ impl Push<'_> {
         if d >= reach * (1.0 - 1e-9) {
             return false;
         }
+        let (wa, wb) = (self.weight(a, b), self.weight(b, a));
+        if wa + wb == 0.0 {
+            return false;
+        }
+        // A free node the push would take into a body is held by it for
+        // this pair (the body's projection put it outside; the next step's
+        // would find it inside and throw it out with the energy of the
+        // overlap): the other node takes the whole correction and the body
+        // the reaction, or the pair waits for the next step.
+        let away = (xb - xa) / d.max(f64::MIN_POSITIVE);
+        let gap = reach - d;
+        let into = [
+            (a, self.body_at(xa - gap * wa / (wa + wb) * away)),
+            (b, self.body_at(xb + gap * wb / (wa + wb) * away)),
+        ];
+        let held = into.map(|(i, k)| match k {
+            Some(k) if self.held[i] == FREE => {
+                self.held[i] = k;
+                true
+            }
+            _ => false,
+        });
+        let moved = self.push_pair(a, b, d);
+        for ((i, _), h) in into.into_iter().zip(held) {
+            if h {
+                self.held[i] = FREE;
+            }
+        }
+        moved
+    }
+
+    /// [`Self::pair`]'s push of `(a, b)`, `d` apart, the holds set.
+    fn push_pair(&mut self, a: usize, b: usize, d: f64) -> bool {
+        let (reach, dt) = (self.reach, self.dt);
+        let p = &self.nodes.position;
+        let (xa, xb) = (p.get(a), p.get(b));
         let (wa, wb) = (self.weight(a, b), self.weight(b, a));
         if wa + wb == 0.0 {
             return false;
@@ -330,6 +384,18 @@ impl Push<'_> {
             }
         }
         true
+    }
+
+    /// The first body `x` lies inside at its pose at the step's end.
+    fn body_at(&self, x: DVec3) -> Option<u32> {
+        (0..self.bodies.len())
+            .find(|&k| {
+                let (r, t, lo, hi) = self.body_poses[k];
+                x.cmpge(lo).all()
+                    && x.cmple(hi).all()
+                    && self.bodies[k].surface_point(x, r, t).is_some()
+            })
+            .map(|k| k as u32)
     }
 
     /// Moves node `i` by `dx` with velocity `dx/Δt` and by `shift`

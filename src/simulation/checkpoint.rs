@@ -25,7 +25,7 @@ use std::path::Path;
 use std::time::Duration;
 
 /// The format of [`Checkpoint`] files this build reads and writes.
-pub const CHECKPOINT_FORMAT: u32 = 2;
+pub const CHECKPOINT_FORMAT: u32 = 3;
 
 /// What starts every checkpoint file.
 const MAGIC: &[u8; 8] = b"MAILLEck";
@@ -72,6 +72,7 @@ struct RunState {
     supported_at_broken: usize,
     first_rupture_time: Option<f64>,
     max_temperature: f64,
+    part_max_temperature: Vec<f64>,
     dt_range: (f64, f64),
     step_log: Vec<StepRecord>,
     step_totals: StepTotals,
@@ -135,6 +136,13 @@ impl Checkpoint {
                 "its history has {} rows, its header {}",
                 r.history.rows.len(),
                 self.history_rows
+            ));
+        }
+        if r.part_max_temperature.len() != sim.parts.len() {
+            return Err(format!(
+                "it holds {} sheets' temperatures for {} sheets",
+                r.part_max_temperature.len(),
+                sim.parts.len()
             ));
         }
         if !r.supported.is_empty() && r.supported.len() != n {
@@ -302,6 +310,7 @@ impl Simulation {
                 supported_at_broken: self.supported_at_broken,
                 first_rupture_time: self.first_rupture_time,
                 max_temperature: self.max_temperature,
+                part_max_temperature: self.part_max_temperature.clone(),
                 dt_range: self.dt_range,
                 step_log: self.step_log.clone(),
                 step_totals: self.step_totals,
@@ -350,6 +359,7 @@ impl Simulation {
         sim.supported_at_broken = r.supported_at_broken;
         sim.first_rupture_time = r.first_rupture_time;
         sim.max_temperature = r.max_temperature;
+        sim.part_max_temperature = r.part_max_temperature;
         sim.dt_range = r.dt_range;
         sim.step_log = r.step_log;
         sim.step_totals = r.step_totals;

@@ -16,25 +16,32 @@ use glam::DVec3;
 
 /// The sheet of `scenario`: its network (built or read), fixed supports,
 /// the first projectile's contact region and direction of flight.
-pub(super) fn build_sheet(
-    scenario: &Scenario,
-) -> Result<(Sheet, Option<NodeSelection>, NodeSelection, DVec3)> {
-    let mut network = match &scenario.network_file {
-        Some(path) => crate::scenario::load_network(
-            path,
-            &scenario.sheet,
-            scenario.material.initial_temperature,
-        )?,
-        None => scenario.sheet.build()?,
-    };
-    if let Some(r) = scenario.sheet.contact_radius {
-        network = network.with_contact_radius(r);
-    }
+pub(super) fn build_sheet(scenario: &Scenario) -> Result<BuiltSheet> {
     let mut fixed: Vec<u32> = Vec::new();
-    for (k, s) in scenario.supports.iter().enumerate() {
-        let selection = select(&network, s, &format!("supports[{k}]"))?;
-        fixed.extend_from_slice(selection.indices());
-    }
+    let mut parts = Vec::new();
+    let mut network = if scenario.sheets.is_empty() {
+        let mut network = match &scenario.network_file {
+            Some(path) => crate::scenario::load_network(
+                path,
+                &scenario.sheet,
+                scenario.material.initial_temperature,
+            )?,
+            None => scenario.sheet.build()?,
+        };
+        if let Some(r) = scenario.sheet.contact_radius {
+            network = network.with_contact_radius(r);
+        }
+        for (k, s) in scenario.supports.iter().enumerate() {
+            let selection = select(&network, s, &format!("supports[{k}]"))?;
+            fixed.extend_from_slice(selection.indices());
+        }
+        network
+    } else {
+        let (network, supported, sizes) = join_sheets(scenario)?;
+        fixed = supported;
+        parts = sizes;
+        network
+    };
     let supports = if fixed.is_empty() {
         None
     } else {
@@ -62,7 +69,82 @@ pub(super) fn build_sheet(
         .with_rest_skipping(scenario.rest_skipping);
     let mut sheet = sheet;
     sheet.set_gravity(scenario.gravity);
-    Ok((sheet, supports, contact_region, direction))
+    Ok(BuiltSheet {
+        sheet,
+        supports,
+        contact_region,
+        direction,
+        parts,
+    })
+}
+
+/// A scenario's sheet as [`build_sheet`] makes it.
+pub(super) struct BuiltSheet {
+    pub(super) sheet: Sheet,
+    /// The supported nodes, if any.
+    pub(super) supports: Option<NodeSelection>,
+    /// The nodes within the projectile's radius of its line of flight.
+    pub(super) contact_region: NodeSelection,
+    /// The first projectile's unit direction.
+    pub(super) direction: DVec3,
+    /// The node and link ranges of each of `[[sheets]]` (empty without).
+    pub(super) parts: Vec<PartRange>,
+}
+
+/// Where one of a scenario's `[[sheets]]` is in the sheet: its nodes and
+/// its links.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub(crate) struct PartRange {
+    pub(crate) nodes: std::ops::Range<usize>,
+    pub(crate) links: std::ops::Range<usize>,
+}
+
+/// The `[[sheets]]` of `scenario` as one network (`Network::join`), and
+/// the nodes their supports hold: each grid's supports selected on it in
+/// its own plane, then the grid posed.
+fn join_sheets(scenario: &Scenario) -> Result<(crate::network::Network, Vec<u32>, Vec<PartRange>)> {
+    let mut parts = Vec::with_capacity(scenario.sheets.len());
+    let mut ranges = Vec::with_capacity(scenario.sheets.len());
+    let mut link_offset = 0;
+    let mut fixed = Vec::new();
+    let mut offset = 0u32;
+    for (k, part) in scenario.sheets.iter().enumerate() {
+        let key = format!("sheets[{k}]");
+        let flat = part.grid.build()?;
+        let mut network = part.grid.build_at(
+            part.pose()
+                .map_err(|e| keyed_as(e, &format!("{key}.normal")))?,
+        )?;
+        for (j, s) in part.supports.iter().enumerate() {
+            let selection = select(&flat, s, &format!("{key}.supports[{j}]"))?;
+            network.fix(&selection);
+            fixed.extend(selection.indices().iter().map(|&i| i + offset));
+        }
+        if let Some(r) = part.grid.contact_radius {
+            network = network.with_contact_radius(r);
+        }
+        let (n, m) = (network.nodes().len(), network.links().len());
+        ranges.push(PartRange {
+            nodes: offset as usize..offset as usize + n,
+            links: link_offset..link_offset + m,
+        });
+        offset += n as u32;
+        link_offset += m;
+        parts.push(network);
+    }
+    Ok((crate::network::Network::join(&parts)?, fixed, ranges))
+}
+
+/// `e` named `name` (an invalid parameter's own name replaced).
+fn keyed_as(e: MailleError, name: &str) -> MailleError {
+    match e {
+        MailleError::InvalidParameter { value, allowed, .. } => MailleError::InvalidParameter {
+            name: name.into(),
+            value,
+            allowed,
+        },
+        e => e,
+    }
 }
 
 /// What the start changes of what was asked (threads clamped), and a fixed

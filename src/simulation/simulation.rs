@@ -1,7 +1,7 @@
 //! One run: a sheet and a rapier world stepped on one clock.
 
 use super::perforation::supported_nodes;
-use super::summary::{Outcome, RunStatus, Summary};
+use super::summary::{Outcome, RunStatus, SheetPartSummary, Summary};
 use super::{History, HistoryRow};
 use crate::coupling::rapier::convert::{quat_in, real_in, real_out, vec_in, vec_out};
 use crate::coupling::rapier::track_set::TrackSet;
@@ -167,6 +167,11 @@ pub struct Simulation {
     pub(super) supported_at_broken: usize,
     pub(super) first_rupture_time: Option<f64>,
     pub(super) max_temperature: f64,
+    /// The node and link ranges of the scenario's `[[sheets]]` (empty
+    /// without) ...
+    pub(super) parts: Vec<super::setup::PartRange>,
+    /// ... and the hottest each has been over the run, K.
+    pub(super) part_max_temperature: Vec<f64>,
     pub(super) dt_range: (f64, f64),
     pub(super) step_log: Vec<StepRecord>,
     pub(super) step_totals: StepTotals,
@@ -186,7 +191,13 @@ impl Simulation {
     pub fn new(scenario: &Scenario) -> Result<Self> {
         use super::setup;
         scenario.validate()?;
-        let (mut sheet, supports, contact_region, direction) = setup::build_sheet(scenario)?;
+        let setup::BuiltSheet {
+            mut sheet,
+            supports,
+            contact_region,
+            direction,
+            parts,
+        } = setup::build_sheet(scenario)?;
         let mut warnings = setup::start_warnings(scenario, &sheet)?;
         let mut world = PhysicsWorld::new();
         world.gravity = vec_out(scenario.gravity);
@@ -219,7 +230,10 @@ impl Simulation {
             .map(|&b| vec_in(world.bodies[b].center_of_mass()))
             .collect();
         let max_temperature = sheet.totals().max_temperature;
+        let part_max_temperature = vec![max_temperature; parts.len()];
         let mut sim = Self {
+            parts,
+            part_max_temperature,
             scenario: scenario.clone(),
             sheet,
             integrator: scenario.integrator.build(scenario.time_step),
@@ -658,6 +672,16 @@ impl Simulation {
         }
         let totals = *self.sheet.totals();
         self.max_temperature = self.max_temperature.max(totals.max_temperature);
+        if self
+            .part_max_temperature
+            .iter()
+            .any(|&t| totals.max_temperature > t)
+        {
+            let theta = self.sheet.network().nodes().temperatures();
+            for (part, t) in self.parts.iter().zip(&mut self.part_max_temperature) {
+                *t = theta[part.nodes.clone()].iter().fold(*t, |m, &x| m.max(x));
+            }
+        }
         if !self
             .warnings
             .iter()
@@ -848,6 +872,26 @@ impl Simulation {
                 };
                 links.broken_counts(layers)
             },
+            sheets: self
+                .parts
+                .iter()
+                .zip(&self.part_max_temperature)
+                .map(|(part, &max_temperature_k)| SheetPartSummary {
+                    nodes: part.nodes.len(),
+                    links: part.links.len(),
+                    broken_links: links.intact()[part.links.clone()]
+                        .iter()
+                        .filter(|ok| !**ok)
+                        .count(),
+                    first_rupture_time_s: self
+                        .sheet
+                        .ruptures()
+                        .iter()
+                        .find(|r| part.links.contains(&(r.link as usize)))
+                        .map(|r| r.time),
+                    max_temperature_k,
+                })
+                .collect(),
             support_impulse_n_s: t.support_impulse,
             warnings: self.warnings.clone(),
             status: self.status,

@@ -122,6 +122,10 @@ pub struct Summary {
     /// a network file.
     #[serde(default)]
     pub broken_links_per_layer: Vec<usize>,
+    /// Each of a scenario's `[[sheets]]`, in order (empty without them;
+    /// always written, so that every results table has the column).
+    #[serde(default)]
+    pub sheets: Vec<SheetPartSummary>,
     /// The impulse the supports gave the sheet over the run, N·s: what held
     /// it against the links' pull and against bodies that met fixed nodes.
     #[serde(default)]
@@ -144,4 +148,19 @@ pub struct Summary {
     pub warnings: Vec<crate::Warning>,
     /// The scenario run, every default filled in.
     pub scenario: Option<Scenario>,
+}
+
+/// One of a scenario's `[[sheets]]` at the end of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SheetPartSummary {
+    /// Its nodes.
+    pub nodes: usize,
+    /// Its links.
+    pub links: usize,
+    /// Its broken links.
+    pub broken_links: usize,
+    /// Its first rupture, s (none if no link of it broke).
+    pub first_rupture_time_s: Option<f64>,
+    /// Its hottest node over the run, K.
+    pub max_temperature_k: f64,
 }

@@ -278,3 +278,133 @@ fn a_scenario_names_the_layer_key_it_refuses() {
     assert!(text.contains("`sheet.layer_spacing`"), "{text}");
     assert!(!text.contains("sheet.sheet"), "{text}");
 }
+
+/// Two sheets of a scenario file (`[[sheets]]`): a 21² sheet (0.75 mm
+/// links) on its edges and a free 11² patch of the same links 1 mm behind
+/// it, struck at 300 m/s for 40 µs.
+const TWO_SHEETS: &str = r#"
+name = "two-sheets"
+[[sheets]]
+grid = { nodes_per_side = 21, side = 0.015 }
+[[sheets]]
+grid = { nodes_per_side = 11, side = 0.0075 }
+centre = [0.0, 0.0, 1e-3]
+supports = []
+[[projectiles]]
+speed = 300.0
+[end]
+t_end = 40e-6
+stop_on_perforation = false
+"#;
+
+/// Nodes of the front sheet on the far side (larger z) of the back
+/// patch's node at the same place (the patch's node `(i, j)` is the
+/// sheet's `(i + 5, j + 5)`).
+fn through_the_patch(sim: &Simulation) -> usize {
+    let p = sim.sheet().network().nodes().positions();
+    let mut count = 0;
+    for j in 0..11 {
+        for i in 0..11 {
+            let front = p.get((i + 5) + 21 * (j + 5));
+            let back = p.get(441 + i + 11 * j);
+            count += usize::from(front.z > back.z);
+        }
+    }
+    count
+}
+
+#[test]
+fn the_sheets_of_a_file_are_posed_supported_and_kept_apart() {
+    let scenario = maille::scenario::parse(TWO_SHEETS, "two-sheets.toml".as_ref()).unwrap();
+    let mut sim = Simulation::new(&scenario).unwrap();
+    let nodes = sim.sheet().network().nodes();
+    assert_eq!(nodes.len(), 441 + 121);
+    // The patch's centre sits 1 mm behind the sheet's; the sheet is on its
+    // edges, the patch free.
+    assert!((nodes.position(441 + 60) - DVec3::new(0.0, 0.0, 1e-3)).length() < 1e-12);
+    assert!(nodes.position(220).length() < 1e-12);
+    let fixed = nodes.fixed();
+    assert_eq!(fixed[..441].iter().filter(|f| **f).count(), 80);
+    assert_eq!(fixed[441..].iter().filter(|f| **f).count(), 0);
+    let p0 = sim.sheet().momentum() + sim.projectile_momentum();
+    let (mut worst_p, mut worst_through) = (0.0f64, 0);
+    while sim.outcome().is_none() && sim.sheet().time() < 40e-6 {
+        sim.step().unwrap();
+        let p = sim.sheet().momentum() + sim.projectile_momentum();
+        let support = sim.sheet().totals().support_impulse;
+        worst_p = worst_p.max((p - p0 - support).length() / p0.length());
+        worst_through = worst_through.max(through_the_patch(&sim));
+    }
+    assert!(worst_p < 1e-9, "momentum off by {worst_p:e}");
+    assert_eq!(worst_through, 0, "front nodes went through the patch");
+    let summary = sim.summary();
+    let gap = summary.min_gap_m.expect("the sheets came near");
+    assert!((-1e-6..1e-6).contains(&gap), "closest gap {gap:e} m");
+    // (the 21² sheet alone, the same impact: 1.5e-3)
+    assert!(summary.energy_balance_error < 3e-3, "{summary:?}");
+    // One entry a sheet, which add up to the whole.
+    let parts = &summary.sheets;
+    assert_eq!(parts.len(), 2);
+    assert_eq!((parts[0].nodes, parts[1].nodes), (441, 121));
+    assert_eq!(parts[0].links + parts[1].links, summary.links);
+    assert_eq!(
+        parts[0].broken_links + parts[1].broken_links,
+        summary.broken_links
+    );
+    assert!(parts[0].max_temperature_k > 300.0, "{parts:?}");
+    assert!(parts[0].max_temperature_k <= summary.max_temperature_k);
+    let hottest = parts
+        .iter()
+        .map(|p| p.max_temperature_k)
+        .fold(0.0, f64::max);
+    assert_eq!(hottest, summary.max_temperature_k);
+    if summary.broken_links > 0 {
+        let first = parts.iter().filter_map(|p| p.first_rupture_time_s);
+        assert_eq!(
+            first.fold(f64::INFINITY, f64::min),
+            summary.first_rupture_time_s.unwrap()
+        );
+    }
+    // Written and read back, the file is the same scenario.
+    let text = maille::scenario::to_toml(&scenario);
+    let again = maille::scenario::parse(&text, "again.toml".as_ref()).unwrap();
+    assert_eq!(again, scenario);
+}
+
+#[test]
+fn bad_sheets_are_refused_by_name() {
+    let refused = |text: &str| {
+        let e = match maille::scenario::parse(text, "bad.toml".as_ref()) {
+            Err(e) => e,
+            Ok(s) => Simulation::new(&s).err().expect("refused"),
+        };
+        e.to_string()
+    };
+    let sheets = "[[sheets]]\ngrid = { nodes_per_side = 11, side = 0.0075 }\n";
+    let beside = refused(&format!("{sheets}[sheet]\nnodes_per_side = 21\n"));
+    assert!(
+        beside.contains("`sheet`") || beside.contains("sheet"),
+        "{beside}"
+    );
+    assert!(beside.contains("[[sheets]]"), "{beside}");
+    let supports = refused(&format!(
+        "{sheets}[[supports]]\nkind = \"corners\"\nradius = 1e-3\n"
+    ));
+    assert!(
+        supports.contains("supports") && supports.contains("sheets[k].supports"),
+        "{supports}"
+    );
+    let material = refused("[[sheets]]\nmaterial = { yield_stress = 1e8 }\n");
+    assert!(material.contains("material"), "{material}");
+    let normal = refused(&format!("{sheets}normal = [0.0, 0.0, 0.0]\n"));
+    assert!(normal.contains("sheets[0].normal"), "{normal}");
+    let grid = refused("[[sheets]]\ngrid = { nodes_per_side = 1 }\n");
+    assert!(grid.contains("sheets[0].grid.nodes_per_side"), "{grid}");
+    // Two sheets in the same place overlap: refused naming two nodes.
+    let overlap = refused(&format!("{sheets}{sheets}"));
+    assert!(overlap.contains("nodes 0 and 121"), "{overlap}");
+    let radii = refused(&format!(
+        "{sheets}[[sheets]]\ngrid = {{ nodes_per_side = 11, side = 0.0075, contact_radius = 1e-4 }}\ncentre = [0.0, 0.0, 0.01]\n"
+    ));
+    assert!(radii.contains("sheets[1].contact_radius"), "{radii}");
+}

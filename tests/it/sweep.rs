@@ -333,3 +333,67 @@ fn the_shipped_plans_read_and_each_reading_changes_one_choice() {
         );
     }
 }
+
+/// A sweep over a key of the second of two `[[sheets]]`: every case
+/// writes its row (the summary's `sheets` column is always there), each
+/// with both sheets' entries, and the patch's place changes the impact
+/// (the sphere's end speed differs).
+#[test]
+fn a_sweep_over_one_of_several_sheets_writes_every_row() {
+    let tmp = std::env::temp_dir().join(format!("maille-sweep-sheets-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).unwrap();
+    let plan_path = tmp.join("plan.toml");
+    std::fs::write(
+        &plan_path,
+        r#"
+[scenario]
+name = "sheets"
+[[scenario.sheets]]
+grid = { nodes_per_side = 15, side = 0.0105 }
+[[scenario.sheets]]
+grid = { nodes_per_side = 9, side = 0.006 }
+supports = []
+[[scenario.projectiles]]
+speed = 300.0
+[scenario.end]
+t_end = 20e-6
+stop_on_perforation = false
+[[axes]]
+key = "sheets.1.centre"
+values = [[0.0, 0.0, 1e-3], [0.0, 0.0, 2e-3]]
+"#,
+    )
+    .unwrap();
+    let out = tmp.join("out");
+    let run = maille()
+        .arg("sweep")
+        .arg(&plan_path)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let rows = table(&out);
+    assert_eq!(rows.len(), 2);
+    let mut r = csv::Reader::from_path(out.join("results.csv")).unwrap();
+    let headers = r.headers().unwrap().clone();
+    let at = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (sheets, speed) = (at("sheets"), at("final_velocity_m_s"));
+    let records: Vec<csv::StringRecord> = r.records().map(|rec| rec.unwrap()).collect();
+    let parts: Vec<serde_json::Value> = records
+        .iter()
+        .map(|rec| serde_json::from_str(&rec[sheets]).unwrap())
+        .collect();
+    for p in &parts {
+        let p = p.as_array().unwrap();
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[1]["nodes"], 81);
+    }
+    assert_ne!(records[0][speed], records[1][speed]);
+    let _ = std::fs::remove_dir_all(&tmp);
+}
