@@ -22,6 +22,7 @@ pub const OUTPUTS: &[&str] = &[
     "history.csv",
     "steps.csv",
     "summary.json",
+    "sheets.csv",
     "velocity.png",
     "temperature.png",
     "map_top.png",

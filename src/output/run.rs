@@ -1,11 +1,13 @@
-//! A finished run's files: `history.csv`, `steps.csv` and `summary.json`.
+//! A finished run's files: `history.csv`, `steps.csv`, `summary.json` and,
+//! with `[[sheets]]`, `sheets.csv`.
 
 use crate::error::{MailleError, Result};
 use crate::simulation::{RunOutput, write_steps};
 use std::path::Path;
 
 impl RunOutput {
-    /// Writes `history.csv` and `summary.json` into `dir` (created if needed).
+    /// Writes `history.csv`, `steps.csv`, `summary.json` and, with
+    /// `[[sheets]]`, `sheets.csv` into `dir` (created if needed).
     ///
     /// # Errors
     /// [`MailleError::Io`] or [`MailleError::Json`] if a file cannot be written.
@@ -21,6 +23,13 @@ impl RunOutput {
         self.history.write_csv(&mut w).map_err(io(&csv))?;
         std::io::Write::flush(&mut w).map_err(io(&csv))?;
         write_steps(&dir.join("steps.csv"), &self.steps)?;
+        if !self.history.sheets.is_empty() {
+            let csv = dir.join("sheets.csv");
+            let file = std::fs::File::create(&csv).map_err(io(&csv))?;
+            let mut w = std::io::BufWriter::new(file);
+            self.history.write_sheets_csv(&mut w).map_err(io(&csv))?;
+            std::io::Write::flush(&mut w).map_err(io(&csv))?;
+        }
         let json = dir.join("summary.json");
         super::write_json(&json, &self.summary)
     }

@@ -25,11 +25,30 @@ pub struct HistoryRow {
     pub ledger: EnergyLedger,
 }
 
+/// One of a scenario's `[[sheets]]` at a history row's time.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SheetHistoryRow {
+    /// Simulated time, s (a [`HistoryRow`]'s).
+    pub time: f64,
+    /// Which sheet, from 0 in the file's order.
+    pub sheet: usize,
+    /// Its ruptured links so far.
+    pub broken_links: usize,
+    /// Its highest node temperature, K.
+    pub max_temperature: f64,
+    /// Its mean node temperature, K.
+    pub mean_temperature: f64,
+}
+
 /// The rows of a run, in time order.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct History {
     /// The rows.
     pub rows: Vec<HistoryRow>,
+    /// With `[[sheets]]`, each sheet's row at each row's time, the sheets
+    /// in order (empty without them; `sheets.csv`).
+    #[serde(default)]
+    pub sheets: Vec<SheetHistoryRow>,
 }
 
 impl History {
@@ -47,6 +66,26 @@ released_at_rupture_j,contact_dissipation_j,damping_j,external_work_j,initial_en
         writeln!(out, "{}", Self::CSV_HEADER)?;
         for r in &self.rows {
             Self::write_row(&mut out, r)?;
+        }
+        Ok(())
+    }
+
+    /// The header of `sheets.csv`, with units.
+    pub const SHEETS_CSV_HEADER: &'static str =
+        "time_s,sheet,broken_links,max_temperature_k,mean_temperature_k";
+
+    /// Writes the sheets' rows ([`Self::sheets`]) as CSV.
+    ///
+    /// # Errors
+    /// the writer's I/O error.
+    pub fn write_sheets_csv(&self, mut out: impl std::io::Write) -> std::io::Result<()> {
+        writeln!(out, "{}", Self::SHEETS_CSV_HEADER)?;
+        for r in &self.sheets {
+            writeln!(
+                out,
+                "{:e},{},{},{:e},{:e}",
+                r.time, r.sheet, r.broken_links, r.max_temperature, r.mean_temperature
+            )?;
         }
         Ok(())
     }

@@ -12,7 +12,7 @@ mod summary;
 
 pub use batch::run_batch;
 pub use checkpoint::{CHECKPOINT_FORMAT, Checkpoint, StreamedFile};
-pub use history::{History, HistoryRow};
+pub use history::{History, HistoryRow, SheetHistoryRow};
 pub use projectiles::{body_shape, initial_pose, projectile_body, projectile_shape, scene_body};
 pub use simulation::{RunOutput, SheetSnapshot, Simulation, StepRecord, write_steps};
 pub use summary::{Outcome, RunStatus, SheetPartSummary, Summary};

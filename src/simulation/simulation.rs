@@ -969,8 +969,22 @@ impl Simulation {
         };
         if self.history.rows.last().is_some_and(|r| r.time == row.time) {
             self.history.rows.pop();
+            let keep = self.history.sheets.len().saturating_sub(self.parts.len());
+            self.history.sheets.truncate(keep);
         }
         self.history.rows.push(row);
+        let network = self.sheet.network();
+        let (theta, intact) = (network.nodes().temperatures(), network.links().intact());
+        for (k, part) in self.parts.iter().enumerate() {
+            let t = &theta[part.nodes.clone()];
+            self.history.sheets.push(super::history::SheetHistoryRow {
+                time: row.time,
+                sheet: k,
+                broken_links: intact[part.links.clone()].iter().filter(|ok| !**ok).count(),
+                max_temperature: t.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                mean_temperature: t.iter().sum::<f64>() / t.len().max(1) as f64,
+            });
+        }
         self.take_snapshot();
     }
 

@@ -365,6 +365,21 @@ fn the_sheets_of_a_file_are_posed_supported_and_kept_apart() {
             summary.first_rupture_time_s.unwrap()
         );
     }
+    // The history has each sheet's row at each row's time; its last rows
+    // are the summary's.
+    let history = sim.history();
+    assert_eq!(history.sheets.len(), 2 * history.rows.len());
+    for (row, pair) in history.rows.iter().zip(history.sheets.chunks(2)) {
+        assert_eq!((pair[0].time, pair[1].time), (row.time, row.time));
+        assert_eq!((pair[0].sheet, pair[1].sheet), (0, 1));
+        assert_eq!(
+            pair[0].broken_links + pair[1].broken_links,
+            row.broken_links
+        );
+    }
+    let last = &history.sheets[history.sheets.len() - 2..];
+    assert_eq!(last[1].broken_links, parts[1].broken_links);
+    assert!(last[0].max_temperature <= parts[0].max_temperature_k);
     // Written and read back, the file is the same scenario.
     let text = maille::scenario::to_toml(&scenario);
     let again = maille::scenario::parse(&text, "again.toml".as_ref()).unwrap();
@@ -407,4 +422,38 @@ fn bad_sheets_are_refused_by_name() {
         "{sheets}[[sheets]]\ngrid = {{ nodes_per_side = 11, side = 0.0075, contact_radius = 1e-4 }}\ncentre = [0.0, 0.0, 0.01]\n"
     ));
     assert!(radii.contains("sheets[1].contact_radius"), "{radii}");
+}
+
+/// `maille run` on a file of two sheets writes `sheets.csv`: a header and
+/// each sheet's row at each history row's time.
+#[test]
+fn a_run_of_two_sheets_writes_their_history() {
+    let dir = std::env::temp_dir().join(format!("maille-two-sheets-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("two-sheets.toml");
+    std::fs::write(&file, TWO_SHEETS.replace("t_end = 40e-6", "t_end = 10e-6")).unwrap();
+    let out = dir.join("out");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_maille"))
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let sheets = std::fs::read_to_string(out.join("sheets.csv")).unwrap();
+    let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    let mut lines = sheets.lines();
+    assert_eq!(
+        lines.next(),
+        Some("time_s,sheet,broken_links,max_temperature_k,mean_temperature_k")
+    );
+    assert_eq!(lines.count(), 2 * (history.lines().count() - 1));
+    let _ = std::fs::remove_dir_all(&dir);
 }
