@@ -503,16 +503,7 @@ fn drive(
     }
     let summary = sim.summary();
     maille::output::write_json(&dir.join("summary.json"), &summary)?;
-    if !sim.history().sheets.is_empty() {
-        let path = dir.join("sheets.csv");
-        let mut out = std::io::BufWriter::new(
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-        );
-        sim.history()
-            .write_sheets_csv(&mut out)
-            .and_then(|()| std::io::Write::flush(&mut out))
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
+    maille::output::write_sheets_csv(dir, sim.history())?;
     // A run that reached its end needs no checkpoint; an interrupted one
     // keeps its last, for `maille resume`.
     if summary.status != RunStatus::Interrupted && checkpoint_path.exists() {

@@ -3,7 +3,7 @@
 //! stage that uses it is the sheet's (`sheet/self_contact.rs`).
 
 use super::PairGrid;
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 use std::ops::Range;
 
 /// No body holds the node.
@@ -19,6 +19,10 @@ pub(crate) struct SelfContact {
     /// the entries of `held_list` are set.
     pub(crate) held: Vec<u32>,
     held_list: Vec<u32>,
+    /// Each body's pose at the step's end (rotation, translation) and its
+    /// box there, for the stage's test of a node pushed into a body
+    /// (kept between steps, so that no step allocates).
+    pub(crate) body_poses: Vec<(DQuat, DVec3, DVec3, DVec3)>,
     /// Listed pairs tested in the narrow phase, since the start.
     pub(crate) pairs_tested: u64,
     /// Pairs the narrow phase found within `1.25·2r`, since the start.
@@ -34,6 +38,7 @@ impl SelfContact {
             near: Vec::new(),
             held: vec![FREE; positions.len()],
             held_list: Vec::new(),
+            body_poses: Vec::new(),
             pairs_tested: 0,
             pairs_near: 0,
         }

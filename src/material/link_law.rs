@@ -45,6 +45,17 @@ impl LinkLawKind {
             Self::Hookean => Hookean::strain(stretch_sq),
         }
     }
+
+    /// `κ`, the Cauchy stress per unit `S` at strain `strain` (see
+    /// [`LinkLaw::cauchy_factor_sq`]).
+    pub fn cauchy_factor(self, strain: f64) -> f64 {
+        match self {
+            Self::GreenLagrange => {
+                GreenLagrange::cauchy_factor_sq(GreenLagrange::stretch_sq(strain)).sqrt()
+            }
+            Self::Hookean => Hookean::cauchy_factor_sq(Hookean::stretch_sq(strain)).sqrt(),
+        }
+    }
 }
 
 /// A tension-only link law, as the link update needs it. All functions take

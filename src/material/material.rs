@@ -134,6 +134,13 @@ impl Material {
         }
         Ok(())
     }
+
+    /// On the stretch reading ([`Self::rupture_stretch`] set), the strain
+    /// of the link law at which a link ruptures, `strain((1 + e)²)`.
+    pub fn rupture_strain_on_stretch(&self) -> Option<f64> {
+        self.rupture_stretch
+            .map(|e| self.law.strain((1.0 + e) * (1.0 + e)))
+    }
 }
 
 /// Which parts of the model a run computes. Everything is on by default: the

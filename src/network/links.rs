@@ -82,14 +82,20 @@ impl Links {
     /// order: per layer for a layered grid (`SquareGrid::layers`, whose
     /// layers' links follow each other), `[broken_count]` for one.
     pub fn broken_counts(&self, parts: usize) -> Vec<usize> {
-        self.intact
-            .chunks(self.intact.len().div_ceil(parts.max(1)).max(1))
-            .map(|c| c.iter().filter(|ok| !**ok).count())
+        let run = self.intact.len().div_ceil(parts.max(1)).max(1);
+        (0..self.intact.len())
+            .step_by(run)
+            .map(|start| self.broken_in(start..(start + run).min(self.intact.len())))
             .collect()
+    }
+
+    /// Ruptured links among `links` (a range of link indices).
+    pub fn broken_in(&self, links: std::ops::Range<usize>) -> usize {
+        self.intact[links].iter().filter(|&&ok| !ok).count()
     }
 
     /// Number of ruptured links.
     pub fn broken_count(&self) -> usize {
-        self.intact.iter().filter(|&&ok| !ok).count()
+        self.broken_in(0..self.intact.len())
     }
 }

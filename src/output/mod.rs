@@ -7,6 +7,8 @@
 pub mod plot;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
 mod run;
+#[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
+pub use run::write_sheets_csv;
 #[cfg(feature = "vtk")]
 pub mod vtk;
 

@@ -358,7 +358,7 @@ impl Default for SheetPart {
 }
 
 impl SheetPart {
-    /// The pose of the grid (module docs of [`SheetPart::normal`]).
+    /// The pose of the grid (see [`SheetPart::normal`]).
     ///
     /// # Errors
     /// [`MailleError::InvalidParameter`] for a zero normal.
@@ -532,6 +532,65 @@ impl Scenario {
         self.validate_bodies()?;
         self.validate_attachments()?;
         self.validate_run()
+    }
+
+    /// `[[sheets]]`: at most 16, each grid and pose valid, and none of
+    /// the one-sheet keys beside them.
+    fn validate_sheets(&self) -> Result<()> {
+        let refuse = |name: &str, value: String, allowed: &'static str| {
+            Err(MailleError::InvalidParameter {
+                name: name.into(),
+                value,
+                allowed,
+            })
+        };
+        if self.network_file.is_some() {
+            return refuse(
+                "network_file",
+                "given beside [[sheets]]".into(),
+                "a network file or [[sheets]], not both",
+            );
+        }
+        if self.sheet != SquareGrid::paper() {
+            return refuse(
+                "sheet",
+                "given beside [[sheets]] (or set by --nodes)".into(),
+                "no [sheet] table beside [[sheets]]: each sheet has its own grid (sheets[k].grid)",
+            );
+        }
+        if self.supports != [Supports::Edges {}] {
+            return refuse(
+                "supports",
+                "given beside [[sheets]]".into(),
+                "no top-level supports beside [[sheets]]: each sheet has its own (sheets[k].supports)",
+            );
+        }
+        if self.sheets.len() > 16 {
+            return refuse(
+                "sheets",
+                format!("{} sheets", self.sheets.len()),
+                "1 to 16 sheets",
+            );
+        }
+        for (k, part) in self.sheets.iter().enumerate() {
+            part.grid
+                .validate()
+                .map_err(|e| prefix(&format!("sheets[{k}].grid."), e))?;
+            bounded_vector(
+                format!("sheets[{k}].centre"),
+                part.centre,
+                1e3,
+                "three finite numbers, each at most 1e3 m in size",
+            )?;
+            if !(part.normal.is_finite() && part.normal.length() > 1e-9) {
+                return refuse(
+                    &format!("sheets[{k}].normal"),
+                    crate::error::shown_vector(part.normal),
+                    "a finite, non-zero vector",
+                );
+            }
+        }
+        Ok(())
     }
 
     /// The sheet (unless a network file gives it), the material, the step
@@ -801,67 +860,6 @@ fn length(name: String, value: f64) -> Result<f64> {
 }
 
 /// Puts `table` in front of the parameter's name of an error.
-impl Scenario {
-    /// `[[sheets]]`: at most 16, each grid and pose valid, and none of
-    /// the one-sheet keys beside them.
-    fn validate_sheets(&self) -> Result<()> {
-        let refuse = |name: &str, value: String, allowed: &'static str| {
-            Err(MailleError::InvalidParameter {
-                name: name.into(),
-                value,
-                allowed,
-            })
-        };
-        if self.network_file.is_some() {
-            return refuse(
-                "network_file",
-                "given beside [[sheets]]".into(),
-                "a network file or [[sheets]], not both",
-            );
-        }
-        if self.sheet != SquareGrid::paper() {
-            return refuse(
-                "sheet",
-                "given beside [[sheets]] (or set by --nodes)".into(),
-                "no [sheet] table beside [[sheets]]: each sheet has its own grid (sheets[k].grid)",
-            );
-        }
-        if self.supports != [Supports::Edges {}] {
-            return refuse(
-                "supports",
-                "given beside [[sheets]]".into(),
-                "no top-level supports beside [[sheets]]: each sheet has its own (sheets[k].supports)",
-            );
-        }
-        if self.sheets.len() > 16 {
-            return refuse(
-                "sheets",
-                format!("{} sheets", self.sheets.len()),
-                "1 to 16 sheets",
-            );
-        }
-        for (k, part) in self.sheets.iter().enumerate() {
-            part.grid
-                .validate()
-                .map_err(|e| prefix(&format!("sheets[{k}].grid."), e))?;
-            bounded_vector(
-                format!("sheets[{k}].centre"),
-                part.centre,
-                1e3,
-                "three finite numbers, each at most 1e3 m in size",
-            )?;
-            if !(part.normal.is_finite() && part.normal.length() > 1e-9) {
-                return refuse(
-                    &format!("sheets[{k}].normal"),
-                    crate::error::shown_vector(part.normal),
-                    "a finite, non-zero vector",
-                );
-            }
-        }
-        Ok(())
-    }
-}
-
 fn prefix(table: &str, e: MailleError) -> MailleError {
     match e {
         MailleError::InvalidParameter {

@@ -74,7 +74,7 @@ struct Push<'a> {
     bodies: &'a mut [ContactBody],
     /// Each body's pose at the step's end (rotation, translation) and its
     /// box there, as the bodies' projection left them.
-    body_poses: Vec<(DQuat, DVec3, DVec3, DVec3)>,
+    body_poses: &'a [(DQuat, DVec3, DVec3, DVec3)],
     rest: &'a mut Rest,
     gravity: DVec3,
     dt: f64,
@@ -210,21 +210,19 @@ impl Sheet {
         for (c, &body) in self.contact.hits().iter().zip(self.contact.hit_bodies()) {
             sc.hold(self.candidates[*c as usize].node, body);
         }
-        let body_poses = bodies
-            .iter()
-            .map(|b| {
-                let (r, t, _) = b.predicted_pose(b.linvel, b.angvel, dt);
-                let (lo, hi) = b.world_aabb(r, t);
-                (r, t, lo, hi)
-            })
-            .collect();
+        sc.body_poses.clear();
+        sc.body_poses.extend(bodies.iter().map(|b| {
+            let (r, t, _) = b.predicted_pose(b.linvel, b.angvel, dt);
+            let (lo, hi) = b.world_aabb(r, t);
+            (r, t, lo, hi)
+        }));
         let mut push = Push {
             nodes: &mut self.state.network.nodes,
             force: &self.state.force,
             held: &mut sc.held,
             supports: &mut self.state.supports,
             bodies,
-            body_poses,
+            body_poses: &sc.body_poses,
             rest: &mut self.execution.rest,
             gravity: self.state.gravity,
             dt,

@@ -480,10 +480,10 @@ impl Sheet {
             yield_floor_sq: floor * floor,
             theta0: m.initial_temperature,
             flow_rate_dt: if plastic { m.flow_rate * dt } else { 0.0 },
-            rupture_strain: match (s.rupture, m.rupture_stretch) {
+            rupture_strain: match (s.rupture, m.rupture_strain_on_stretch()) {
                 (false, _) => f64::INFINITY,
                 (true, None) => m.rupture_plastic_strain,
-                (true, Some(e)) => m.law.strain((1.0 + e) * (1.0 + e)),
+                (true, Some(e)) => e,
             },
             rupture_on_strain: m.rupture_stretch.is_some(),
             conductivity_dt: if conduct { m.conductivity * dt } else { 0.0 },

@@ -28,6 +28,7 @@ pub(super) fn build_sheet(scenario: &Scenario) -> Result<BuiltSheet> {
             )?,
             None => scenario.sheet.build()?,
         };
+        // (a grid's build carries its radius; a network file's does not)
         if let Some(r) = scenario.sheet.contact_radius {
             network = network.with_contact_radius(r);
         }
@@ -93,7 +94,7 @@ pub(super) struct BuiltSheet {
 
 /// Where one of a scenario's `[[sheets]]` is in the sheet: its nodes and
 /// its links.
-#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug)]
 pub(crate) struct PartRange {
     pub(crate) nodes: std::ops::Range<usize>,
     pub(crate) links: std::ops::Range<usize>,
@@ -109,19 +110,14 @@ fn join_sheets(scenario: &Scenario) -> Result<(crate::network::Network, Vec<u32>
     let mut fixed = Vec::new();
     let mut offset = 0u32;
     for (k, part) in scenario.sheets.iter().enumerate() {
-        let key = format!("sheets[{k}]");
+        // (the normal was checked with the scenario; the grid's build
+        // carries its contact radius)
         let flat = part.grid.build()?;
-        let mut network = part.grid.build_at(
-            part.pose()
-                .map_err(|e| keyed_as(e, &format!("{key}.normal")))?,
-        )?;
+        let mut network = part.grid.build_at(part.pose()?)?;
         for (j, s) in part.supports.iter().enumerate() {
-            let selection = select(&flat, s, &format!("{key}.supports[{j}]"))?;
+            let selection = select(&flat, s, &format!("sheets[{k}].supports[{j}]"))?;
             network.fix(&selection);
             fixed.extend(selection.indices().iter().map(|&i| i + offset));
-        }
-        if let Some(r) = part.grid.contact_radius {
-            network = network.with_contact_radius(r);
         }
         let (n, m) = (network.nodes().len(), network.links().len());
         ranges.push(PartRange {
@@ -133,18 +129,6 @@ fn join_sheets(scenario: &Scenario) -> Result<(crate::network::Network, Vec<u32>
         parts.push(network);
     }
     Ok((crate::network::Network::join(&parts)?, fixed, ranges))
-}
-
-/// `e` named `name` (an invalid parameter's own name replaced).
-fn keyed_as(e: MailleError, name: &str) -> MailleError {
-    match e {
-        MailleError::InvalidParameter { value, allowed, .. } => MailleError::InvalidParameter {
-            name: name.into(),
-            value,
-            allowed,
-        },
-        e => e,
-    }
 }
 
 /// What the start changes of what was asked (threads clamped), and a fixed

@@ -879,10 +879,7 @@ impl Simulation {
                 .map(|(part, &max_temperature_k)| SheetPartSummary {
                     nodes: part.nodes.len(),
                     links: part.links.len(),
-                    broken_links: links.intact()[part.links.clone()]
-                        .iter()
-                        .filter(|ok| !**ok)
-                        .count(),
+                    broken_links: links.broken_in(part.links.clone()),
                     first_rupture_time_s: self
                         .sheet
                         .ruptures()
@@ -974,13 +971,13 @@ impl Simulation {
         }
         self.history.rows.push(row);
         let network = self.sheet.network();
-        let (theta, intact) = (network.nodes().temperatures(), network.links().intact());
+        let theta = network.nodes().temperatures();
         for (k, part) in self.parts.iter().enumerate() {
             let t = &theta[part.nodes.clone()];
             self.history.sheets.push(super::history::SheetHistoryRow {
                 time: row.time,
                 sheet: k,
-                broken_links: intact[part.links.clone()].iter().filter(|ok| !**ok).count(),
+                broken_links: network.links().broken_in(part.links.clone()),
                 max_temperature: t.iter().copied().fold(f64::NEG_INFINITY, f64::max),
                 mean_temperature: t.iter().sum::<f64>() / t.len().max(1) as f64,
             });

@@ -358,13 +358,13 @@ fn the_sheets_of_a_file_are_posed_supported_and_kept_apart() {
         .map(|p| p.max_temperature_k)
         .fold(0.0, f64::max);
     assert_eq!(hottest, summary.max_temperature_k);
-    if summary.broken_links > 0 {
-        let first = parts.iter().filter_map(|p| p.first_rupture_time_s);
-        assert_eq!(
-            first.fold(f64::INFINITY, f64::min),
-            summary.first_rupture_time_s.unwrap()
-        );
-    }
+    // The sphere tears the front sheet: its first rupture is the run's.
+    assert!(summary.broken_links > 0, "{summary:?}");
+    let first = parts.iter().filter_map(|p| p.first_rupture_time_s);
+    assert_eq!(
+        first.fold(f64::INFINITY, f64::min),
+        summary.first_rupture_time_s.unwrap()
+    );
     // The history has each sheet's row at each row's time; its last rows
     // are the summary's.
     let history = sim.history();
@@ -397,10 +397,7 @@ fn bad_sheets_are_refused_by_name() {
     };
     let sheets = "[[sheets]]\ngrid = { nodes_per_side = 11, side = 0.0075 }\n";
     let beside = refused(&format!("{sheets}[sheet]\nnodes_per_side = 21\n"));
-    assert!(
-        beside.contains("`sheet`") || beside.contains("sheet"),
-        "{beside}"
-    );
+    assert!(beside.contains("`sheet`"), "{beside}");
     assert!(beside.contains("[[sheets]]"), "{beside}");
     let supports = refused(&format!(
         "{sheets}[[supports]]\nkind = \"corners\"\nradius = 1e-3\n"

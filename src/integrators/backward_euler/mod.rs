@@ -72,7 +72,6 @@ use crate::sheet::Sheet;
 use booking::{StepEnergies, push_bodies};
 use links::LinkData;
 use start::Start;
-use step_control::solve_step;
 use system::System;
 
 /// The backward Euler integrator for large steps (see the module's docs).
@@ -137,7 +136,7 @@ impl Integrator for BackwardEuler {
         let system = self.system.as_mut().expect("built above");
         let start = Start::of(sheet);
         let mut data = LinkData::of(sheet);
-        let solved = cut_to_rupture(
+        let solved = rupture::cut_to_rupture(
             &self.settings,
             system,
             sheet,
@@ -182,42 +181,6 @@ impl Integrator for BackwardEuler {
                 ..Default::default()
             },
         })
-    }
-}
-
-/// [`solve_step`] from `dt` (s), then again shorter while a link would
-/// rupture before the step's last `rupture_window` (`rupture.rs`), at most
-/// [`rupture::MAX_CUTS`] times and never below `min_step`; each cut counts
-/// as a rejected attempt.
-fn cut_to_rupture<'a>(
-    settings: &BackwardEulerSettings,
-    system: &mut System,
-    sheet: &'a Sheet,
-    bodies: &'a [ContactBody],
-    start: &Start,
-    data: &mut LinkData<'a>,
-    mut dt: f64,
-) -> Result<step_control::Solved> {
-    let window = settings.rupture_window;
-    let (mut cuts, mut evaluations) = (0, 0);
-    loop {
-        let mut solved = solve_step(settings, system, sheet, bodies, start, data, dt)?;
-        solved.rejected += cuts;
-        evaluations += solved.force_evaluations;
-        solved.force_evaluations = evaluations;
-        let shorter = (window < 1.0 && cuts < rupture::MAX_CUTS)
-            .then(|| rupture::first_rupture(sheet, &solved.x, solved.dt))
-            .flatten()
-            .filter(|&f| f < 1.0 - window)
-            .map(|f| solved.dt * f / (1.0 - 0.5 * window))
-            .filter(|&shorter| shorter >= settings.min_step);
-        match shorter {
-            Some(shorter) => {
-                dt = shorter;
-                cuts += 1;
-            }
-            None => return Ok(solved),
-        }
     }
 }
 

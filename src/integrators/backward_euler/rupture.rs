@@ -26,6 +26,13 @@
 //! step may then end just before the event, and the next step cuts to it
 //! in turn.
 
+use super::BackwardEulerSettings;
+use super::links::LinkData;
+use super::start::Start;
+use super::step_control::{Solved, solve_step};
+use super::system::System;
+use crate::contact::ContactBody;
+use crate::error::Result;
 use crate::material::flow_rule::{Softening, mseis_zohdi2011_update};
 use crate::sheet::Sheet;
 use glam::DVec3;
@@ -33,11 +40,48 @@ use glam::DVec3;
 /// Cut-backs a step takes at most; past them the step is taken as it is.
 pub(super) const MAX_CUTS: u32 = 8;
 
+/// [`solve_step`] from `dt` (s), then again shorter while a link would
+/// rupture before the step's last `rupture_window` (module docs), at most
+/// [`MAX_CUTS`] times and never below `min_step`; each cut counts
+/// as a rejected attempt.
+pub(super) fn cut_to_rupture<'a>(
+    settings: &BackwardEulerSettings,
+    system: &mut System,
+    sheet: &'a Sheet,
+    bodies: &'a [ContactBody],
+    start: &Start,
+    data: &mut LinkData<'a>,
+    mut dt: f64,
+) -> Result<Solved> {
+    let window = settings.rupture_window;
+    let (mut cuts, mut evaluations) = (0, 0);
+    loop {
+        let mut solved = solve_step(settings, system, sheet, bodies, start, data, dt)?;
+        solved.rejected += cuts;
+        evaluations += solved.force_evaluations;
+        solved.force_evaluations = evaluations;
+        let shorter = (window < 1.0 && cuts < MAX_CUTS)
+            .then(|| first_rupture(sheet, &solved.x, solved.dt))
+            .flatten()
+            .filter(|&f| f < 1.0 - window)
+            .map(|f| solved.dt * f / (1.0 - 0.5 * window))
+            .filter(|&shorter| shorter >= settings.min_step);
+        match shorter {
+            Some(shorter) => {
+                dt = shorter;
+                cuts += 1;
+            }
+            None => return Ok(solved),
+        }
+    }
+}
+
 /// Where in the step `dt` (s) ending at `x` the first link would rupture,
 /// as a fraction `f ∈ [0, 1]` of it (module docs); `None` if none would.
 pub(super) fn first_rupture(sheet: &Sheet, x: &[DVec3], dt: f64) -> Option<f64> {
     let switches = sheet.switches();
-    if !switches.rupture {
+    // (the kernel ruptures a link only while it flows)
+    if !(switches.rupture && switches.plasticity && dt > 0.0) {
         return None;
     }
     let m = sheet.material();
@@ -45,14 +89,7 @@ pub(super) fn first_rupture(sheet: &Sheet, x: &[DVec3], dt: f64) -> Option<f64> 
     let links = network.links();
     let theta = network.nodes().temperatures();
     let softening = Softening::new(m.yield_stress, m.thermal_softening, m.initial_temperature);
-    let rate = if switches.plasticity && dt > 0.0 {
-        m.flow_rate
-    } else {
-        0.0
-    };
-    let rupture_strain = m
-        .rupture_stretch
-        .map(|e| m.law.strain((1.0 + e) * (1.0 + e)));
+    let rupture_strain = m.rupture_strain_on_stretch();
     let (ends, rest, old_strain, old_plastic, intact) = (
         links.ends(),
         links.rest_lengths(),
@@ -70,16 +107,19 @@ pub(super) fn first_rupture(sheet: &Sheet, x: &[DVec3], dt: f64) -> Option<f64> 
         let stretch_sq = (x[b] - x[a]).length_squared() / (rest[l] * rest[l]);
         let strain = m.law.strain(stretch_sq);
         let flow = 0.5 * (old_strain[l] + strain);
-        let kappa = match m.law {
-            crate::material::LinkLawKind::GreenLagrange => (2.0 * flow + 1.0).max(0.0).sqrt(),
-            crate::material::LinkLawKind::Hookean => 1.0,
-        };
+        let kappa = m.law.cauchy_factor(flow);
         let ep0 = old_plastic[l];
         let yield_stress = softening.yield_stress(0.5 * (theta[a] + theta[b]));
-        let ep1 =
-            mseis_zohdi2011_update(m.youngs_modulus, rate, yield_stress, flow, kappa, ep0, dt);
+        let ep1 = mseis_zohdi2011_update(
+            m.youngs_modulus,
+            m.flow_rate,
+            yield_stress,
+            flow,
+            kappa,
+            ep0,
+            dt,
+        );
         if ep1 <= ep0 {
-            // (the kernel ruptures a link only while it flows)
             continue;
         }
         let f = match rupture_strain {
