@@ -6,7 +6,7 @@ use crate::folder::RunFolder;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use maille::fingerprint::Fnv1a;
-use maille::output::plot::{MapView, history_png, temperature_map_png};
+use maille::output::plot::{MapView, history_png, sheet_maps_png, temperature_map_png};
 use maille::output::vtk::VtkSeries;
 use maille::scenario::Scenario;
 use maille::simulation::{
@@ -577,6 +577,10 @@ pub fn case_pictures(f: &Finished) -> Result<()> {
             MapView::Oblique,
             (760, 640),
         )?;
+        if f.summary.sheets.len() > 1 {
+            let counts: Vec<usize> = f.summary.sheets.iter().map(|p| p.nodes).collect();
+            sheet_maps_png(&f.dir, name, &f.network, s, &counts)?;
+        }
     }
     Ok(())
 }

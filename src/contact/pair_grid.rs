@@ -176,7 +176,7 @@ impl PairGrid {
 
     /// Whether the topology exempts `(i, j)`: linked, or both linked to a
     /// common node.
-    fn exempt(&self, i: usize, j: usize) -> bool {
+    pub(crate) fn exempt(&self, i: usize, j: usize) -> bool {
         self.exempt[self.start[i] as usize..self.start[i + 1] as usize]
             .binary_search(&(j as u32))
             .is_ok()

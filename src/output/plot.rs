@@ -493,6 +493,92 @@ pub fn temperature_map_png(
     Ok(info)
 }
 
+/// The temperature map from above of each sheet of a run of several
+/// (`nodes_per_sheet`: each sheet's node count, in order, as the summary's
+/// `sheets` gives them; they are consecutive in `network`), each on its own
+/// colour scale, written as `map_top_sheet{k}.png` (`k` from 1) in `dir`.
+/// Returns each file written with its map's scale.
+///
+/// # Errors
+/// [`MailleError::InvalidParameter`] naming `sheets` if the counts do not
+/// add up to the network's nodes; [`MailleError::Io`] if a picture cannot
+/// be drawn or written.
+pub fn sheet_maps_png(
+    dir: &Path,
+    title: &str,
+    network: &crate::network::Network,
+    snapshot: &crate::simulation::SheetSnapshot,
+    nodes_per_sheet: &[usize],
+) -> Result<Vec<(std::path::PathBuf, MapInfo)>> {
+    let total: usize = nodes_per_sheet.iter().sum();
+    if total != network.nodes().len() || snapshot.temperatures.len() != total {
+        return Err(MailleError::InvalidParameter {
+            name: "sheets".into(),
+            value: format!(
+                "{total} nodes over {} sheets, the network's {} and the snapshot's {}",
+                nodes_per_sheet.len(),
+                network.nodes().len(),
+                snapshot.temperatures.len()
+            ),
+            allowed: "each sheet's node count, adding up to the network's",
+        });
+    }
+    let mut written = Vec::new();
+    let mut first = 0;
+    for (k, &count) in nodes_per_sheet.iter().enumerate() {
+        let nodes = first..first + count;
+        first += count;
+        let (part, part_snapshot) = sheet_part(network, snapshot, nodes)?;
+        let path = dir.join(format!("map_top_sheet{}.png", k + 1));
+        let info = temperature_map_png(
+            &path,
+            &format!("{title}, sheet {}", k + 1),
+            &part,
+            &part_snapshot,
+            MapView::Top,
+            (760, 640),
+        )?;
+        written.push((path, info));
+    }
+    Ok(written)
+}
+
+/// The nodes `nodes` of `network` and the links between them (in order),
+/// at their reference positions, and `snapshot`'s part of them.
+fn sheet_part(
+    network: &crate::network::Network,
+    snapshot: &crate::simulation::SheetSnapshot,
+    nodes: std::ops::Range<usize>,
+) -> Result<(crate::network::Network, crate::simulation::SheetSnapshot)> {
+    let n = network.nodes();
+    let mut part_nodes = crate::network::Nodes::default();
+    for i in nodes.clone() {
+        part_nodes.push(
+            n.reference_positions()[i],
+            n.masses()[i],
+            n.temperatures()[i],
+        );
+    }
+    let mut part_links = crate::network::Links::default();
+    let mut intact = Vec::new();
+    let offset = nodes.start as u32;
+    let inside = |k: u32| nodes.contains(&(k as usize));
+    for (l, &[a, b]) in network.links().ends().iter().enumerate() {
+        if inside(a) && inside(b) {
+            part_links.push(a - offset, b - offset, network.links().areas()[l]);
+            intact.push(snapshot.intact[l]);
+        }
+    }
+    let part = crate::network::Network::new(part_nodes, part_links)?;
+    let part_snapshot = crate::simulation::SheetSnapshot {
+        time: snapshot.time,
+        positions: snapshot.positions[nodes.clone()].to_vec(),
+        temperatures: snapshot.temperatures[nodes].to_vec(),
+        intact,
+    };
+    Ok((part, part_snapshot))
+}
+
 /// The colour scale: a bar with ticks in kelvin.
 fn colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,

@@ -41,7 +41,7 @@
 use super::Sheet;
 use super::rest::Rest;
 use super::state::{ExternalTerms, Supports};
-use crate::contact::{ContactBody, FREE, SelfContact};
+use crate::contact::{ContactBody, FREE, PairGrid, SelfContact};
 use crate::error::{MailleError, Result};
 use crate::network::{Nodes, Vec3s};
 use glam::{DMat3, DQuat, DVec3};
@@ -107,6 +107,20 @@ impl Sheet {
             pairs_tested: s.pairs_tested,
             pairs_near: s.pairs_near,
         })
+    }
+
+    /// The self contact's broad phase (its contact distance `2r` and its
+    /// exemptions), for the large step's own pairs; `None` with it off.
+    #[cfg_attr(not(feature = "large-step"), allow(dead_code))]
+    pub(crate) fn self_contact_grid(&self) -> Option<&PairGrid> {
+        self.self_contact.as_ref().map(|s| &s.grid)
+    }
+
+    /// Lowers the smallest contact gap seen (see [`Self::min_contact_gap`])
+    /// to `gap` (m), for an integrator that keeps the pairs apart itself.
+    #[cfg_attr(not(feature = "large-step"), allow(dead_code))]
+    pub(crate) fn lower_contact_gap(&mut self, gap: f64) {
+        self.state.totals.lower_contact_gap(gap);
     }
 
     /// The contact radius `r` of every node, m, if contact between the

@@ -6,6 +6,7 @@
 
 use maille::MailleError;
 use maille::glam::DVec3;
+use maille::integrators::{BackwardEulerSettings, IntegratorSettings};
 use maille::material::{Material, ModelSwitches};
 use maille::network::SquareGrid;
 use maille::scenario::{EndConditions, ProjectileShape, Scenario, SupportCase};
@@ -91,6 +92,11 @@ fn two_stacked_sheets_struck_at_300_m_s_stay_apart_and_keep_momentum() {
 /// rod (radius 0.3 mm, along y) at 30 m/s: its halves wrap round the rod
 /// and meet behind it.
 fn fold_over_a_rod(self_contact: bool) -> Simulation {
+    fold_over_a_rod_with(self_contact, None)
+}
+
+/// The same, with the integrator `integrator` (default: explicit).
+fn fold_over_a_rod_with(self_contact: bool, integrator: Option<IntegratorSettings>) -> Simulation {
     let mut s = Scenario::paper(SupportCase::Edges, 30.0);
     s.name = "fold".into();
     s.sheet = SquareGrid {
@@ -106,6 +112,10 @@ fn fold_over_a_rod(self_contact: bool) -> Simulation {
     };
     rod.mass = 1.0;
     rod.orientation = DVec3::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0);
+    if let Some(integrator) = integrator {
+        s.integrator = integrator;
+        s.record_interval = 20e-6;
+    }
     s.end = EndConditions {
         t_end: 0.5e-3,
         stop_on_perforation: false,
@@ -117,6 +127,16 @@ fn fold_over_a_rod(self_contact: bool) -> Simulation {
         sim.step().unwrap();
     }
     sim
+}
+
+/// Nodes of the sheet's `x < 0` half on the far side (larger x) of their
+/// mirror image in the other half: the halves crossed behind the rod.
+fn crossed(sim: &Simulation, n: usize) -> usize {
+    let p = sim.sheet().network().nodes().positions();
+    (0..n)
+        .flat_map(|j| (0..n / 2).map(move |i| (i + n * j, n - 1 - i + n * j)))
+        .filter(|&(a, b)| p.get(a).x > p.get(b).x)
+        .count()
 }
 
 /// The smallest distance between two nodes at least three grid steps
@@ -156,6 +176,57 @@ fn a_sheet_folding_round_a_thin_rod_does_not_pass_through_itself() {
     assert!(
         closest < 0.5e-3,
         "without self contact the halves stayed {closest:e} m apart"
+    );
+}
+
+/// The fold at large steps (20 µs, 400 explicit steps each: the rod moves
+/// 0.6 mm a step, more than a contact radius): the pair barrier and its
+/// CCD-filtered line search keep the halves apart; without them the halves
+/// cross.
+#[test]
+fn a_sheet_folding_round_a_thin_rod_at_large_steps_does_not_pass_through_itself() {
+    let large = || {
+        Some(IntegratorSettings::BackwardEuler(BackwardEulerSettings {
+            max_step: 20e-6,
+            ..BackwardEulerSettings::default()
+        }))
+    };
+    let on = fold_over_a_rod_with(true, large());
+    let gap = on.sheet().min_contact_gap().expect("the halves came near");
+    assert!(
+        gap >= -1e-6,
+        "the sheet overlapped itself by {:.3} µm",
+        -gap * 1e6
+    );
+    eprintln!(
+        "large steps, self contact on: {} steps, smallest gap {:.2} µm, closest far pair {:.4} mm, \
+         {} crossed, ledger {:.1e}",
+        on.sheet().totals().steps,
+        gap * 1e6,
+        closest_far_pair(&on, 15) * 1e3,
+        crossed(&on, 15),
+        on.ledger().balance_error()
+    );
+    // (d̂ = 1e-3 of the sheet's diagonal: 20 µm)
+    assert!(gap < 20e-6, "the halves never met (closest gap {gap:e} m)");
+    assert_eq!(crossed(&on, 15), 0, "the halves crossed");
+    let closest = closest_far_pair(&on, 15);
+    assert!(
+        closest > 1e-3 - 1e-6,
+        "two far nodes {closest:e} m apart, closer than 2r"
+    );
+    assert!(
+        on.ledger().balance_error().abs() < 1e-3,
+        "ledger {:e}",
+        on.ledger().balance_error()
+    );
+    // Without it, every mirrored pair crosses behind the rod (105 of 105).
+    let off = fold_over_a_rod_with(false, large());
+    let crossed_off = crossed(&off, 15);
+    eprintln!("off: {crossed_off} of 105 mirrored pairs crossed");
+    assert!(
+        crossed_off > 50,
+        "only {crossed_off} crossed without self contact"
     );
 }
 
@@ -421,8 +492,9 @@ fn bad_sheets_are_refused_by_name() {
     assert!(radii.contains("sheets[1].contact_radius"), "{radii}");
 }
 
-/// `maille run` on a file of two sheets writes `sheets.csv`: a header and
-/// each sheet's row at each history row's time.
+/// `maille run` on a file of two sheets writes `sheets.csv` (a header and
+/// each sheet's row at each history row's time) and, with pictures, each
+/// sheet's map from above.
 #[test]
 fn a_run_of_two_sheets_writes_their_history() {
     let dir = std::env::temp_dir().join(format!("maille-two-sheets-{}", std::process::id()));
@@ -436,7 +508,7 @@ fn a_run_of_two_sheets_writes_their_history() {
         .arg(&file)
         .arg("--out")
         .arg(&out)
-        .arg("--quiet")
+        .args(["--quiet", "--pictures"])
         .output()
         .unwrap();
     assert!(
@@ -444,6 +516,11 @@ fn a_run_of_two_sheets_writes_their_history() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
+    for k in [1, 2] {
+        let map = out.join(format!("map_top_sheet{k}.png"));
+        assert!(map.exists(), "no {}", map.display());
+    }
+    assert!(!out.join("map_top_sheet3.png").exists());
     let sheets = std::fs::read_to_string(out.join("sheets.csv")).unwrap();
     let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
     let mut lines = sheets.lines();
@@ -452,5 +529,46 @@ fn a_run_of_two_sheets_writes_their_history() {
         Some("time_s,sheet,broken_links,max_temperature_k,mean_temperature_k")
     );
     assert_eq!(lines.count(), 2 * (history.lines().count() - 1));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Each sheet's map is drawn from its own nodes, on its own scale: two
+/// joined grids, one at 300–400 K and one at 500–600 K, give two maps with
+/// those ranges (one map of both would span 300–600 K), and counts that do
+/// not add up to the network are refused naming `sheets`.
+#[test]
+fn each_sheet_s_map_is_its_own() {
+    let front = SquareGrid::paper().nodes_per_side(5).build().unwrap();
+    let back = SquareGrid::paper()
+        .nodes_per_side(7)
+        .build_at(maille::network::SheetPose {
+            centre: DVec3::new(0.0, 0.0, 2e-3),
+            ..Default::default()
+        })
+        .unwrap();
+    let network = maille::network::Network::join(&[front, back]).unwrap();
+    let temperatures: Vec<f64> = (0..25)
+        .map(|i| 300.0 + 100.0 * i as f64 / 24.0)
+        .chain((0..49).map(|i| 500.0 + 100.0 * i as f64 / 48.0))
+        .collect();
+    let snapshot = maille::simulation::SheetSnapshot {
+        time: 1e-6,
+        positions: network.nodes().positions().iter().collect(),
+        temperatures,
+        intact: vec![true; network.links().len()],
+    };
+    let dir = std::env::temp_dir().join(format!("maille-sheet-maps-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let maps =
+        maille::output::plot::sheet_maps_png(&dir, "two", &network, &snapshot, &[25, 49]).unwrap();
+    let ranges: Vec<(f64, f64)> = maps.iter().map(|(_, m)| (m.min_k, m.max_k)).collect();
+    assert_eq!(ranges, vec![(300.0, 400.0), (500.0, 600.0)]);
+    assert!(maps.iter().all(|(p, _)| p.exists()));
+    let e = maille::output::plot::sheet_maps_png(&dir, "two", &network, &snapshot, &[25, 48])
+        .unwrap_err();
+    assert!(
+        matches!(&e, MailleError::InvalidParameter { name, .. } if name == "sheets"),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

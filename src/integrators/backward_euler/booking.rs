@@ -40,7 +40,12 @@ impl StepEnergies {
     pub(super) fn of(data: &LinkData, start: &Start, x: &[DVec3], dt: f64) -> Self {
         let (x0, v0, mass, g) = (&start.x0, &start.v0, &start.mass, start.g);
         let n = x0.len();
-        let barrier_start = data.barrier.as_ref().map_or(0.0, |p| p.energy_at_start(x0));
+        let pairs_start = data
+            .pairs
+            .as_ref()
+            .map_or(0.0, |p| p.energy_at_start_then_at(x));
+        let barrier_start =
+            data.barrier.as_ref().map_or(0.0, |p| p.energy_at_start(x0)) + pairs_start;
         let psi_start = data.energy(x0, false) + barrier_start;
         let mut force = vec![DVec3::ZERO; x.len()];
         // (friction is no potential energy of the sheet: its work is booked)
@@ -61,9 +66,10 @@ impl StepEnergies {
                 v1[i] = v0[i];
             }
         }
+        let pairs_end = data.pairs.as_ref().map_or(0.0, |p| p.energy(x));
         let (barrier_change, mut pushes) = match &data.barrier {
-            Some(p) => (p.energy(x) - barrier_start, p.impulses(x, dt)),
-            None => (0.0, Vec::new()),
+            Some(p) => (p.energy(x) + pairs_end - barrier_start, p.impulses(x, dt)),
+            None => (pairs_end - barrier_start, Vec::new()),
         };
         let normal_pushes = pushes.len();
         let mut friction_work = 0.0;

@@ -3,6 +3,7 @@
 //! strain), and their sums with the contact barrier's.
 
 use super::contact::Barrier;
+use super::pairs::PairBarrier;
 use crate::material::LinkLawKind;
 use crate::sheet::Sheet;
 use glam::DVec3;
@@ -96,6 +97,8 @@ pub(super) struct LinkData<'a> {
     shortest: f64,
     /// The contact barrier of the attempt in hand, if a body is near.
     pub(super) barrier: Option<Barrier<'a>>,
+    /// The barrier between the sheet's own nodes, if its self contact is on.
+    pub(super) pairs: Option<PairBarrier<'a>>,
 }
 
 impl<'a> LinkData<'a> {
@@ -113,6 +116,7 @@ impl<'a> LinkData<'a> {
             intact: links.intact(),
             shortest: links.shortest_intact().unwrap_or(f64::INFINITY),
             barrier: None,
+            pairs: None,
         }
     }
 
@@ -232,6 +236,14 @@ impl<'a> LinkData<'a> {
                 energy += st.energy;
             }
         }
+        if contact && let Some(p) = &self.pairs {
+            p.touches(x, |t| {
+                let push = t.terms[1] * t.normal;
+                force[t.a] += push;
+                force[t.b] -= push;
+                energy += t.terms[0];
+            });
+        }
         energy
     }
 
@@ -245,6 +257,10 @@ impl<'a> LinkData<'a> {
             (Some(p), true) => p.energy(x) + p.friction_energy(x),
             _ => 0.0,
         };
-        links + barrier
+        let pairs = match (&self.pairs, contact) {
+            (Some(p), true) => p.energy(x),
+            _ => 0.0,
+        };
+        links + barrier + pairs
     }
 }

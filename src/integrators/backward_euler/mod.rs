@@ -33,7 +33,9 @@
 //! Contact is inside `Φ`: IPC's barrier `κ·b(d)` on each near node's
 //! distance `d` to each body, at its end pose or, for a dynamic body, at
 //! its own unknown centre and rotation (`contact.rs`, `bodies.rs`), and a
-//! line search cut short of any node reaching a surface. Then, staggered
+//! line search cut short of any node reaching a surface; with the sheet's
+//! self contact on, the same barrier between its own nodes (`pairs.rs`),
+//! so that no iterate takes a node through another part. Then, staggered
 //! as the paper staggers its fields: the flow rule, plastic heat and
 //! rupture over the step (`Sheet::large_step_links`), and conduction,
 //! solved implicitly.
@@ -59,6 +61,7 @@ mod contact;
 mod line_search;
 mod links;
 mod newton;
+mod pairs;
 mod rupture;
 mod start;
 mod step_control;
@@ -119,7 +122,8 @@ impl Integrator for BackwardEuler {
     }
 
     /// ```text
-    /// system (once per sheet) → start → cut_to_rupture: [solve_step: [Barrier::near → Newton: assemble → solve → line search] → first_rupture]
+    /// system (once per sheet) → start → cut_to_rupture: [solve_step: [Barrier::near → PairBarrier::of
+    ///   → Newton: hold_pairs → assemble → solve → set_line → longest_step → line search] → first_rupture]
     ///   → control_next_step → StepEnergies → push_bodies → nodes ← x, v → booking → large_step_links → clock
     /// ```
     fn step(
@@ -147,7 +151,11 @@ impl Integrator for BackwardEuler {
         )?;
         self.control_next_step(&solved);
         let energies = StepEnergies::of(&data, &start, &solved.x, solved.dt);
+        let pair_gap = data.pairs.as_ref().and_then(|p| p.closest_gap(&solved.x));
         drop(data);
+        if let Some(gap) = pair_gap {
+            sheet.lower_contact_gap(gap);
+        }
         let took = push_bodies(
             bodies,
             &energies.pushes,

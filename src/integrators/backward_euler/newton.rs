@@ -44,19 +44,7 @@ impl Attempt<'_> {
         // starting where they are (where their start velocity would take
         // them, the nodes in their way would start deep inside).
         let bodies = Bodies::of(data, dt);
-        let mut x = match warm {
-            Some(x) => x,
-            None => {
-                let mut x = start.inertial_move(dt);
-                x.extend(bodies.starts.iter().flatten().copied());
-                // A node whose move would carry it through a body starts
-                // where it was; none starts inside one.
-                if let Some(p) = &data.barrier {
-                    p.start_outside(&start.x0, &mut x);
-                }
-                x
-            }
-        };
+        let mut x = self.first_iterate(&bodies, warm);
         let mut force = vec![DVec3::ZERO; x.len()];
         let unknowns = system.unknowns();
         let mut rhs = vec![0.0; unknowns];
@@ -77,6 +65,10 @@ impl Attempt<'_> {
             let psi = data.energy_and_forces(&x, &mut force, true);
             *evaluations += 1;
             let phi = start.objective(&target, &x, dt2, psi) + bodies.inertia(&x, n);
+            if let Some(p) = &data.pairs {
+                let touching = p.touching(&x);
+                system.hold_pairs(self.sheet, &touching, &p.nearly_touching(&x))?;
+            }
             let modified =
                 system.assemble(data, start, &target, &x, &force, dt2, near_slack, &mut rhs);
             let (delta, body_delta, body_rhs) = if bodies.is_empty() {
@@ -123,10 +115,14 @@ impl Attempt<'_> {
                     system.node_step(i, &delta)
                 }
             };
-            let top = data
+            let mut top = data
                 .barrier
                 .as_ref()
                 .map_or(1.0, |p| p.longest_step(&x, step_of));
+            if let Some(p) = &data.pairs {
+                p.set_line(&x, step_of);
+                top = top.min(p.longest_step(&x, step_of));
+            }
             let line = Line {
                 system,
                 data,
@@ -148,6 +144,32 @@ impl Attempt<'_> {
             }
         }
         Ok(converged.then_some((x, iterations)))
+    }
+
+    /// Where Newton starts: `warm`, or else the inertial move (the implicit
+    /// bodies where they are: where their start velocity would take them,
+    /// the nodes in their way would start deep inside), a node whose move
+    /// would carry it through a body or another part of the sheet where it
+    /// was, none inside a body; the sheet's own pairs near there made the
+    /// line in hand.
+    fn first_iterate(&self, bodies: &Bodies, warm: Option<Vec<DVec3>>) -> Vec<DVec3> {
+        let (start, data) = (self.start, self.data);
+        let n = start.x0.len();
+        let x = warm.unwrap_or_else(|| {
+            let mut x = start.inertial_move(self.dt);
+            x.extend(bodies.starts.iter().flatten().copied());
+            if let Some(p) = &data.barrier {
+                p.start_outside(&start.x0, &mut x);
+            }
+            if let Some(p) = &data.pairs {
+                p.start_clear(&mut x[..n]);
+            }
+            x
+        });
+        if let Some(p) = &data.pairs {
+            p.set_line(&x, |_| None);
+        }
+        x
     }
 
     /// The error of a step that cannot go on, naming `quantity`.

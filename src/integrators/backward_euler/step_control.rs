@@ -6,6 +6,7 @@
 use super::contact::Barrier;
 use super::links::LinkData;
 use super::newton::Attempt;
+use super::pairs::PairBarrier;
 use super::start::Start;
 use super::system::System;
 use super::{BackwardEuler, BackwardEulerSettings};
@@ -58,6 +59,7 @@ pub(super) fn solve_step<'a>(
     let mut force_evaluations = 0;
     loop {
         data.barrier = Barrier::near(bodies, start, dt, shortest, gap);
+        data.pairs = PairBarrier::of(sheet.self_contact_grid(), start, dt, gap);
         // (a macro: the attempt borrows `data`, which friction's updates
         // change between attempts)
         macro_rules! attempt {

@@ -16,6 +16,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use glam::DVec3;
+use std::collections::HashMap;
 
 /// The linear system's fixed part: which nodes are free, the pattern of
 /// `M + Δt²K` (lower triangle, by columns) and its symbolic factorisation.
@@ -33,6 +34,9 @@ pub(super) struct System {
     /// Per link with both ends free, the slots of its off-diagonal block
     /// `[r][c]` (row in the later node, column in the earlier one).
     off: OffSlots,
+    /// The pairs of nodes the pattern holds beyond the links (the large
+    /// step's self contact, `pairs.rs`), `a < b`, and their blocks' slots.
+    extra: HashMap<[u32; 2], Option<[[usize; 3]; 3]>>,
     /// The symbolic factorisation (supernodal, AMD ordering), once per sheet.
     symbolic: SymbolicCholesky<usize>,
     /// The factor's values and the factorisation's scratch, reused.
@@ -175,13 +179,22 @@ fn analyse(
 impl System {
     /// The system of `sheet`'s free nodes and intact or broken links.
     pub(super) fn new(sheet: &Sheet) -> Result<Self> {
+        Self::with_pairs(sheet, Vec::new())
+    }
+
+    /// The system of `sheet`'s free nodes, its links and the pairs of
+    /// nodes `extra` (`a < b`, none linked).
+    fn with_pairs(sheet: &Sheet, extra: Vec<[u32; 2]>) -> Result<Self> {
         let nodes = sheet.network().nodes();
-        let ends = sheet.network().links().ends();
+        let links = sheet.network().links().ends();
+        let mut ends = links.to_vec();
+        ends.extend_from_slice(&extra);
         let supports = sheet.supports().into_owned();
         let (dof, free) = free_unknowns(nodes.inv_masses());
         let unknowns = 3 * free as usize;
-        let (col_ptr, row_idx) = pattern(&dof, ends, unknowns);
-        let (diagonal, off) = block_slots(&dof, ends, &col_ptr, &row_idx);
+        let (col_ptr, row_idx) = pattern(&dof, &ends, unknowns);
+        let (diagonal, mut off) = block_slots(&dof, &ends, &col_ptr, &row_idx);
+        let extra = extra.into_iter().zip(off.drain(links.len()..)).collect();
         let values = vec![0.0; row_idx.len()];
         let symbolic = analyse(sheet, unknowns, &col_ptr, &row_idx)?;
         let factor = vec![0.0; symbolic.len_val()];
@@ -198,10 +211,35 @@ impl System {
             values,
             diagonal,
             off,
+            extra,
             symbolic,
             factor,
             scratch,
         })
+    }
+
+    /// Makes the pattern hold the blocks of the pairs of nodes `pairs`
+    /// (`a < b`, none linked): if one is missing, the pattern and its
+    /// symbolic factorisation are built again with them, the pairs held
+    /// before and `likely` (pairs about to need it), or without the ones
+    /// held before when they have grown past four times those needed.
+    pub(super) fn hold_pairs(
+        &mut self,
+        sheet: &Sheet,
+        pairs: &[[u32; 2]],
+        likely: &[[u32; 2]],
+    ) -> Result<()> {
+        if pairs.iter().all(|p| self.extra.contains_key(p)) {
+            return Ok(());
+        }
+        let mut all: Vec<[u32; 2]> = pairs.iter().chain(likely).copied().collect();
+        if self.extra.len() <= 4 * all.len() + 256 {
+            all.extend(self.extra.keys().copied());
+        }
+        all.sort_unstable();
+        all.dedup();
+        *self = Self::with_pairs(sheet, all)?;
+        Ok(())
     }
 
     /// Whether this system still fits `sheet` (its nodes and supports).
@@ -249,7 +287,52 @@ impl System {
         self.add_inertia(start, target, x, force, dt2, rhs);
         let modified = self.add_links(data, x, dt2, near_slack);
         self.add_barrier(data, x, dt2);
+        self.add_pairs(data, x, dt2);
         modified
+    }
+
+    /// Adds `scale·block` (symmetric) to free node `node`'s diagonal block
+    /// (nothing for a constrained node).
+    fn add_diagonal(&mut self, node: usize, scale: f64, block: &[[f64; 3]; 3]) {
+        let dof = self.dof[node];
+        if dof == u32::MAX {
+            return;
+        }
+        let d = &self.diagonal[dof as usize];
+        self.values[d[0]] += scale * block[0][0];
+        self.values[d[1]] += scale * block[1][0];
+        self.values[d[2]] += scale * block[2][0];
+        self.values[d[3]] += scale * block[1][1];
+        self.values[d[4]] += scale * block[2][1];
+        self.values[d[5]] += scale * block[2][2];
+    }
+
+    /// The self-contact barrier's `Δt²κ·b''·n⊗n` on each touching pair's
+    /// diagonal blocks and, with the opposite sign, its off-diagonal one
+    /// (held by [`Self::hold_pairs`]).
+    fn add_pairs(&mut self, data: &LinkData, x: &[DVec3], dt2: f64) {
+        let Some(p) = &data.pairs else {
+            return;
+        };
+        p.touches(x, |t| {
+            let k = dt2 * t.terms[2];
+            let nn = t.normal;
+            let block = [
+                [nn.x * nn.x, nn.x * nn.y, nn.x * nn.z],
+                [nn.y * nn.x, nn.y * nn.y, nn.y * nn.z],
+                [nn.z * nn.x, nn.z * nn.y, nn.z * nn.z],
+            ];
+            for node in [t.a, t.b] {
+                self.add_diagonal(node, k, &block);
+            }
+            if let Some(Some(o)) = self.extra.get(&[t.a as u32, t.b as u32]) {
+                for r in 0..3 {
+                    for c in 0..3 {
+                        self.values[o[r][c]] -= k * block[r][c];
+                    }
+                }
+            }
+        });
     }
 
     /// The gradient's rows and the mass on the diagonal.
@@ -294,17 +377,7 @@ impl System {
             modified |= near;
             let [a, b] = data.ends[l];
             for node in [a, b] {
-                let p = self.dof[node as usize];
-                if p == u32::MAX {
-                    continue;
-                }
-                let d = &self.diagonal[p as usize];
-                self.values[d[0]] += dt2 * k[0][0];
-                self.values[d[1]] += dt2 * k[1][0];
-                self.values[d[2]] += dt2 * k[2][0];
-                self.values[d[3]] += dt2 * k[1][1];
-                self.values[d[4]] += dt2 * k[2][1];
-                self.values[d[5]] += dt2 * k[2][2];
+                self.add_diagonal(node as usize, dt2, &k);
             }
             if let Some(o) = &self.off[l] {
                 for r in 0..3 {
