@@ -9,7 +9,8 @@
 //! `KickDriftPhase` and `HeatKickPhase` in `node_phase.rs` beside
 //! `node_pass.rs`), shared by
 //! every integrator; what they add to the totals and the ledger is booked
-//! in `booking.rs`.
+//! in `booking.rs`. What a renderer draws of it (vertices, the triangles
+//! of its intact cells, normals, debug lines) is `surface.rs`'s.
 
 mod booking;
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]
@@ -27,6 +28,7 @@ mod self_contact;
 mod sheet;
 mod stages;
 mod state;
+mod surface;
 mod team;
 
 pub(crate) use booking::LinkPass;
@@ -37,3 +39,4 @@ pub use self_contact::SelfContactWork;
 pub use sheet::Sheet;
 pub(crate) use state::ExternalTerms;
 pub use state::{RuptureEvent, SheetTotals};
+pub use surface::SheetSurface;

@@ -7,6 +7,7 @@ mod checkpoint;
 mod cli;
 mod common;
 mod contact;
+mod drawing;
 mod energy;
 mod files;
 mod folders;

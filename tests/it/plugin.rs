@@ -712,3 +712,82 @@ fn two_sheets_that_can_meet_are_warned_of_and_far_ones_are_not() {
         assert_eq!(said, usize::from(warned), "sheets {gap} m apart");
     }
 }
+
+/// Every rupture of a pipeline's sheets arrives once as an event, through
+/// the channel collector and in the report, with its link, the sheet's
+/// rupture time and the link's midpoint; rapier's own step runs with
+/// hooks and an event handler beside it.
+#[test]
+fn each_rupture_arrives_once_as_an_event() {
+    use maille::coupling::rapier::{ChannelSheetEventCollector, SheetEvent};
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::ZERO;
+    world.integration_parameters.dt = 1e-6;
+    ChainMailPipeline::lift_speed_cap(&mut world.integration_parameters);
+    let network = SquareGrid {
+        side: 0.015,
+        ..SquareGrid::paper().nodes_per_side(21)
+    }
+    .build()
+    .unwrap();
+    let edges = NodeSelection::edges(&network).unwrap();
+    let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
+    let frame = world.insert_body(RigidBodyBuilder::fixed());
+    let mut chain_mail = ChainMailSheet::new(sheet);
+    chain_mail.attach(&edges, frame, &world.bodies).unwrap();
+    let mut sheets = SheetSet::new();
+    let handle = sheets.insert(chain_mail);
+    let (_, collider) = world.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(0.0, 0.0, -3.35e-3))
+            .linvel(Vector::new(0.0, 0.0, 600.0)),
+        ColliderBuilder::ball(3.35e-3).mass(4.4e-3),
+    );
+    let mut pipeline = ChainMailPipeline::new();
+    pipeline.couple(collider, &world.colliders).unwrap();
+    let (sender, receiver) = std::sync::mpsc::channel();
+    let collector = ChannelSheetEventCollector::new(sender);
+    let (rapier_sender, _) = std::sync::mpsc::channel();
+    let (force_sender, _) = std::sync::mpsc::channel();
+    let (tear_sender, _) = std::sync::mpsc::channel();
+    let rapier_events = ChannelEventCollector::new(rapier_sender, force_sender, tear_sender);
+    let mut in_reports = Vec::new();
+    for _ in 0..40 {
+        let report = pipeline
+            .step_world_with_events(&mut world, &mut sheets, &(), &rapier_events, &collector)
+            .unwrap();
+        assert_eq!(report.ruptures as usize, report.events.len());
+        // each event at its link's midpoint at the end of its rapier step
+        let net = sheets[handle].sheet().network();
+        let p = net.nodes().positions();
+        for e in &report.events {
+            let SheetEvent::LinkRuptured { link, position, .. } = *e;
+            let [a, b] = net.links().ends()[link as usize];
+            assert_eq!(position, 0.5 * (p.get(a as usize) + p.get(b as usize)));
+        }
+        in_reports.extend(report.events);
+    }
+    let events: Vec<SheetEvent> = receiver.try_iter().collect();
+    assert_eq!(events, in_reports);
+    let sheet = sheets[handle].sheet();
+    let ruptures = sheet.ruptures();
+    assert!(ruptures.len() > 20, "{} ruptures", ruptures.len());
+    assert_eq!(events.len(), ruptures.len());
+    assert_eq!(ruptures.len(), sheet.network().links().broken_count());
+    for (e, r) in events.iter().zip(ruptures) {
+        let SheetEvent::LinkRuptured {
+            sheet: s,
+            link,
+            time,
+            position,
+        } = *e;
+        assert_eq!((s, link, time), (handle, r.link, r.time));
+        assert!(!sheet.network().links().intact()[link as usize]);
+        assert!(time > 0.0 && time <= sheet.time());
+        assert!(position.x.abs().max(position.y.abs()) <= 7.5e-3, "{position}");
+    }
+    let mut links: Vec<u32> = ruptures.iter().map(|r| r.link).collect();
+    links.sort_unstable();
+    links.dedup();
+    assert_eq!(links.len(), ruptures.len(), "a link ruptured twice");
+}

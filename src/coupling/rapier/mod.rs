@@ -7,6 +7,8 @@
 //!   substeps the sheets inside one rapier step, gives the dynamic bodies
 //!   the reversed contact impulses, moves attached nodes with their bodies,
 //!   and hands rapier a consistent state;
+//! - [`SheetEvent`]s (each rupture, once) reach a [`SheetEventHandler`],
+//!   or a channel through [`ChannelSheetEventCollector`];
 //! - [`ParryShape`] makes a parry shape a [`crate::contact::ContactShape`];
 //!   [`check_shape`] refuses the shapes the sheet cannot touch;
 //! - the paper cases ([`crate::simulation`]), where rapier and the sheet
@@ -16,11 +18,13 @@
 //! `convert.rs`.
 
 pub mod convert;
+mod events;
 mod pipeline;
 pub(crate) mod shape;
 mod sheet_set;
 pub(crate) mod track_set;
 
+pub use events::{ChannelSheetEventCollector, SheetEvent, SheetEventHandler};
 pub use pipeline::{
     ChainMailPipeline, PipelineParameters, PipelineReport, PoseMode, SheetStepReport,
     check_speed_cap,

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! reach::sheet_boxes → near: near_colliders → settle_mass_properties → track_colliders → track_holders
-//!   → mode: choose_kinds → substeps → substep::run_sheets → TrackSet::hand_back → warnings::warn_melting → warnings::warn_meeting
+//!   → mode: choose_kinds → substeps → substep::run_sheets → rupture_events → TrackSet::hand_back → warnings::warn_melting → warnings::warn_meeting
 //! (rapier's step)
 //! finish (TrackSet::finish)
 //! ```
@@ -16,13 +16,13 @@ mod warnings;
 
 use super::convert::{real_in, vec_in};
 use super::track_set::TrackSet;
-use super::{SheetSet, check_shape};
+use super::{SheetEvent, SheetEventHandler, SheetSet, check_shape};
 use crate::coupling::step_mode::{StepKind, StepReason};
 use crate::coupling::substeps::SubstepScratch;
 use crate::error::{MailleError, Result};
 use crate::rapier::prelude::{
-    BroadPhaseBvh, ColliderHandle, ColliderSet, IntegrationParameters, NarrowPhase, PhysicsWorld,
-    RigidBodySet,
+    BroadPhaseBvh, ColliderHandle, ColliderSet, EventHandler, IntegrationParameters, NarrowPhase,
+    PhysicsHooks, PhysicsWorld, RigidBodySet,
 };
 use glam::DVec3;
 use mode::choose_kinds;
@@ -99,6 +99,8 @@ pub struct PipelineReport {
     pub warnings: Vec<crate::Warning>,
     /// How each sheet (in the set's order) was stepped, and why.
     pub sheets: Vec<SheetStepReport>,
+    /// What happened to the sheets, in order: each rupture once.
+    pub events: Vec<SheetEvent>,
 }
 
 /// How one sheet was stepped in one [`ChainMailPipeline::step`].
@@ -111,8 +113,8 @@ pub struct SheetStepReport {
     pub reason: StepReason,
     /// The sheet's integrator steps (substeps, or large steps and their cuts).
     pub steps: u32,
-    /// The integrator's iterations summed over the steps (Newton's for
-    /// large steps, zero for central differences).
+    /// The integrator's iterations summed over the steps: Newton's for
+    /// large steps, one a step for central differences.
     pub iterations: u32,
 }
 
@@ -235,6 +237,37 @@ impl ChainMailPipeline {
         Ok(report)
     }
 
+    /// [`Self::step_world`] with rapier's physics hooks and event handler
+    /// for rapier's step, and the sheets' events handed to `sheet_events`
+    /// (also in the report).
+    ///
+    /// # Errors
+    /// as [`Self::step`].
+    pub fn step_world_with_events(
+        &mut self,
+        world: &mut PhysicsWorld,
+        sheets: &mut SheetSet,
+        hooks: &dyn PhysicsHooks,
+        events: &dyn EventHandler,
+        sheet_events: &dyn SheetEventHandler,
+    ) -> Result<PipelineReport> {
+        let report = self.step(
+            vec_in(world.gravity),
+            &world.integration_parameters,
+            sheets,
+            &mut world.bodies,
+            &world.colliders,
+            &world.broad_phase,
+            &world.narrow_phase,
+        )?;
+        for &event in &report.events {
+            sheet_events.handle_sheet_event(event);
+        }
+        world.step_with_events(hooks, events);
+        self.finish(&mut world.bodies);
+        Ok(report)
+    }
+
     /// Advances every sheet over the rapier step `params.dt`, before rapier's
     /// own step; call [`Self::finish`] after it.
     #[allow(clippy::too_many_arguments)]
@@ -281,7 +314,12 @@ impl ChainMailPipeline {
         report.bodies_near = self.tracks.tracks.len();
         let mut kinds = choose_kinds(sheets, &fastest_near, dt)?;
         let n = self.substeps(sheets, &mut kinds, &fastest_near, dt, &mut report.warnings)?;
+        let ruptures_before: Vec<usize> = sheets
+            .iter()
+            .map(|(_, s)| s.sheet().ruptures().len())
+            .collect();
         self.run_sheets(sheets, &kinds, n, dt / n as f64, &mut report)?;
+        report.events = rupture_events(sheets, &ruptures_before);
         let advanced = self.params.pose_mode == PoseMode::Advanced;
         self.tracks
             .hand_back(bodies, dt, advanced, params.num_solver_iterations);
@@ -296,6 +334,25 @@ impl ChainMailPipeline {
     pub fn finish(&mut self, bodies: &mut RigidBodySet) {
         self.tracks.finish(bodies);
     }
+}
+
+/// The ruptures of each sheet past its first `before` ones, as events.
+fn rupture_events(sheets: &SheetSet, before: &[usize]) -> Vec<SheetEvent> {
+    let mut events = Vec::new();
+    for ((handle, s), &first) in sheets.iter().zip(before) {
+        let network = s.sheet().network();
+        let p = network.nodes().positions();
+        for r in &s.sheet().ruptures()[first..] {
+            let [a, b] = network.links().ends()[r.link as usize];
+            events.push(SheetEvent::LinkRuptured {
+                sheet: handle,
+                link: r.link,
+                time: r.time,
+                position: 0.5 * (p.get(a as usize) + p.get(b as usize)),
+            });
+        }
+    }
+    events
 }
 
 /// A collider handle as a sortable key.
