@@ -39,4 +39,4 @@ pub use self_contact::SelfContactWork;
 pub use sheet::Sheet;
 pub(crate) use state::ExternalTerms;
 pub use state::{RuptureEvent, SheetTotals};
-pub use surface::SheetSurface;
+pub use surface::{SheetSurface, SurfaceHit};

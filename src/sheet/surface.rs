@@ -113,6 +113,99 @@ impl SheetSurface {
     }
 }
 
+/// Where a ray meets a sheet's surface ([`SheetSurface::cast_ray`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceHit {
+    /// The ray's parameter at the hit: the point is `origin + toi·dir`
+    /// (in units of `dir`'s length).
+    pub toi: f64,
+    /// The point hit, m.
+    pub point: DVec3,
+    /// The unit normal of the triangle hit, turned to face the ray.
+    pub normal: DVec3,
+    /// The node of that triangle nearest the point.
+    pub node: u32,
+    /// The cell hit (an index into [`SheetSurface::cells`]).
+    pub cell: u32,
+}
+
+impl SheetSurface {
+    /// The first point where the ray `origin + t·dir`, `0 ≤ t ≤ max_toi`,
+    /// meets a drawn triangle of `sheet` (the cells whose links are intact:
+    /// a ray passes through a torn hole), by Möller–Trumbore on each.
+    pub fn cast_ray(
+        &self,
+        sheet: &Sheet,
+        origin: DVec3,
+        dir: DVec3,
+        max_toi: f64,
+    ) -> Option<SurfaceHit> {
+        let p = sheet.network().nodes().positions();
+        let intact = sheet.network().links().intact();
+        let mut best: Option<SurfaceHit> = None;
+        for (k, (cell, links)) in self.cells.iter().zip(&self.links).enumerate() {
+            if !links.iter().all(|&l| intact[l as usize]) {
+                continue;
+            }
+            let [a, b, c, d] = cell.map(|i| i as usize);
+            for [i, j, m] in [[a, b, c], [a, c, d]] {
+                let (v0, v1, v2) = (p.get(i), p.get(j), p.get(m));
+                let Some(t) = ray_triangle(origin, dir, v0, v1, v2) else {
+                    continue;
+                };
+                let limit = best.map_or(max_toi, |h| h.toi);
+                if !(t >= 0.0 && t <= limit) {
+                    continue;
+                }
+                let point = origin + t * dir;
+                let mut normal = (v1 - v0).cross(v2 - v0).normalize_or_zero();
+                if normal.dot(dir) > 0.0 {
+                    normal = -normal;
+                }
+                let node = [i, j, m]
+                    .into_iter()
+                    .min_by(|&x, &y| {
+                        p.get(x)
+                            .distance_squared(point)
+                            .total_cmp(&p.get(y).distance_squared(point))
+                    })
+                    .expect("three vertices") as u32;
+                best = Some(SurfaceHit {
+                    toi: t,
+                    point,
+                    normal,
+                    node,
+                    cell: k as u32,
+                });
+            }
+        }
+        best
+    }
+}
+
+/// Möller–Trumbore: the `t` where `origin + t·dir` crosses the triangle
+/// `(v0, v1, v2)`, edges and corners included; `None` if it misses or runs
+/// parallel to it.
+fn ray_triangle(origin: DVec3, dir: DVec3, v0: DVec3, v1: DVec3, v2: DVec3) -> Option<f64> {
+    let (e1, e2) = (v1 - v0, v2 - v0);
+    let h = dir.cross(e2);
+    let det = e1.dot(h);
+    if det.abs() <= f64::EPSILON * e1.length() * e2.length() * dir.length() {
+        return None;
+    }
+    let s = origin - v0;
+    let u = s.dot(h) / det;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = dir.dot(q) / det;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    Some(e2.dot(q) / det)
+}
+
 /// Turns cells round so that two cells sharing a link traverse it in
 /// opposite directions (breadth first from each cell not yet reached,
 /// which keeps its own winding).

@@ -784,10 +784,62 @@ fn each_rupture_arrives_once_as_an_event() {
         assert_eq!((s, link, time), (handle, r.link, r.time));
         assert!(!sheet.network().links().intact()[link as usize]);
         assert!(time > 0.0 && time <= sheet.time());
-        assert!(position.x.abs().max(position.y.abs()) <= 7.5e-3, "{position}");
+        assert!(
+            position.x.abs().max(position.y.abs()) <= 7.5e-3,
+            "{position}"
+        );
     }
     let mut links: Vec<u32> = ruptures.iter().map(|r| r.link).collect();
     links.sort_unstable();
     links.dedup();
     assert_eq!(links.len(), ruptures.len(), "a link ruptured twice");
+}
+
+/// A ray cast meets a flat sheet where geometry says: at `t = 0.25` for a
+/// ray from 0.5 m below along `2·ẑ`, at the point under its origin, facing
+/// it, with the nearest grid node; of two sheets the nearer; nothing
+/// beyond `max_toi`, beside the sheet, along it, or filtered out.
+#[test]
+fn a_ray_meets_a_sheet_at_the_analytic_distance() {
+    let grid = SquareGrid {
+        side: 0.015,
+        ..SquareGrid::paper().nodes_per_side(21)
+    };
+    let sheet_at = |z: f64| {
+        let network = grid
+            .build_at(maille::network::SheetPose {
+                centre: DVec3::new(0.0, 0.0, z),
+                ..Default::default()
+            })
+            .unwrap();
+        ChainMailSheet::new(
+            Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap(),
+        )
+    };
+    let mut sheets = SheetSet::new();
+    let far = sheets.insert(sheet_at(0.1));
+    let near = sheets.insert(sheet_at(0.0));
+    let origin = DVec3::new(1.1e-3, -2.3e-3, -0.5);
+    let dir = DVec3::new(0.0, 0.0, 2.0);
+    let (handle, hit) = sheets.cast_ray(origin, dir, 1.0, |_| true).unwrap();
+    assert_eq!(handle, near);
+    assert!((hit.toi - 0.25).abs() < 1e-12, "{}", hit.toi);
+    assert!((hit.point - DVec3::new(1.1e-3, -2.3e-3, 0.0)).length() < 1e-12);
+    assert_eq!(hit.normal, DVec3::new(0.0, 0.0, -1.0));
+    // nodes at −7.5 mm + 0.75 mm·i: the nearest is (11, 7)
+    assert_eq!(hit.node, 11 + 21 * 7);
+    let (handle, hit) = sheets.cast_ray(origin, dir, 1.0, |h| h != near).unwrap();
+    assert_eq!(handle, far);
+    assert!((hit.toi - 0.3).abs() < 1e-12, "{}", hit.toi);
+    assert!(sheets.cast_ray(origin, dir, 0.2, |_| true).is_none());
+    assert!(
+        sheets
+            .cast_ray(DVec3::new(0.02, 0.0, -0.5), dir, 1.0, |_| true)
+            .is_none()
+    );
+    assert!(
+        sheets
+            .cast_ray(DVec3::new(0.0, 0.0, -1e-3), DVec3::X, 1.0, |_| true)
+            .is_none()
+    );
 }

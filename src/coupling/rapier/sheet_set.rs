@@ -6,7 +6,7 @@ use crate::error::{MailleError, Result};
 use crate::integrators::{BackwardEulerSettings, Integrator, IntegratorSettings, TimeStep};
 use crate::network::NodeSelection;
 use crate::rapier::prelude::{RigidBodyHandle, RigidBodySet};
-use crate::sheet::Sheet;
+use crate::sheet::{Sheet, SheetSurface, SurfaceHit};
 use glam::DVec3;
 
 /// A handle to a sheet of a [`SheetSet`]: copyable, and never valid again
@@ -47,12 +47,15 @@ pub struct ChainMailSheet {
     /// The sheet's own gravity, m/s² (default: `None`, the world's, taken
     /// every step); set, the pipeline leaves it as it is.
     pub gravity: Option<DVec3>,
+    /// What a renderer draws of it, and what rays meet.
+    surface: SheetSurface,
 }
 
 impl ChainMailSheet {
     /// `sheet`, advanced by central differences at `0.4 ×` its critical step.
     pub fn new(sheet: Sheet) -> Self {
         Self {
+            surface: SheetSurface::new(&sheet),
             sheet,
             integrator: IntegratorSettings::CentralDifference {}.build(TimeStep::default()),
             large: None,
@@ -101,6 +104,12 @@ impl ChainMailSheet {
     pub fn with_friction(mut self, friction: f64) -> Self {
         self.friction = friction;
         self
+    }
+
+    /// The sheet's surface: its cells, the triangles of the intact ones
+    /// and their normals, for drawing ([`SheetSurface`]).
+    pub fn surface(&self) -> &SheetSurface {
+        &self.surface
     }
 
     /// The sheet.
@@ -297,6 +306,28 @@ impl SheetSet {
                 )
             })
         })
+    }
+
+    /// The first sheet the ray `origin + t·dir` (`0 ≤ t ≤ max_toi`, in
+    /// units of `dir`'s length) meets, among those `filter` lets through:
+    /// its handle and where it meets its surface (the triangles of its
+    /// intact cells; a torn hole lets the ray through). rapier's own ray
+    /// casts do not see sheets: ask both, and take the nearer.
+    pub fn cast_ray(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        max_toi: f64,
+        filter: impl Fn(SheetHandle) -> bool,
+    ) -> Option<(SheetHandle, SurfaceHit)> {
+        let mut best: Option<(SheetHandle, SurfaceHit)> = None;
+        for (handle, s) in self.iter().filter(|(h, _)| filter(*h)) {
+            let limit = best.map_or(max_toi, |(_, h)| h.toi);
+            if let Some(hit) = s.surface.cast_ray(&s.sheet, origin, dir, limit) {
+                best = Some((handle, hit));
+            }
+        }
+        best
     }
 
     pub(crate) fn sheets_mut(&mut self) -> impl Iterator<Item = &mut ChainMailSheet> {
