@@ -14,3 +14,25 @@ fn readme_plugin_section_is_the_quickstart_example_and_runs() {
     );
     quickstart::main().unwrap();
 }
+
+#[path = "../../examples/game_scene.rs"]
+#[allow(dead_code)] // (its `main` and frame times are the example's own)
+mod game_scene;
+
+/// `examples/game_scene.rs` on a 7² banner for 6 frames: the bullet meets
+/// the hanging banner 2 m from the camera, the first frame draws all
+/// `2·(n − 1)²` triangles, the events count every broken link, and the
+/// banner stays a finite body near its pins.
+#[test]
+fn the_game_scene_runs_on_a_small_banner() {
+    let o = game_scene::run(7, 6).unwrap();
+    let ray = o.first_ray.expect("the bullet met the banner");
+    assert!((ray - 2.0).abs() < 1e-9, "{ray}");
+    assert_eq!(o.triangles.0, 2 * 6 * 6);
+    assert_eq!(o.ruptures_from_events, o.broken_links);
+    assert!(
+        o.lowest.is_finite() && (o.lowest - 1.0).abs() < 0.5,
+        "{}",
+        o.lowest
+    );
+}

@@ -1,0 +1,162 @@
+//! A y-up game scene at rapier's defaults (gravity −y, 1/60 s): a
+//! chain-mail banner of the paper's aluminium hung by its two top corners,
+//! a box and a ball thrown at it. Each frame: the ruptures from the sheet's
+//! events, a ray cast (a game's bullet) that meets the sheet, and the
+//! triangles a renderer would draw.
+//!
+//! `cargo run --release --example game_scene` (`N` nodes per side, default
+//! 15; `FRAMES`, default 60)
+//!
+//! The grid is built in its own x–y plane, which is upright in a y-up
+//! world; its corners are chosen by grid index (`i + n·j`, `j` along +y),
+//! so the pins are the top ones whatever the pose.
+
+use maille::coupling::rapier::{
+    ChainMailPipeline, ChainMailSheet, ChannelSheetEventCollector, SheetEvent, SheetSet,
+};
+use maille::coupling::{StepMode, SwitchRule};
+use maille::glam::DVec3;
+use maille::material::{Material, ModelSwitches};
+use maille::network::{NodeSelection, SheetPose, SquareGrid};
+use maille::rapier::prelude::*;
+use maille::sheet::Sheet;
+use std::time::Instant;
+
+/// What the scene did, for the test that runs it.
+#[derive(Debug)]
+pub struct Outcome {
+    /// Links that ruptured, counted from the events.
+    pub ruptures_from_events: usize,
+    /// Links broken in the sheet at the end.
+    pub broken_links: usize,
+    /// The first frame's ray cast, from 2 m in front before any step: the
+    /// distance to the sheet, m.
+    pub first_ray: Option<f64>,
+    /// Triangles to draw in the first frame and the last.
+    pub triangles: (usize, usize),
+    /// The slowest frame, ms, and the median.
+    pub frame_ms: (f64, f64),
+    /// The sheet's lowest node at the end, m (y).
+    pub lowest: f64,
+}
+
+/// Runs the scene on an `n × n` banner for `frames` frames.
+pub fn run(n: usize, frames: usize) -> Result<Outcome, maille::MailleError> {
+    let mut world = PhysicsWorld::new(); // gravity (0, −9.81, 0), dt 1/60 s
+    let side = 0.3; // m
+    let grid = SquareGrid {
+        side,
+        ..SquareGrid::paper().nodes_per_side(n)
+    };
+    let network = grid.build_at(SheetPose {
+        centre: DVec3::new(0.0, 1.0, 0.0),
+        ..Default::default()
+    })?;
+    let top = NodeSelection::from_indices(
+        "top corners",
+        vec![(n * (n - 1)) as u32, (n * n - 1) as u32],
+    )?;
+    let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default())?;
+    let pin = world.insert_body(RigidBodyBuilder::fixed());
+    let mut banner = ChainMailSheet::new(sheet).with_mode(StepMode::Auto(SwitchRule::default()));
+    banner.attach(&top, pin, &world.bodies)?;
+    let mut sheets = SheetSet::new();
+    let handle = sheets.insert(banner);
+
+    // A 0.2 kg box thrown at the banner at 8 m/s and a 50 g ball shot at it at
+    // 60 m/s, from half a metre in front.
+    let (_, box_collider) = world.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(-0.05, 1.0, 0.5))
+            .linvel(Vector::new(0.0, 0.0, -8.0)),
+        ColliderBuilder::cuboid(0.05, 0.05, 0.05).mass(0.2),
+    );
+    let (_, ball_collider) = world.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(0.06, 0.95, 0.6))
+            .linvel(Vector::new(0.0, 0.0, -60.0)),
+        ColliderBuilder::ball(0.04).mass(0.05),
+    );
+    let mut pipeline = ChainMailPipeline::new();
+    pipeline.couple(box_collider, &world.colliders)?;
+    pipeline.couple(ball_collider, &world.colliders)?;
+    let (sender, receiver) = std::sync::mpsc::channel();
+    let events = ChannelSheetEventCollector::new(sender);
+
+    let (mut triangles, mut vertices, mut normals) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut ruptures, mut first_ray, mut first_triangles) = (0, None, 0);
+    let mut times = Vec::new();
+    for frame in 0..frames {
+        // A bullet from the camera at the banner, before the frame's step.
+        let hit = sheets.cast_ray(DVec3::new(0.013, 1.007, 2.0), -DVec3::Z, 10.0, |_| true);
+        if frame == 0 {
+            first_ray = hit.map(|(_, h)| h.toi);
+        }
+        let start = Instant::now();
+        pipeline.step_world_with_events(&mut world, &mut sheets, &(), &(), &events)?;
+        times.push(start.elapsed().as_secs_f64() * 1e3);
+        for event in receiver.try_iter() {
+            let SheetEvent::LinkRuptured {
+                link,
+                time,
+                position,
+                ..
+            } = event;
+            ruptures += 1;
+            println!(
+                "frame {frame}: link {link} ruptured at {:.4} s, at ({:.3}, {:.3}, {:.3}) m",
+                time, position.x, position.y, position.z
+            );
+        }
+        let s = &sheets[handle];
+        s.surface().triangles_into(s.sheet(), &mut triangles);
+        s.surface().normals_into(s.sheet(), &mut normals);
+        s.sheet().positions_into(&mut vertices);
+        if frame == 0 {
+            first_triangles = triangles.len();
+        }
+    }
+    let sheet = sheets[handle].sheet();
+    let lowest = sheet
+        .network()
+        .nodes()
+        .positions()
+        .iter()
+        .map(|p| p.y)
+        .fold(f64::INFINITY, f64::min);
+    let slowest = times.iter().copied().fold(0.0, f64::max);
+    times.sort_by(f64::total_cmp);
+    Ok(Outcome {
+        ruptures_from_events: ruptures,
+        broken_links: sheet.totals().broken_links,
+        first_ray,
+        triangles: (first_triangles, triangles.len()),
+        frame_ms: (slowest, times.get(times.len() / 2).copied().unwrap_or(0.0)),
+        lowest,
+    })
+}
+
+pub fn main() -> Result<(), maille::MailleError> {
+    let env = |k: &str, d: usize| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let (n, frames) = (env("N", 15), env("FRAMES", 60));
+    let o = run(n, frames)?;
+    println!(
+        "banner {n}×{n}, {frames} frames at 1/60 s: median {:.1} ms, slowest {:.1} ms a frame; \
+         {} ruptures (events), {} links broken; first ray met the sheet at {} m; triangles {} → {}; \
+         lowest node y = {:.3} m",
+        o.frame_ms.1,
+        o.frame_ms.0,
+        o.ruptures_from_events,
+        o.broken_links,
+        o.first_ray.map_or("none".into(), |t| format!("{t:.4}")),
+        o.triangles.0,
+        o.triangles.1,
+        o.lowest
+    );
+    Ok(())
+}
