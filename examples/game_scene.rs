@@ -96,17 +96,23 @@ pub fn run(n: usize, frames: usize) -> Result<Outcome, maille::MailleError> {
         pipeline.step_world_with_events(&mut world, &mut sheets, &(), &(), &events)?;
         times.push(start.elapsed().as_secs_f64() * 1e3);
         for event in receiver.try_iter() {
-            let SheetEvent::LinkRuptured {
-                link,
-                time,
-                position,
-                ..
-            } = event;
-            ruptures += 1;
-            println!(
-                "frame {frame}: link {link} ruptured at {:.4} s, at ({:.3}, {:.3}, {:.3}) m",
-                time, position.x, position.y, position.z
-            );
+            match event {
+                SheetEvent::LinkRuptured {
+                    link,
+                    time,
+                    position,
+                    ..
+                } => {
+                    ruptures += 1;
+                    println!(
+                        "frame {frame}: link {link} ruptured at {time:.4} s, at ({:.3}, {:.3}, {:.3}) m",
+                        position.x, position.y, position.z
+                    );
+                }
+                SheetEvent::Detached { nodes, .. } => {
+                    println!("frame {frame}: a piece of {} nodes flies free", nodes.len());
+                }
+            }
         }
         let s = &sheets[handle];
         s.surface().triangles_into(s.sheet(), &mut triangles);

@@ -756,14 +756,20 @@ fn each_rupture_arrives_once_as_an_event() {
         let report = pipeline
             .step_world_with_events(&mut world, &mut sheets, &(), &rapier_events, &collector)
             .unwrap();
-        assert_eq!(report.ruptures as usize, report.events.len());
-        // each event at its link's midpoint at the end of its rapier step
+        let ruptured = report
+            .events
+            .iter()
+            .filter(|e| matches!(e, SheetEvent::LinkRuptured { .. }))
+            .count();
+        assert_eq!(report.ruptures as usize, ruptured);
+        // each rupture at its link's midpoint at the end of its rapier step
         let net = sheets[handle].sheet().network();
         let p = net.nodes().positions();
         for e in &report.events {
-            let SheetEvent::LinkRuptured { link, position, .. } = *e;
-            let [a, b] = net.links().ends()[link as usize];
-            assert_eq!(position, 0.5 * (p.get(a as usize) + p.get(b as usize)));
+            if let SheetEvent::LinkRuptured { link, position, .. } = *e {
+                let [a, b] = net.links().ends()[link as usize];
+                assert_eq!(position, 0.5 * (p.get(a as usize) + p.get(b as usize)));
+            }
         }
         in_reports.extend(report.events);
     }
@@ -772,15 +778,72 @@ fn each_rupture_arrives_once_as_an_event() {
     let sheet = sheets[handle].sheet();
     let ruptures = sheet.ruptures();
     assert!(ruptures.len() > 20, "{} ruptures", ruptures.len());
-    assert_eq!(events.len(), ruptures.len());
     assert_eq!(ruptures.len(), sheet.network().links().broken_count());
-    for (e, r) in events.iter().zip(ruptures) {
+    // The pieces cut free: each a whole piece over the intact links (a
+    // search of its own here), none holding an edge node, and together
+    // every node the edges no longer reach.
+    let links = sheet.network().links();
+    let n = sheet.network().nodes().len();
+    let mut neighbours = vec![Vec::new(); n];
+    for (&[a, b], _) in links
+        .ends()
+        .iter()
+        .zip(links.intact())
+        .filter(|(_, ok)| **ok)
+    {
+        neighbours[a as usize].push(b as usize);
+        neighbours[b as usize].push(a as usize);
+    }
+    let mut reached = vec![false; n];
+    let mut queue: Vec<usize> = edges.indices().iter().map(|&k| k as usize).collect();
+    for &k in &queue {
+        reached[k] = true;
+    }
+    while let Some(k) = queue.pop() {
+        for &m in &neighbours[k] {
+            if !reached[m] {
+                reached[m] = true;
+                queue.push(m);
+            }
+        }
+    }
+    let mut cut: Vec<u32> = events
+        .iter()
+        .filter_map(|e| match e {
+            SheetEvent::Detached { sheet: s, nodes } => {
+                assert_eq!(*s, handle);
+                Some(nodes.clone())
+            }
+            _ => None,
+        })
+        .flatten()
+        .collect();
+    cut.sort_unstable();
+    let unreached: Vec<u32> = (0..n as u32).filter(|&k| !reached[k as usize]).collect();
+    eprintln!(
+        "{} nodes cut free in {} pieces",
+        cut.len(),
+        events
+            .iter()
+            .filter(|e| matches!(e, SheetEvent::Detached { .. }))
+            .count()
+    );
+    assert_eq!(cut, unreached);
+    let ruptured: Vec<&SheetEvent> = events
+        .iter()
+        .filter(|e| matches!(e, SheetEvent::LinkRuptured { .. }))
+        .collect();
+    assert_eq!(ruptured.len(), ruptures.len());
+    for (e, r) in ruptured.into_iter().zip(ruptures) {
         let SheetEvent::LinkRuptured {
             sheet: s,
             link,
             time,
             position,
-        } = *e;
+        } = *e
+        else {
+            unreachable!()
+        };
         assert_eq!((s, link, time), (handle, r.link, r.time));
         assert!(!sheet.network().links().intact()[link as usize]);
         assert!(time > 0.0 && time <= sheet.time());

@@ -1,6 +1,7 @@
 //! What happened to the sheets in a pipeline step, as events in the manner
 //! of rapier's `EventHandler` and `ChannelEventCollector`: each rupture
-//! once, with its sheet, link, time and place.
+//! once, with its sheet, link, time and place, and each piece the ruptures
+//! cut free.
 
 use super::SheetHandle;
 use glam::DVec3;
@@ -8,7 +9,7 @@ use std::sync::mpsc::Sender;
 
 /// Something that happened to a sheet during one
 /// [`ChainMailPipeline::step`](super::ChainMailPipeline::step).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum SheetEvent {
     /// A link ruptured: its plastic strain passed the rupture strain.
     LinkRuptured {
@@ -21,6 +22,15 @@ pub enum SheetEvent {
         time: f64,
         /// The link's midpoint at the end of the pipeline step, m.
         position: DVec3,
+    },
+    /// The step's ruptures cut a piece of the sheet off from every support
+    /// and attachment: it now flies free. (A sheet with none, free from
+    /// the start, never gives this.)
+    Detached {
+        /// The sheet.
+        sheet: SheetHandle,
+        /// The piece's nodes, in order.
+        nodes: Vec<u32>,
     },
 }
 

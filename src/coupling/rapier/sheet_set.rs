@@ -8,6 +8,7 @@ use crate::network::NodeSelection;
 use crate::rapier::prelude::{RigidBodyHandle, RigidBodySet};
 use crate::sheet::{Sheet, SheetSurface, SurfaceHit};
 use glam::DVec3;
+use std::collections::HashMap;
 
 /// A handle to a sheet of a [`SheetSet`]: copyable, and never valid again
 /// once its sheet is removed.
@@ -49,6 +50,9 @@ pub struct ChainMailSheet {
     pub gravity: Option<DVec3>,
     /// What a renderer draws of it, and what rays meet.
     surface: SheetSurface,
+    /// The nodes of the pieces already cut off from every support and
+    /// attachment (or free from the start), by node.
+    detached: Vec<bool>,
 }
 
 impl ChainMailSheet {
@@ -56,6 +60,7 @@ impl ChainMailSheet {
     pub fn new(sheet: Sheet) -> Self {
         Self {
             surface: SheetSurface::new(&sheet),
+            detached: Vec::new(),
             sheet,
             integrator: IntegratorSettings::CentralDifference {}.build(TimeStep::default()),
             large: None,
@@ -104,6 +109,57 @@ impl ChainMailSheet {
     pub fn with_friction(mut self, friction: f64) -> Self {
         self.friction = friction;
         self
+    }
+
+    /// Marks the pieces free before the pipeline's first step (a sheet
+    /// with no support or attachment, a part of one), so that only pieces
+    /// cut off later are given by [`Self::newly_detached`].
+    pub(crate) fn prime_detached(&mut self) {
+        if self.detached.len() != self.sheet.network().nodes().len() {
+            self.detached.clear();
+            self.newly_detached();
+        }
+    }
+
+    /// The pieces of the sheet with no support (fixed node) and no
+    /// attached node that were not such pieces when last asked (each its
+    /// nodes in order). The first call marks the pieces free from the
+    /// start without giving them.
+    pub(crate) fn newly_detached(&mut self) -> Vec<Vec<u32>> {
+        let network = self.sheet.network();
+        let n = network.nodes().len();
+        let links = network.links();
+        let piece = pieces(n, links.ends(), links.intact());
+        let mut anchored = vec![false; n];
+        for (k, &fixed) in network.nodes().fixed().iter().enumerate() {
+            anchored[piece[k] as usize] |= fixed;
+        }
+        for a in &self.attachments {
+            for &k in &a.nodes {
+                anchored[piece[k as usize] as usize] = true;
+            }
+        }
+        let first = self.detached.is_empty();
+        if first {
+            self.detached = vec![false; n];
+        }
+        let mut found: Vec<Vec<u32>> = Vec::new();
+        let mut slot = HashMap::new();
+        for (k, &root) in piece.iter().enumerate() {
+            let root = root as usize;
+            if anchored[root] || self.detached[k] {
+                continue;
+            }
+            self.detached[k] = true;
+            if !first {
+                let at = *slot.entry(root).or_insert_with(|| {
+                    found.push(Vec::new());
+                    found.len() - 1
+                });
+                found[at].push(k as u32);
+            }
+        }
+        found
     }
 
     /// The sheet's surface: its cells, the triangles of the intact ones
@@ -333,6 +389,27 @@ impl SheetSet {
     pub(crate) fn sheets_mut(&mut self) -> impl Iterator<Item = &mut ChainMailSheet> {
         self.entries.iter_mut().filter_map(|e| e.sheet.as_mut())
     }
+}
+
+/// Each node's piece: the connected components of `n` nodes over the
+/// intact links `ends` (`intact`), as the smallest node of each (union by
+/// the smaller root, paths halved).
+fn pieces(n: usize, ends: &[[u32; 2]], intact: &[bool]) -> Vec<u32> {
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn root(parent: &mut [u32], mut k: u32) -> u32 {
+        while parent[k as usize] != k {
+            let up = parent[parent[k as usize] as usize];
+            parent[k as usize] = up;
+            k = up;
+        }
+        k
+    }
+    for (&[a, b], _) in ends.iter().zip(intact).filter(|(_, ok)| **ok) {
+        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+        let (lo, hi) = (ra.min(rb), ra.max(rb));
+        parent[hi as usize] = lo;
+    }
+    (0..n as u32).map(|k| root(&mut parent, k)).collect()
 }
 
 impl std::ops::Index<SheetHandle> for SheetSet {

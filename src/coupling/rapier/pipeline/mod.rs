@@ -260,8 +260,8 @@ impl ChainMailPipeline {
             &world.broad_phase,
             &world.narrow_phase,
         )?;
-        for &event in &report.events {
-            sheet_events.handle_sheet_event(event);
+        for event in &report.events {
+            sheet_events.handle_sheet_event(event.clone());
         }
         world.step_with_events(hooks, events);
         self.finish(&mut world.bodies);
@@ -314,6 +314,9 @@ impl ChainMailPipeline {
         report.bodies_near = self.tracks.tracks.len();
         let mut kinds = choose_kinds(sheets, &fastest_near, dt)?;
         let n = self.substeps(sheets, &mut kinds, &fastest_near, dt, &mut report.warnings)?;
+        for s in sheets.sheets_mut() {
+            s.prime_detached();
+        }
         let ruptures_before: Vec<usize> = sheets
             .iter()
             .map(|(_, s)| s.sheet().ruptures().len())
@@ -336,13 +339,17 @@ impl ChainMailPipeline {
     }
 }
 
-/// The ruptures of each sheet past its first `before` ones, as events.
-fn rupture_events(sheets: &SheetSet, before: &[usize]) -> Vec<SheetEvent> {
+/// The ruptures of each sheet past its first `before` ones, as events,
+/// then the pieces they cut off from every support and attachment.
+fn rupture_events(sheets: &mut SheetSet, before: &[usize]) -> Vec<SheetEvent> {
     let mut events = Vec::new();
-    for ((handle, s), &first) in sheets.iter().zip(before) {
+    let handles: Vec<_> = sheets.iter().map(|(h, _)| h).collect();
+    for (handle, &first) in handles.into_iter().zip(before) {
+        let s = &mut sheets[handle];
         let network = s.sheet().network();
         let p = network.nodes().positions();
-        for r in &s.sheet().ruptures()[first..] {
+        let new = &s.sheet().ruptures()[first..];
+        for r in new {
             let [a, b] = network.links().ends()[r.link as usize];
             events.push(SheetEvent::LinkRuptured {
                 sheet: handle,
@@ -350,6 +357,14 @@ fn rupture_events(sheets: &SheetSet, before: &[usize]) -> Vec<SheetEvent> {
                 time: r.time,
                 position: 0.5 * (p.get(a as usize) + p.get(b as usize)),
             });
+        }
+        if !new.is_empty() {
+            for nodes in s.newly_detached() {
+                events.push(SheetEvent::Detached {
+                    sheet: handle,
+                    nodes,
+                });
+            }
         }
     }
     events
