@@ -906,3 +906,56 @@ fn a_ray_meets_a_sheet_at_the_analytic_distance() {
             .is_none()
     );
 }
+
+/// `PipelineParameters::couple_all` couples a ball nobody named: it slows
+/// exactly as the same ball coupled by name does (the same bits), a ball
+/// the groups leave out flies through untouched, and no coupling at all
+/// leaves it untouched too.
+#[test]
+fn coupling_all_colliders_sees_an_uncoupled_ball() {
+    let run = |by_name: bool, all: Option<InteractionGroups>, ball_groups: InteractionGroups| {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        world.integration_parameters.dt = 1e-6;
+        ChainMailPipeline::lift_speed_cap(&mut world.integration_parameters);
+        let grid = SquareGrid {
+            side: 0.015,
+            ..SquareGrid::paper().nodes_per_side(15)
+        };
+        let network = grid.build().unwrap();
+        let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
+        let frame = world.insert_body(RigidBodyBuilder::fixed());
+        let mut chain_mail = ChainMailSheet::new(sheet);
+        chain_mail
+            .attach(&grid.edges(), frame, &world.bodies)
+            .unwrap();
+        let mut sheets = SheetSet::new();
+        sheets.insert(chain_mail);
+        let (ball, collider) = world.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(0.0, 0.0, -3.35e-3))
+                .linvel(Vector::new(0.0, 0.0, 300.0)),
+            ColliderBuilder::ball(3.35e-3)
+                .mass(4.4e-3)
+                .collision_groups(ball_groups),
+        );
+        let mut pipeline = ChainMailPipeline::new();
+        pipeline.params.couple_all = all;
+        if by_name {
+            pipeline.couple(collider, &world.colliders).unwrap();
+        }
+        for _ in 0..10 {
+            pipeline.step_world(&mut world, &mut sheets).unwrap();
+        }
+        world.bodies[ball].linvel().z
+    };
+    let everyone = InteractionGroups::all();
+    let named = run(true, None, everyone);
+    let all = run(false, Some(everyone), everyone);
+    assert!(named < 299.0, "the sheet did not slow the ball: {named}");
+    assert_eq!(all.to_bits(), named.to_bits(), "{all} against {named}");
+    let apart = InteractionGroups::new(Group::GROUP_2, Group::GROUP_2, InteractionTestMode::And);
+    let only_one = InteractionGroups::new(Group::GROUP_1, Group::GROUP_1, InteractionTestMode::And);
+    assert_eq!(run(false, Some(only_one), apart), 300.0);
+    assert_eq!(run(false, None, everyone), 300.0);
+}

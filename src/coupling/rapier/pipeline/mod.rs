@@ -21,8 +21,8 @@ use crate::coupling::step_mode::{StepKind, StepReason};
 use crate::coupling::substeps::SubstepScratch;
 use crate::error::{MailleError, Result};
 use crate::rapier::prelude::{
-    BroadPhaseBvh, ColliderHandle, ColliderSet, EventHandler, IntegrationParameters, NarrowPhase,
-    PhysicsHooks, PhysicsWorld, RigidBodySet,
+    BroadPhaseBvh, ColliderHandle, ColliderSet, EventHandler, IntegrationParameters,
+    InteractionGroups, NarrowPhase, PhysicsHooks, PhysicsWorld, RigidBodySet,
 };
 use glam::DVec3;
 use mode::choose_kinds;
@@ -69,6 +69,12 @@ pub struct PipelineParameters {
     ///
     /// [`Warning::SubstepBudget`]: crate::Warning::SubstepBudget
     pub substep_budget: Option<u64>,
+    /// Couples every collider whose collision groups interact with these
+    /// (rapier's `InteractionGroups::test`) and whose shape can touch a
+    /// sheet ([`check_shape`]; one that cannot is left out, not refused),
+    /// besides those named with [`ChainMailPipeline::couple`] (default:
+    /// `None`, only those).
+    pub couple_all: Option<InteractionGroups>,
 }
 
 impl Default for PipelineParameters {
@@ -77,6 +83,7 @@ impl Default for PipelineParameters {
             pose_mode: PoseMode::Advanced,
             max_substeps: 1_000_000,
             substep_budget: Some(20_000_000),
+            couple_all: None,
         }
     }
 }

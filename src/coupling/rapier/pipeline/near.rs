@@ -4,7 +4,7 @@
 use super::reach::SheetBoxes;
 use super::{ChainMailPipeline, key};
 use crate::coupling::rapier::convert::{real_in, vec_in, vec_out};
-use crate::coupling::rapier::shape::{immovable_body_at, shape_in_body};
+use crate::coupling::rapier::shape::{check_shape, immovable_body_at, shape_in_body};
 use crate::coupling::rapier::sheet_set::SheetSet;
 use crate::coupling::substeps::Track;
 use crate::error::{MailleError, Result};
@@ -39,8 +39,9 @@ impl ChainMailPipeline {
         world: &World,
     ) -> Vec<ColliderHandle> {
         let dt = world.dt;
-        if self.steps == 0 || self.coupled.len() <= 8 {
-            return self.coupled.clone();
+        let coupled = self.coupled_in(world.colliders);
+        if self.steps == 0 || coupled.len() <= 8 {
+            return coupled;
         }
         let (all_lo, all_hi) = reach.all;
         let margin = DVec3::splat(2.0 * self.fastest * dt);
@@ -54,15 +55,29 @@ impl ChainMailPipeline {
         let mut found: Vec<ColliderHandle> = query
             .intersect_aabb_conservative(aabb)
             .map(|(h, _)| h)
-            .filter(|h| {
-                self.coupled
-                    .binary_search_by_key(&key(*h), |c| key(*c))
-                    .is_ok()
-            })
+            .filter(|h| coupled.binary_search_by_key(&key(*h), |c| key(*c)).is_ok())
             .collect();
         // In handle order, whatever order the tree gives: deterministic.
         found.sort_by_key(|h| key(*h));
         found
+    }
+
+    /// The coupled colliders in handle order: those named with `couple`
+    /// and, with [`super::PipelineParameters::couple_all`], every collider
+    /// of `colliders` its groups let through whose shape can touch a sheet.
+    fn coupled_in(&self, colliders: &ColliderSet) -> Vec<ColliderHandle> {
+        let Some(groups) = self.params.couple_all else {
+            return self.coupled.clone();
+        };
+        let mut all: Vec<ColliderHandle> = colliders
+            .iter()
+            .filter(|(_, c)| c.collision_groups().test(groups) && check_shape(c.shape()).is_ok())
+            .map(|(h, _)| h)
+            .chain(self.coupled.iter().copied())
+            .collect();
+        all.sort_by_key(|h| key(*h));
+        all.dedup();
+        all
     }
 
     /// The tracks of the bodies of `candidates` that come near a sheet,
