@@ -44,8 +44,12 @@ pub struct Outcome {
 pub fn run(n: usize, frames: usize) -> Result<Outcome, maille::MailleError> {
     let mut world = PhysicsWorld::new(); // gravity (0, −9.81, 0), dt 1/60 s
     let side = 0.3; // m
+    // Aluminium rings 1 mm thick: each node carries its share of the
+    // sheet's 2.7 kg/m² (0.24 kg in all), whatever `n` is.
     let grid = SquareGrid {
         side,
+        thickness: 1e-3,
+        density: Some(2700.0),
         ..SquareGrid::paper().nodes_per_side(n)
     };
     let network = grid.build_at(SheetPose {
