@@ -959,3 +959,47 @@ fn coupling_all_colliders_sees_an_uncoupled_ball() {
     assert_eq!(run(false, Some(only_one), apart), 300.0);
     assert_eq!(run(false, None, everyone), 300.0);
 }
+
+/// `ChainMailSheet::builder()` in a y-up world: the sheet lies horizontal
+/// (every node at y = 0, the x–z plane), is the x–y sheet turned onto it
+/// node for node, pins the same nodes by grid index, weighs `ρ·t·side²`,
+/// and bad sizes are refused by name.
+#[test]
+fn a_y_up_sheet_from_the_builder_pins_the_x_y_sheet_s_nodes_turned() {
+    let builder = ChainMailSheet::builder().size(0.2).rings(50.0).pin_edges();
+    let y_up = builder.build(Vector::new(0.0, -9.81, 0.0)).unwrap();
+    let z_up = builder.build(Vector::new(0.0, 0.0, -9.81)).unwrap();
+    let (a, b) = (
+        y_up.sheet().network().nodes(),
+        z_up.sheet().network().nodes(),
+    );
+    assert_eq!(a.len(), 11 * 11);
+    let turn = maille::glam::DQuat::from_rotation_arc(DVec3::Z, DVec3::Y);
+    for i in 0..a.len() {
+        let (p, q) = (a.positions().get(i), b.positions().get(i));
+        assert!(p.y.abs() < 1e-15, "node {i} at {p}");
+        assert!(q.z.abs() < 1e-15, "node {i} at {q}");
+        assert!((p - turn * q).length() < 1e-15, "node {i}: {p} against {q}");
+    }
+    assert_eq!(a.fixed(), b.fixed());
+    let grid = builder.grid().unwrap();
+    let edges: Vec<bool> = (0..a.len() as u32)
+        .map(|k| grid.edges().contains(k))
+        .collect();
+    assert_eq!(a.fixed(), &edges[..]);
+    assert_eq!(a.fixed().iter().filter(|f| **f).count(), 40);
+    let mass: f64 = a.masses().iter().sum();
+    assert!((mass - 2700.0 * 1e-3 * 0.04).abs() < 1e-12, "{mass} kg");
+    for (b, name) in [
+        (ChainMailSheet::builder().rings(0.0), "rings"),
+        (ChainMailSheet::builder().size(f64::NAN), "size"),
+        (ChainMailSheet::builder().rings(1e5), "rings"),
+        (ChainMailSheet::builder().thickness(-1.0), "thickness"),
+    ] {
+        match b.build(Vector::ZERO) {
+            Err(maille::MailleError::InvalidParameter { name: n, .. }) => assert_eq!(n, name),
+            Err(e) => panic!("{name}: {e}"),
+            Ok(_) => panic!("{name}: built"),
+        }
+    }
+}

@@ -7,6 +7,9 @@
 //!   substeps the sheets inside one rapier step, gives the dynamic bodies
 //!   the reversed contact impulses, moves attached nodes with their bodies,
 //!   and hands rapier a consistent state;
+//! - [`ChainMailSheet::builder`] makes a game's sheet in one expression
+//!   ([`SheetBuilder`]: size, rings a metre, material, pins, horizontal
+//!   for the world's gravity);
 //! - [`SheetEvent`]s (each rupture, once) reach a [`SheetEventHandler`],
 //!   or a channel through [`ChannelSheetEventCollector`];
 //! - [`ParryShape`] makes a parry shape a [`crate::contact::ContactShape`];
@@ -17,6 +20,7 @@
 //! The sheet is always f64; rapier's scalar (f32 or f64) appears only in
 //! `convert.rs`.
 
+mod builder;
 pub mod convert;
 mod events;
 mod pipeline;
@@ -24,6 +28,7 @@ pub(crate) mod shape;
 mod sheet_set;
 pub(crate) mod track_set;
 
+pub use builder::SheetBuilder;
 pub use events::{ChannelSheetEventCollector, SheetEvent, SheetEventHandler};
 pub use pipeline::{
     ChainMailPipeline, PipelineParameters, PipelineReport, PoseMode, SheetStepReport,
