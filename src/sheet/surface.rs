@@ -70,6 +70,21 @@ impl SheetSurface {
         &self.cells
     }
 
+    /// The cells whose four links are intact in `sheet`: each its index
+    /// into [`Self::cells`] and its nodes in winding order.
+    pub fn drawn_cells<'a>(
+        &'a self,
+        sheet: &'a Sheet,
+    ) -> impl Iterator<Item = (u32, [u32; 4])> + 'a {
+        let intact = sheet.network().links().intact();
+        self.cells
+            .iter()
+            .zip(&self.links)
+            .enumerate()
+            .filter(move |(_, (_, links))| links.iter().all(|&l| intact[l as usize]))
+            .map(|(k, (cell, _))| (k as u32, *cell))
+    }
+
     /// Replaces `out` with the triangles of the cells whose four links are
     /// intact in `sheet` (two a cell, `[c0, c1, c2]` and `[c0, c2, c3]`),
     /// node indices into [`Sheet::positions_into`]'s vertices.

@@ -1003,3 +1003,44 @@ fn a_y_up_sheet_from_the_builder_pins_the_x_y_sheet_s_nodes_turned() {
         }
     }
 }
+
+/// A ball of radius 10 mm swept at 2 m/s·ẑ from 0.5 m below a flat sheet
+/// touches it at `t = (0.5 − 0.01)/2 = 0.245 s`, at the point above its
+/// centre, with the nearest grid node and that node's cell; not within
+/// 0.2 s; a ball beside the sheet never.
+#[test]
+fn a_swept_ball_meets_a_sheet_at_the_analytic_time() {
+    let sheet = ChainMailSheet::builder()
+        .size(0.015)
+        .rings(20.0 / 0.015)
+        .switches(ModelSwitches::default())
+        .build(Vector::new(0.0, 0.0, -9.81))
+        .unwrap();
+    let mut sheets = SheetSet::new();
+    let handle = sheets.insert(sheet);
+    let ball = Ball::new(0.01);
+    let pose = Pose::from_translation(Vector::new(1.1e-3, -2.3e-3, -0.5));
+    let vel = Vector::new(0.0, 0.0, 2.0);
+    let (h, hit) = sheets.cast_shape(&pose, vel, &ball, 1.0, |_| true).unwrap();
+    assert_eq!(h, handle);
+    assert!((hit.toi - 0.245).abs() < 1e-9, "{}", hit.toi);
+    assert!(
+        (hit.point - DVec3::new(1.1e-3, -2.3e-3, 0.0)).length() < 1e-9,
+        "{}",
+        hit.point
+    );
+    assert_eq!(hit.node, 11 + 21 * 7);
+    let surface = sheets[handle].surface();
+    assert!(surface.cells()[hit.cell as usize].contains(&hit.node));
+    assert!(
+        sheets
+            .cast_shape(&pose, vel, &ball, 0.2, |_| true)
+            .is_none()
+    );
+    let beside = Pose::from_translation(Vector::new(0.05, 0.0, -0.5));
+    assert!(
+        sheets
+            .cast_shape(&beside, vel, &ball, 1.0, |_| true)
+            .is_none()
+    );
+}

@@ -24,6 +24,7 @@ mod builder;
 pub mod convert;
 mod events;
 mod pipeline;
+mod queries;
 pub(crate) mod shape;
 mod sheet_set;
 pub(crate) mod track_set;
@@ -34,5 +35,6 @@ pub use pipeline::{
     ChainMailPipeline, PipelineParameters, PipelineReport, PoseMode, SheetStepReport,
     check_speed_cap,
 };
+pub use queries::SheetShapeHit;
 pub use shape::{ParryShape, check_shape};
 pub use sheet_set::{Attachment, ChainMailSheet, SheetHandle, SheetSet};
