@@ -196,11 +196,12 @@ fn a_killed_run_leaves_its_folder_marked_and_a_rerun_clears_it() {
 
 #[test]
 fn a_signal_during_set_up_ends_the_process_at_once() {
-    // `maille accuracy` runs a minute of studies and never claims a run
-    // folder: Ctrl-C must still end it, now.
+    // `maille accuracy` runs about 20 s of studies and never claims a run
+    // folder: Ctrl-C must still end it, now. (Not `--smooth-only`: that
+    // takes 0.3 s now, and finished before the signal came.)
     let dir = temp_dir("setup");
     let mut child = maille()
-        .args(["accuracy", "--smooth-only", "--out"])
+        .args(["accuracy", "--out"])
         .arg(dir.join("acc"))
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
