@@ -1044,3 +1044,33 @@ fn a_swept_ball_meets_a_sheet_at_the_analytic_time() {
             .is_none()
     );
 }
+
+/// The rings containing a point: a node's own position gives that node;
+/// a point 0.3 r off it the same; the middle of a cell (0.71 L from its
+/// corners, beyond r = L/2) none; a filter that leaves the sheet out none.
+#[test]
+fn the_rings_containing_a_point_are_found() {
+    let sheet = ChainMailSheet::builder()
+        .size(0.015)
+        .rings(20.0 / 0.015)
+        .build(Vector::new(0.0, 0.0, -9.81))
+        .unwrap();
+    let r = sheet.sheet().contact_radius().unwrap();
+    let at = sheet.sheet().network().nodes().positions().get(11 + 21 * 7);
+    let mut sheets = SheetSet::new();
+    let handle = sheets.insert(sheet);
+    assert_eq!(
+        sheets.intersections_with_point(at, |_| true),
+        vec![(handle, 11 + 21 * 7)]
+    );
+    let off = at + DVec3::new(0.3 * r, 0.0, 0.0);
+    assert_eq!(
+        sheets.intersections_with_point(off, |_| true),
+        vec![(handle, 11 + 21 * 7)]
+    );
+    let h = 0.015 / 20.0;
+    let middle = at + DVec3::new(0.5 * h, 0.5 * h, 0.0);
+    assert!(sheets.intersections_with_point(middle, |_| true).is_empty());
+    assert!(sheets.intersections_with_point(at, |_| false).is_empty());
+    assert!((r - 0.5 * h).abs() < 1e-15, "{r}");
+}

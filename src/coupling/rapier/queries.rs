@@ -1,6 +1,7 @@
-//! Shape casts that see sheets: a parry shape swept along a straight
-//! path against the triangles of each sheet's intact cells (the surface a
-//! renderer draws, `SheetSurface`), each triangle's box tested first.
+//! Queries that see sheets: a parry shape swept along a straight path
+//! against the triangles of each sheet's intact cells (the surface a
+//! renderer draws, `SheetSurface`), each triangle's box tested first; the
+//! nodes whose rings contain a point.
 //! rapier's own queries do not see sheets: ask both, take the nearer.
 
 use super::convert::{real_in, real_out, vec_in, vec_out};
@@ -25,6 +26,33 @@ pub struct SheetShapeHit {
 }
 
 impl SheetSet {
+    /// The nodes whose ring contains `point` (m), over the sheets `filter`
+    /// lets through, nearest first: each node a ball of the sheet's
+    /// contact radius `r` (its self contact's; half its shortest link with
+    /// self contact off), as rapier's `intersections_with_point` gives the
+    /// colliders containing a point.
+    pub fn intersections_with_point(
+        &self,
+        point: DVec3,
+        filter: impl Fn(SheetHandle) -> bool,
+    ) -> Vec<(SheetHandle, u32)> {
+        let mut found: Vec<(f64, SheetHandle, u32)> = Vec::new();
+        for (handle, s) in self.iter().filter(|(h, _)| filter(*h)) {
+            let sheet = s.sheet();
+            let radius = sheet
+                .contact_radius()
+                .unwrap_or_else(|| 0.5 * sheet.network().links().shortest_intact().unwrap_or(0.0));
+            for (i, p) in sheet.network().nodes().positions().iter().enumerate() {
+                let d = p.distance(point);
+                if d <= radius {
+                    found.push((d, handle, i as u32));
+                }
+            }
+        }
+        found.sort_by(|a, b| a.0.total_cmp(&b.0));
+        found.into_iter().map(|(_, h, i)| (h, i)).collect()
+    }
+
     /// The first sheet the shape `shape` at `pose`, moving at `vel` (m/s)
     /// for at most `max_toi` (s), touches among those `filter` lets
     /// through: its handle and the hit, or `None`. A shape already touching
