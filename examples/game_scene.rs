@@ -5,7 +5,8 @@
 //! triangles a renderer would draw.
 //!
 //! `cargo run --release --example game_scene` (`N` nodes per side, default
-//! 15; `FRAMES`, default 60)
+//! 15; `FRAMES`, default 60; `BALL_KG`, the ball's mass, default 0.05;
+//! `PAPER_MASSES=1`, the paper's node mass instead of the rings' density)
 //!
 //! The grid is built in its own x–y plane, which is upright in a y-up
 //! world; its corners are chosen by grid index (`i + n·j`, `j` along +y),
@@ -40,8 +41,15 @@ pub struct Outcome {
     pub lowest: f64,
 }
 
-/// Runs the scene on an `n × n` banner for `frames` frames.
-pub fn run(n: usize, frames: usize) -> Result<Outcome, maille::MailleError> {
+/// Runs the scene on an `n × n` banner for `frames` frames, the ball of
+/// `ball_kg` (kg); with `paper_masses`, the paper's node mass instead of
+/// the rings' density (a 2 g banner).
+pub fn run(
+    n: usize,
+    frames: usize,
+    ball_kg: f64,
+    paper_masses: bool,
+) -> Result<Outcome, maille::MailleError> {
     let mut world = PhysicsWorld::new(); // gravity (0, −9.81, 0), dt 1/60 s
     let side = 0.3; // m
     // Aluminium rings 1 mm thick: each node carries its share of the
@@ -49,7 +57,7 @@ pub fn run(n: usize, frames: usize) -> Result<Outcome, maille::MailleError> {
     let grid = SquareGrid {
         side,
         thickness: 1e-3,
-        density: Some(2700.0),
+        density: (!paper_masses).then_some(2700.0),
         ..SquareGrid::paper().nodes_per_side(n)
     };
     let network = grid.build_at(SheetPose {
@@ -79,7 +87,7 @@ pub fn run(n: usize, frames: usize) -> Result<Outcome, maille::MailleError> {
         RigidBodyBuilder::dynamic()
             .translation(Vector::new(0.06, 0.95, 0.6))
             .linvel(Vector::new(0.0, 0.0, -60.0)),
-        ColliderBuilder::ball(0.04).mass(0.05),
+        ColliderBuilder::ball(0.04).mass(ball_kg),
     );
     let mut pipeline = ChainMailPipeline::new();
     pipeline.couple(box_collider, &world.colliders)?;
@@ -154,7 +162,11 @@ pub fn main() -> Result<(), maille::MailleError> {
             .unwrap_or(d)
     };
     let (n, frames) = (env("N", 15), env("FRAMES", 60));
-    let o = run(n, frames)?;
+    let ball_kg = std::env::var("BALL_KG")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.05);
+    let o = run(n, frames, ball_kg, std::env::var("PAPER_MASSES").is_ok())?;
     println!(
         "banner {n}×{n}, {frames} frames at 1/60 s: median {:.1} ms, slowest {:.1} ms a frame; \
          {} ruptures (events), {} links broken; first ray met the sheet at {} m; triangles {} → {}; \

@@ -176,6 +176,28 @@ impl Network {
         self.contact_radius
     }
 
+    /// Each node's piece: the connected components of the nodes over the
+    /// intact links, each named by its smallest node (union by the smaller
+    /// root, paths halved).
+    pub(crate) fn pieces(&self) -> Vec<u32> {
+        let n = self.nodes.len();
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn root(parent: &mut [u32], mut k: u32) -> u32 {
+            while parent[k as usize] != k {
+                let up = parent[parent[k as usize] as usize];
+                parent[k as usize] = up;
+                k = up;
+            }
+            k
+        }
+        let links = &self.links;
+        for (&[a, b], _) in links.ends.iter().zip(&links.intact).filter(|(_, ok)| **ok) {
+            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+            parent[ra.max(rb) as usize] = ra.min(rb);
+        }
+        (0..n as u32).map(|k| root(&mut parent, k)).collect()
+    }
+
     /// The nodes.
     pub fn nodes(&self) -> &Nodes {
         &self.nodes

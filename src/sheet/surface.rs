@@ -89,14 +89,10 @@ impl SheetSurface {
     /// intact in `sheet` (two a cell, `[c0, c1, c2]` and `[c0, c2, c3]`),
     /// node indices into [`Sheet::positions_into`]'s vertices.
     pub fn triangles_into(&self, sheet: &Sheet, out: &mut Vec<[u32; 3]>) {
-        let intact = sheet.network().links().intact();
         out.clear();
-        for (cell, links) in self.cells.iter().zip(&self.links) {
-            if links.iter().all(|&l| intact[l as usize]) {
-                let [a, b, c, d] = *cell;
-                out.push([a, b, c]);
-                out.push([a, c, d]);
-            }
+        for (_, [a, b, c, d]) in self.drawn_cells(sheet) {
+            out.push([a, b, c]);
+            out.push([a, c, d]);
         }
     }
 
@@ -105,12 +101,8 @@ impl SheetSurface {
     /// none).
     pub fn normals_into(&self, sheet: &Sheet, out: &mut Vec<[f32; 3]>) {
         let p = sheet.network().nodes().positions();
-        let intact = sheet.network().links().intact();
         let mut sum = vec![DVec3::ZERO; p.len()];
-        for (cell, links) in self.cells.iter().zip(&self.links) {
-            if !links.iter().all(|&l| intact[l as usize]) {
-                continue;
-            }
+        for (_, cell) in self.drawn_cells(sheet) {
             let [a, b, c, d] = cell.map(|k| k as usize);
             for [i, j, k] in [[a, b, c], [a, c, d]] {
                 // (twice the area along the normal)
@@ -156,12 +148,8 @@ impl SheetSurface {
         max_toi: f64,
     ) -> Option<SurfaceHit> {
         let p = sheet.network().nodes().positions();
-        let intact = sheet.network().links().intact();
         let mut best: Option<SurfaceHit> = None;
-        for (k, (cell, links)) in self.cells.iter().zip(&self.links).enumerate() {
-            if !links.iter().all(|&l| intact[l as usize]) {
-                continue;
-            }
+        for (k, cell) in self.drawn_cells(sheet) {
             let [a, b, c, d] = cell.map(|i| i as usize);
             for [i, j, m] in [[a, b, c], [a, c, d]] {
                 let (v0, v1, v2) = (p.get(i), p.get(j), p.get(m));
@@ -190,7 +178,7 @@ impl SheetSurface {
                     point,
                     normal,
                     node,
-                    cell: k as u32,
+                    cell: k,
                 });
             }
         }

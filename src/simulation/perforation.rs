@@ -6,28 +6,7 @@ use crate::network::Network;
 /// links; with no fixed node, the largest connected piece of the sheet.
 pub(crate) fn supported_nodes(network: &Network, out: &mut Vec<bool>) {
     let n = network.nodes.len();
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn find(parent: &mut [u32], mut i: u32) -> u32 {
-        while parent[i as usize] != i {
-            let p = parent[parent[i as usize] as usize];
-            parent[i as usize] = p;
-            i = p;
-        }
-        i
-    }
-    let links = &network.links;
-    for l in 0..links.len() {
-        if links.intact[l] {
-            let (a, b) = (
-                find(&mut parent, links.ends[l][0]),
-                find(&mut parent, links.ends[l][1]),
-            );
-            if a != b {
-                parent[a.max(b) as usize] = a.min(b);
-            }
-        }
-    }
-    let roots: Vec<u32> = (0..n as u32).map(|i| find(&mut parent, i)).collect();
+    let roots = network.pieces();
     let mut anchored = vec![false; n];
     let fixed = &network.nodes.fixed;
     if fixed.iter().any(|&f| f) {

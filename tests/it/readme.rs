@@ -25,7 +25,7 @@ mod game_scene;
 /// banner stays a finite body near its pins.
 #[test]
 fn the_game_scene_runs_on_a_small_banner() {
-    let o = game_scene::run(7, 6).unwrap();
+    let o = game_scene::run(7, 6, 0.05, false).unwrap();
     let ray = o.first_ray.expect("the bullet met the banner");
     assert!((ray - 2.0).abs() < 1e-9, "{ray}");
     assert_eq!(o.triangles.0, 2 * 6 * 6);

@@ -1,4 +1,4 @@
-//! Queries that see sheets: a parry shape swept along a straight path
+//! Queries that see sheets: a ray against each sheet's surface, a parry shape swept along a straight path
 //! against the triangles of each sheet's intact cells (the surface a
 //! renderer draws, `SheetSurface`), each triangle's box tested first; the
 //! nodes whose rings contain a point.
@@ -9,6 +9,7 @@ use super::sheet_set::{SheetHandle, SheetSet};
 use crate::rapier::math::{Pose, Vector};
 use crate::rapier::parry::query::{ShapeCastOptions, cast_shapes};
 use crate::rapier::parry::shape::{Shape, Triangle};
+use crate::sheet::SurfaceHit;
 use glam::DVec3;
 
 /// Where a swept shape first touches a sheet ([`SheetSet::cast_shape`]).
@@ -26,6 +27,28 @@ pub struct SheetShapeHit {
 }
 
 impl SheetSet {
+    /// The first sheet the ray `origin + t·dir` (`0 ≤ t ≤ max_toi`, in
+    /// units of `dir`'s length) meets, among those `filter` lets through:
+    /// its handle and where it meets its surface (the triangles of its
+    /// intact cells; a torn hole lets the ray through). rapier's own ray
+    /// casts do not see sheets: ask both, and take the nearer.
+    pub fn cast_ray(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        max_toi: f64,
+        filter: impl Fn(SheetHandle) -> bool,
+    ) -> Option<(SheetHandle, SurfaceHit)> {
+        let mut best: Option<(SheetHandle, SurfaceHit)> = None;
+        for (handle, s) in self.iter().filter(|(h, _)| filter(*h)) {
+            let limit = best.map_or(max_toi, |(_, h)| h.toi);
+            if let Some(hit) = s.surface().cast_ray(s.sheet(), origin, dir, limit) {
+                best = Some((handle, hit));
+            }
+        }
+        best
+    }
+
     /// The nodes whose ring contains `point` (m), over the sheets `filter`
     /// lets through, nearest first: each node a ball of the sheet's
     /// contact radius `r` (its self contact's; half its shortest link with

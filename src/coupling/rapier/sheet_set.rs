@@ -6,7 +6,7 @@ use crate::error::{MailleError, Result};
 use crate::integrators::{BackwardEulerSettings, Integrator, IntegratorSettings, TimeStep};
 use crate::network::NodeSelection;
 use crate::rapier::prelude::{RigidBodyHandle, RigidBodySet};
-use crate::sheet::{Sheet, SheetSurface, SurfaceHit};
+use crate::sheet::{Sheet, SheetSurface};
 use glam::DVec3;
 use std::collections::HashMap;
 
@@ -128,8 +128,7 @@ impl ChainMailSheet {
     pub(crate) fn newly_detached(&mut self) -> Vec<Vec<u32>> {
         let network = self.sheet.network();
         let n = network.nodes().len();
-        let links = network.links();
-        let piece = pieces(n, links.ends(), links.intact());
+        let piece = network.pieces();
         let mut anchored = vec![false; n];
         for (k, &fixed) in network.nodes().fixed().iter().enumerate() {
             anchored[piece[k] as usize] |= fixed;
@@ -364,52 +363,9 @@ impl SheetSet {
         })
     }
 
-    /// The first sheet the ray `origin + t·dir` (`0 ≤ t ≤ max_toi`, in
-    /// units of `dir`'s length) meets, among those `filter` lets through:
-    /// its handle and where it meets its surface (the triangles of its
-    /// intact cells; a torn hole lets the ray through). rapier's own ray
-    /// casts do not see sheets: ask both, and take the nearer.
-    pub fn cast_ray(
-        &self,
-        origin: DVec3,
-        dir: DVec3,
-        max_toi: f64,
-        filter: impl Fn(SheetHandle) -> bool,
-    ) -> Option<(SheetHandle, SurfaceHit)> {
-        let mut best: Option<(SheetHandle, SurfaceHit)> = None;
-        for (handle, s) in self.iter().filter(|(h, _)| filter(*h)) {
-            let limit = best.map_or(max_toi, |(_, h)| h.toi);
-            if let Some(hit) = s.surface.cast_ray(&s.sheet, origin, dir, limit) {
-                best = Some((handle, hit));
-            }
-        }
-        best
-    }
-
     pub(crate) fn sheets_mut(&mut self) -> impl Iterator<Item = &mut ChainMailSheet> {
         self.entries.iter_mut().filter_map(|e| e.sheet.as_mut())
     }
-}
-
-/// Each node's piece: the connected components of `n` nodes over the
-/// intact links `ends` (`intact`), as the smallest node of each (union by
-/// the smaller root, paths halved).
-fn pieces(n: usize, ends: &[[u32; 2]], intact: &[bool]) -> Vec<u32> {
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn root(parent: &mut [u32], mut k: u32) -> u32 {
-        while parent[k as usize] != k {
-            let up = parent[parent[k as usize] as usize];
-            parent[k as usize] = up;
-            k = up;
-        }
-        k
-    }
-    for (&[a, b], _) in ends.iter().zip(intact).filter(|(_, ok)| **ok) {
-        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
-        let (lo, hi) = (ra.min(rb), ra.max(rb));
-        parent[hi as usize] = lo;
-    }
-    (0..n as u32).map(|k| root(&mut parent, k)).collect()
 }
 
 impl std::ops::Index<SheetHandle> for SheetSet {

@@ -67,7 +67,7 @@ impl Attempt<'_> {
             let phi = start.objective(&target, &x, dt2, psi) + bodies.inertia(&x, n);
             if let Some(p) = &data.pairs {
                 let touching = p.touching(&x);
-                system.hold_pairs(self.sheet, &touching, &p.nearly_touching(&x))?;
+                system.hold_pairs(self.sheet, &touching, || p.nearly_touching(&x))?;
             }
             let modified =
                 system.assemble(data, start, &target, &x, &force, dt2, near_slack, &mut rhs);

@@ -221,18 +221,18 @@ impl System {
     /// Makes the pattern hold the blocks of the pairs of nodes `pairs`
     /// (`a < b`, none linked): if one is missing, the pattern and its
     /// symbolic factorisation are built again with them, the pairs held
-    /// before and `likely` (pairs about to need it), or without the ones
+    /// before and `likely()` (pairs about to need it, asked only then), or without the ones
     /// held before when they have grown past four times those needed.
     pub(super) fn hold_pairs(
         &mut self,
         sheet: &Sheet,
         pairs: &[[u32; 2]],
-        likely: &[[u32; 2]],
+        likely: impl FnOnce() -> Vec<[u32; 2]>,
     ) -> Result<()> {
         if pairs.iter().all(|p| self.extra.contains_key(p)) {
             return Ok(());
         }
-        let mut all: Vec<[u32; 2]> = pairs.iter().chain(likely).copied().collect();
+        let mut all: Vec<[u32; 2]> = pairs.iter().copied().chain(likely()).collect();
         if self.extra.len() <= 4 * all.len() + 256 {
             all.extend(self.extra.keys().copied());
         }

@@ -230,18 +230,7 @@ impl ChainMailPipeline {
         world: &mut PhysicsWorld,
         sheets: &mut SheetSet,
     ) -> Result<PipelineReport> {
-        let report = self.step(
-            vec_in(world.gravity),
-            &world.integration_parameters,
-            sheets,
-            &mut world.bodies,
-            &world.colliders,
-            &world.broad_phase,
-            &world.narrow_phase,
-        )?;
-        world.step();
-        self.finish(&mut world.bodies);
-        Ok(report)
+        self.step_world_with_events(world, sheets, &(), &(), &())
     }
 
     /// [`Self::step_world`] with rapier's physics hooks and event handler
