@@ -36,3 +36,19 @@ fn the_game_scene_runs_on_a_small_banner() {
         o.lowest
     );
 }
+
+/// README's 10 g ball (`BALL_KG=0.01`): the large step's start once put a
+/// node its move took into another part of the sheet back where it was,
+/// which the ball was moving onto, and Newton began inside the ball's
+/// barrier at every step (stopped at 0.039 s, in frame 3, "did not
+/// converge even at 1e-7 s"). Now the start is cleared of the bodies again.
+#[test]
+fn a_light_ball_at_the_game_banner_does_not_stall_the_large_step() {
+    let o = game_scene::run(15, 4, 0.01, false).unwrap();
+    assert_eq!(o.triangles.0, 2 * 14 * 14);
+    assert!(
+        o.lowest.is_finite() && (o.lowest - 1.0).abs() < 0.5,
+        "{}",
+        o.lowest
+    );
+}

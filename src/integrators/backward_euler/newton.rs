@@ -163,6 +163,11 @@ impl Attempt<'_> {
             }
             if let Some(p) = &data.pairs {
                 p.start_clear(&mut x[..n]);
+                // (a node put back where it was may be inside a body that
+                // moves onto it: out of it again)
+                if let Some(b) = &data.barrier {
+                    b.start_outside(&start.x0, &mut x);
+                }
             }
             x
         });

@@ -18,6 +18,16 @@ use faer::{Conj, MatMut, Par, Side};
 use glam::DVec3;
 use std::collections::HashMap;
 
+/// The most a self-contact pair's `Δt²·κ·b''` may add to the matrix, as
+/// a multiple of its lighter free node's mass. The pair's block
+/// `k·[[nnᵀ, −nnᵀ], [−nnᵀ, nnᵀ]]` is eliminated in floating point: the
+/// second node's pivot `m + k − k²/(m + k)` loses `k·ε` to rounding, so a
+/// barrier near its pole (`k/m` of 10¹⁸ in a 2 g banner at 1/240 s) left a
+/// negative pivot. At 10⁸ the rounding is 10⁻⁸ of the mass, and the Newton
+/// step's relative motion along `n` is still cut to 10⁻⁸ of the inertial
+/// one: the line search, on the exact energy, does the rest.
+const PAIR_STIFFNESS_CAP: f64 = 1e8;
+
 /// The linear system's fixed part: which nodes are free, the pattern of
 /// `M + Δt²K` (lower triangle, by columns) and its symbolic factorisation.
 pub(super) struct System {
@@ -287,7 +297,7 @@ impl System {
         self.add_inertia(start, target, x, force, dt2, rhs);
         let modified = self.add_links(data, x, dt2, near_slack);
         self.add_barrier(data, x, dt2);
-        self.add_pairs(data, x, dt2);
+        self.add_pairs(data, start, x, dt2);
         modified
     }
 
@@ -310,12 +320,18 @@ impl System {
     /// The self-contact barrier's `Δt²κ·b''·n⊗n` on each touching pair's
     /// diagonal blocks and, with the opposite sign, its off-diagonal one
     /// (held by [`Self::hold_pairs`]).
-    fn add_pairs(&mut self, data: &LinkData, x: &[DVec3], dt2: f64) {
+    fn add_pairs(&mut self, data: &LinkData, start: &Start, x: &[DVec3], dt2: f64) {
         let Some(p) = &data.pairs else {
             return;
         };
         p.touches(x, |t| {
-            let k = dt2 * t.terms[2];
+            // the lighter free node's mass: the cap on the pair's stiffness
+            let mass = [t.a, t.b]
+                .into_iter()
+                .filter(|&i| start.free[i])
+                .map(|i| start.mass[i])
+                .fold(f64::INFINITY, f64::min);
+            let k = (dt2 * t.terms[2]).min(PAIR_STIFFNESS_CAP * mass);
             let nn = t.normal;
             let block = [
                 [nn.x * nn.x, nn.x * nn.y, nn.x * nn.z],
