@@ -1,8 +1,10 @@
 //! A y-up game scene at rapier's defaults (gravity −y, 1/60 s): a
 //! chain-mail banner of the paper's aluminium hung by its two top corners,
-//! a box and a ball thrown at it. Each frame: the ruptures from the sheet's
-//! events, a ray cast (a game's bullet) that meets the sheet, and the
-//! triangles a renderer would draw.
+//! a box and a ball thrown at it. Each frame: the sheet's events (ruptures,
+//! pieces cut free, bodies through it, contact forces past the colliders'
+//! thresholds, a failed step), a ray cast (a game's bullet) that meets the
+//! sheet, and the triangles a renderer would draw. The pipeline is not
+//! strict: a sheet whose step fails says so in an event and the game goes on.
 //!
 //! `cargo run --release --example game_scene` (`N` nodes per side, default
 //! 15; `FRAMES`, default 60; `BALL_KG`, the ball's mass, default 0.05;
@@ -30,6 +32,13 @@ pub struct Outcome {
     pub ruptures_from_events: usize,
     /// Links broken in the sheet at the end.
     pub broken_links: usize,
+    /// Contact-force events (the ball's and box's colliders ask for them
+    /// past 20 N), perforations and failed steps.
+    pub contact_forces: usize,
+    /// Bodies that went through the banner.
+    pub perforations: usize,
+    /// Frames whose sheet step failed.
+    pub failed_steps: usize,
     /// The first frame's ray cast, from 2 m in front before any step: the
     /// distance to the sheet, m.
     pub first_ray: Option<f64>,
@@ -81,15 +90,22 @@ pub fn run(
         RigidBodyBuilder::dynamic()
             .translation(Vector::new(-0.05, 1.0, 0.5))
             .linvel(Vector::new(0.0, 0.0, -8.0)),
-        ColliderBuilder::cuboid(0.05, 0.05, 0.05).mass(0.2),
+        ColliderBuilder::cuboid(0.05, 0.05, 0.05)
+            .mass(0.2)
+            .active_events(ActiveEvents::CONTACT_FORCE_EVENTS)
+            .contact_force_event_threshold(20.0),
     );
     let (_, ball_collider) = world.insert(
         RigidBodyBuilder::dynamic()
             .translation(Vector::new(0.06, 0.95, 0.6))
             .linvel(Vector::new(0.0, 0.0, -60.0)),
-        ColliderBuilder::ball(0.04).mass(ball_kg),
+        ColliderBuilder::ball(0.04)
+            .mass(ball_kg)
+            .active_events(ActiveEvents::CONTACT_FORCE_EVENTS)
+            .contact_force_event_threshold(20.0),
     );
     let mut pipeline = ChainMailPipeline::new();
+    pipeline.params.strict = false; // a failed sheet step is an event, not an error
     pipeline.couple(box_collider, &world.colliders)?;
     pipeline.couple(ball_collider, &world.colliders)?;
     let (sender, receiver) = std::sync::mpsc::channel();
@@ -97,6 +113,7 @@ pub fn run(
 
     let (mut triangles, mut vertices, mut normals) = (Vec::new(), Vec::new(), Vec::new());
     let (mut ruptures, mut first_ray, mut first_triangles) = (0, None, 0);
+    let (mut contact_forces, mut perforations, mut failed_steps) = (0, 0, 0);
     let mut times = Vec::new();
     for frame in 0..frames {
         // A bullet from the camera at the banner, before the frame's step.
@@ -124,6 +141,28 @@ pub fn run(
                 SheetEvent::Detached { nodes, .. } => {
                     println!("frame {frame}: a piece of {} nodes flies free", nodes.len());
                 }
+                SheetEvent::ContactForce {
+                    body,
+                    total_force_magnitude,
+                    ..
+                } => {
+                    contact_forces += 1;
+                    let name = if Some(body) == world.colliders[ball_collider].parent() {
+                        "ball"
+                    } else {
+                        "box"
+                    };
+                    println!("frame {frame}: the banner pushes the {name} with {total_force_magnitude:.1} N");
+                }
+                SheetEvent::Perforated { .. } => {
+                    perforations += 1;
+                    println!("frame {frame}: a body went through the banner");
+                }
+                SheetEvent::StepFailed { error, .. } => {
+                    failed_steps += 1;
+                    println!("frame {frame}: the banner's step failed, put back: {error}");
+                }
+                _ => {}
             }
         }
         let s = &sheets[handle];
@@ -147,6 +186,9 @@ pub fn run(
     Ok(Outcome {
         ruptures_from_events: ruptures,
         broken_links: sheet.totals().broken_links,
+        contact_forces,
+        perforations,
+        failed_steps,
         first_ray,
         triangles: (first_triangles, triangles.len()),
         frame_ms: (slowest, times.get(times.len() / 2).copied().unwrap_or(0.0)),
@@ -169,12 +211,16 @@ pub fn main() -> Result<(), maille::MailleError> {
     let o = run(n, frames, ball_kg, std::env::var("PAPER_MASSES").is_ok())?;
     println!(
         "banner {n}×{n}, {frames} frames at 1/60 s: median {:.1} ms, slowest {:.1} ms a frame; \
-         {} ruptures (events), {} links broken; first ray met the sheet at {} m; triangles {} → {}; \
+         {} ruptures (events), {} links broken, {} contact-force events, {} perforations, \
+         {} failed steps; first ray met the sheet at {} m; triangles {} → {}; \
          lowest node y = {:.3} m",
         o.frame_ms.1,
         o.frame_ms.0,
         o.ruptures_from_events,
         o.broken_links,
+        o.contact_forces,
+        o.perforations,
+        o.failed_steps,
         o.first_ray.map_or("none".into(), |t| format!("{t:.4}")),
         o.triangles.0,
         o.triangles.1,

@@ -44,6 +44,31 @@ pub enum StepMode {
     Auto(SwitchRule),
 }
 
+impl StepMode {
+    /// Checks the mode's settings, and that this build can take its large
+    /// steps (feature `large-step`).
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter)
+    /// naming `mode` for large steps in a build without them, else the
+    /// first setting out of range.
+    pub fn validate(&self) -> crate::error::Result<()> {
+        if !matches!(self, StepMode::Explicit) && !cfg!(feature = "large-step") {
+            return Err(crate::MailleError::InvalidParameter {
+                name: "mode".into(),
+                value: format!("{self:?}"),
+                allowed: "StepMode::Explicit: this build of maille has no large-step feature \
+                          (maille = { ..., features = [\"large-step\"] })",
+            });
+        }
+        match self {
+            StepMode::Explicit => Ok(()),
+            StepMode::LargeStep(settings) => settings.validate(),
+            StepMode::Auto(rule) => rule.validate(),
+        }
+    }
+}
+
 /// [`SwitchRule::fast_body_speed`]'s default, m/s: also the speed above
 /// which the pipeline's substep budget never turns a step into large ones.
 pub const FAST_BODY_SPEED: f64 = 50.0;

@@ -22,7 +22,7 @@
 //! [`Simulation`]: crate::simulation::Simulation
 
 use crate::contact::ContactBody;
-use crate::error::Result;
+use crate::error::{MailleError, Result};
 use crate::integrators::{Integrator, StepReport};
 use crate::sheet::Sheet;
 use glam::{DQuat, DVec3};
@@ -120,6 +120,23 @@ pub(crate) struct SubstepSheet<'a> {
     pub iterations: u32,
     /// Links that ruptured (counted by the loop).
     pub ruptures: u32,
+    /// The bodies it pushed, by track, and how hard (filled by the loop).
+    pub touches: Vec<BodyTouch>,
+    /// Its step's error, when the loop is not strict: it took no part in
+    /// the substeps after it.
+    pub failed: Option<MailleError>,
+}
+
+/// What a sheet's contact gave one body over the substeps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct BodyTouch {
+    /// The body's track.
+    pub track: usize,
+    /// The contact impulse on the body, summed, N·s.
+    pub impulse: DVec3,
+    /// The largest contact force of one sheet step (its impulse over the
+    /// step), N.
+    pub max_force: DVec3,
 }
 
 /// Scratch memory of the loop (no allocation per substep once warm).
@@ -163,7 +180,9 @@ impl SubstepOutcome {
 /// sheet whose adaptive integrator cuts its step takes more steps until it
 /// reaches the substep's end (the engine's clock is fixed); without, it
 /// stops short and [`SubstepOutcome::taken`] says where (a shared clock
-/// that follows the sheet).
+/// that follows the sheet). Not `strict`, a sheet whose step fails keeps
+/// its error in [`SubstepSheet::failed`] and sits out the rest; strict,
+/// the error ends the loop.
 ///
 /// ```text
 /// attachment_lags → per substep: [kick_and_aim → per sheet: aim_attached_nodes → bodies_of_sheet
@@ -177,6 +196,7 @@ pub(crate) fn run_substeps<H>(
     h: f64,
     advanced: bool,
     fill: bool,
+    strict: bool,
     scratch: &mut SubstepScratch,
 ) -> Result<SubstepOutcome> {
     let mut outcome = SubstepOutcome::default();
@@ -194,12 +214,17 @@ pub(crate) fn run_substeps<H>(
         for (k, s) in sheets.iter_mut().enumerate() {
             let lag_at_sheet = lag_at;
             lag_at += s.attachments.iter().map(|a| a.nodes.len()).sum::<usize>();
-            if s.once && substep > 0 {
+            if (s.once && substep > 0) || s.failed.is_some() {
                 continue;
             }
             aim_attached_nodes(tracks, s, &at, lag_at_sheet, scratch);
             bodies_of_sheet(tracks, k, scratch);
-            fill_substep(tracks, s, &at, scratch, &mut outcome)?;
+            if let Err(e) = fill_substep(tracks, s, &at, scratch, &mut outcome) {
+                if strict {
+                    return Err(e);
+                }
+                s.failed = Some(e);
+            }
         }
         if advanced {
             move_bodies(tracks, h, scratch);
@@ -392,6 +417,22 @@ fn fill_substep<H>(
             t.body.angvel = b.angvel;
             t.impulse += b.impulse;
             t.angular_impulse += b.angular_impulse;
+            if b.impulse != DVec3::ZERO {
+                let force = b.impulse / step.dt.max(f64::MIN_POSITIVE);
+                match s.touches.iter_mut().find(|c| c.track == ti) {
+                    Some(c) => {
+                        c.impulse += b.impulse;
+                        if force.length_squared() > c.max_force.length_squared() {
+                            c.max_force = force;
+                        }
+                    }
+                    None => s.touches.push(BodyTouch {
+                        track: ti,
+                        impulse: b.impulse,
+                        max_force: force,
+                    }),
+                }
+            }
         }
         if !s.attachments.is_empty() {
             pull_holders(

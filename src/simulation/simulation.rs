@@ -620,6 +620,8 @@ impl Simulation {
             steps: 0,
             iterations: 0,
             ruptures: 0,
+            touches: Vec::new(),
+            failed: None,
         }];
         let advanced = !self.attachments.is_empty();
         let g = self.scenario.gravity;
@@ -637,6 +639,7 @@ impl Simulation {
             dt,
             advanced,
             advanced,
+            true,
             &mut self.substep_scratch,
         )
         .map_err(|e| self.name_body(e))?;

@@ -31,6 +31,8 @@ mod resolution;
 mod rest;
 mod robustness;
 mod self_contact;
+#[cfg(feature = "rapier-f64")]
+mod sheet_events;
 mod smith1958;
 mod stability;
 mod supports;

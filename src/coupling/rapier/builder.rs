@@ -219,9 +219,11 @@ impl SheetBuilder {
     /// posed ([`Self::pose_for`]), pinned, with its mode and friction.
     ///
     /// # Errors
-    /// As [`Self::grid`], [`crate::network::NodeSelection`]'s corner radius
-    /// and [`Sheet::new`].
+    /// As [`StepMode::validate`] (large steps need the `large-step`
+    /// feature), [`Self::grid`], [`crate::network::NodeSelection`]'s
+    /// corner radius and [`Sheet::new`].
     pub fn build(&self, gravity: Vector) -> Result<ChainMailSheet> {
+        self.mode.validate()?;
         let grid = self.grid()?;
         let mut network = grid.build_at(self.pose_for(vec_in(gravity)))?;
         let pinned = match self.pins {

@@ -4,12 +4,14 @@
 //! cut free.
 
 use super::SheetHandle;
+use crate::rapier::prelude::RigidBodyHandle;
 use glam::DVec3;
 use std::sync::mpsc::Sender;
 
 /// Something that happened to a sheet during one
 /// [`ChainMailPipeline::step`](super::ChainMailPipeline::step).
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum SheetEvent {
     /// A link ruptured: its plastic strain passed the rupture strain.
     LinkRuptured {
@@ -31,6 +33,46 @@ pub enum SheetEvent {
         sheet: SheetHandle,
         /// The piece's nodes, in order.
         nodes: Vec<u32>,
+    },
+    /// A body that struck the sheet has gone through it: every point of
+    /// its colliders' boxes lies past the nodes still standing, along the
+    /// way it came, after links broke (`perforation.rs` has the
+    /// criterion). Said once a body and sheet, within a rapier step of
+    /// the crossing (the boxes are the colliders' as the step starts).
+    Perforated {
+        /// The sheet.
+        sheet: SheetHandle,
+        /// The body.
+        body: RigidBodyHandle,
+    },
+    /// The sheet's contact pushed a body harder than the contact-force
+    /// threshold of one of the body's colliders with
+    /// `ActiveEvents::CONTACT_FORCE_EVENTS` (rapier's
+    /// `ContactForceEvent`, one a body, sheet and rapier step).
+    ContactForce {
+        /// The sheet.
+        sheet: SheetHandle,
+        /// The body.
+        body: RigidBodyHandle,
+        /// The contact impulse over the rapier step over its length, N.
+        total_force: DVec3,
+        /// `|total_force|`, N: the value compared with the threshold.
+        total_force_magnitude: f64,
+        /// The largest force of one sheet step (its impulse over the
+        /// step), N.
+        max_force: DVec3,
+    },
+    /// In a non-strict pipeline ([`PipelineParameters::strict`]), the
+    /// sheet's step failed: the sheet went back to where the rapier step
+    /// started it, standing still, and took no part in the rest of it. A
+    /// strict pipeline returns the error instead.
+    ///
+    /// [`PipelineParameters::strict`]: super::PipelineParameters::strict
+    StepFailed {
+        /// The sheet.
+        sheet: SheetHandle,
+        /// The error, as [`crate::MailleError`] displays it.
+        error: String,
     },
 }
 

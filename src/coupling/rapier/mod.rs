@@ -23,6 +23,7 @@
 mod builder;
 pub mod convert;
 mod events;
+mod perforation;
 mod pipeline;
 mod queries;
 pub(crate) mod shape;

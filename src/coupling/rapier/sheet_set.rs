@@ -1,6 +1,7 @@
 //! The sheets of a rapier scene, and their attachments to rigid bodies.
 
 use super::convert::{quat_in, vec_in};
+use super::perforation::StruckBodies;
 use crate::coupling::step_mode::{StepKind, StepMode, SwitchState};
 use crate::error::{MailleError, Result};
 use crate::integrators::{BackwardEulerSettings, Integrator, IntegratorSettings, TimeStep};
@@ -53,6 +54,11 @@ pub struct ChainMailSheet {
     /// The nodes of the pieces already cut off from every support and
     /// attachment (or free from the start), by node.
     detached: Vec<bool>,
+    /// The bodies that struck it, for the perforation events.
+    pub(crate) struck: StruckBodies,
+    /// The sheet as the rapier step began, for a non-strict pipeline to
+    /// put back a sheet whose step failed.
+    backup: Option<Sheet>,
 }
 
 impl ChainMailSheet {
@@ -61,6 +67,8 @@ impl ChainMailSheet {
         Self {
             surface: SheetSurface::new(&sheet),
             detached: Vec::new(),
+            struck: StruckBodies::default(),
+            backup: None,
             sheet,
             integrator: IntegratorSettings::CentralDifference {}.build(TimeStep::default()),
             large: None,
@@ -159,6 +167,37 @@ impl ChainMailSheet {
             }
         }
         found
+    }
+
+    /// Keeps a copy of the sheet as it is (reusing the last copy's memory).
+    pub(crate) fn back_up(&mut self) {
+        match &mut self.backup {
+            Some(b) => b.clone_from(&self.sheet),
+            None => self.backup = Some(self.sheet.clone()),
+        }
+    }
+
+    /// Puts the sheet back as [`Self::back_up`] kept it (the surface's
+    /// cells follow its links).
+    pub(crate) fn restore_backup(&mut self) {
+        if let Some(b) = &self.backup {
+            self.sheet.clone_from(b);
+        }
+    }
+
+    /// The nodes still joined to a support or attachment (as last found by
+    /// [`Self::newly_detached`]); a sheet with neither, its biggest piece.
+    pub(crate) fn standing_nodes(&self) -> Vec<bool> {
+        if self.detached.iter().any(|&d| !d) {
+            return self.detached.iter().map(|&d| !d).collect();
+        }
+        let piece = self.sheet.network().pieces();
+        let mut size = vec![0u32; piece.len()];
+        for &r in &piece {
+            size[r as usize] += 1;
+        }
+        let biggest = (0..size.len()).max_by_key(|&r| size[r]).unwrap_or(0) as u32;
+        piece.iter().map(|&r| r == biggest).collect()
     }
 
     /// The sheet's surface: its cells, the triangles of the intact ones
@@ -288,7 +327,20 @@ impl SheetSet {
         Self::default()
     }
 
-    /// Adds a sheet; returns its handle.
+    /// Adds a sheet after checking its mode ([`StepMode::validate`]: the
+    /// settings, and large steps only in a build with the `large-step`
+    /// feature); returns its handle. A mode set wrong later is refused at
+    /// the next pipeline step.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] naming the mode or its setting.
+    pub fn try_insert(&mut self, sheet: ChainMailSheet) -> Result<SheetHandle> {
+        sheet.mode.validate()?;
+        Ok(self.insert(sheet))
+    }
+
+    /// Adds a sheet; returns its handle. Its mode is checked at the
+    /// pipeline's first step ([`Self::try_insert`] checks it here).
     pub fn insert(&mut self, sheet: ChainMailSheet) -> SheetHandle {
         if let Some(index) = self.entries.iter().position(|e| e.sheet.is_none()) {
             let e = &mut self.entries[index];

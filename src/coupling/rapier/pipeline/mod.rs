@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! reach::sheet_boxes → near: near_colliders → settle_mass_properties → track_colliders → track_holders
-//!   → mode: choose_kinds → substeps → substep::run_sheets → rupture_events → TrackSet::hand_back → warnings::warn_melting → warnings::warn_meeting
+//!   → mode: choose_kinds → substeps → back_up → substep::run_sheets → sheet_events::sheet_events → TrackSet::hand_back → warnings::warn_melting → warnings::warn_meeting
 //! (rapier's step)
 //! finish (TrackSet::finish)
 //! ```
@@ -11,6 +11,7 @@
 mod mode;
 mod near;
 mod reach;
+mod sheet_events;
 mod substep;
 mod warnings;
 
@@ -75,6 +76,14 @@ pub struct PipelineParameters {
     /// besides those named with [`ChainMailPipeline::couple`] (default:
     /// `None`, only those).
     pub couple_all: Option<InteractionGroups>,
+    /// Whether a sheet's failed step is the pipeline step's error
+    /// (default: `true`, for analysis: nothing fails silently). `false`,
+    /// for a game: the sheet goes back to where the rapier step started it
+    /// (a copy of each sheet is kept every step for that), sits the rest
+    /// of the step out, and [`SheetEvent::StepFailed`] says why; the other
+    /// sheets and rapier step on. Errors of the scene itself (a speed cap,
+    /// too many substeps, an unfinished step) stay errors.
+    pub strict: bool,
 }
 
 impl Default for PipelineParameters {
@@ -84,6 +93,7 @@ impl Default for PipelineParameters {
             max_substeps: 1_000_000,
             substep_budget: Some(20_000_000),
             couple_all: None,
+            strict: true,
         }
     }
 }
@@ -317,8 +327,19 @@ impl ChainMailPipeline {
             .iter()
             .map(|(_, s)| s.sheet().ruptures().len())
             .collect();
-        self.run_sheets(sheets, &kinds, n, dt / n as f64, &mut report)?;
-        report.events = rupture_events(sheets, &ruptures_before);
+        if !self.params.strict {
+            for s in sheets.sheets_mut() {
+                s.back_up();
+            }
+        }
+        let outcomes = self.run_sheets(sheets, &kinds, n, dt / n as f64, &mut report)?;
+        let scene = sheet_events::EventScene {
+            tracks: &self.tracks.tracks,
+            bodies,
+            colliders,
+            dt,
+        };
+        report.events = sheet_events::sheet_events(sheets, outcomes, &ruptures_before, &scene);
         let advanced = self.params.pose_mode == PoseMode::Advanced;
         self.tracks
             .hand_back(bodies, dt, advanced, params.num_solver_iterations);
@@ -333,37 +354,6 @@ impl ChainMailPipeline {
     pub fn finish(&mut self, bodies: &mut RigidBodySet) {
         self.tracks.finish(bodies);
     }
-}
-
-/// The ruptures of each sheet past its first `before` ones, as events,
-/// then the pieces they cut off from every support and attachment.
-fn rupture_events(sheets: &mut SheetSet, before: &[usize]) -> Vec<SheetEvent> {
-    let mut events = Vec::new();
-    let handles: Vec<_> = sheets.iter().map(|(h, _)| h).collect();
-    for (handle, &first) in handles.into_iter().zip(before) {
-        let s = &mut sheets[handle];
-        let network = s.sheet().network();
-        let p = network.nodes().positions();
-        let new = &s.sheet().ruptures()[first..];
-        for r in new {
-            let [a, b] = network.links().ends()[r.link as usize];
-            events.push(SheetEvent::LinkRuptured {
-                sheet: handle,
-                link: r.link,
-                time: r.time,
-                position: 0.5 * (p.get(a as usize) + p.get(b as usize)),
-            });
-        }
-        if !new.is_empty() {
-            for nodes in s.newly_detached() {
-                events.push(SheetEvent::Detached {
-                    sheet: handle,
-                    nodes,
-                });
-            }
-        }
-    }
-    events
 }
 
 /// A collider handle as a sortable key.

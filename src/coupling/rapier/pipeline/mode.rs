@@ -24,21 +24,19 @@ pub(super) fn choose_kinds(
 ) -> Result<Vec<Kind>> {
     let mut kinds: Vec<Kind> = Vec::with_capacity(fastest_near.len());
     for (k, s) in sheets.sheets_mut().enumerate() {
-        match &s.mode {
-            StepMode::Explicit => {}
-            StepMode::LargeStep(settings) => settings.validate()?,
-            StepMode::Auto(rule) => rule.validate()?,
-        }
+        s.mode.validate()?;
         let choice = match &s.mode {
             StepMode::Explicit => (StepKind::Explicit, StepReason::Forced),
             StepMode::LargeStep(_) => (StepKind::LargeStep, StepReason::Forced),
             StepMode::Auto(_) => s.choose_step(fastest_near[k], dt),
         };
         if choice.0 == StepKind::LargeStep && !cfg!(feature = "large-step") {
+            // (an explicit sheet past its substep budget)
             return Err(MailleError::InvalidParameter {
                 name: "mode".into(),
                 value: format!("{:?} of sheet {k}", s.mode),
-                allowed: "StepMode::Explicit: this build of maille has no large-step feature",
+                allowed: "StepMode::Explicit within the substep budget: this build of maille \
+                          has no large-step feature",
             });
         }
         kinds.push(choice);

@@ -6,16 +6,19 @@ use super::mode::Kind;
 use super::{ChainMailPipeline, PipelineReport, PoseMode, SheetStepReport};
 use crate::coupling::rapier::sheet_set::SheetSet;
 use crate::coupling::step_mode::StepKind;
-use crate::coupling::substeps::{SubstepSheet, TrackAttachment, run_substeps};
-use crate::error::Result;
+use crate::coupling::substeps::{BodyTouch, SubstepSheet, TrackAttachment, run_substeps};
+use crate::error::{MailleError, Result};
 
 impl ChainMailPipeline {
     /// `n` substeps of `h` (s) of every sheet, each stepped as `kinds`
     /// says; the report's substeps, per-sheet reports, ruptures and
     /// contacts filled in.
     ///
+    /// Returns what each sheet did to the bodies, and its error when the
+    /// pipeline is not strict.
+    ///
     /// # Errors
-    /// A sheet's step error, or the contact errors of a substep.
+    /// A sheet's step error, or the contact errors of a substep (strict).
     pub(super) fn run_sheets(
         &mut self,
         sheets: &mut SheetSet,
@@ -23,7 +26,7 @@ impl ChainMailPipeline {
         n: u32,
         h: f64,
         report: &mut PipelineReport,
-    ) -> Result<()> {
+    ) -> Result<Vec<SheetOutcome>> {
         report.substeps = n;
         report.substep = h;
         let advanced = self.params.pose_mode == PoseMode::Advanced;
@@ -56,6 +59,8 @@ impl ChainMailPipeline {
                     steps: 0,
                     iterations: 0,
                     ruptures: 0,
+                    touches: Vec::new(),
+                    failed: None,
                 }
             })
             .collect();
@@ -66,6 +71,7 @@ impl ChainMailPipeline {
             h,
             advanced,
             true,
+            self.params.strict,
             &mut self.substep_scratch,
         )?;
         report.sheets = views
@@ -78,13 +84,34 @@ impl ChainMailPipeline {
                 iterations: v.iterations,
             })
             .collect();
-        let ruptures: Vec<u32> = views.iter().map(|v| v.ruptures).collect();
+        let done: Vec<(u32, SheetOutcome)> = views
+            .iter_mut()
+            .map(|v| {
+                let outcome = SheetOutcome {
+                    touches: std::mem::take(&mut v.touches),
+                    failed: v.failed.take(),
+                };
+                (v.ruptures, outcome)
+            })
+            .collect();
         drop(views);
-        for (s, r) in sheets.sheets_mut().zip(ruptures) {
-            s.switch.last_ruptures = r;
-        }
         report.ruptures = outcome.ruptures;
         report.nodes_in_contact = outcome.nodes_in_contact;
-        Ok(())
+        Ok(sheets
+            .sheets_mut()
+            .zip(done)
+            .map(|(s, (r, outcome))| {
+                s.switch.last_ruptures = r;
+                outcome
+            })
+            .collect())
     }
+}
+
+/// What one sheet's substeps did, beyond its report.
+pub(super) struct SheetOutcome {
+    /// The bodies its contact pushed.
+    pub(super) touches: Vec<BodyTouch>,
+    /// Its step's error (a non-strict pipeline).
+    pub(super) failed: Option<MailleError>,
 }
