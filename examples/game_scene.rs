@@ -152,7 +152,9 @@ pub fn run(
                     } else {
                         "box"
                     };
-                    println!("frame {frame}: the banner pushes the {name} with {total_force_magnitude:.1} N");
+                    println!(
+                        "frame {frame}: the banner pushes the {name} with {total_force_magnitude:.1} N"
+                    );
                 }
                 SheetEvent::Perforated { .. } => {
                     perforations += 1;

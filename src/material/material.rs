@@ -86,6 +86,66 @@ impl Material {
         }
     }
 
+    /// Stainless steel AISI 304, annealed: modern mail (butchers' gloves,
+    /// divers' shark suits). Sourced: density 8000 kg/m³, Young's modulus
+    /// 193 GPa, 0.2 % yield stress 215 MPa, specific heat 500 J/(kg·K),
+    /// conductivity 16.2 W/(m·K), melting (solidus) 1673 K — ASM
+    /// Aerospace Specification Metals / MatWeb, "AISI Type 304 Stainless
+    /// Steel", and ASM Handbook vol. 1 (1990). Not sourced: the flow
+    /// rule's rate `a`, the softening `d` and the rupture strain `Ep*` of
+    /// this model have no published values for any metal but the paper's
+    /// aluminium, whose values they keep (MODEL.md §6).
+    pub fn stainless_steel_304() -> Self {
+        Self {
+            density: 8000.0,
+            youngs_modulus: 193e9,
+            yield_stress: 215e6,
+            specific_heat: 500.0,
+            conductivity: 16.2,
+            melting_point: 1673.0,
+            ..Self::aluminium()
+        }
+    }
+
+    /// Titanium Ti-6Al-4V (grade 5), annealed: light armour rings.
+    /// Sourced: density 4430 kg/m³, Young's modulus 113.8 GPa, yield
+    /// stress 880 MPa, specific heat 526.3 J/(kg·K), conductivity 6.7
+    /// W/(m·K), melting (solidus) 1877 K — ASM Aerospace Specification
+    /// Metals / MatWeb, "Titanium Ti-6Al-4V (Grade 5), Annealed", and ASM
+    /// Materials Properties Handbook: Titanium Alloys (1994). Not sourced:
+    /// `a`, `d` and `Ep*`, the paper's aluminium's, as for
+    /// [`Self::stainless_steel_304`].
+    pub fn titanium_6al_4v() -> Self {
+        Self {
+            density: 4430.0,
+            youngs_modulus: 113.8e9,
+            yield_stress: 880e6,
+            specific_heat: 526.3,
+            conductivity: 6.7,
+            melting_point: 1877.0,
+            ..Self::aluminium()
+        }
+    }
+
+    /// The material of `name`: `"aluminium"` (the paper's),
+    /// `"stainless-steel-304"` or `"titanium-6al-4v"`.
+    ///
+    /// # Errors
+    /// [`MailleError::InvalidParameter`] naming `material` and the names
+    /// allowed, for any other.
+    pub fn named(name: &str) -> Result<Self> {
+        match name {
+            "aluminium" => Ok(Self::aluminium()),
+            "stainless-steel-304" => Ok(Self::stainless_steel_304()),
+            "titanium-6al-4v" => Ok(Self::titanium_6al_4v()),
+            _ => Err(MailleError::InvalidParameter {
+                name: "material".into(),
+                value: name.into(),
+                allowed: "aluminium, stainless-steel-304 or titanium-6al-4v",
+            }),
+        }
+    }
+
     /// Checks every parameter: moduli, yield stress, flow rate, specific
     /// heat, rupture strain, density and temperature strictly positive and
     /// finite; softening modulus and conductivity finite and not negative.

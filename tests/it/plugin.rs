@@ -1004,6 +1004,67 @@ fn a_y_up_sheet_from_the_builder_pins_the_x_y_sheet_s_nodes_turned() {
     }
 }
 
+/// A builder sheet of titanium rings attached by its edges to a moving
+/// kinematic frame: the edge nodes (by grid index) are attached and no
+/// others held, the sheet weighs `ρ·t·side²` of Ti-6Al-4V, and after six frames
+/// the edges are where the frame took them (0.1 m along x). Attaching
+/// without the bodies, and an unknown material name, are refused by name.
+#[test]
+fn a_builder_sheet_attached_by_its_edges_follows_its_frame() {
+    let mut world = PhysicsWorld::new(); // y up, 1/60 s
+    let frame = world.insert_body(
+        RigidBodyBuilder::kinematic_velocity_based().linvel(Vector::new(1.0, 0.0, 0.0)),
+    );
+    let builder = ChainMailSheet::builder()
+        .size(0.1)
+        .rings(100.0)
+        .material(Material::named("titanium-6al-4v").unwrap())
+        .attach_edges(frame);
+    let sheet = builder.build_in(&world).unwrap();
+    let grid = builder.grid().unwrap();
+    assert_eq!(sheet.attachments().len(), 1);
+    assert_eq!(
+        sheet.attachments()[0].nodes,
+        grid.edges().indices().to_vec()
+    );
+    let nodes = sheet.sheet().network().nodes();
+    // (attached nodes move as their body prescribes: no others are held)
+    let edges: Vec<bool> = (0..nodes.len() as u32)
+        .map(|k| grid.edges().contains(k))
+        .collect();
+    assert_eq!(nodes.fixed(), &edges[..]);
+    let mass: f64 = nodes.masses().iter().sum();
+    assert!((mass - 4430.0 * 1e-3 * 0.01).abs() < 1e-12, "{mass} kg");
+    let start: Vec<DVec3> = nodes.positions().iter().collect();
+    let mut sheets = SheetSet::new();
+    let handle = sheets.try_insert(sheet).unwrap();
+    let mut pipeline = ChainMailPipeline::new();
+    for _ in 0..6 {
+        pipeline.step_world(&mut world, &mut sheets).unwrap();
+    }
+    let moved = world.bodies[frame].translation().x;
+    assert!((moved - 0.1).abs() < 1e-9, "the frame moved {moved} m");
+    let p = sheets[handle].sheet().network().nodes().positions();
+    for &k in grid.edges().indices() {
+        let d = p.get(k as usize) - start[k as usize];
+        assert!(
+            (d - DVec3::new(moved, 0.0, 0.0)).length() < 1e-9,
+            "edge node {k} moved {d}"
+        );
+    }
+    match builder.build(world.gravity) {
+        Err(maille::MailleError::InvalidParameter { name, .. }) => assert_eq!(name, "attach"),
+        other => panic!("{:?}", other.map(|_| ())),
+    }
+    match Material::named("steel") {
+        Err(maille::MailleError::InvalidParameter { name, allowed, .. }) => {
+            assert_eq!(name, "material");
+            assert!(allowed.contains("stainless-steel-304"), "{allowed}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
 /// A ball of radius 10 mm swept at 2 m/s·ẑ from 0.5 m below a flat sheet
 /// touches it at `t = (0.5 − 0.01)/2 = 0.245 s`, at the point above its
 /// centre, with the nearest grid node and that node's cell; not within

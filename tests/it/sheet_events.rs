@@ -198,7 +198,10 @@ fn contact_force_events_carry_the_body_s_momentum_change_past_its_threshold() {
             }
         }
     }
-    assert!(largest > 2.0 * threshold, "the sheet pushed {largest} N at most");
+    assert!(
+        largest > 2.0 * threshold,
+        "the sheet pushed {largest} N at most"
+    );
     assert!(above > 3, "only {above} steps past the threshold");
     assert_eq!(events, above, "one event a step past the threshold");
 
@@ -297,8 +300,15 @@ fn a_non_strict_pipeline_reports_a_failed_sheet_step_and_steps_the_others() {
         assert_eq!(failed[0].0, bad);
         assert!(failed[0].1.contains("did not converge"), "{}", failed[0].1);
         let now = positions(&both);
-        assert_eq!(now[0], start[0], "frame {frame}: the failed sheet is put back");
-        assert_eq!(now[1], positions(&alone)[0], "frame {frame}: the other steps as alone");
+        assert_eq!(
+            now[0], start[0],
+            "frame {frame}: the failed sheet is put back"
+        );
+        assert_eq!(
+            now[1],
+            positions(&alone)[0],
+            "frame {frame}: the other steps as alone"
+        );
         assert_ne!(now[1], start[1], "frame {frame}: the other sags");
     }
 }

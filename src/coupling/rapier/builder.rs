@@ -7,26 +7,39 @@
 //! (`SquareGrid`'s `density` and `LinkArea::SheetSection`), so the sheet
 //! weighs and stretches the same at any resolution. Unless posed, it lies
 //! horizontal for the world's gravity, its normal up (`−g/|g|`; the x–y
-//! plane without gravity), centred on the origin. Pins select nodes by grid
-//! index, so they are the same nodes whatever the pose.
+//! plane without gravity), centred on the origin. Pins and attachments
+//! select nodes by grid index, so they are the same nodes whatever the
+//! pose. Named materials: [`Material::aluminium`] (the paper's),
+//! [`Material::stainless_steel_304`] and [`Material::titanium_6al_4v`]
+//! (sourced in their docs), or [`Material::named`].
 
 use super::convert::vec_in;
 use super::sheet_set::ChainMailSheet;
 use crate::coupling::step_mode::StepMode;
 use crate::error::{MailleError, Result};
 use crate::material::{Material, ModelSwitches};
-use crate::network::{SheetPose, SquareGrid};
+use crate::network::{NodeSelection, SheetPose, SquareGrid};
 use crate::rapier::math::Vector;
+use crate::rapier::prelude::{PhysicsWorld, RigidBodyHandle};
 use crate::sheet::Sheet;
 use glam::{DQuat, DVec3};
 
-/// Which nodes a built sheet holds fixed.
+/// Which nodes a built sheet holds fixed, or attaches to a body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Pins {
     None,
     Edges,
     /// Within this distance of a corner, m.
     Corners(f64),
+}
+
+/// The nodes of `pins` (by grid index), if any.
+fn pinned(grid: &SquareGrid, pins: Pins) -> Result<Option<NodeSelection>> {
+    Ok(match pins {
+        Pins::None => None,
+        Pins::Edges => Some(grid.edges()),
+        Pins::Corners(r) => Some(grid.corners(r)?),
+    })
 }
 
 /// Builds a [`ChainMailSheet`] (module docs); from
@@ -41,6 +54,8 @@ pub struct SheetBuilder {
     pose: Option<SheetPose>,
     centre: DVec3,
     pins: Pins,
+    /// The nodes attached to a body, and the body.
+    attached: Option<(Pins, RigidBodyHandle)>,
     mode: StepMode,
     friction: f64,
 }
@@ -73,6 +88,7 @@ impl ChainMailSheet {
             pose: None,
             centre: DVec3::ZERO,
             pins: Pins::None,
+            attached: None,
             mode: StepMode::Auto(Default::default()),
             friction: 0.0,
         }
@@ -149,6 +165,23 @@ impl SheetBuilder {
         self
     }
 
+    /// Attaches the nodes on the sheet's four edges to `body` (a frame, a
+    /// door, a character): they follow it and pull on it. Needs the
+    /// bodies: build with [`Self::build_in`].
+    #[must_use]
+    pub fn attach_edges(mut self, body: RigidBodyHandle) -> Self {
+        self.attached = Some((Pins::Edges, body));
+        self
+    }
+
+    /// Attaches the nodes within `radius` (m) of its four corners to
+    /// `body`; build with [`Self::build_in`].
+    #[must_use]
+    pub fn attach_corners(mut self, radius: f64, body: RigidBodyHandle) -> Self {
+        self.attached = Some((Pins::Corners(radius), body));
+        self
+    }
+
     /// How the pipeline steps it (default: [`StepMode::Auto`]).
     #[must_use]
     pub fn mode(mut self, mode: StepMode) -> Self {
@@ -221,17 +254,42 @@ impl SheetBuilder {
     /// # Errors
     /// As [`StepMode::validate`] (large steps need the `large-step`
     /// feature), [`Self::grid`], [`crate::network::NodeSelection`]'s
-    /// corner radius and [`Sheet::new`].
+    /// corner radius and [`Sheet::new`]; [`MailleError::InvalidParameter`]
+    /// naming `attach` for a sheet attached to a body (that needs the
+    /// bodies: [`Self::build_in`]).
     pub fn build(&self, gravity: Vector) -> Result<ChainMailSheet> {
+        if self.attached.is_some() {
+            return Err(MailleError::InvalidParameter {
+                name: "attach".into(),
+                value: "attach_edges or attach_corners".into(),
+                allowed: "build_in(&world), which finds the body: build(gravity) has no bodies",
+            });
+        }
+        self.build_sheet(gravity)
+    }
+
+    /// [`Self::build`] in `world`: its gravity, and the body of
+    /// [`Self::attach_edges`] or [`Self::attach_corners`] from its bodies.
+    ///
+    /// # Errors
+    /// As [`Self::build`], and [`ChainMailSheet::attach`]'s for a body not
+    /// in the world.
+    pub fn build_in(&self, world: &PhysicsWorld) -> Result<ChainMailSheet> {
+        let mut sheet = self.build_sheet(world.gravity)?;
+        if let Some((pins, body)) = self.attached {
+            let grid = self.grid()?;
+            if let Some(nodes) = pinned(&grid, pins)? {
+                sheet.attach(&nodes, body, &world.bodies)?;
+            }
+        }
+        Ok(sheet)
+    }
+
+    fn build_sheet(&self, gravity: Vector) -> Result<ChainMailSheet> {
         self.mode.validate()?;
         let grid = self.grid()?;
         let mut network = grid.build_at(self.pose_for(vec_in(gravity)))?;
-        let pinned = match self.pins {
-            Pins::None => None,
-            Pins::Edges => Some(grid.edges()),
-            Pins::Corners(r) => Some(grid.corners(r)?),
-        };
-        if let Some(pinned) = pinned {
+        if let Some(pinned) = pinned(&grid, self.pins)? {
             network.fix(&pinned);
         }
         let sheet = Sheet::new(network, self.material.clone(), self.switches)?;

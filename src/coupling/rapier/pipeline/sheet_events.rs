@@ -81,13 +81,18 @@ pub(super) fn sheet_events(
 /// The smallest contact-force threshold of `body`'s colliders that ask
 /// for contact-force events, N; `None` if none does.
 fn threshold(scene: &EventScene<'_>, body: RigidBodyHandle) -> Option<f64> {
-    scene.bodies.get(body)?.colliders().iter().filter_map(|&h| {
-        let c = scene.colliders.get(h)?;
-        c.active_events()
-            .contains(ActiveEvents::CONTACT_FORCE_EVENTS)
-            .then(|| real_in(c.contact_force_event_threshold()))
-    })
-    .reduce(f64::min)
+    scene
+        .bodies
+        .get(body)?
+        .colliders()
+        .iter()
+        .filter_map(|&h| {
+            let c = scene.colliders.get(h)?;
+            c.active_events()
+                .contains(ActiveEvents::CONTACT_FORCE_EVENTS)
+                .then(|| real_in(c.contact_force_event_threshold()))
+        })
+        .reduce(f64::min)
 }
 
 /// Puts a sheet whose step failed back where the step started it.
