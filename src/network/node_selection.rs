@@ -61,16 +61,17 @@ impl NodeSelection {
 
     /// The nodes lying exactly on the four edges of the bounding rectangle of
     /// the reference positions in the x–y plane ("fixed edges" of the paper).
+    /// For a sheet posed out of that plane, select by grid index
+    /// ([`SquareGrid::edges`](crate::network::SquareGrid::edges)).
     ///
     /// # Errors
-    /// [`MailleError::EmptySelection`] if the network has no node (an empty selection).
+    /// [`MailleError::EmptySelection`] if the network has no node (an empty selection);
+    /// [`MailleError::InvalidParameter`] naming `edges` for a sheet that
+    /// stands up out of the x–y plane (a y-up game's banner, an x–z floor):
+    /// its x–y box is thinner than its height.
     pub fn edges(network: &Network) -> Result<Self> {
         let p = &network.nodes.reference_position;
-        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for q in p {
-            lo = lo.min(*q);
-            hi = hi.max(*q);
-        }
+        let (lo, hi) = lying_in_x_y(p, "edges")?;
         let idx = (0..p.len() as u32)
             .filter(|&i| {
                 let q = p[i as usize];
@@ -82,18 +83,16 @@ impl NodeSelection {
 
     /// The nodes whose reference position lies within `radius` (m, inclusive)
     /// of a corner of the x–y bounding rectangle ("fixed corners" of the
-    /// paper, radius 2.7 mm). Errors if no node is that close.
+    /// paper, radius 2.7 mm). Errors if no node is that close. For a sheet
+    /// posed out of that plane, select by grid index
+    /// ([`SquareGrid::corners`](crate::network::SquareGrid::corners)).
     ///
     /// # Errors
-    /// [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) for a radius not above zero; [`MailleError::EmptySelection`](crate::MailleError::EmptySelection) if no node lies that close to a corner.
+    /// [`MailleError::InvalidParameter`](crate::MailleError::InvalidParameter) for a radius not above zero, or naming `corners` for a sheet standing up out of the x–y plane (as [`Self::edges`]); [`MailleError::EmptySelection`](crate::MailleError::EmptySelection) if no node lies that close to a corner.
     pub fn corners(network: &Network, radius: f64) -> Result<Self> {
         crate::error::positive("corner radius", radius)?;
         let p = &network.nodes.reference_position;
-        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for q in p {
-            lo = lo.min(*q);
-            hi = hi.max(*q);
-        }
+        let (lo, hi) = lying_in_x_y(p, "corners")?;
         let corners = [(lo.x, lo.y), (hi.x, lo.y), (lo.x, hi.y), (hi.x, hi.y)];
         let r2 = radius * radius;
         let idx: Vec<u32> = (0..p.len() as u32)
@@ -171,4 +170,29 @@ impl Network {
             self.nodes.fix(i as usize);
         }
     }
+}
+
+/// The x–y bounding box of `p`, refused (naming `what`) when the sheet
+/// stands up out of the x–y plane: its box thinner in x or y than in z,
+/// where a selection by x–y position would take the wrong nodes (all of
+/// them, for an x–z sheet).
+fn lying_in_x_y(p: &[DVec3], what: &str) -> Result<(DVec3, DVec3)> {
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for q in p {
+        lo = lo.min(*q);
+        hi = hi.max(*q);
+    }
+    let size = hi - lo;
+    if !p.is_empty() && size.x.min(size.y) <= size.z {
+        return Err(MailleError::InvalidParameter {
+            name: what.into(),
+            value: format!(
+                "a sheet {:.3e} × {:.3e} m in x–y and {:.3e} m high in z",
+                size.x, size.y, size.z
+            ),
+            allowed: "a sheet lying in the x–y plane; for a posed sheet select by grid index \
+                      (SquareGrid::edges, SquareGrid::corners)",
+        });
+    }
+    Ok((lo, hi))
 }

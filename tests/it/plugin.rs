@@ -988,6 +988,23 @@ fn a_y_up_sheet_from_the_builder_pins_the_x_y_sheet_s_nodes_turned() {
         .collect();
     assert_eq!(a.fixed(), &edges[..]);
     assert_eq!(a.fixed().iter().filter(|f| **f).count(), 40);
+    // by x–y position, the upright y-up sheet would give every node: refused
+    for err in [
+        NodeSelection::edges(y_up.sheet().network()).unwrap_err(),
+        NodeSelection::corners(y_up.sheet().network(), 0.01).unwrap_err(),
+    ] {
+        match err {
+            maille::MailleError::InvalidParameter { name, allowed, .. } => {
+                assert!(name == "edges" || name == "corners", "{name}");
+                assert!(allowed.contains("grid index"), "{allowed}");
+            }
+            e => panic!("{e}"),
+        }
+    }
+    assert_eq!(
+        NodeSelection::edges(z_up.sheet().network()).unwrap().len(),
+        40
+    );
     let mass: f64 = a.masses().iter().sum();
     assert!((mass - 2700.0 * 1e-3 * 0.04).abs() < 1e-12, "{mass} kg");
     for (b, name) in [
