@@ -24,6 +24,20 @@
 //! that have drifted apart (`|x_i − x_j| > 2r + 1.5s`, so `|h_i − h_j| >
 //! 2r + s`) may be dropped when met ([`PairGrid::drop_pair`]).
 //!
+//! **In the plane of a flat sheet.** A sheet that starts flat (every node
+//! within `2r` of one plane, normal `n`: one sheet, or layers of it) is
+//! hashed and its drift measured *in that plane*: `h` is the projection
+//! `P·x = x − (x·n)·n`, and a node is hashed again once `|P·x − h| >
+//! s/4`. Projection never lengthens a distance, `|P·(x_i − x_j)| ≤ |x_i −
+//! x_j|`, so the implication above holds as it is, and a pair is dropped
+//! only once apart in the plane too. An impact's bulge, or a sheet
+//! swinging through its normal, then moves no node in the hash: only
+//! stretching, shear and folding do. The cells are then one layer of
+//! squares in the plane's coordinates: 9 to look around, not 27. On the
+//! paper case with self contact, this more than halved the nodes hashed
+//! again (0.0335 to 0.0152 a node-step) and took the run from 0.325 s to
+//! 0.232 s, to the same bits (README, "Layered armour and self contact").
+//!
 //! Exempt: two linked nodes and two nodes linked to a common node (a
 //! sheet's rings touch their neighbours through their links, and the
 //! diagonal of a square cell is `√2·L`). The exemptions are the network's
@@ -83,6 +97,12 @@ pub(crate) struct PairGrid {
     exempt: Vec<u32>,
     /// Nodes hashed again since the start.
     rehashed: u64,
+    /// The normal `n` of a sheet that starts flat (its nodes within `2r`
+    /// of one plane), unit: positions are hashed and drift projected on
+    /// its plane, `P·x = x − (x·n)·n` (module docs).
+    normal: Option<DVec3>,
+    /// Two unit vectors spanning that plane, `e₁ × e₂ = n`.
+    axes: [DVec3; 2],
 }
 
 impl PairGrid {
@@ -92,15 +112,18 @@ impl PairGrid {
         let n = positions.len();
         let (start, exempt) = exemptions(n, ends);
         let buckets = (2 * n).next_power_of_two().max(1);
+        let normal = flat_normal(positions, reach);
+        let project = |p: DVec3| normal.map_or(p, |n| p - p.dot(n) * n);
+        let hashed: Vec<DVec3> = positions.iter().map(|&p| project(p)).collect();
         let mut grid = Self {
             reach,
             skin,
-            hashed: positions.to_vec(),
             hashed_by_axis: [
-                positions.iter().map(|p| p.x).collect(),
-                positions.iter().map(|p| p.y).collect(),
-                positions.iter().map(|p| p.z).collect(),
+                hashed.iter().map(|p| p.x).collect(),
+                hashed.iter().map(|p| p.y).collect(),
+                hashed.iter().map(|p| p.z).collect(),
             ],
+            hashed,
             head: vec![NONE; buckets],
             bucket: vec![0; n],
             next: vec![NONE; n],
@@ -110,6 +133,11 @@ impl PairGrid {
             start,
             exempt,
             rehashed: 0,
+            normal,
+            axes: normal.map_or([DVec3::X, DVec3::Y], |n| {
+                let (e1, e2) = n.any_orthonormal_pair();
+                [e1, e2]
+            }),
         };
         for i in 0..n {
             let b = grid.bucket_of(grid.cell(grid.hashed[i]));
@@ -136,13 +164,26 @@ impl PairGrid {
         self.rehashed
     }
 
+    /// The cell of a hashed position: in space, or by the plane's
+    /// coordinates `(p·e₁, p·e₂)` on a flat sheet's plane (one layer of
+    /// cells: 9 to look around, not 27).
     fn cell(&self, p: DVec3) -> [i64; 3] {
         let w = self.reach + self.skin;
-        [
-            (p.x / w).floor() as i64,
-            (p.y / w).floor() as i64,
-            (p.z / w).floor() as i64,
-        ]
+        match self.normal {
+            Some(_) => {
+                let [e1, e2] = self.axes;
+                [
+                    (p.dot(e1) / w).floor() as i64,
+                    (p.dot(e2) / w).floor() as i64,
+                    0,
+                ]
+            }
+            None => [
+                (p.x / w).floor() as i64,
+                (p.y / w).floor() as i64,
+                (p.z / w).floor() as i64,
+            ],
+        }
     }
 
     fn bucket_of(&self, [x, y, z]: [i64; 3]) -> u32 {
@@ -187,7 +228,8 @@ impl PairGrid {
         let w = self.reach + self.skin;
         let h = self.hashed[i];
         let c = self.cell(h);
-        for dz in -1..=1 {
+        let layers = if self.normal.is_some() { 0 } else { 1 };
+        for dz in -layers..=layers {
             for dy in -1..=1 {
                 for dx in -1..=1 {
                     // (two cells sharing a bucket walk it twice: `known`
@@ -226,13 +268,27 @@ impl PairGrid {
             // movers of a block that has one.
             let end = (i + 8).min(hi);
             let mut far = false;
-            for k in i..end {
-                far |= self.drift2(x, k) > limit;
+            match self.normal {
+                Some(n) => {
+                    for k in i..end {
+                        far |= self.drift2_in_plane(x, k, n) > limit;
+                    }
+                }
+                None => {
+                    for k in i..end {
+                        far |= self.drift2(x, k) > limit;
+                    }
+                }
             }
             if far {
                 for k in i..end {
-                    if self.drift2(x, k) > limit {
-                        self.rehash(k, DVec3::new(x[0][k], x[1][k], x[2][k]));
+                    let p = DVec3::new(x[0][k], x[1][k], x[2][k]);
+                    let (drift2, p) = match self.normal {
+                        Some(n) => (self.drift2_in_plane(x, k, n), p - p.dot(n) * n),
+                        None => (self.drift2(x, k), p),
+                    };
+                    if drift2 > limit {
+                        self.rehash(k, p);
                     }
                 }
             }
@@ -245,6 +301,24 @@ impl PairGrid {
     fn drift2(&self, x: [&[f64]; 3], k: usize) -> f64 {
         let h = &self.hashed_by_axis;
         (x[0][k] - h[0][k]).powi(2) + (x[1][k] - h[1][k]).powi(2) + (x[2][k] - h[2][k]).powi(2)
+    }
+
+    /// `|P·x_k − h_k|² = |x_k − h_k|² − (x_k·n)²` (`h_k` is in the plane
+    /// through the origin), m².
+    #[inline(always)]
+    fn drift2_in_plane(&self, x: [&[f64]; 3], k: usize, n: DVec3) -> f64 {
+        let along = x[0][k] * n.x + x[1][k] * n.y + x[2][k] * n.z;
+        self.drift2(x, k) - along * along
+    }
+
+    /// The square of the distance between `a` and `b` as the hash sees
+    /// it: in the plane of a flat sheet, else in space, m².
+    #[inline(always)]
+    pub(crate) fn seen_distance2(&self, d: DVec3) -> f64 {
+        match self.normal {
+            Some(n) => d.length_squared() - d.dot(n).powi(2),
+            None => d.length_squared(),
+        }
     }
 
     /// Hashes node `i` again at `p`.
@@ -281,6 +355,31 @@ impl PairGrid {
     }
 }
 
+/// The unit normal of the plane `positions` lie within `reach` (m) of,
+/// if they do (a sheet, or layers of one, that starts flat), else `None`:
+/// `a` the node furthest from the centroid `c`, `b` the one furthest from
+/// the line `c–a`, `n ∥ (a − c) × (b − c)`.
+fn flat_normal(positions: &[DVec3], reach: f64) -> Option<DVec3> {
+    if positions.len() < 3 {
+        return None;
+    }
+    let c = positions.iter().copied().sum::<DVec3>() / positions.len() as f64;
+    let a = positions.iter().copied().max_by(|p, q| {
+        (*p - c)
+            .length_squared()
+            .total_cmp(&(*q - c).length_squared())
+    })? - c;
+    let b = positions.iter().copied().max_by(|p, q| {
+        ((*p - c).cross(a).length_squared()).total_cmp(&(*q - c).cross(a).length_squared())
+    })? - c;
+    let n = a.cross(b).try_normalize()?;
+    let thickness = positions
+        .iter()
+        .map(|p| (*p - c).dot(n).abs())
+        .fold(0.0, f64::max);
+    (thickness <= reach).then_some(n)
+}
+
 /// Each node's exempt nodes (compressed rows, each row sorted): its
 /// neighbours and theirs, itself left out.
 fn exemptions(n: usize, ends: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>) {
@@ -306,4 +405,87 @@ fn exemptions(n: usize, ends: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>) {
         start.push(exempt.len() as u32);
     }
     (start, exempt)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every unexempt pair closer than `2r + s/2` is listed after each
+    /// refresh, whatever the nodes did: a flat grid (hashed in its plane)
+    /// bulged far out of it, shaken in it, and two of its nodes brought
+    /// together straight across it; and the same grid crumpled in space
+    /// (hashed in space).
+    #[test]
+    fn every_near_pair_is_listed_in_the_plane_and_in_space() {
+        let (n, l) = (12usize, 1e-3);
+        let (reach, skin) = (0.9e-3, 0.45e-3);
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let tilt = glam::DQuat::from_rotation_x(0.4) * glam::DQuat::from_rotation_y(-0.3);
+        let start: Vec<DVec3> = (0..n * n)
+            .map(|k| tilt * DVec3::new((k % n) as f64 * l, (k / n) as f64 * l, 0.0))
+            .collect();
+        let mut ends = Vec::new();
+        for k in 0..n * n {
+            if k % n + 1 < n {
+                ends.push([k as u32, k as u32 + 1]);
+            }
+            if k / n + 1 < n {
+                ends.push([k as u32, (k + n) as u32]);
+            }
+        }
+        for crumpled in [false, true] {
+            let mut x = start.clone();
+            if crumpled {
+                for p in &mut x {
+                    *p += DVec3::new(next(), next(), next()) * 6.0 * reach;
+                }
+            }
+            let mut grid = PairGrid::new(&x, &ends, reach, skin);
+            assert_eq!(grid.normal.is_some(), !crumpled);
+            let up = tilt * DVec3::Z;
+            for round in 0..200 {
+                for (k, p) in x.iter_mut().enumerate() {
+                    let (i, j) = ((k % n) as f64 - 5.5, (k / n) as f64 - 5.5);
+                    // a bulge that grows out of the plane, and a shake in it
+                    let bulge = 2e-4 * (-(i * i + j * j) / 8.0).exp();
+                    *p += bulge * up + DVec3::new(next(), next(), next()) * 0.05 * skin;
+                }
+                if round == 100 {
+                    // node 0 straight across onto node 30, out of the plane
+                    x[0] = x[30] + 0.5 * reach * up;
+                }
+                let by_axis: [Vec<f64>; 3] = [
+                    x.iter().map(|p| p.x).collect(),
+                    x.iter().map(|p| p.y).collect(),
+                    x.iter().map(|p| p.z).collect(),
+                ];
+                grid.refresh(0..n * n, [&by_axis[0], &by_axis[1], &by_axis[2]]);
+                let listed: HashSet<[u32; 2]> = grid.pairs().iter().copied().collect();
+                let mut near = 0;
+                for a in 0..n * n {
+                    for b in a + 1..n * n {
+                        if grid.exempt(a, b) || (x[a] - x[b]).length() >= reach + 0.5 * skin {
+                            continue;
+                        }
+                        near += 1;
+                        assert!(
+                            listed.contains(&[a as u32, b as u32]),
+                            "round {round}, crumpled {crumpled}: ({a}, {b}) {:e} m apart, not listed",
+                            (x[a] - x[b]).length()
+                        );
+                    }
+                }
+                if round == 100 && !crumpled {
+                    assert!(near > 0, "the pair brought together is near");
+                }
+            }
+        }
+    }
 }

@@ -71,9 +71,13 @@ impl SelfContact {
                 k += 1;
                 continue;
             }
-            let d2 = (at(b_) - at(a_)).length_squared();
+            let d = at(b_) - at(a_);
+            let d2 = d.length_squared();
             self.pairs_tested += 1;
-            if d2 > far2 {
+            // (dropped only once apart as the hash sees them: in the plane
+            // of a flat sheet, where a pair apart in space may still be
+            // near, and no drift would list it again)
+            if d2 > far2 && self.grid.seen_distance2(d) > far2 {
                 self.grid.drop_pair(k);
                 continue;
             }
