@@ -7,8 +7,10 @@
 //! The layers are one `Sheet` (`SquareGrid::layers`): they touch through
 //! the sheet's self contact, each ring kept twice its contact radius (half
 //! the 0.75 mm link spacing) from any ring it is not linked to. Two sheets
-//! inserted apart into a `SheetSet` do not touch each other: put layers
-//! that can meet in one sheet. `LAYERS` (default 2) sets the count.
+//! inserted apart into a `SheetSet` touch too, through the pipeline's
+//! contact between sheets (`PipelineParameters::sheet_contact`), which can
+//! give each its own material; one sheet is the cheaper. `LAYERS` (default
+//! 2) sets the count.
 
 use maille::coupling::rapier::{ChainMailPipeline, ChainMailSheet, SheetSet};
 use maille::material::{Material, ModelSwitches};

@@ -77,10 +77,12 @@ pub enum Warning {
         used: usize,
     },
     /// The boxes of two sheets of a `SheetSet` came within a link of each
-    /// other (so may the sheets): sheets do not touch each other, so their rings can pass through each
-    /// other. Layers that can meet belong in one sheet
-    /// (`SquareGrid::layers`, or one network holding both), whose self
-    /// contact keeps them apart.
+    /// other (so may the sheets) where the sheets do not touch: contact
+    /// between them is off (`PipelineParameters::sheet_contact`), one has
+    /// no contact radius (self contact off), or one takes large steps
+    /// (the contact between sheets is the explicit substeps'). Their rings
+    /// can then pass through each other; layers can also be one sheet
+    /// (`SquareGrid::layers`), whose self contact keeps them apart.
     SheetsMeet {
         /// The two sheets (their indices in the `SheetSet`).
         sheets: [usize; 2],
@@ -130,9 +132,10 @@ impl std::fmt::Display for Warning {
             ),
             Warning::SheetsMeet { sheets, time } => write!(
                 f,
-                "the boxes of sheets {} and {} came within a link of each other at t = {time:.3e} s: \
-                 two sheets do not touch each other, so their rings can pass through; put layers that can meet \
-                 in one sheet (SquareGrid::layers), whose self contact keeps them apart",
+                "the boxes of sheets {} and {} came within a link of each other at t = {time:.3e} s \
+                 where they do not touch (contact between sheets off, a sheet without self contact, or \
+                 one taking large steps), so their rings can pass through; turn sheet contact and self \
+                 contact on and step both explicitly, or put them in one sheet (SquareGrid::layers)",
                 sheets[0], sheets[1]
             ),
             Warning::ThreadsClamped { asked, cores, used } => write!(

@@ -20,6 +20,11 @@ pub mod step_mode;
     not(any(feature = "rapier-f64", feature = "rapier-f32")),
     allow(dead_code)
 )]
+pub(crate) mod sheet_contact;
+#[cfg_attr(
+    not(any(feature = "rapier-f64", feature = "rapier-f32")),
+    allow(dead_code)
+)]
 pub(crate) mod substeps;
 
 #[cfg(any(feature = "rapier-f64", feature = "rapier-f32"))]

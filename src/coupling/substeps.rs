@@ -150,6 +150,11 @@ pub(crate) struct SubstepScratch {
     /// Each attached node's distance from its body point at the engine
     /// step's start, m (all sheets' attachments in order).
     lags: Vec<DVec3>,
+    /// The pairs of sheets (by position, lower first) that may touch in
+    /// this engine step: contact between them (`sheet_contact.rs`) in
+    /// each substep.
+    pub sheet_pairs: Vec<[usize; 2]>,
+    sheet_contact: super::sheet_contact::SheetContactScratch,
 }
 
 /// What the substeps did.
@@ -210,6 +215,14 @@ pub(crate) fn run_substeps<H>(
             fill,
         };
         kick_and_aim(tracks, &at, scratch);
+        if !scratch.sheet_pairs.is_empty() {
+            super::sheet_contact::between_sheets(
+                sheets,
+                &scratch.sheet_pairs,
+                h,
+                &mut scratch.sheet_contact,
+            );
+        }
         let mut lag_at = 0;
         for (k, s) in sheets.iter_mut().enumerate() {
             let lag_at_sheet = lag_at;

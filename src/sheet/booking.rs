@@ -38,6 +38,21 @@ pub(super) fn book_link_pass(t: &mut super::SheetTotals, pass: &LinkPass) {
 }
 
 impl Sheet {
+    /// Books what another sheet's contact did to this one: `work` (J) on
+    /// its nodes and the share `dissipation` (J) of the energy the contact
+    /// took (`coupling/sheet_contact.rs`).
+    #[cfg_attr(
+        not(any(feature = "rapier-f64", feature = "rapier-f32")),
+        allow(dead_code)
+    )]
+    pub(crate) fn book_sheet_contact(&mut self, work: f64, dissipation: f64) {
+        self.state.book(ExternalTerms {
+            contact_work: work,
+            contact_dissipation: dissipation,
+            ..ExternalTerms::default()
+        });
+    }
+
     /// Books the energy a large implicit step's contact removed (J, in the
     /// contact column) and the nodes it held.
     #[cfg_attr(not(feature = "large-step"), allow(dead_code))]

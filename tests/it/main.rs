@@ -32,6 +32,8 @@ mod rest;
 mod robustness;
 mod self_contact;
 #[cfg(feature = "rapier-f64")]
+mod sheet_contact;
+#[cfg(feature = "rapier-f64")]
 mod sheet_events;
 mod smith1958;
 mod stability;

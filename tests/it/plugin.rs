@@ -682,8 +682,9 @@ fn an_adaptive_sheet_keeps_rapier_s_clock_through_its_cuts() {
 
 #[test]
 fn two_sheets_that_can_meet_are_warned_of_and_far_ones_are_not() {
-    // Sheets of one SheetSet do not touch each other: when their boxes come
-    // within a link, the pipeline says so once.
+    // Sheets of one SheetSet that do not touch each other (contact between
+    // sheets off here): when their boxes come within a link, the pipeline
+    // says so once; with it on (the default) they touch, and nothing is said.
     let sheet_at = |z: f64| {
         let mut network = grid(11, 0.01);
         for p in network.nodes_mut().positions_mut().components_mut()[2].iter_mut() {
@@ -693,13 +694,18 @@ fn two_sheets_that_can_meet_are_warned_of_and_far_ones_are_not() {
             Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap(),
         )
     };
-    for (gap, warned) in [(1e-3, true), (0.05, false)] {
+    for (gap, contact, warned) in [
+        (1e-3, false, true),
+        (0.05, false, false),
+        (1e-3, true, false),
+    ] {
         let mut sheets = SheetSet::new();
         sheets.insert(sheet_at(0.0));
         sheets.insert(sheet_at(gap));
         let mut w = world();
         w.integration_parameters.dt = 1e-6;
         let mut pipeline = ChainMailPipeline::new();
+        pipeline.params.sheet_contact = contact;
         let mut said = 0;
         for _ in 0..3 {
             let report = pipeline.step_world(&mut w, &mut sheets).unwrap();

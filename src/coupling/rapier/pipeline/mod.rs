@@ -84,6 +84,14 @@ pub struct PipelineParameters {
     /// sheets and rapier step on. Errors of the scene itself (a speed cap,
     /// too many substeps, an unfinished step) stay errors.
     pub strict: bool,
+    /// Contact between the sheets of the set (default: `true`): two
+    /// sheets stepped explicitly, each with a contact radius (self contact
+    /// on), whose boxes over the step meet take equal and opposite
+    /// impulses in every substep so that no node of one comes within
+    /// `r_A + r_B` of a node of the other (`coupling/sheet_contact.rs`).
+    /// `false`: they pass through each other, and
+    /// [`Warning::SheetsMeet`](crate::Warning::SheetsMeet) says so.
+    pub sheet_contact: bool,
 }
 
 impl Default for PipelineParameters {
@@ -94,6 +102,7 @@ impl Default for PipelineParameters {
             substep_budget: Some(20_000_000),
             couple_all: None,
             strict: true,
+            sheet_contact: true,
         }
     }
 }
@@ -332,6 +341,11 @@ impl ChainMailPipeline {
                 s.back_up();
             }
         }
+        self.substep_scratch.sheet_pairs = if self.params.sheet_contact {
+            meeting_pairs(sheets, &reach.boxes)
+        } else {
+            Vec::new()
+        };
         let outcomes = self.run_sheets(sheets, &kinds, n, dt / n as f64, &mut report)?;
         let scene = sheet_events::EventScene {
             tracks: &self.tracks.tracks,
@@ -344,7 +358,16 @@ impl ChainMailPipeline {
         self.tracks
             .hand_back(bodies, dt, advanced, params.num_solver_iterations);
         self.warn_melting(sheets, &mut report.warnings);
-        self.warn_meeting(sheets, &reach.boxes, &mut report.warnings);
+        let explicit: Vec<bool> = kinds.iter().map(|k| k.0 == StepKind::Explicit).collect();
+        let touching = std::mem::take(&mut self.substep_scratch.sheet_pairs);
+        self.warn_meeting(
+            sheets,
+            &reach.boxes,
+            &touching,
+            &explicit,
+            &mut report.warnings,
+        );
+        self.substep_scratch.sheet_pairs = touching;
         self.steps += 1;
         Ok(report)
     }
@@ -354,6 +377,29 @@ impl ChainMailPipeline {
     pub fn finish(&mut self, bodies: &mut RigidBodySet) {
         self.tracks.finish(bodies);
     }
+}
+
+/// The pairs of sheets (positions, lower first) whose boxes over the step
+/// (`reach::sheet_boxes`), each grown by its contact radius, meet.
+fn meeting_pairs(sheets: &SheetSet, boxes: &[reach::Aabb3]) -> Vec<[usize; 2]> {
+    let radius: Vec<Option<f64>> = sheets
+        .iter()
+        .map(|(_, s)| s.sheet().contact_radius())
+        .collect();
+    let mut pairs = Vec::new();
+    for b in 1..boxes.len().min(radius.len()) {
+        for a in 0..b {
+            let (Some(ra), Some(rb)) = (radius[a], radius[b]) else {
+                continue;
+            };
+            let ((la, ha), (lb, hb)) = (boxes[a], boxes[b]);
+            let g = DVec3::splat(ra + rb);
+            if (la - g).cmple(hb).all() && (lb - g).cmple(ha).all() {
+                pairs.push([a, b]);
+            }
+        }
+    }
+    pairs
 }
 
 /// A collider handle as a sortable key.

@@ -23,12 +23,15 @@ impl ChainMailPipeline {
     }
 
     /// Two sheets whose boxes over the step (`boxes`, from
-    /// `reach::sheet_boxes`), each grown by its shortest link, overlap:
-    /// said once per pair.
+    /// `reach::sheet_boxes`), each grown by its shortest link, overlap,
+    /// and that did not touch in it (not both explicit among the contact
+    /// pairs `touching`): said once per pair.
     pub(super) fn warn_meeting(
         &mut self,
         sheets: &SheetSet,
         boxes: &[Aabb3],
+        touching: &[[usize; 2]],
+        explicit: &[bool],
         warnings: &mut Vec<Warning>,
     ) {
         let grow: Vec<f64> = sheets
@@ -40,6 +43,8 @@ impl ChainMailPipeline {
                 let ((la, ha), (lb, hb)) = (boxes[a], boxes[b]);
                 let g = DVec3::splat(grow[a].max(grow[b]));
                 let meet = (la - g).cmple(hb).all() && (lb - g).cmple(ha).all();
+                let touch = touching.contains(&[a, b]) && explicit[a] && explicit[b];
+                let meet = meet && !touch;
                 if meet && !self.warned_meeting.contains(&[a, b]) {
                     self.warned_meeting.push([a, b]);
                     let time = sheets.iter().nth(a).map_or(0.0, |(_, s)| s.sheet().time());
