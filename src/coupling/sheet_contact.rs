@@ -27,12 +27,21 @@
 //! not meet cost nothing; whose boxes in a substep do not, one box each. A sheet taking large steps, or without
 //! a contact radius (self contact off), takes no part.
 
-use super::substeps::SubstepSheet;
 use crate::sheet::Sheet;
 use glam::DVec3;
 
 /// Sweeps over a substep's pairs.
 const SWEEPS: usize = 4;
+
+/// The sheets of a substep as the stage takes them (the substep loop's).
+pub(crate) trait SubstepSheets {
+    /// How many.
+    fn count(&self) -> usize;
+    /// Sheet `k`, if it takes part (stepped explicitly, not failed).
+    fn taking_part(&self, k: usize) -> Option<&Sheet>;
+    /// Sheets `a < b`, both mutable.
+    fn two_mut(&mut self, a: usize, b: usize) -> (&mut Sheet, &mut Sheet);
+}
 
 /// A sheet as the stage sees it.
 struct Side {
@@ -143,7 +152,7 @@ pub(crate) struct SheetContactWork {
 /// The stage over the pairs `pairs` of `sheets` (positions, lower first)
 /// that may touch (module docs), for a substep of `h` (s).
 pub(crate) fn between_sheets(
-    sheets: &mut [SubstepSheet<'_>],
+    sheets: &mut (impl SubstepSheets + ?Sized),
     pairs: &[[usize; 2]],
     h: f64,
     scratch: &mut SheetContactScratch,
@@ -152,18 +161,14 @@ pub(crate) fn between_sheets(
     if h <= 0.0 {
         return work;
     }
-    let side_of = |s: &SubstepSheet<'_>| {
-        if s.once || s.failed.is_some() {
-            None
-        } else {
-            side(s.sheet)
-        }
-    };
     for &[a, b] in pairs {
-        if a >= b || b >= sheets.len() {
+        if a >= b || b >= sheets.count() {
             continue;
         }
-        let (Some(sa), Some(sb)) = (side_of(&sheets[a]), side_of(&sheets[b])) else {
+        let (Some(sa), Some(sb)) = (
+            sheets.taking_part(a).and_then(side),
+            sheets.taking_part(b).and_then(side),
+        ) else {
             continue;
         };
         let reach = sa.radius + sb.radius;
@@ -178,8 +183,7 @@ pub(crate) fn between_sheets(
                 continue;
             }
         }
-        let (left, right) = sheets.split_at_mut(b);
-        let (sheet_a, sheet_b) = (&mut *left[a].sheet, &mut *right[0].sheet);
+        let (sheet_a, sheet_b) = sheets.two_mut(a, b);
         let at = scratch.lists.iter().position(|l| l.sheets == [a, b]);
         let valid = at.is_some_and(|k| scratch.lists[k].holds(sheet_a, sheet_b, closing));
         let k = if valid {

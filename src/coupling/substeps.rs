@@ -139,6 +139,22 @@ pub(crate) struct BodyTouch {
     pub max_force: DVec3,
 }
 
+impl super::sheet_contact::SubstepSheets for [SubstepSheet<'_>] {
+    fn count(&self) -> usize {
+        self.len()
+    }
+
+    fn taking_part(&self, k: usize) -> Option<&Sheet> {
+        let s = &self[k];
+        (!s.once && s.failed.is_none()).then_some(&*s.sheet)
+    }
+
+    fn two_mut(&mut self, a: usize, b: usize) -> (&mut Sheet, &mut Sheet) {
+        let (left, right) = self.split_at_mut(b);
+        (&mut *left[a].sheet, &mut *right[0].sheet)
+    }
+}
+
 /// Scratch memory of the loop (no allocation per substep once warm).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct SubstepScratch {
@@ -190,7 +206,8 @@ impl SubstepOutcome {
 /// the error ends the loop.
 ///
 /// ```text
-/// attachment_lags → per substep: [kick_and_aim → per sheet: aim_attached_nodes → bodies_of_sheet
+/// attachment_lags → per substep: [kick_and_aim → between_sheets (the plugin's meeting sheets)
+///   → per sheet: aim_attached_nodes → bodies_of_sheet
 ///   → fill_substep: (copy_bodies → integrator step → bodies take the impulses → pull_holders)] → move_bodies
 /// ```
 #[allow(clippy::too_many_arguments)]
