@@ -120,6 +120,9 @@ pub(crate) struct SubstepSheet<'a> {
     pub iterations: u32,
     /// Links that ruptured (counted by the loop).
     pub ruptures: u32,
+    /// Whether the loop records [`Self::touches`] (the plugin's events;
+    /// a `Simulation` needs none).
+    pub record_touches: bool,
     /// The bodies it pushed, by track, and how hard (filled by the loop).
     pub touches: Vec<BodyTouch>,
     /// Its step's error, when the loop is not strict: it took no part in
@@ -447,7 +450,7 @@ fn fill_substep<H>(
             t.body.angvel = b.angvel;
             t.impulse += b.impulse;
             t.angular_impulse += b.angular_impulse;
-            if b.impulse != DVec3::ZERO {
+            if s.record_touches && b.impulse != DVec3::ZERO {
                 let force = b.impulse / step.dt.max(f64::MIN_POSITIVE);
                 match s.touches.iter_mut().find(|c| c.track == ti) {
                     Some(c) => {

@@ -620,6 +620,7 @@ impl Simulation {
             steps: 0,
             iterations: 0,
             ruptures: 0,
+            record_touches: false,
             touches: Vec::new(),
             failed: None,
         }];

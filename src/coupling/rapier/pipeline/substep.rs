@@ -59,6 +59,7 @@ impl ChainMailPipeline {
                     steps: 0,
                     iterations: 0,
                     ruptures: 0,
+                    record_touches: true,
                     touches: Vec::new(),
                     failed: None,
                 }
