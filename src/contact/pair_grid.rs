@@ -36,7 +36,8 @@
 //! squares in the plane's coordinates: 9 to look around, not 27. On the
 //! paper case with self contact, this more than halved the nodes hashed
 //! again (0.0335 to 0.0152 a node-step) and took the run from 0.325 s to
-//! 0.232 s, to the same bits (README, "Layered armour and self contact").
+//! 0.232 s, to the same bits; on two layers, 0.0346 to 0.0142 (README,
+//! "Layered armour and self contact").
 //!
 //! Exempt: two linked nodes and two nodes linked to a common node (a
 //! sheet's rings touch their neighbours through their links, and the
@@ -357,8 +358,11 @@ impl PairGrid {
 
 /// The unit normal of the plane `positions` lie within `reach` (m) of,
 /// if they do (a sheet, or layers of one, that starts flat), else `None`:
-/// `a` the node furthest from the centroid `c`, `b` the one furthest from
-/// the line `c–a`, `n ∥ (a − c) × (b − c)`.
+/// the best-fit plane's, the eigenvector of the smallest eigenvalue of the
+/// scatter `C = Σ (x − c)(x − c)ᵀ` about the centroid `c`, by inverse
+/// iteration from `(a − c) × (b − c)` (`a` the node furthest from `c`,
+/// `b` the one furthest from the line `c–a`). (That first guess alone
+/// tilts by the layers' spacing over the sheet's width between layers.)
 fn flat_normal(positions: &[DVec3], reach: f64) -> Option<DVec3> {
     if positions.len() < 3 {
         return None;
@@ -372,7 +376,21 @@ fn flat_normal(positions: &[DVec3], reach: f64) -> Option<DVec3> {
     let b = positions.iter().copied().max_by(|p, q| {
         ((*p - c).cross(a).length_squared()).total_cmp(&(*q - c).cross(a).length_squared())
     })? - c;
-    let n = a.cross(b).try_normalize()?;
+    let mut n = a.cross(b).try_normalize()?;
+    let mut scatter = glam::DMat3::ZERO;
+    for p in positions {
+        let d = *p - c;
+        scatter += glam::DMat3::from_cols(d * d.x, d * d.y, d * d.z);
+    }
+    // (a multiple of the identity moves no eigenvector, and keeps a flat
+    // sheet's singular scatter invertible)
+    let trace = scatter.x_axis.x + scatter.y_axis.y + scatter.z_axis.z;
+    let inverse = (scatter + glam::DMat3::from_diagonal(DVec3::splat(1e-12 * trace))).inverse();
+    if inverse.is_finite() {
+        for _ in 0..8 {
+            n = (inverse * n).try_normalize().unwrap_or(n);
+        }
+    }
     let thickness = positions
         .iter()
         .map(|p| (*p - c).dot(n).abs())
@@ -487,5 +505,28 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Two layers of a tilted grid 1 mm apart (within `2r = 1.2` mm of their
+    /// mid-plane) are hashed in their plane, its normal the tilt's; the
+    /// cross product of two far corners alone tilts by the spacing over
+    /// the width and would miss it.
+    #[test]
+    fn stacked_layers_are_hashed_in_their_plane() {
+        let (n, l) = (21usize, 1e-3);
+        let tilt = glam::DQuat::from_rotation_x(0.3) * glam::DQuat::from_rotation_z(0.2);
+        let positions: Vec<DVec3> = (0..2 * n * n)
+            .map(|k| {
+                let (i, j, layer) = (k % n, (k / n) % n, k / (n * n));
+                tilt * DVec3::new(i as f64 * l, j as f64 * l, layer as f64 * 1e-3)
+            })
+            .collect();
+        let normal = flat_normal(&positions, 1.2e-3).expect("flat within 2r");
+        assert!(
+            normal.cross(tilt * DVec3::Z).length() < 1e-9,
+            "{normal} against {}",
+            tilt * DVec3::Z
+        );
+        assert_eq!(flat_normal(&positions, 0.4e-3), None, "thicker than 2r");
     }
 }
