@@ -130,7 +130,7 @@ fn kinetic(s: &Sheet, i: usize) -> f64 {
 }
 
 /// The node pairs of two sheets within `ρ + s` when listed (a Verlet list
-/// with skin `s = ρ`), kept while `2·max|x − x_listed| + h·(|v|max_A +
+/// with skin `s = max(ρ, 2h·(|v|max_A + |v|max_B))`), kept while `2·max|x − x_listed| + h·(|v|max_A +
 /// |v|max_B) ≤ s`: a pair not listed was `ρ + s` apart, so it is still
 /// farther than `ρ + h·|v_rel|`, beyond what a substep can close.
 #[derive(Clone, Debug)]
@@ -142,13 +142,6 @@ struct PairList {
     pairs: Vec<(u32, u32)>,
 }
 
-/// What the stage did in one substep.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(crate) struct SheetContactWork {
-    /// Pairs that took an impulse.
-    pub pushed: u32,
-}
-
 /// The stage over the pairs `pairs` of `sheets` (positions, lower first)
 /// that may touch (module docs), for a substep of `h` (s).
 pub(crate) fn between_sheets(
@@ -156,10 +149,9 @@ pub(crate) fn between_sheets(
     pairs: &[[usize; 2]],
     h: f64,
     scratch: &mut SheetContactScratch,
-) -> SheetContactWork {
-    let mut work = SheetContactWork::default();
+) {
     if h <= 0.0 {
-        return work;
+        return;
     }
     for &[a, b] in pairs {
         if a >= b || b >= sheets.count() {
@@ -172,45 +164,38 @@ pub(crate) fn between_sheets(
             continue;
         };
         let reach = sa.radius + sb.radius;
-        let skin = reach;
         let closing = h * (sa.fastest + sb.fastest);
-        let cell = reach + skin;
-        let (lo, hi) = (sa.lo.max(sb.lo) - cell, sa.hi.min(sb.hi) + cell);
-        if !lo.cmple(hi).all() || closing > skin {
-            // (apart; or too fast for a list: found afresh in this substep)
-            scratch.lists.retain(|l| l.sheets != [a, b]);
-            if closing <= skin {
-                continue;
-            }
+        // (a skin of ρ, or more for sheets so fast that a list made now
+        // holds for this substep only)
+        let skin = reach.max(2.0 * closing);
+        let (lo, hi) = (
+            sa.lo.max(sb.lo) - (reach + skin),
+            sa.hi.min(sb.hi) + (reach + skin),
+        );
+        if !lo.cmple(hi).all() {
+            continue;
         }
         let (sheet_a, sheet_b) = sheets.two_mut(a, b);
         let at = scratch.lists.iter().position(|l| l.sheets == [a, b]);
-        let valid = at.is_some_and(|k| scratch.lists[k].holds(sheet_a, sheet_b, closing));
-        let k = if valid {
-            at.expect("valid")
-        } else {
-            let pairs = find_pairs(
-                sheet_a,
-                sheet_b,
-                (lo, hi),
-                cell.max(reach + closing),
-                scratch,
-            );
-            let list = PairList {
-                sheets: [a, b],
-                skin,
-                at_a: sheet_a.network().nodes().positions().iter().collect(),
-                at_b: sheet_b.network().nodes().positions().iter().collect(),
-                pairs,
-            };
-            match at {
-                Some(k) => {
-                    scratch.lists[k] = list;
-                    k
-                }
-                None => {
-                    scratch.lists.push(list);
-                    scratch.lists.len() - 1
+        let k = match at {
+            Some(k) if scratch.lists[k].holds(sheet_a, sheet_b, closing) => k,
+            _ => {
+                let list = PairList {
+                    sheets: [a, b],
+                    skin,
+                    at_a: sheet_a.network().nodes().positions().iter().collect(),
+                    at_b: sheet_b.network().nodes().positions().iter().collect(),
+                    pairs: find_pairs(sheet_a, sheet_b, (lo, hi), reach + skin, scratch),
+                };
+                match at {
+                    Some(k) => {
+                        scratch.lists[k] = list;
+                        k
+                    }
+                    None => {
+                        scratch.lists.push(list);
+                        scratch.lists.len() - 1
+                    }
                 }
             }
         };
@@ -227,7 +212,7 @@ pub(crate) fn between_sheets(
             }),
         );
         if !scratch.near.is_empty() {
-            work.pushed += push_pairs(
+            push_pairs(
                 sheet_a,
                 sheet_b,
                 reach,
@@ -236,11 +221,7 @@ pub(crate) fn between_sheets(
                 &mut scratch.marks,
             );
         }
-        if closing > skin {
-            scratch.lists.remove(k);
-        }
     }
-    work
 }
 
 impl PairList {
@@ -326,7 +307,7 @@ fn find_pairs(
 
 /// The impulses of the module docs on `pairs` of `a`'s and `b`'s nodes
 /// with contact distance `reach` (m) over the substep `h` (s), booked in
-/// both ledgers; the pairs that took one.
+/// both ledgers.
 fn push_pairs(
     a: &mut Sheet,
     b: &mut Sheet,
@@ -334,8 +315,8 @@ fn push_pairs(
     h: f64,
     pairs: &[(u32, u32)],
     marks: &mut [Marks; 2],
-) -> u32 {
-    let mut pushed = 0u32;
+) {
+    let mut pushed = false;
     for _ in 0..SWEEPS {
         let mut moved = false;
         for &(i, j) in pairs {
@@ -360,15 +341,15 @@ fn push_pairs(
             let jn = (goal - u) / (wa + wb);
             a.set_node_velocity(i, va - wa * jn * n);
             b.set_node_velocity(j, vb + wb * jn * n);
-            pushed += 1;
+            pushed = true;
             moved = true;
         }
         if !moved {
             break;
         }
     }
-    if pushed == 0 {
-        return 0;
+    if !pushed {
+        return;
     }
     let (da, db) = (marks[0].change(a), marks[1].change(b));
     // Closing pairs lose D; opening an overlap may give energy, booked as
@@ -376,5 +357,4 @@ fn push_pairs(
     let loss = (-(da + db)).max(0.0);
     a.book_sheet_contact(da + 0.5 * loss, 0.5 * loss);
     b.book_sheet_contact(db + 0.5 * loss, 0.5 * loss);
-    pushed
 }

@@ -224,7 +224,7 @@ fn contact_force_events_carry_the_body_s_momentum_change_past_its_threshold() {
 /// A 9² sheet hanging by two corners under gravity, stepped in large steps
 /// of 1/60 s; `failing`: Newton given one iteration and no step cut, which
 /// cannot converge on a sagging sheet.
-fn hanging(at_x: f64, failing: bool, world: &mut PhysicsWorld) -> ChainMailSheet {
+fn hanging(at_x: f64, failing: bool) -> ChainMailSheet {
     let grid = SquareGrid {
         side: 0.1,
         thickness: 1e-3,
@@ -249,7 +249,6 @@ fn hanging(at_x: f64, failing: bool, world: &mut PhysicsWorld) -> ChainMailSheet
     } else {
         BackwardEulerSettings::default()
     };
-    let _ = world;
     ChainMailSheet::new(sheet).with_mode(StepMode::LargeStep(settings))
 }
 
@@ -264,7 +263,7 @@ fn a_non_strict_pipeline_reports_a_failed_sheet_step_and_steps_the_others() {
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -9.81);
     let mut set = SheetSet::new();
-    set.insert(hanging(0.0, true, &mut world));
+    set.insert(hanging(0.0, true));
     let mut strict = ChainMailPipeline::new();
     assert!(strict.step_world(&mut world, &mut set).is_err());
 
@@ -273,15 +272,15 @@ fn a_non_strict_pipeline_reports_a_failed_sheet_step_and_steps_the_others() {
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::new(0.0, 0.0, -9.81);
     let mut both = SheetSet::new();
-    let bad = both.insert(hanging(0.0, true, &mut world));
-    both.insert(hanging(0.5, false, &mut world));
+    let bad = both.insert(hanging(0.0, true));
+    both.insert(hanging(0.5, false));
     let start = positions(&both);
     let mut lenient = ChainMailPipeline::new();
     lenient.params.strict = false;
     let mut alone_world = PhysicsWorld::new();
     alone_world.gravity = world.gravity;
     let mut alone = SheetSet::new();
-    alone.insert(hanging(0.5, false, &mut alone_world));
+    alone.insert(hanging(0.5, false));
     let mut alone_pipeline = ChainMailPipeline::new();
     for frame in 0..3 {
         let report = lenient.step_world(&mut world, &mut both).unwrap();
@@ -322,8 +321,8 @@ fn a_mode_that_cannot_step_is_refused_at_insertion() {
         max_step: 1e-3,
         ..BackwardEulerSettings::default()
     });
-    let mut world = PhysicsWorld::new();
-    let sheet = hanging(0.0, false, &mut world).with_mode(bad.clone());
+    let world = PhysicsWorld::new();
+    let sheet = hanging(0.0, false).with_mode(bad.clone());
     let mut set = SheetSet::new();
     let err = set.try_insert(sheet).unwrap_err().to_string();
     assert!(err.contains("min_step"), "{err}");
@@ -336,6 +335,6 @@ fn a_mode_that_cannot_step_is_refused_at_insertion() {
         .to_string();
     assert!(err.contains("min_step"), "{err}");
     // a good mode goes in (the test binary has the `large-step` feature)
-    set.try_insert(hanging(0.0, false, &mut world)).unwrap();
+    set.try_insert(hanging(0.0, false)).unwrap();
     assert_eq!(set.len(), 1);
 }

@@ -2,7 +2,7 @@
 //! [`SheetEvent`]s in the set's order, each sheet's in this order:
 //!
 //! ```text
-//! StepFailed (the sheet put back: restore_failed) → LinkRuptured (each new rupture)
+//! StepFailed (the sheet put back: restore_backup) → LinkRuptured (each new rupture)
 //!   → Detached (the pieces they cut free) → ContactForce (past a collider's threshold)
 //!   → Perforated (a struck body now past the standing nodes)
 //! ```
@@ -35,7 +35,7 @@ pub(super) fn sheet_events(
     let handles: Vec<SheetHandle> = sheets.iter().map(|(h, _)| h).collect();
     for ((handle, outcome), &first) in handles.into_iter().zip(outcomes).zip(before) {
         if let Some(error) = outcome.failed {
-            restore_failed(sheets, handle);
+            sheets[handle].restore_backup();
             events.push(SheetEvent::StepFailed {
                 sheet: handle,
                 error: error.to_string(),
@@ -93,11 +93,6 @@ fn threshold(scene: &EventScene<'_>, body: RigidBodyHandle) -> Option<f64> {
                 .then(|| real_in(c.contact_force_event_threshold()))
         })
         .reduce(f64::min)
-}
-
-/// Puts a sheet whose step failed back where the step started it.
-fn restore_failed(sheets: &mut SheetSet, handle: SheetHandle) {
-    sheets[handle].restore_backup();
 }
 
 /// The sheet's ruptures past its first `first`, as events, then the
