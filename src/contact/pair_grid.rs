@@ -1,43 +1,50 @@
 //! The broad phase of contact between nodes: which pairs of nodes could
 //! be closer than the contact distance `2r`.
 //!
-//! A Verlet list with a skin `s` kept per node. Each node is *hashed* at a
-//! position `h` into a uniform grid of cells `2r + s` wide, and the list
-//! holds every pair with `|h_i − h_j| < 2r + s` that the topology does not
-//! exempt. A node is hashed again (moved to its new cell, its pairs looked
-//! up there) only once it has moved more than `s/4` from its `h`, so
-//! every node stays within `s/4` of where it was hashed, and
+//! A Verlet list with a *budget* per node. Each node is *hashed* at a
+//! position `h` into a uniform grid of cells and given a budget `b`; the
+//! list holds pairs the topology does not exempt, and every pair it does
+//! not hold is at least `G + b_i + b_j` apart as hashed, `G = 2r + s/2`
+//! (`s` the skin). A node is hashed again (moved to its new cell, its
+//! budget and pairs found afresh there) only once it has drifted more than
+//! `b` from its `h`, so
 //!
 //! ```text
-//! |x_i − x_j| < 2r + s/2   ⇒   |h_i − h_j| < 2r + s   ⇒   (i, j) is listed:
+//! |x_i − x_j| ≥ |h_i − h_j| − b_i − b_j ≥ G   for every pair not listed:
 //! ```
 //!
-//! which pairs are listed depends on the history of the hashing, which
-//! pairs closer than `2r + s/2` are never does.
+//! every pair closer than `G` is listed, whatever the history of the
+//! hashing. A node hashed at `h_i` looks at every node `j` hashed within
+//! `G + 2B` of it (`B` the largest budget: the nodes beyond ask nothing of
+//! `b_i`) and takes `b_i = min(B, |h_i − h_j| − G − b_j)` over them,
+//! listing the pairs that would leave it less than `b_min`. Only `b_i`
+//! changes, so every other node's budget still holds.
 //!
 //! No global rebuild: the nodes a body sets moving are hashed again as
-//! they go, the rest of the sheet costs one distance test a step. The
-//! cells live in a spatial hash table (Ten Minute Physics' dense hash:
-//! `2N` buckets of doubly linked nodes, a cell's bucket the xor of its
-//! coordinates times three large primes), so hashing a node again costs
-//! 27 bucket walks and no allocation. Pairs
-//! that have drifted apart (`|x_i − x_j| > 2r + 1.5s`, so `|h_i − h_j| >
-//! 2r + s`) may be dropped when met ([`PairGrid::drop_pair`]).
+//! they go, the rest of the sheet costs one distance test a step (a vector
+//! loop, compiled for each vector path). The cells live in a table of
+//! doubly linked buckets (Ten Minute Physics' dense hash), so hashing a
+//! node again allocates nothing. Pairs that have drifted apart
+//! (`|x_i − x_j| > G + 4B + b_min`, so `|h_i − h_j| > G + b_i + b_j +
+//! b_min`) are dropped when met ([`PairGrid::drop_pair`]).
 //!
 //! **In the plane of a flat sheet.** A sheet that starts flat (every node
 //! within `2r` of one plane, normal `n`: one sheet, or layers of it) is
-//! hashed and its drift measured *in that plane*: `h` is the projection
-//! `P·x = x − (x·n)·n`, and a node is hashed again once `|P·x − h| >
-//! s/4`. Projection never lengthens a distance, `|P·(x_i − x_j)| ≤ |x_i −
-//! x_j|`, so the implication above holds as it is, and a pair is dropped
-//! only once apart in the plane too. An impact's bulge, or a sheet
-//! swinging through its normal, then moves no node in the hash: only
-//! stretching, shear and folding do. The cells are then one layer of
-//! squares in the plane's coordinates: 9 to look around, not 27. On the
-//! paper case with self contact, this more than halved the nodes hashed
-//! again (0.0335 to 0.0152 a node-step) and took the run from 0.325 s to
-//! 0.232 s, to the same bits; on two layers, 0.0346 to 0.0142 (README,
-//! "Layered armour and self contact").
+//! hashed and its drift measured *in that plane*: `h` is the plane
+//! coordinates `(x·e₁, x·e₂)`, and the drift `|P·x − h|`. Projection never
+//! lengthens a distance, `|P·(x_i − x_j)| ≤ |x_i − x_j|`, so the bound
+//! above holds as it is, and a pair is dropped only once apart in the
+//! plane too. An impact's bulge, or a sheet swinging through its normal,
+//! then moves no node in the hash: only stretching, shear and folding do.
+//! The cells are squares of a two-dimensional table that wraps round (a
+//! torus a few cells larger than the sheet), `(G + 2B)/2` wide, 5 × 5
+//! looked at. Budgets run from `b_min = s/4` to `B = s`: on a square grid
+//! at the default radius the nearest unexempt node (a knight's move, `√5·L`)
+//! leaves each node about `s`, where one `s/4` for all (a plain Verlet
+//! list) hashed the paper case's nodes again 3.5 times as often (README,
+//! "Layered armour and self contact"). In space the budgets are all
+//! `s/4`, the cells cubes `2r + s` wide, 3 × 3 × 3 looked at: a plain
+//! Verlet list.
 //!
 //! Exempt: two linked nodes and two nodes linked to a common node (a
 //! sheet's rings touch their neighbours through their links, and the
@@ -71,17 +78,47 @@ impl Hasher for PairHasher {
     }
 }
 
+/// How a grid hashes its nodes: in space, or in the plane of a flat sheet.
+#[derive(Clone, Copy, Debug)]
+enum Frame {
+    /// Positions as they are; cells are cubes, `3 × 3 × 3` looked at.
+    Space,
+    /// Positions by their plane coordinates `(x·e₁, x·e₂)`; cells are
+    /// squares of a two-dimensional table, `5 × 5` looked at.
+    Plane {
+        /// The unit normal `n` of the plane.
+        normal: DVec3,
+        /// Two unit vectors spanning it, `e₁ × e₂ = n`.
+        axes: [DVec3; 2],
+        /// The table's size, `2^shift` cells along `e₁` and `mask_y + 1`
+        /// along `e₂` (the cells wrap round: a torus).
+        shift: u32,
+        mask_x: i64,
+        mask_y: i64,
+    },
+}
+
 /// The pairs of nodes that could touch (module docs).
 #[derive(Clone, Debug)]
 pub(crate) struct PairGrid {
     /// The contact distance `2r`, m.
     reach: f64,
-    /// The skin `s`, m.
-    skin: f64,
-    /// Each node's hashed position `h`, m.
+    /// `G = 2r + s/2`: every unexempt pair closer than this is listed, m.
+    listed: f64,
+    /// The largest budget `B` and the smallest `b_min`, m.
+    most: f64,
+    least: f64,
+    /// The cells' width `c = (G + 2B)/k`, `k` cells looked at each side.
+    cell: f64,
+    span: i64,
+    frame: Frame,
+    /// Each node's hashed position `h` (in the plane: `(u, v, 0)`), m.
     hashed: Vec<DVec3>,
     /// The same by component, for [`Self::refresh`]'s vector loop.
     hashed_by_axis: [Vec<f64>; 3],
+    /// Each node's budget `b`, m, and its square.
+    budget: Vec<f64>,
+    budget2: Vec<f64>,
     /// Each bucket's first node.
     head: Vec<u32>,
     /// Each node's bucket, and its neighbours in the bucket's list.
@@ -98,33 +135,72 @@ pub(crate) struct PairGrid {
     exempt: Vec<u32>,
     /// Nodes hashed again since the start.
     rehashed: u64,
-    /// The normal `n` of a sheet that starts flat (its nodes within `2r`
-    /// of one plane), unit: positions are hashed and drift projected on
-    /// its plane, `P·x = x − (x·n)·n` (module docs).
-    normal: Option<DVec3>,
-    /// Two unit vectors spanning that plane, `e₁ × e₂ = n`.
-    axes: [DVec3; 2],
+    /// The nodes a refresh hashes again (kept, so that no step allocates).
+    movers: Vec<u32>,
 }
 
 impl PairGrid {
     /// The grid of `positions` with links `ends`, contact distance `reach`
-    /// (`2r`, m) and skin `skin` (m).
+    /// (`2r`, m) and skin `skin` (`s`, m): every unexempt pair closer than
+    /// `2r + s/2` is listed.
     pub(crate) fn new(positions: &[DVec3], ends: &[[u32; 2]], reach: f64, skin: f64) -> Self {
         let n = positions.len();
         let (start, exempt) = exemptions(n, ends);
-        let buckets = (2 * n).next_power_of_two().max(1);
+        let listed = reach + 0.5 * skin;
         let normal = flat_normal(positions, reach);
-        let project = |p: DVec3| normal.map_or(p, |n| p - p.dot(n) * n);
-        let hashed: Vec<DVec3> = positions.iter().map(|&p| project(p)).collect();
+        // (in space the budgets are all `s/4`: every pair within `2r + s`
+        // is listed, as in a plain Verlet list; in a plane a node may
+        // drift up to `s`, and looking two cells each side keeps the cells
+        // small)
+        let (most, least, span) = match normal {
+            Some(_) => (skin, 0.25 * skin, 2),
+            None => (0.25 * skin, 0.25 * skin, 1),
+        };
+        let cell = (listed + 2.0 * most) / span as f64;
+        let (frame, buckets) = match normal {
+            Some(normal) => {
+                let (e1, e2) = normal.any_orthonormal_pair();
+                let extent = |e: DVec3| {
+                    let (lo, hi) = positions.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+                        (lo.min(p.dot(e)), hi.max(p.dot(e)))
+                    });
+                    (((hi - lo) / cell).ceil() as usize + 2 * span as usize + 1)
+                        .next_power_of_two()
+                        .max(8)
+                };
+                let (mut nx, mut ny) = (extent(e1), extent(e2));
+                // (no more buckets than four a node: a sparse sheet's
+                // cells wrap round, which costs walks, never a pair)
+                while nx * ny > 4 * n.next_power_of_two() && nx.max(ny) > 8 {
+                    if nx >= ny {
+                        nx /= 2;
+                    } else {
+                        ny /= 2;
+                    }
+                }
+                let frame = Frame::Plane {
+                    normal,
+                    axes: [e1, e2],
+                    shift: nx.trailing_zeros(),
+                    mask_x: nx as i64 - 1,
+                    mask_y: ny as i64 - 1,
+                };
+                (frame, nx * ny)
+            }
+            None => (Frame::Space, (2 * n).next_power_of_two().max(1)),
+        };
         let mut grid = Self {
             reach,
-            skin,
-            hashed_by_axis: [
-                hashed.iter().map(|p| p.x).collect(),
-                hashed.iter().map(|p| p.y).collect(),
-                hashed.iter().map(|p| p.z).collect(),
-            ],
-            hashed,
+            listed,
+            most,
+            least,
+            cell,
+            span,
+            frame,
+            hashed: Vec::new(),
+            hashed_by_axis: [Vec::new(), Vec::new(), Vec::new()],
+            budget: vec![most; n],
+            budget2: vec![most * most; n],
             head: vec![NONE; buckets],
             bucket: vec![0; n],
             next: vec![NONE; n],
@@ -134,14 +210,16 @@ impl PairGrid {
             start,
             exempt,
             rehashed: 0,
-            normal,
-            axes: normal.map_or([DVec3::X, DVec3::Y], |n| {
-                let (e1, e2) = n.any_orthonormal_pair();
-                [e1, e2]
-            }),
+            movers: Vec::new(),
         };
+        grid.hashed = positions.iter().map(|&p| grid.seen(p)).collect();
+        grid.hashed_by_axis = [
+            grid.hashed.iter().map(|p| p.x).collect(),
+            grid.hashed.iter().map(|p| p.y).collect(),
+            grid.hashed.iter().map(|p| p.z).collect(),
+        ];
         for i in 0..n {
-            let b = grid.bucket_of(grid.cell(grid.hashed[i]));
+            let b = grid.bucket_of(grid.cell_of(grid.hashed[i]));
             grid.insert(i, b);
         }
         for i in 0..n {
@@ -165,32 +243,41 @@ impl PairGrid {
         self.rehashed
     }
 
-    /// The cell of a hashed position: in space, or by the plane's
-    /// coordinates `(p·e₁, p·e₂)` on a flat sheet's plane (one layer of
-    /// cells: 9 to look around, not 27).
-    fn cell(&self, p: DVec3) -> [i64; 3] {
-        let w = self.reach + self.skin;
-        match self.normal {
-            Some(_) => {
-                let [e1, e2] = self.axes;
-                [
-                    (p.dot(e1) / w).floor() as i64,
-                    (p.dot(e2) / w).floor() as i64,
-                    0,
-                ]
-            }
-            None => [
-                (p.x / w).floor() as i64,
-                (p.y / w).floor() as i64,
-                (p.z / w).floor() as i64,
-            ],
+    /// A position as the hash sees it: itself in space, its plane
+    /// coordinates `(p·e₁, p·e₂, 0)` on a flat sheet.
+    #[inline(always)]
+    fn seen(&self, p: DVec3) -> DVec3 {
+        match self.frame {
+            Frame::Space => p,
+            Frame::Plane { axes: [e1, e2], .. } => DVec3::new(p.dot(e1), p.dot(e2), 0.0),
         }
     }
 
+    /// The cell of a hashed position.
+    fn cell_of(&self, h: DVec3) -> [i64; 3] {
+        let c = self.cell;
+        [
+            (h.x / c).floor() as i64,
+            (h.y / c).floor() as i64,
+            (h.z / c).floor() as i64,
+        ]
+    }
+
     fn bucket_of(&self, [x, y, z]: [i64; 3]) -> u32 {
-        let h =
-            x.wrapping_mul(92_837_111) ^ y.wrapping_mul(689_287_499) ^ z.wrapping_mul(283_923_481);
-        (h as u64 & (self.head.len() as u64 - 1)) as u32
+        match self.frame {
+            Frame::Plane {
+                shift,
+                mask_x,
+                mask_y,
+                ..
+            } => ((x & mask_x) | ((y & mask_y) << shift)) as u32,
+            Frame::Space => {
+                let h = x.wrapping_mul(92_837_111)
+                    ^ y.wrapping_mul(689_287_499)
+                    ^ z.wrapping_mul(283_923_481);
+                (h as u64 & (self.head.len() as u64 - 1)) as u32
+            }
+        }
     }
 
     fn insert(&mut self, i: usize, b: u32) {
@@ -224,15 +311,29 @@ impl PairGrid {
             .is_ok()
     }
 
-    /// Lists every pair of `i` with a node hashed within `2r + s` of `h_i`.
+    /// [`Self::exempt`] by a scan of `i`'s row (a dozen nodes on a grid:
+    /// no branch to mispredict).
+    #[inline(always)]
+    fn exempt_row(&self, i: usize, j: usize) -> bool {
+        let row = &self.exempt[self.start[i] as usize..self.start[i + 1] as usize];
+        row.iter().fold(false, |found, &e| found | (e == j as u32))
+    }
+
+    /// Node `i`'s budget from the nodes hashed near `h_i`, and its pairs:
+    /// for each unexempt `j` within `G + 2B`, either `b_i ≤ |h_i − h_j| −
+    /// G − b_j`, or, where that would leave `b_i` below `b_min`, the pair
+    /// is listed.
     fn look_around(&mut self, i: usize) {
-        let w = self.reach + self.skin;
-        let h = self.hashed[i];
-        let c = self.cell(h);
-        let layers = if self.normal.is_some() { 0 } else { 1 };
+        let window = self.listed + 2.0 * self.most;
+        let (h, c, span) = (self.hashed[i], self.cell_of(self.hashed[i]), self.span);
+        let layers = match self.frame {
+            Frame::Plane { .. } => 0,
+            Frame::Space => span,
+        };
+        let mut budget = self.most;
         for dz in -layers..=layers {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
+            for dy in -span..=span {
+                for dx in -span..=span {
                     // (two cells sharing a bucket walk it twice: `known`
                     // lists a pair once)
                     let b = self.bucket_of([c[0] + dx, c[1] + dy, c[2] + dz]);
@@ -240,97 +341,91 @@ impl PairGrid {
                     while j != NONE {
                         let k = j as usize;
                         j = self.next[k];
-                        if k == i
-                            || (self.hashed[k] - h).length_squared() >= w * w
-                            || self.exempt(i, k)
-                        {
+                        let d2 = (self.hashed[k] - h).length_squared();
+                        if k == i || d2 >= window * window {
+                            continue;
+                        }
+                        let clear = self.listed + self.budget[k] + budget;
+                        if d2 >= clear * clear || self.exempt_row(i, k) {
+                            continue;
+                        }
+                        let slack = d2.sqrt() - self.listed - self.budget[k];
+                        if slack >= self.least {
+                            budget = slack;
                             continue;
                         }
                         let (a, b) = (i.min(k) as u32, i.max(k) as u32);
-                        let key = (u64::from(a) << 32) | u64::from(b);
-                        if !self.known.contains(&key) {
-                            self.known.insert(key);
+                        if self.known.insert((u64::from(a) << 32) | u64::from(b)) {
                             self.pairs.push([a, b]);
                         }
                     }
                 }
             }
         }
+        self.budget[i] = budget;
+        self.budget2[i] = budget * budget;
     }
 
-    /// Hashes again every node of `awake` that has moved more than `s/4`
+    /// Hashes again every node of `awake` that has drifted past its budget
     /// from where it was hashed, `x` its positions by component.
     pub(crate) fn refresh(&mut self, awake: Range<usize>, x: [&[f64]; 3]) {
-        let limit = 0.0625 * self.skin * self.skin;
-        let (lo, hi) = (awake.start, awake.end);
-        let mut i = lo;
-        while i < hi {
-            // Eight at a time without a branch (a vector loop), then the
-            // movers of a block that has one.
-            let end = (i + 8).min(hi);
-            let mut far = false;
-            match self.normal {
-                Some(n) => {
-                    for k in i..end {
-                        far |= self.drift2_in_plane(x, k, n) > limit;
-                    }
-                }
-                None => {
-                    for k in i..end {
-                        far |= self.drift2(x, k) > limit;
-                    }
-                }
-            }
-            if far {
-                for k in i..end {
-                    let p = DVec3::new(x[0][k], x[1][k], x[2][k]);
-                    let (drift2, p) = match self.normal {
-                        Some(n) => (self.drift2_in_plane(x, k, n), p - p.dot(n) * n),
-                        None => (self.drift2(x, k), p),
-                    };
-                    if drift2 > limit {
-                        self.rehash(k, p);
-                    }
-                }
-            }
-            i = end;
-        }
-    }
-
-    /// `|x_k − h_k|²`, m².
-    #[inline(always)]
-    fn drift2(&self, x: [&[f64]; 3], k: usize) -> f64 {
+        let mut movers = std::mem::take(&mut self.movers);
+        movers.clear();
+        let r = awake.clone();
         let h = &self.hashed_by_axis;
-        (x[0][k] - h[0][k]).powi(2) + (x[1][k] - h[1][k]).powi(2) + (x[2][k] - h[2][k]).powi(2)
-    }
-
-    /// `|P·x_k − h_k|² = |x_k − h_k|² − (x_k·n)²` (`h_k` is in the plane
-    /// through the origin), m².
-    #[inline(always)]
-    fn drift2_in_plane(&self, x: [&[f64]; 3], k: usize, n: DVec3) -> f64 {
-        let along = x[0][k] * n.x + x[1][k] * n.y + x[2][k] * n.z;
-        self.drift2(x, k) - along * along
-    }
-
-    /// The square of the distance between `a` and `b` as the hash sees
-    /// it: in the plane of a flat sheet, else in space, m².
-    #[inline(always)]
-    pub(crate) fn seen_distance2(&self, d: DVec3) -> f64 {
-        match self.normal {
-            Some(n) => d.length_squared() - d.dot(n).powi(2),
-            None => d.length_squared(),
+        let (h, x) = (
+            [&h[0][r.clone()], &h[1][r.clone()], &h[2][r.clone()]],
+            [&x[0][r.clone()], &x[1][r.clone()], &x[2][r.clone()]],
+        );
+        crate::simd::call(Movers {
+            start: awake.start,
+            x,
+            h,
+            budget2: &self.budget2[r],
+            axes: match self.frame {
+                Frame::Plane { axes, .. } => Some(axes),
+                Frame::Space => None,
+            },
+            movers: &mut movers,
+        });
+        for &k in &movers {
+            let k = k as usize;
+            let p = DVec3::new(
+                x[0][k - awake.start],
+                x[1][k - awake.start],
+                x[2][k - awake.start],
+            );
+            self.rehash(k, self.seen(p));
         }
+        self.movers = movers;
     }
 
-    /// Hashes node `i` again at `p`.
-    fn rehash(&mut self, i: usize, p: DVec3) {
-        let b = self.bucket_of(self.cell(p));
+    /// The square of a distance as the hash sees it, m², as a function of
+    /// the distance: in the plane of a flat sheet, else in space.
+    pub(crate) fn seen_metric(&self) -> impl Fn(DVec3) -> f64 + use<> {
+        let normal = match self.frame {
+            Frame::Plane { normal, .. } => normal,
+            Frame::Space => DVec3::ZERO,
+        };
+        move |d: DVec3| d.length_squared() - d.dot(normal).powi(2)
+    }
+
+    /// The distance (m) past which a listed pair may be dropped, in space
+    /// and as the hash sees it: then `|h_a − h_b| ≥ G + b_a + b_b + b_min`,
+    /// so the pair is not needed until one of its nodes is hashed again.
+    pub(crate) fn far(&self) -> f64 {
+        self.listed + 4.0 * self.most + self.least
+    }
+
+    /// Hashes node `i` again at `h` (as [`Self::seen`] gives it).
+    fn rehash(&mut self, i: usize, h: DVec3) {
+        let b = self.bucket_of(self.cell_of(h));
         if b != self.bucket[i] {
             self.remove(i);
             self.insert(i, b);
         }
-        self.hashed[i] = p;
-        for (axis, v) in self.hashed_by_axis.iter_mut().zip([p.x, p.y, p.z]) {
+        self.hashed[i] = h;
+        for (axis, v) in self.hashed_by_axis.iter_mut().zip([h.x, h.y, h.z]) {
             axis[i] = v;
         }
         self.rehashed += 1;
@@ -353,6 +448,100 @@ impl PairGrid {
             let d = (positions[b as usize] - positions[a as usize]).length();
             (d < self.reach).then_some((a, b, d))
         })
+    }
+}
+
+/// The scan for the nodes a refresh hashes again, compiled for the vector
+/// path (it reads every awake node every step): pushes onto `movers` the
+/// nodes (`start` + the slices' index) whose drift from `h` is past their
+/// budget, in index order; eight at a time without a branch, then the
+/// movers of a block that has one.
+struct Movers<'a> {
+    start: usize,
+    /// The positions and hashed positions by component, from `start`.
+    x: [&'a [f64]; 3],
+    h: [&'a [f64]; 3],
+    budget2: &'a [f64],
+    /// The plane's axes (drift in the plane), or none (in space).
+    axes: Option<[DVec3; 2]>,
+    movers: &'a mut Vec<u32>,
+}
+
+impl Movers<'_> {
+    /// `|drift|²` of node `k` of the slices, m².
+    #[inline(always)]
+    fn drift2(&self, k: usize) -> f64 {
+        let (x, h) = (self.x, self.h);
+        match self.axes {
+            Some([e1, e2]) => {
+                let u = x[0][k] * e1.x + x[1][k] * e1.y + x[2][k] * e1.z - h[0][k];
+                let v = x[0][k] * e2.x + x[1][k] * e2.y + x[2][k] * e2.z - h[1][k];
+                u * u + v * v
+            }
+            None => {
+                (x[0][k] - h[0][k]).powi(2)
+                    + (x[1][k] - h[1][k]).powi(2)
+                    + (x[2][k] - h[2][k]).powi(2)
+            }
+        }
+    }
+
+    /// Whether a node of the eight from `c` is past its budget.
+    #[inline(always)]
+    fn any_past(&self, c: usize) -> bool {
+        let lane = |s: &[f64]| -> [f64; 8] { s[c..c + 8].try_into().expect("eight") };
+        let (x0, x1, x2) = (lane(self.x[0]), lane(self.x[1]), lane(self.x[2]));
+        let (h0, h1, h2, b2) = (
+            lane(self.h[0]),
+            lane(self.h[1]),
+            lane(self.h[2]),
+            lane(self.budget2),
+        );
+        let mut far = false;
+        match self.axes {
+            Some([e1, e2]) => {
+                for l in 0..8 {
+                    let u = x0[l] * e1.x + x1[l] * e1.y + x2[l] * e1.z - h0[l];
+                    let v = x0[l] * e2.x + x1[l] * e2.y + x2[l] * e2.z - h1[l];
+                    far |= u * u + v * v > b2[l];
+                }
+            }
+            None => {
+                for l in 0..8 {
+                    let d2 = (x0[l] - h0[l]) * (x0[l] - h0[l])
+                        + (x1[l] - h1[l]) * (x1[l] - h1[l])
+                        + (x2[l] - h2[l]) * (x2[l] - h2[l]);
+                    far |= d2 > b2[l];
+                }
+            }
+        }
+        far
+    }
+}
+
+impl crate::simd::Kernel for Movers<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call(self) {
+        let n = self.budget2.len();
+        let mut found = std::mem::take(self.movers);
+        let mut c = 0;
+        while c + 8 <= n {
+            if self.any_past(c) {
+                found.extend(
+                    (c..c + 8)
+                        .filter(|&k| self.drift2(k) > self.budget2[k])
+                        .map(|k| (self.start + k) as u32),
+                );
+            }
+            c += 8;
+        }
+        found.extend(
+            (c..n)
+                .filter(|&k| self.drift2(k) > self.budget2[k])
+                .map(|k| (self.start + k) as u32),
+        );
+        *self.movers = found;
     }
 }
 
@@ -466,7 +655,7 @@ mod tests {
                 }
             }
             let mut grid = PairGrid::new(&x, &ends, reach, skin);
-            assert_eq!(grid.normal.is_some(), !crumpled);
+            assert_eq!(matches!(grid.frame, Frame::Plane { .. }), !crumpled);
             let up = tilt * DVec3::Z;
             for round in 0..200 {
                 for (k, p) in x.iter_mut().enumerate() {

@@ -27,6 +27,9 @@ pub(crate) struct SelfContact {
     pub(crate) pairs_tested: u64,
     /// Pairs the narrow phase found within `1.25·2r`, since the start.
     pub(crate) pairs_near: u64,
+    /// The listed pairs a narrow phase drops (kept, so that no step
+    /// allocates).
+    drops: Vec<u32>,
 }
 
 impl SelfContact {
@@ -41,6 +44,7 @@ impl SelfContact {
             body_poses: Vec::new(),
             pairs_tested: 0,
             pairs_near: 0,
+            drops: Vec::new(),
         }
     }
 
@@ -53,44 +57,39 @@ impl SelfContact {
     /// component) of the `awake` nodes, then the narrow phase: `near`
     /// becomes the listed pairs with an awake node within `1.25·2r`
     /// (every one of which is listed, whatever the hashing's history), in
-    /// index order. Returns the smallest distance of the others, m.
-    pub(crate) fn narrow_phase(&mut self, awake: Range<usize>, x: [&[f64]; 3]) -> f64 {
+    /// index order.
+    pub(crate) fn narrow_phase(&mut self, awake: Range<usize>, x: [&[f64]; 3]) {
         self.grid.refresh(awake.clone(), x);
-        let reach = self.grid.reach();
-        // (skin r: every pair within 2.5r is listed; one beyond 3.5r is
-        // not needed)
-        let (near2, far2) = ((1.25 * reach).powi(2), (2.0 * reach).powi(2));
+        let near2 = (1.25 * self.grid.reach()).powi(2);
+        let far2 = self.grid.far().powi(2);
         let at = |i: usize| DVec3::new(x[0][i], x[1][i], x[2][i]);
         self.near.clear();
-        let mut closest2 = f64::INFINITY;
-        let mut k = 0;
-        while k < self.grid.pairs().len() {
-            let [a, b] = self.grid.pairs()[k];
+        let seen = self.grid.seen_metric();
+        let (mut tested, mut drops) = (0, std::mem::take(&mut self.drops));
+        for (k, &[a, b]) in self.grid.pairs().iter().enumerate() {
             let (a_, b_) = (a as usize, b as usize);
-            if !(awake.contains(&a_) || awake.contains(&b_)) {
-                k += 1;
-                continue;
-            }
             let d = at(b_) - at(a_);
             let d2 = d.length_squared();
-            self.pairs_tested += 1;
+            let in_play = awake.contains(&a_) || awake.contains(&b_);
+            tested += u64::from(in_play);
             // (dropped only once apart as the hash sees them: in the plane
             // of a flat sheet, where a pair apart in space may still be
             // near, and no drift would list it again)
-            if d2 > far2 && self.grid.seen_distance2(d) > far2 {
-                self.grid.drop_pair(k);
-                continue;
-            }
-            if d2 < near2 {
+            if in_play && d2 > far2 && seen(d) > far2 {
+                drops.push(k as u32);
+            } else if in_play && d2 < near2 {
                 self.near.push([a, b]);
-            } else {
-                closest2 = closest2.min(d2);
             }
-            k += 1;
         }
+        // (from the last: a pair moved into a dropped one's place is kept)
+        for &k in drops.iter().rev() {
+            self.grid.drop_pair(k as usize);
+        }
+        drops.clear();
+        self.drops = drops;
+        self.pairs_tested += tested;
         self.near.sort_unstable();
         self.pairs_near += self.near.len() as u64;
-        closest2.sqrt()
     }
 
     /// Marks `node` as held by body `body` for this step.

@@ -87,7 +87,8 @@ struct Push<'a> {
 /// and narrow phases' work, for benchmarks).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SelfContactWork {
-    /// Nodes hashed again by the broad phase (each a walk of 27 cells).
+    /// Nodes hashed again by the broad phase (each a walk of the cells
+    /// around it: 25 in the plane of a flat sheet, 27 in space).
     pub rehashed: u64,
     /// Pairs the broad phase lists now.
     pub pairs_listed: usize,
@@ -131,8 +132,9 @@ impl Sheet {
 
     /// The smallest gap between the contact surfaces of two non-exempt
     /// nodes seen at the end of a step so far, `d − 2r` (m), over the
-    /// pairs the broad phase listed; `None` before any pair was listed, or
-    /// with self contact off. Every pair closer than `2.5r` is listed, so a
+    /// pairs that came within `2.5r` (the pairs the stage measures, every
+    /// one of which the broad phase lists, whatever its history); `None`
+    /// before any pair came that near, or with self contact off. A
     /// negative gap is the deepest overlap any step left.
     pub fn min_contact_gap(&self) -> Option<f64> {
         self.state.totals.min_contact_gap
@@ -212,12 +214,9 @@ impl Sheet {
         };
         let awake = self.execution.rest.awake();
         let x = self.state.network.nodes.position.components();
-        let closest = sc.narrow_phase(awake, x);
+        sc.narrow_phase(awake, x);
         let reach = sc.grid.reach();
         let totals = &mut self.state.totals;
-        if closest.is_finite() {
-            totals.lower_contact_gap(closest - reach);
-        }
         if sc.near.is_empty() {
             return;
         }

@@ -11,23 +11,23 @@ use std::path::{Path, PathBuf};
 /// Each top-level module's layer: a module may import only from lower
 /// layers (ARCHITECTURE.md draws the same floors).
 const LAYERS: &[(&str, u32)] = &[
-    ("machine", 0),
-    ("fingerprint", 0),
+    ("machine", 1),
+    ("fingerprint", 1),
     ("simd", 0),
-    ("warning", 0),
-    ("ledger", 0),
-    ("contact", 0),
-    ("error", 1),
-    ("material", 2),
-    ("network", 2),
-    ("sheet", 3),
-    ("integrators", 4),
-    ("coupling", 5),
-    ("scenario", 5),
-    ("simulation", 6),
-    ("output", 7),
-    ("studies", 8), // an older tree's (MAILLE_LAYERS_SRC): the studies now live in cli/src/studies
-    ("sweep", 8),
+    ("warning", 1),
+    ("ledger", 1),
+    ("contact", 1),
+    ("error", 2),
+    ("material", 3),
+    ("network", 3),
+    ("sheet", 4),
+    ("integrators", 5),
+    ("coupling", 6),
+    ("scenario", 6),
+    ("simulation", 7),
+    ("output", 8),
+    ("studies", 9), // an older tree's (MAILLE_LAYERS_SRC): the studies now live in cli/src/studies
+    ("sweep", 9),
 ];
 
 type Module = Vec<String>;
