@@ -98,6 +98,17 @@ enum Frame {
     },
 }
 
+/// What a look around reads of a node: its hashed position `h` (in the
+/// plane: `(u, v, 0)`, m), its budget `b` (m), and its neighbours in its
+/// bucket's list.
+#[derive(Clone, Copy, Debug)]
+struct Slot {
+    h: DVec3,
+    budget: f64,
+    next: u32,
+    prev: u32,
+}
+
 /// The pairs of nodes that could touch (module docs).
 #[derive(Clone, Debug)]
 pub(crate) struct PairGrid {
@@ -112,19 +123,17 @@ pub(crate) struct PairGrid {
     cell: f64,
     span: i64,
     frame: Frame,
-    /// Each node's hashed position `h` (in the plane: `(u, v, 0)`), m.
-    hashed: Vec<DVec3>,
+    /// Each node's hashed position, budget and bucket list links, in one
+    /// record: what a look around reads of each node it meets.
+    slots: Vec<Slot>,
     /// The same by component, for [`Self::refresh`]'s vector loop.
     hashed_by_axis: [Vec<f64>; 3],
-    /// Each node's budget `b`, m, and its square.
-    budget: Vec<f64>,
+    /// Each node's budget squared, m², for the drift scan.
     budget2: Vec<f64>,
     /// Each bucket's first node.
     head: Vec<u32>,
-    /// Each node's bucket, and its neighbours in the bucket's list.
+    /// Each node's bucket.
     bucket: Vec<u32>,
-    next: Vec<u32>,
-    prev: Vec<u32>,
     /// The listed pairs, `i < j`.
     pairs: Vec<[u32; 2]>,
     /// The listed pairs as `i << 32 | j`.
@@ -197,14 +206,11 @@ impl PairGrid {
             cell,
             span,
             frame,
-            hashed: Vec::new(),
+            slots: Vec::new(),
             hashed_by_axis: [Vec::new(), Vec::new(), Vec::new()],
-            budget: vec![most; n],
             budget2: vec![most * most; n],
             head: vec![NONE; buckets],
             bucket: vec![0; n],
-            next: vec![NONE; n],
-            prev: vec![NONE; n],
             pairs: Vec::new(),
             known: HashSet::default(),
             start,
@@ -212,14 +218,22 @@ impl PairGrid {
             rehashed: 0,
             movers: Vec::new(),
         };
-        grid.hashed = positions.iter().map(|&p| grid.seen(p)).collect();
+        grid.slots = positions
+            .iter()
+            .map(|&p| Slot {
+                h: grid.seen(p),
+                budget: most,
+                next: NONE,
+                prev: NONE,
+            })
+            .collect();
         grid.hashed_by_axis = [
-            grid.hashed.iter().map(|p| p.x).collect(),
-            grid.hashed.iter().map(|p| p.y).collect(),
-            grid.hashed.iter().map(|p| p.z).collect(),
+            grid.slots.iter().map(|s| s.h.x).collect(),
+            grid.slots.iter().map(|s| s.h.y).collect(),
+            grid.slots.iter().map(|s| s.h.z).collect(),
         ];
         for i in 0..n {
-            let b = grid.bucket_of(grid.cell_of(grid.hashed[i]));
+            let b = grid.bucket_of(grid.cell_of(grid.slots[i].h));
             grid.insert(i, b);
         }
         for i in 0..n {
@@ -283,23 +297,23 @@ impl PairGrid {
     fn insert(&mut self, i: usize, b: u32) {
         let first = self.head[b as usize];
         self.bucket[i] = b;
-        self.prev[i] = NONE;
-        self.next[i] = first;
+        self.slots[i].prev = NONE;
+        self.slots[i].next = first;
         if first != NONE {
-            self.prev[first as usize] = i as u32;
+            self.slots[first as usize].prev = i as u32;
         }
         self.head[b as usize] = i as u32;
     }
 
     fn remove(&mut self, i: usize) {
-        let (p, n) = (self.prev[i], self.next[i]);
+        let (p, n) = (self.slots[i].prev, self.slots[i].next);
         if p == NONE {
             self.head[self.bucket[i] as usize] = n;
         } else {
-            self.next[p as usize] = n;
+            self.slots[p as usize].next = n;
         }
         if n != NONE {
-            self.prev[n as usize] = p;
+            self.slots[n as usize].prev = p;
         }
     }
 
@@ -325,7 +339,8 @@ impl PairGrid {
     /// is listed.
     fn look_around(&mut self, i: usize) {
         let window = self.listed + 2.0 * self.most;
-        let (h, c, span) = (self.hashed[i], self.cell_of(self.hashed[i]), self.span);
+        let (h, span) = (self.slots[i].h, self.span);
+        let c = self.cell_of(h);
         let layers = match self.frame {
             Frame::Plane { .. } => 0,
             Frame::Space => span,
@@ -340,16 +355,17 @@ impl PairGrid {
                     let mut j = self.head[b as usize];
                     while j != NONE {
                         let k = j as usize;
-                        j = self.next[k];
-                        let d2 = (self.hashed[k] - h).length_squared();
+                        let slot = self.slots[k];
+                        j = slot.next;
+                        let d2 = (slot.h - h).length_squared();
                         if k == i || d2 >= window * window {
                             continue;
                         }
-                        let clear = self.listed + self.budget[k] + budget;
+                        let clear = self.listed + slot.budget + budget;
                         if d2 >= clear * clear || self.exempt_row(i, k) {
                             continue;
                         }
-                        let slack = d2.sqrt() - self.listed - self.budget[k];
+                        let slack = d2.sqrt() - self.listed - slot.budget;
                         if slack >= self.least {
                             budget = slack;
                             continue;
@@ -362,7 +378,7 @@ impl PairGrid {
                 }
             }
         }
-        self.budget[i] = budget;
+        self.slots[i].budget = budget;
         self.budget2[i] = budget * budget;
     }
 
@@ -424,7 +440,7 @@ impl PairGrid {
             self.remove(i);
             self.insert(i, b);
         }
-        self.hashed[i] = h;
+        self.slots[i].h = h;
         for (axis, v) in self.hashed_by_axis.iter_mut().zip([h.x, h.y, h.z]) {
             axis[i] = v;
         }
