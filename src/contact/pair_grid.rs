@@ -59,6 +59,10 @@ use std::ops::Range;
 /// No node (an empty link of a bucket's list).
 const NONE: u32 = u32::MAX;
 
+/// A sheet is hashed in its plane if its nodes lie within this many `2r`
+/// of one (one sheet, or a stack of up to three layers `2r` apart).
+const FLAT: f64 = 2.0;
+
 /// A multiply–rotate hasher for the listed pairs' keys (rustc's Fx hash):
 /// the keys are node indices, which no one chooses to collide.
 #[derive(Default)]
@@ -99,12 +103,16 @@ enum Frame {
 }
 
 /// What a look around reads of a node: its hashed position `h` (in the
-/// plane: `(u, v, 0)`, m), its budget `b` (m), and its neighbours in its
-/// bucket's list.
+/// plane: `(u, v, z)`, its plane coordinates and height, m), its budget `b`
+/// and height budget `β` (m; infinite: none), whether its height has
+/// outrun a budget once (`rising`: it lends no height budget again), and
+/// its neighbours in its bucket's list.
 #[derive(Clone, Copy, Debug)]
 struct Slot {
     h: DVec3,
     budget: f64,
+    height: f64,
+    rising: bool,
     next: u32,
     prev: u32,
 }
@@ -116,9 +124,11 @@ pub(crate) struct PairGrid {
     reach: f64,
     /// `G = 2r + s/2`: every unexempt pair closer than this is listed, m.
     listed: f64,
-    /// The largest budget `B` and the smallest `b_min`, m.
+    /// The largest budget `B` and the smallest `b_min`, m; the smallest
+    /// height budget, m.
     most: f64,
     least: f64,
+    least_height: f64,
     /// The cells' width `c = (G + 2B)/k`, `k` cells looked at each side.
     cell: f64,
     span: i64,
@@ -128,8 +138,10 @@ pub(crate) struct PairGrid {
     slots: Vec<Slot>,
     /// The same by component, for [`Self::refresh`]'s vector loop.
     hashed_by_axis: [Vec<f64>; 3],
-    /// Each node's budget squared, m², for the drift scan.
+    /// Each node's budget and height budget squared, m², for the drift
+    /// scan.
     budget2: Vec<f64>,
+    height2: Vec<f64>,
     /// Each bucket's first node.
     head: Vec<u32>,
     /// Each node's bucket.
@@ -156,7 +168,7 @@ impl PairGrid {
         let n = positions.len();
         let (start, exempt) = exemptions(n, ends);
         let listed = reach + 0.5 * skin;
-        let normal = flat_normal(positions, reach);
+        let normal = flat_normal(positions, FLAT * reach);
         // (in space the budgets are all `s/4`: every pair within `2r + s`
         // is listed, as in a plain Verlet list; in a plane a node may
         // drift up to `s`, and looking two cells each side keeps the cells
@@ -203,12 +215,14 @@ impl PairGrid {
             listed,
             most,
             least,
+            least_height: 0.0625 * skin,
             cell,
             span,
             frame,
             slots: Vec::new(),
             hashed_by_axis: [Vec::new(), Vec::new(), Vec::new()],
             budget2: vec![most * most; n],
+            height2: vec![f64::INFINITY; n],
             head: vec![NONE; buckets],
             bucket: vec![0; n],
             pairs: Vec::new(),
@@ -223,6 +237,8 @@ impl PairGrid {
             .map(|&p| Slot {
                 h: grid.seen(p),
                 budget: most,
+                height: f64::INFINITY,
+                rising: false,
                 next: NONE,
                 prev: NONE,
             })
@@ -237,7 +253,7 @@ impl PairGrid {
             grid.insert(i, b);
         }
         for i in 0..n {
-            grid.look_around(i);
+            grid.look_around(i, None);
         }
         grid
     }
@@ -258,23 +274,28 @@ impl PairGrid {
     }
 
     /// A position as the hash sees it: itself in space, its plane
-    /// coordinates `(p·e₁, p·e₂, 0)` on a flat sheet.
+    /// coordinates and height `(p·e₁, p·e₂, p·n)` on a flat sheet.
     #[inline(always)]
     fn seen(&self, p: DVec3) -> DVec3 {
         match self.frame {
             Frame::Space => p,
-            Frame::Plane { axes: [e1, e2], .. } => DVec3::new(p.dot(e1), p.dot(e2), 0.0),
+            Frame::Plane {
+                axes: [e1, e2],
+                normal,
+                ..
+            } => DVec3::new(p.dot(e1), p.dot(e2), p.dot(normal)),
         }
     }
 
-    /// The cell of a hashed position.
+    /// The cell of a hashed position (in the plane, by its plane
+    /// coordinates alone).
     fn cell_of(&self, h: DVec3) -> [i64; 3] {
         let c = self.cell;
-        [
-            (h.x / c).floor() as i64,
-            (h.y / c).floor() as i64,
-            (h.z / c).floor() as i64,
-        ]
+        let z = match self.frame {
+            Frame::Plane { .. } => 0,
+            Frame::Space => (h.z / c).floor() as i64,
+        };
+        [(h.x / c).floor() as i64, (h.y / c).floor() as i64, z]
     }
 
     fn bucket_of(&self, [x, y, z]: [i64; 3]) -> u32 {
@@ -333,19 +354,23 @@ impl PairGrid {
         row.iter().fold(false, |found, &e| found | (e == j as u32))
     }
 
-    /// Node `i`'s budget from the nodes hashed near `h_i`, and its pairs:
-    /// for each unexempt `j` within `G + 2B`, either `b_i ≤ |h_i − h_j| −
-    /// G − b_j`, or, where that would leave `b_i` below `b_min`, the pair
-    /// is listed.
-    fn look_around(&mut self, i: usize) {
+    /// Node `i`'s budgets from the nodes hashed near `h_i`, and its pairs:
+    /// for each unexempt `j` within `G + 2B` (in the plane of a flat sheet:
+    /// by plane coordinates), either `b_i ≤ |h_i − h_j| − G − b_j`; or, in
+    /// the plane, `β_i ≤ |z_i − z_j| − G − β_j` by heights (`β_j` lowered
+    /// to half that margin, never below `j`'s present height drift, read
+    /// from `x`: none at the start); or, where neither leaves `i` its
+    /// smallest budget, the pair is listed.
+    fn look_around(&mut self, i: usize, x: Option<[&[f64]; 3]>) {
         let window = self.listed + 2.0 * self.most;
         let (h, span) = (self.slots[i].h, self.span);
         let c = self.cell_of(h);
-        let layers = match self.frame {
-            Frame::Plane { .. } => 0,
-            Frame::Space => span,
+        let (layers, plane) = match self.frame {
+            Frame::Plane { normal, .. } => (0, Some(normal)),
+            Frame::Space => (span, None),
         };
-        let mut budget = self.most;
+        let lends = plane.is_some() && !self.slots[i].rising;
+        let (mut budget, mut height) = (self.most, f64::INFINITY);
         for dz in -layers..=layers {
             for dy in -span..=span {
                 for dx in -span..=span {
@@ -357,7 +382,11 @@ impl PairGrid {
                         let k = j as usize;
                         let slot = self.slots[k];
                         j = slot.next;
-                        let d2 = (slot.h - h).length_squared();
+                        let d = slot.h - h;
+                        let d2 = match plane {
+                            Some(_) => d.x * d.x + d.y * d.y,
+                            None => d.length_squared(),
+                        };
                         if k == i || d2 >= window * window {
                             continue;
                         }
@@ -370,6 +399,22 @@ impl PairGrid {
                             budget = slack;
                             continue;
                         }
+                        if lends && !slot.rising {
+                            let margin = d.z.abs() - self.listed;
+                            let drift = match (x, plane) {
+                                (Some(x), Some(n)) => {
+                                    (x[0][k] * n.x + x[1][k] * n.y + x[2][k] * n.z - slot.h.z).abs()
+                                }
+                                _ => 0.0,
+                            };
+                            let lent = slot.height.min(drift.max(0.5 * margin));
+                            if margin - lent >= self.least_height {
+                                self.slots[k].height = lent;
+                                self.height2[k] = lent * lent;
+                                height = height.min(margin - lent);
+                                continue;
+                            }
+                        }
                         let (a, b) = (i.min(k) as u32, i.max(k) as u32);
                         if self.known.insert((u64::from(a) << 32) | u64::from(b)) {
                             self.pairs.push([a, b]);
@@ -380,6 +425,8 @@ impl PairGrid {
         }
         self.slots[i].budget = budget;
         self.budget2[i] = budget * budget;
+        self.slots[i].height = height;
+        self.height2[i] = height * height;
     }
 
     /// Hashes again every node of `awake` that has drifted past its budget
@@ -389,29 +436,28 @@ impl PairGrid {
         movers.clear();
         let r = awake.clone();
         let h = &self.hashed_by_axis;
-        let (h, x) = (
-            [&h[0][r.clone()], &h[1][r.clone()], &h[2][r.clone()]],
-            [&x[0][r.clone()], &x[1][r.clone()], &x[2][r.clone()]],
-        );
+        let plane = match self.frame {
+            Frame::Plane { axes, normal, .. } => Some([axes[0], axes[1], normal]),
+            Frame::Space => None,
+        };
         crate::simd::call(Movers {
             start: awake.start,
-            x,
-            h,
-            budget2: &self.budget2[r],
-            axes: match self.frame {
-                Frame::Plane { axes, .. } => Some(axes),
-                Frame::Space => None,
-            },
+            x: [&x[0][r.clone()], &x[1][r.clone()], &x[2][r.clone()]],
+            h: [&h[0][r.clone()], &h[1][r.clone()], &h[2][r.clone()]],
+            budget2: &self.budget2[r.clone()],
+            height2: &self.height2[r],
+            plane,
             movers: &mut movers,
         });
         for &k in &movers {
             let k = k as usize;
-            let p = DVec3::new(
-                x[0][k - awake.start],
-                x[1][k - awake.start],
-                x[2][k - awake.start],
-            );
-            self.rehash(k, self.seen(p));
+            let seen = self.seen(DVec3::new(x[0][k], x[1][k], x[2][k]));
+            // (a node whose height outran its budget lends none again: it
+            // is moving out of the plane, and its pairs are listed)
+            if (seen.z - self.slots[k].h.z).powi(2) > self.height2[k] {
+                self.slots[k].rising = true;
+            }
+            self.rehash(k, seen, x);
         }
         self.movers = movers;
     }
@@ -433,8 +479,9 @@ impl PairGrid {
         self.listed + 4.0 * self.most + self.least
     }
 
-    /// Hashes node `i` again at `h` (as [`Self::seen`] gives it).
-    fn rehash(&mut self, i: usize, h: DVec3) {
+    /// Hashes node `i` again at `h` (as [`Self::seen`] gives it), `x` the
+    /// positions by component.
+    fn rehash(&mut self, i: usize, h: DVec3, x: [&[f64]; 3]) {
         let b = self.bucket_of(self.cell_of(h));
         if b != self.bucket[i] {
             self.remove(i);
@@ -445,7 +492,7 @@ impl PairGrid {
             axis[i] = v;
         }
         self.rehashed += 1;
-        self.look_around(i);
+        self.look_around(i, Some(x));
     }
 
     /// Drops the listed pair `k` (its nodes have drifted apart); the last
@@ -478,31 +525,35 @@ struct Movers<'a> {
     x: [&'a [f64]; 3],
     h: [&'a [f64]; 3],
     budget2: &'a [f64],
-    /// The plane's axes (drift in the plane), or none (in space).
-    axes: Option<[DVec3; 2]>,
+    height2: &'a [f64],
+    /// The plane's axes and normal (drift in the plane and in height), or
+    /// none (in space).
+    plane: Option<[DVec3; 3]>,
     movers: &'a mut Vec<u32>,
 }
 
 impl Movers<'_> {
-    /// `|drift|²` of node `k` of the slices, m².
+    /// Whether node `k` of the slices is past a budget.
     #[inline(always)]
-    fn drift2(&self, k: usize) -> f64 {
+    fn past(&self, k: usize) -> bool {
         let (x, h) = (self.x, self.h);
-        match self.axes {
-            Some([e1, e2]) => {
+        match self.plane {
+            Some([e1, e2, n]) => {
                 let u = x[0][k] * e1.x + x[1][k] * e1.y + x[2][k] * e1.z - h[0][k];
                 let v = x[0][k] * e2.x + x[1][k] * e2.y + x[2][k] * e2.z - h[1][k];
-                u * u + v * v
+                let z = x[0][k] * n.x + x[1][k] * n.y + x[2][k] * n.z - h[2][k];
+                u * u + v * v > self.budget2[k] || z * z > self.height2[k]
             }
             None => {
                 (x[0][k] - h[0][k]).powi(2)
                     + (x[1][k] - h[1][k]).powi(2)
                     + (x[2][k] - h[2][k]).powi(2)
+                    > self.budget2[k]
             }
         }
     }
 
-    /// Whether a node of the eight from `c` is past its budget.
+    /// Whether a node of the eight from `c` is past a budget.
     #[inline(always)]
     fn any_past(&self, c: usize) -> bool {
         let lane = |s: &[f64]| -> [f64; 8] { s[c..c + 8].try_into().expect("eight") };
@@ -514,12 +565,14 @@ impl Movers<'_> {
             lane(self.budget2),
         );
         let mut far = false;
-        match self.axes {
-            Some([e1, e2]) => {
+        match self.plane {
+            Some([e1, e2, n]) => {
+                let z2 = lane(self.height2);
                 for l in 0..8 {
                     let u = x0[l] * e1.x + x1[l] * e1.y + x2[l] * e1.z - h0[l];
                     let v = x0[l] * e2.x + x1[l] * e2.y + x2[l] * e2.z - h1[l];
-                    far |= u * u + v * v > b2[l];
+                    let z = x0[l] * n.x + x1[l] * n.y + x2[l] * n.z - h2[l];
+                    far |= (u * u + v * v > b2[l]) | (z * z > z2[l]);
                 }
             }
             None => {
@@ -546,7 +599,7 @@ impl crate::simd::Kernel for Movers<'_> {
             if self.any_past(c) {
                 found.extend(
                     (c..c + 8)
-                        .filter(|&k| self.drift2(k) > self.budget2[k])
+                        .filter(|&k| self.past(k))
                         .map(|k| (self.start + k) as u32),
                 );
             }
@@ -554,7 +607,7 @@ impl crate::simd::Kernel for Movers<'_> {
         }
         found.extend(
             (c..n)
-                .filter(|&k| self.drift2(k) > self.budget2[k])
+                .filter(|&k| self.past(k))
                 .map(|k| (self.start + k) as u32),
         );
         *self.movers = found;
@@ -710,6 +763,85 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Two stacked layers of a tilted grid, 1.3 mm apart (`G = 1.125` mm):
+    /// kept apart at the start by their heights, so nothing is listed;
+    /// then both bulge together, shake in the plane, and the top one is
+    /// pressed down into the bottom one's middle. After each refresh every
+    /// unexempt pair closer than `G` is listed.
+    #[test]
+    fn pressed_layers_are_listed_where_they_meet() {
+        let (n, l, gap) = (12usize, 1e-3, 1.3e-3);
+        let (reach, skin) = (0.9e-3, 0.45e-3);
+        let mut seed = 5u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let tilt = glam::DQuat::from_rotation_x(-0.2) * glam::DQuat::from_rotation_y(0.5);
+        let up = tilt * DVec3::Z;
+        let mut x: Vec<DVec3> = (0..2 * n * n)
+            .map(|k| {
+                let (i, j, layer) = (k % n, (k / n) % n, k / (n * n));
+                tilt * DVec3::new(i as f64 * l, j as f64 * l, layer as f64 * gap)
+            })
+            .collect();
+        let mut ends = Vec::new();
+        for layer in 0..2 {
+            for k in 0..n * n {
+                let o = (layer * n * n) as u32;
+                if k % n + 1 < n {
+                    ends.push([o + k as u32, o + k as u32 + 1]);
+                }
+                if k / n + 1 < n {
+                    ends.push([o + k as u32, o + (k + n) as u32]);
+                }
+            }
+        }
+        let mut grid = PairGrid::new(&x, &ends, reach, skin);
+        assert!(matches!(grid.frame, Frame::Plane { .. }));
+        assert!(grid.pairs().is_empty(), "{} pairs", grid.pairs().len());
+        for round in 0..160 {
+            for (k, p) in x.iter_mut().enumerate() {
+                let (i, j, layer) = (
+                    (k % n) as f64 - 5.5,
+                    ((k / n) % n) as f64 - 5.5,
+                    k / (n * n),
+                );
+                let bulge = 3e-5 * (-(i * i + j * j) / 10.0).exp();
+                // both layers bulge; from round 60 the top one's middle is
+                // pressed down through the gap
+                let press = if layer == 1 && round >= 60 && i * i + j * j < 9.0 {
+                    -1.2e-5
+                } else {
+                    0.0
+                };
+                *p += (bulge + press) * up + DVec3::new(next(), next(), next()) * 0.02 * skin;
+            }
+            let by_axis: [Vec<f64>; 3] = [
+                x.iter().map(|p| p.x).collect(),
+                x.iter().map(|p| p.y).collect(),
+                x.iter().map(|p| p.z).collect(),
+            ];
+            grid.refresh(0..2 * n * n, [&by_axis[0], &by_axis[1], &by_axis[2]]);
+            let listed: HashSet<[u32; 2]> = grid.pairs().iter().copied().collect();
+            for a in 0..2 * n * n {
+                for b in a + 1..2 * n * n {
+                    if grid.exempt(a, b) || (x[a] - x[b]).length() >= reach + 0.5 * skin {
+                        continue;
+                    }
+                    assert!(
+                        listed.contains(&[a as u32, b as u32]),
+                        "round {round}: ({a}, {b}) {:e} m apart, not listed",
+                        (x[a] - x[b]).length()
+                    );
+                }
+            }
+        }
+        assert!(!grid.pairs().is_empty(), "the pressed layers met");
     }
 
     /// Two layers of a tilted grid 1 mm apart (within `2r = 1.2` mm of their

@@ -66,11 +66,13 @@ impl SelfContact {
         self.near.clear();
         let seen = self.grid.seen_metric();
         let (mut tested, mut drops) = (0, std::mem::take(&mut self.drops));
+        let (lo, len) = (awake.start, awake.len());
         for (k, &[a, b]) in self.grid.pairs().iter().enumerate() {
             let (a_, b_) = (a as usize, b as usize);
             let d = at(b_) - at(a_);
             let d2 = d.length_squared();
-            let in_play = awake.contains(&a_) || awake.contains(&b_);
+            // (either node awake, without a branch)
+            let in_play = (a_.wrapping_sub(lo) < len) | (b_.wrapping_sub(lo) < len);
             tested += u64::from(in_play);
             // (dropped only once apart as the hash sees them: in the plane
             // of a flat sheet, where a pair apart in space may still be
