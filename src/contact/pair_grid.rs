@@ -29,7 +29,7 @@
 //! b_min`) are dropped when met ([`PairGrid::drop_pair`]).
 //!
 //! **In the plane of a flat sheet.** A sheet that starts flat (every node
-//! within `2r` of one plane, normal `n`: one sheet, or layers of it) is
+//! within `2·2r` of one plane, normal `n`: one sheet, or layers of it) is
 //! hashed and its drift measured *in that plane*: `h` is the plane
 //! coordinates `(x·e₁, x·e₂)`, and the drift `|P·x − h|`. Projection never
 //! lengthens a distance, `|P·(x_i − x_j)| ≤ |x_i − x_j|`, so the bound
@@ -45,6 +45,24 @@
 //! "Layered armour and self contact"). In space the budgets are all
 //! `s/4`, the cells cubes `2r + s` wide, 3 × 3 × 3 looked at: a plain
 //! Verlet list.
+//!
+//! **By height.** In the plane, stacked layers lie on top of each other:
+//! every node of one is within `G` of the nodes above it *in the plane*,
+//! though a layer's spacing apart in space. Each node also keeps its
+//! hashed height `z = x·n` and a height budget `β` (none, `∞`, until a
+//! pair needs one), and a pair not near in the plane may instead be held
+//! apart by height, `|z_i − z_j| ≥ G + β_i + β_j`: a node is hashed
+//! again once its height has drifted past `β` too. Looking around, node
+//! `i` takes for such a pair half its margin `|z_i − z_j| − G` from `j`
+//! (lowering `β_j`, never below `j`'s present height drift, which keeps
+//! `j`'s own bound) and the rest for itself, or lists the pair if that
+//! leaves it less than `s/16`. A node whose height outran its budget is
+//! moving out of the plane (an impact's bulge): it lends no height budget
+//! again, and its pairs are listed instead. So only the bulge's pairs
+//! between layers are measured each step: on two layers of the paper's
+//! sheet, 1.17 pairs a node-step against 4.98 with every stacked
+//! neighbour listed. A stack counts as flat up to `2 · 2r` thick (three
+//! layers `2r` apart).
 //!
 //! Exempt: two linked nodes and two nodes linked to a common node (a
 //! sheet's rings touch their neighbours through their links, and the
