@@ -160,6 +160,8 @@ pub(crate) struct PairGrid {
     /// scan.
     budget2: Vec<f64>,
     height2: Vec<f64>,
+    /// Whether any node has a height budget (else the scan skips heights).
+    heights: bool,
     /// Each bucket's first node.
     head: Vec<u32>,
     /// Each node's bucket.
@@ -241,6 +243,7 @@ impl PairGrid {
             hashed_by_axis: [Vec::new(), Vec::new(), Vec::new()],
             budget2: vec![most * most; n],
             height2: vec![f64::INFINITY; n],
+            heights: false,
             head: vec![NONE; buckets],
             bucket: vec![0; n],
             pairs: Vec::new(),
@@ -270,9 +273,7 @@ impl PairGrid {
             let b = grid.bucket_of(grid.cell_of(grid.slots[i].h));
             grid.insert(i, b);
         }
-        for i in 0..n {
-            grid.look_around(i, None);
-        }
+        grid.first_look();
         grid
     }
 
@@ -429,6 +430,7 @@ impl PairGrid {
                             if margin - lent >= self.least_height {
                                 self.slots[k].height = lent;
                                 self.height2[k] = lent * lent;
+                                self.heights = true;
                                 height = height.min(margin - lent);
                                 continue;
                             }
@@ -447,6 +449,76 @@ impl PairGrid {
         self.height2[i] = height * height;
     }
 
+    /// The first budgets and pairs, each pair met once (from the node whose
+    /// cell comes first, or the lower index in one cell): a pair not near
+    /// gives each of its nodes half its margin in the plane (or space),
+    /// or else, in the plane, half its margin in height; a pair for which
+    /// neither leaves each node its smallest budget is listed.
+    fn first_look(&mut self) {
+        let window = self.listed + 2.0 * self.most;
+        let span = self.span;
+        let (layers, plane) = match self.frame {
+            Frame::Plane { .. } => (0, true),
+            Frame::Space => (span, false),
+        };
+        for i in 0..self.slots.len() {
+            let h = self.slots[i].h;
+            let c = self.cell_of(h);
+            for dz in 0..=layers {
+                for dy in -span..=span {
+                    for dx in -span..=span {
+                        // (the half of the cells around that come after
+                        // this one; a bucket's nodes of other cells left)
+                        if (dz, dy, dx) < (0, 0, 0) {
+                            continue;
+                        }
+                        let cell = [c[0] + dx, c[1] + dy, c[2] + dz];
+                        let mut j = self.head[self.bucket_of(cell) as usize];
+                        while j != NONE {
+                            let k = j as usize;
+                            let slot = self.slots[k];
+                            j = slot.next;
+                            if self.cell_of(slot.h) != cell || ((dz, dy, dx) == (0, 0, 0) && k <= i)
+                            {
+                                continue;
+                            }
+                            let d = slot.h - h;
+                            let d2 = if plane {
+                                d.x * d.x + d.y * d.y
+                            } else {
+                                d.length_squared()
+                            };
+                            if d2 >= window * window || self.exempt_row(i, k) {
+                                continue;
+                            }
+                            let half = 0.5 * (d2.sqrt() - self.listed);
+                            let half_z = 0.5 * (d.z.abs() - self.listed);
+                            if half >= self.least {
+                                for m in [i, k] {
+                                    let b = self.slots[m].budget.min(half);
+                                    self.slots[m].budget = b;
+                                    self.budget2[m] = b * b;
+                                }
+                            } else if plane && half_z >= self.least_height {
+                                for m in [i, k] {
+                                    let b = self.slots[m].height.min(half_z);
+                                    self.slots[m].height = b;
+                                    self.height2[m] = b * b;
+                                }
+                                self.heights = true;
+                            } else {
+                                let (a, b) = (i.min(k) as u32, i.max(k) as u32);
+                                if self.known.insert((u64::from(a) << 32) | u64::from(b)) {
+                                    self.pairs.push([a, b]);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     /// Hashes again every node of `awake` that has drifted past its budget
     /// from where it was hashed, `x` its positions by component.
     pub(crate) fn refresh(&mut self, awake: Range<usize>, x: [&[f64]; 3]) {
@@ -454,9 +526,9 @@ impl PairGrid {
         movers.clear();
         let r = awake.clone();
         let h = &self.hashed_by_axis;
-        let plane = match self.frame {
-            Frame::Plane { axes, normal, .. } => Some([axes[0], axes[1], normal]),
-            Frame::Space => None,
+        let (plane, heights) = match self.frame {
+            Frame::Plane { axes, normal, .. } => (Some([axes[0], axes[1], normal]), self.heights),
+            Frame::Space => (None, false),
         };
         crate::simd::call(Movers {
             start: awake.start,
@@ -465,6 +537,7 @@ impl PairGrid {
             budget2: &self.budget2[r.clone()],
             height2: &self.height2[r],
             plane,
+            heights,
             movers: &mut movers,
         });
         for &k in &movers {
@@ -547,6 +620,8 @@ struct Movers<'a> {
     /// The plane's axes and normal (drift in the plane and in height), or
     /// none (in space).
     plane: Option<[DVec3; 3]>,
+    /// Whether any node has a height budget to test.
+    heights: bool,
     movers: &'a mut Vec<u32>,
 }
 
@@ -584,6 +659,13 @@ impl Movers<'_> {
         );
         let mut far = false;
         match self.plane {
+            Some([e1, e2, _]) if !self.heights => {
+                for l in 0..8 {
+                    let u = x0[l] * e1.x + x1[l] * e1.y + x2[l] * e1.z - h0[l];
+                    let v = x0[l] * e2.x + x1[l] * e2.y + x2[l] * e2.z - h1[l];
+                    far |= u * u + v * v > b2[l];
+                }
+            }
             Some([e1, e2, n]) => {
                 let z2 = lane(self.height2);
                 for l in 0..8 {
