@@ -1,8 +1,11 @@
 //! Shared builders for the tests.
 
+use maille::coupling::rapier::{ChainMailPipeline, ChainMailSheet, SheetHandle, SheetSet};
 use maille::glam::DVec3;
 use maille::material::{Material, ModelSwitches};
 use maille::network::{Links, Network, Nodes};
+use maille::network::{NodeSelection, SquareGrid};
+use maille::rapier::prelude::*;
 use maille::sheet::Sheet;
 
 /// The paper's node mass, kg.
@@ -67,4 +70,59 @@ pub fn position_bits(sheet: &Sheet) -> Vec<[u64; 3]> {
         .iter()
         .map(|p| p.to_array().map(f64::to_bits))
         .collect()
+}
+
+/// A 21² patch 15 mm wide held by its edges on a fixed frame, and the
+/// paper's 4.4 g sphere at `speed` (m/s) just below it (its centre at
+/// `z`, m), its collider
+/// asking for contact-force events past `threshold` (N) if given; no
+/// gravity, 1 µs rapier steps.
+pub struct Struck {
+    pub world: PhysicsWorld,
+    pub sheets: SheetSet,
+    pub pipeline: ChainMailPipeline,
+    pub ball: RigidBodyHandle,
+    /// The sheet's handle.
+    pub sheet: SheetHandle,
+}
+
+pub fn struck(speed: f64, z: f64, threshold: Option<f64>) -> Struck {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::ZERO;
+    world.integration_parameters.dt = 1e-6;
+    ChainMailPipeline::lift_speed_cap(&mut world.integration_parameters);
+    let network = SquareGrid {
+        side: 0.015,
+        ..SquareGrid::paper().nodes_per_side(21)
+    }
+    .build()
+    .unwrap();
+    let edges = NodeSelection::edges(&network).unwrap();
+    let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
+    let frame = world.insert_body(RigidBodyBuilder::fixed());
+    let mut chain_mail = ChainMailSheet::new(sheet);
+    chain_mail.attach(&edges, frame, &world.bodies).unwrap();
+    let mut sheets = SheetSet::new();
+    let sheet = sheets.insert(chain_mail);
+    let mut collider = ColliderBuilder::ball(3.35e-3).mass(4.4e-3);
+    if let Some(t) = threshold {
+        collider = collider
+            .active_events(ActiveEvents::CONTACT_FORCE_EVENTS)
+            .contact_force_event_threshold(t);
+    }
+    let (ball, collider) = world.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(0.0, 0.0, z))
+            .linvel(Vector::new(0.0, 0.0, speed)),
+        collider,
+    );
+    let mut pipeline = ChainMailPipeline::new();
+    pipeline.couple(collider, &world.colliders).unwrap();
+    Struck {
+        world,
+        sheets,
+        pipeline,
+        ball,
+        sheet,
+    }
 }

@@ -726,31 +726,14 @@ fn two_sheets_that_can_meet_are_warned_of_and_far_ones_are_not() {
 #[test]
 fn each_rupture_arrives_once_as_an_event() {
     use maille::coupling::rapier::{ChannelSheetEventCollector, SheetEvent};
-    let mut world = PhysicsWorld::new();
-    world.gravity = Vector::ZERO;
-    world.integration_parameters.dt = 1e-6;
-    ChainMailPipeline::lift_speed_cap(&mut world.integration_parameters);
-    let network = SquareGrid {
-        side: 0.015,
-        ..SquareGrid::paper().nodes_per_side(21)
-    }
-    .build()
-    .unwrap();
-    let edges = NodeSelection::edges(&network).unwrap();
-    let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
-    let frame = world.insert_body(RigidBodyBuilder::fixed());
-    let mut chain_mail = ChainMailSheet::new(sheet);
-    chain_mail.attach(&edges, frame, &world.bodies).unwrap();
-    let mut sheets = SheetSet::new();
-    let handle = sheets.insert(chain_mail);
-    let (_, collider) = world.insert(
-        RigidBodyBuilder::dynamic()
-            .translation(Vector::new(0.0, 0.0, -3.35e-3))
-            .linvel(Vector::new(0.0, 0.0, 600.0)),
-        ColliderBuilder::ball(3.35e-3).mass(4.4e-3),
-    );
-    let mut pipeline = ChainMailPipeline::new();
-    pipeline.couple(collider, &world.colliders).unwrap();
+    let crate::common::Struck {
+        mut world,
+        mut sheets,
+        mut pipeline,
+        sheet: handle,
+        ..
+    } = crate::common::struck(600.0, -3.35e-3, None);
+    let edges = NodeSelection::edges(sheets[handle].sheet().network()).unwrap();
     let (sender, receiver) = std::sync::mpsc::channel();
     let collector = ChannelSheetEventCollector::new(sender);
     let (rapier_sender, _) = std::sync::mpsc::channel();

@@ -11,60 +11,11 @@ use maille::coupling::rapier::{ChainMailPipeline, ChainMailSheet, SheetEvent, Sh
 use maille::glam::DVec3;
 use maille::integrators::BackwardEulerSettings;
 use maille::material::{Material, ModelSwitches};
-use maille::network::{NodeSelection, SquareGrid};
+use maille::network::SquareGrid;
 use maille::rapier::prelude::*;
 use maille::sheet::Sheet;
 
-/// A 21² patch 15 mm wide held by its edges on a fixed frame, and the
-/// paper's 4.4 g sphere at `speed` (m/s) just below it, its collider
-/// asking for contact-force events past `threshold` (N) if given; no
-/// gravity, 1 µs rapier steps.
-struct Struck {
-    world: PhysicsWorld,
-    sheets: SheetSet,
-    pipeline: ChainMailPipeline,
-    ball: RigidBodyHandle,
-}
-
-fn struck(speed: f64, threshold: Option<f64>) -> Struck {
-    let mut world = PhysicsWorld::new();
-    world.gravity = Vector::ZERO;
-    world.integration_parameters.dt = 1e-6;
-    ChainMailPipeline::lift_speed_cap(&mut world.integration_parameters);
-    let network = SquareGrid {
-        side: 0.015,
-        ..SquareGrid::paper().nodes_per_side(21)
-    }
-    .build()
-    .unwrap();
-    let edges = NodeSelection::edges(&network).unwrap();
-    let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
-    let frame = world.insert_body(RigidBodyBuilder::fixed());
-    let mut chain_mail = ChainMailSheet::new(sheet);
-    chain_mail.attach(&edges, frame, &world.bodies).unwrap();
-    let mut sheets = SheetSet::new();
-    sheets.insert(chain_mail);
-    let mut collider = ColliderBuilder::ball(3.35e-3).mass(4.4e-3);
-    if let Some(t) = threshold {
-        collider = collider
-            .active_events(ActiveEvents::CONTACT_FORCE_EVENTS)
-            .contact_force_event_threshold(t);
-    }
-    let (ball, collider) = world.insert(
-        RigidBodyBuilder::dynamic()
-            .translation(Vector::new(0.0, 0.0, -3.36e-3))
-            .linvel(Vector::new(0.0, 0.0, speed)),
-        collider,
-    );
-    let mut pipeline = ChainMailPipeline::new();
-    pipeline.couple(collider, &world.colliders).unwrap();
-    Struck {
-        world,
-        sheets,
-        pipeline,
-        ball,
-    }
-}
+use crate::common::struck;
 
 /// The nodes a search over intact links from the edge nodes reaches.
 fn standing(sheet: &Sheet, n: usize) -> Vec<bool> {
@@ -96,7 +47,7 @@ fn standing(sheet: &Sheet, n: usize) -> Vec<bool> {
 
 #[test]
 fn a_ball_through_a_sheet_is_perforated_once_and_a_stopped_one_never() {
-    let mut s = struck(600.0, None);
+    let mut s = struck(600.0, -3.36e-3, None);
     let (mut fired, mut at) = (Vec::new(), None);
     for step in 0..80 {
         let report = s.pipeline.step_world(&mut s.world, &mut s.sheets).unwrap();
@@ -143,7 +94,7 @@ fn a_ball_through_a_sheet_is_perforated_once_and_a_stopped_one_never() {
     }
 
     // 100 m/s: the sheet stops the ball, and nothing is said
-    let mut slow = struck(100.0, None);
+    let mut slow = struck(100.0, -3.36e-3, None);
     for _ in 0..200 {
         let report = slow
             .pipeline
@@ -166,7 +117,7 @@ fn a_ball_through_a_sheet_is_perforated_once_and_a_stopped_one_never() {
 #[test]
 fn contact_force_events_carry_the_body_s_momentum_change_past_its_threshold() {
     let threshold = 2000.0;
-    let mut s = struck(100.0, Some(threshold));
+    let mut s = struck(100.0, -3.36e-3, Some(threshold));
     let (mut events, mut above, mut largest) = (0, 0, 0.0f64);
     for _ in 0..150 {
         let v0 = s.world.bodies[s.ball].linvel().z;
@@ -206,7 +157,7 @@ fn contact_force_events_carry_the_body_s_momentum_change_past_its_threshold() {
     assert_eq!(events, above, "one event a step past the threshold");
 
     // the same ball without the collider's flag: no event
-    let mut quiet = struck(100.0, None);
+    let mut quiet = struck(100.0, -3.36e-3, None);
     for _ in 0..60 {
         let report = quiet
             .pipeline
