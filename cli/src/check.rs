@@ -12,8 +12,7 @@ pub struct CheckArgs {
 /// `maille check`.
 pub fn check(args: CheckArgs) -> Result<Ended> {
     let CheckArgs { scenario } = args;
-    let s = load(&scenario)?;
-    let sim = Simulation::new(&s)?;
+    let (s, sim) = load_built(&scenario)?;
     print!("{}", maille::scenario::to_toml(&s));
     let sheet = sim.sheet();
     println!(

@@ -378,10 +378,17 @@ fn main() -> ExitCode {
 /// A scenario file, read and checked (the network it names included), its
 /// errors naming the file, key and line.
 fn load(path: &Path) -> Result<Scenario> {
+    Ok(load_built(path)?.0)
+}
+
+/// A scenario file, read and checked as [`load`] does, with the
+/// simulation that checked it (a caller running the scenario as read
+/// need not build it again).
+fn load_built(path: &Path) -> Result<(Scenario, Simulation)> {
     let scenario = maille::scenario::load(path)?;
     let text = std::fs::read_to_string(path).unwrap_or_default();
-    Simulation::new(&scenario).map_err(|e| maille::scenario::in_file(e, &text, path))?;
-    Ok(scenario)
+    let sim = Simulation::new(&scenario).map_err(|e| maille::scenario::in_file(e, &text, path))?;
+    Ok((scenario, sim))
 }
 
 fn real_main() -> Result<Ended> {

@@ -124,7 +124,23 @@ pub fn run_case(
     stop: &AtomicBool,
     progress: ProgressBar,
 ) -> Result<Finished> {
-    let sim = Simulation::new(scenario)?;
+    run_built(scenario, None, dir, options, stop, progress)
+}
+
+/// [`run_case`] from `built`, the simulation of `scenario` already built
+/// (by the check of its file), or built here if `None`.
+pub fn run_built(
+    scenario: &Scenario,
+    built: Option<Simulation>,
+    dir: &Path,
+    options: RunOptions,
+    stop: &AtomicBool,
+    progress: ProgressBar,
+) -> Result<Finished> {
+    let sim = match built {
+        Some(sim) => sim,
+        None => Simulation::new(scenario)?,
+    };
     for w in sim.warnings() {
         eprintln!("maille: warning: {}: {w}", scenario.name);
     }

@@ -44,11 +44,17 @@ pub fn run(args: RunArgs) -> Result<Ended> {
         json,
         checkpoint_every,
     } = args;
-    let base = match &scenario {
-        Some(path) => load(path)?,
-        None => Scenario::paper(SupportsArg::case(supports), speed.unwrap_or(600.0)),
+    let (base, built) = match &scenario {
+        Some(path) => {
+            let (base, sim) = load_built(path)?;
+            (base, Some(sim))
+        }
+        None => (
+            Scenario::paper(SupportsArg::case(supports), speed.unwrap_or(600.0)),
+            None,
+        ),
     };
-    let mut s = overrides.apply(base)?;
+    let mut s = overrides.apply(base.clone())?;
     s.output.pictures |= pictures;
     s.validate()?;
     if print_resolved {
@@ -68,7 +74,10 @@ pub fn run(args: RunArgs) -> Result<Ended> {
         pictures: s.output.pictures,
         checkpoint_every,
     };
-    let f = run::run_case(&s, &dir, options, &STOP, run::bar(&s.name))?;
+    // (the simulation that checked the file, where nothing changed it:
+    // a scene is built once)
+    let built = built.filter(|_| s == base);
+    let f = run::run_built(&s, built, &dir, options, &STOP, run::bar(&s.name))?;
     if json {
         println!("{}", serde_json::to_string(&f.summary)?);
     } else {

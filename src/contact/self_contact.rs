@@ -34,7 +34,7 @@ pub(crate) struct SelfContact {
 
 impl SelfContact {
     /// The contact of `positions`, linked by `ends`, at contact radius
-    /// `radius` (m): skin `r`, so cells `3r` wide.
+    /// `radius` (m): skin `r`, so every pair closer than `2.5r` is listed.
     pub(crate) fn new(positions: &[DVec3], ends: &[[u32; 2]], radius: f64) -> Self {
         Self {
             grid: PairGrid::new(positions, ends, 2.0 * radius, radius),
