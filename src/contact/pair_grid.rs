@@ -38,11 +38,14 @@
 //! then moves no node in the hash: only stretching, shear and folding do.
 //! The cells are squares of a two-dimensional table that wraps round (a
 //! torus a few cells larger than the sheet), `(G + 2B)/2` wide, 5 × 5
-//! looked at. Budgets run from `b_min = s/4` to `B = s`: on a square grid
-//! at the default radius the nearest unexempt node (a knight's move, `√5·L`)
-//! leaves each node about `s`, where one `s/4` for all (a plain Verlet
-//! list) hashed the paper case's nodes again 3.5 times as often (README,
-//! "Layered armour and self contact"). In space the budgets are all
+//! looked at. Budgets run from `b_min = s/4` to `B = 3s/4`: on a square
+//! grid at the default radius the nearest unexempt node (a knight's move,
+//! `√5·L`) leaves each node about `s`, where one `s/4` for all (a plain
+//! Verlet list) hashed the paper case's nodes again about 3.5 times as
+//! often (README, "Layered armour and self contact"); `B = 3s/4` rather
+//! than `s` keeps the cells smaller (callgrind: 6 % fewer instructions on
+//! the paper case, 2 % on two layers; `B = s/2`, `5s/8`, `5s/4` and `b_min
+//! = s/8`, `s/2` were each measured worse). In space the budgets are all
 //! `s/4`, the cells cubes `2r + s` wide, 3 × 3 × 3 looked at: a plain
 //! Verlet list.
 //!
@@ -191,10 +194,10 @@ impl PairGrid {
         let normal = flat_normal(positions, FLAT * reach);
         // (in space the budgets are all `s/4`: every pair within `2r + s`
         // is listed, as in a plain Verlet list; in a plane a node may
-        // drift up to `s`, and looking two cells each side keeps the cells
-        // small)
+        // drift up to `3s/4`, and looking two cells each side keeps the
+        // cells small)
         let (most, least, span) = match normal {
-            Some(_) => (skin, 0.25 * skin, 2),
+            Some(_) => (0.75 * skin, 0.25 * skin, 2),
             None => (0.25 * skin, 0.25 * skin, 1),
         };
         let cell = (listed + 2.0 * most) / span as f64;
