@@ -108,8 +108,9 @@ impl Hasher for PairHasher {
 enum Frame {
     /// Positions as they are; cells are cubes, `3 × 3 × 3` looked at.
     Space,
-    /// Positions by their plane coordinates `(x·e₁, x·e₂)`; cells are
-    /// squares of a two-dimensional table, `5 × 5` looked at.
+    /// Positions by their plane coordinates and height `(x·e₁, x·e₂,
+    /// x·n)`; cells are squares of a two-dimensional table (by plane
+    /// coordinates), `5 × 5` looked at.
     Plane {
         /// The unit normal `n` of the plane.
         normal: DVec3,
@@ -361,19 +362,43 @@ impl PairGrid {
     }
 
     /// Whether the topology exempts `(i, j)`: linked, or both linked to a
-    /// common node.
-    pub(crate) fn exempt(&self, i: usize, j: usize) -> bool {
-        self.exempt[self.start[i] as usize..self.start[i + 1] as usize]
-            .binary_search(&(j as u32))
-            .is_ok()
-    }
-
-    /// [`Self::exempt`] by a scan of `i`'s row (a dozen nodes on a grid:
-    /// no branch to mispredict).
+    /// common node (a scan of `i`'s row, a dozen nodes on a grid: no
+    /// branch to mispredict).
     #[inline(always)]
-    fn exempt_row(&self, i: usize, j: usize) -> bool {
+    pub(crate) fn exempt(&self, i: usize, j: usize) -> bool {
         let row = &self.exempt[self.start[i] as usize..self.start[i + 1] as usize];
         row.iter().fold(false, |found, &e| found | (e == j as u32))
+    }
+
+    /// The square of the distance between two hashed positions `d` apart
+    /// as the hash measures it: by plane coordinates in a plane, m².
+    #[inline(always)]
+    fn hashed_distance2(&self, d: DVec3) -> f64 {
+        match self.frame {
+            Frame::Plane { .. } => d.x * d.x + d.y * d.y,
+            Frame::Space => d.length_squared(),
+        }
+    }
+
+    /// Lists the pair `(i, k)` unless it is listed.
+    fn list(&mut self, i: usize, k: usize) {
+        let (a, b) = (i.min(k) as u32, i.max(k) as u32);
+        if self.known.insert((u64::from(a) << 32) | u64::from(b)) {
+            self.pairs.push([a, b]);
+        }
+    }
+
+    /// Sets node `m`'s budget to `b` (m).
+    fn set_budget(&mut self, m: usize, b: f64) {
+        self.slots[m].budget = b;
+        self.budget2[m] = b * b;
+    }
+
+    /// Sets node `m`'s height budget to `β` (m; infinite: none).
+    fn set_height(&mut self, m: usize, beta: f64) {
+        self.slots[m].height = beta;
+        self.height2[m] = beta * beta;
+        self.heights |= beta.is_finite();
     }
 
     /// Node `i`'s budgets from the nodes hashed near `h_i`, and its pairs:
@@ -405,15 +430,12 @@ impl PairGrid {
                         let slot = self.slots[k];
                         j = slot.next;
                         let d = slot.h - h;
-                        let d2 = match plane {
-                            Some(_) => d.x * d.x + d.y * d.y,
-                            None => d.length_squared(),
-                        };
+                        let d2 = self.hashed_distance2(d);
                         if k == i || d2 >= window * window {
                             continue;
                         }
                         let clear = self.listed + slot.budget + budget;
-                        if d2 >= clear * clear || self.exempt_row(i, k) {
+                        if d2 >= clear * clear || self.exempt(i, k) {
                             continue;
                         }
                         let slack = d2.sqrt() - self.listed - slot.budget;
@@ -431,25 +453,18 @@ impl PairGrid {
                             };
                             let lent = slot.height.min(drift.max(0.5 * margin));
                             if margin - lent >= self.least_height {
-                                self.slots[k].height = lent;
-                                self.height2[k] = lent * lent;
-                                self.heights = true;
+                                self.set_height(k, lent);
                                 height = height.min(margin - lent);
                                 continue;
                             }
                         }
-                        let (a, b) = (i.min(k) as u32, i.max(k) as u32);
-                        if self.known.insert((u64::from(a) << 32) | u64::from(b)) {
-                            self.pairs.push([a, b]);
-                        }
+                        self.list(i, k);
                     }
                 }
             }
         }
-        self.slots[i].budget = budget;
-        self.budget2[i] = budget * budget;
-        self.slots[i].height = height;
-        self.height2[i] = height * height;
+        self.set_budget(i, budget);
+        self.set_height(i, height);
     }
 
     /// The first budgets and pairs, each pair met once (from the node whose
@@ -486,34 +501,22 @@ impl PairGrid {
                                 continue;
                             }
                             let d = slot.h - h;
-                            let d2 = if plane {
-                                d.x * d.x + d.y * d.y
-                            } else {
-                                d.length_squared()
-                            };
-                            if d2 >= window * window || self.exempt_row(i, k) {
+                            let d2 = self.hashed_distance2(d);
+                            if d2 >= window * window || self.exempt(i, k) {
                                 continue;
                             }
                             let half = 0.5 * (d2.sqrt() - self.listed);
                             let half_z = 0.5 * (d.z.abs() - self.listed);
                             if half >= self.least {
                                 for m in [i, k] {
-                                    let b = self.slots[m].budget.min(half);
-                                    self.slots[m].budget = b;
-                                    self.budget2[m] = b * b;
+                                    self.set_budget(m, self.slots[m].budget.min(half));
                                 }
                             } else if plane && half_z >= self.least_height {
                                 for m in [i, k] {
-                                    let b = self.slots[m].height.min(half_z);
-                                    self.slots[m].height = b;
-                                    self.height2[m] = b * b;
+                                    self.set_height(m, self.slots[m].height.min(half_z));
                                 }
-                                self.heights = true;
                             } else {
-                                let (a, b) = (i.min(k) as u32, i.max(k) as u32);
-                                if self.known.insert((u64::from(a) << 32) | u64::from(b)) {
-                                    self.pairs.push([a, b]);
-                                }
+                                self.list(i, k);
                             }
                         }
                     }
@@ -790,6 +793,44 @@ fn exemptions(n: usize, ends: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>) {
 mod tests {
     use super::*;
 
+    /// Uniform numbers in `[−½, ½)` from `seed` (a 64-bit LCG).
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
+    /// Refreshes `grid` at `x`, then checks against every pair that each
+    /// unexempt pair closer than `listed` (m) is listed, naming `when` if
+    /// not; returns how many such pairs there are.
+    fn refresh_and_check(grid: &mut PairGrid, x: &[DVec3], listed: f64, when: &str) -> usize {
+        let by_axis: [Vec<f64>; 3] = [
+            x.iter().map(|p| p.x).collect(),
+            x.iter().map(|p| p.y).collect(),
+            x.iter().map(|p| p.z).collect(),
+        ];
+        grid.refresh(0..x.len(), [&by_axis[0], &by_axis[1], &by_axis[2]]);
+        let known: HashSet<[u32; 2]> = grid.pairs().iter().copied().collect();
+        let mut near = 0;
+        for a in 0..x.len() {
+            for b in a + 1..x.len() {
+                if grid.exempt(a, b) || (x[a] - x[b]).length() >= listed {
+                    continue;
+                }
+                near += 1;
+                assert!(
+                    known.contains(&[a as u32, b as u32]),
+                    "{when}: ({a}, {b}) {:e} m apart, not listed",
+                    (x[a] - x[b]).length()
+                );
+            }
+        }
+        near
+    }
+
     /// Every unexempt pair closer than `2r + s/2` is listed after each
     /// refresh, whatever the nodes did: a flat grid (hashed in its plane)
     /// bulged far out of it, shaken in it, and two of its nodes brought
@@ -799,13 +840,7 @@ mod tests {
     fn every_near_pair_is_listed_in_the_plane_and_in_space() {
         let (n, l) = (12usize, 1e-3);
         let (reach, skin) = (0.9e-3, 0.45e-3);
-        let mut seed = 11u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut next = uniform(11);
         let tilt = glam::DQuat::from_rotation_x(0.4) * glam::DQuat::from_rotation_y(-0.3);
         let start: Vec<DVec3> = (0..n * n)
             .map(|k| tilt * DVec3::new((k % n) as f64 * l, (k / n) as f64 * l, 0.0))
@@ -840,27 +875,12 @@ mod tests {
                     // node 0 straight across onto node 30, out of the plane
                     x[0] = x[30] + 0.5 * reach * up;
                 }
-                let by_axis: [Vec<f64>; 3] = [
-                    x.iter().map(|p| p.x).collect(),
-                    x.iter().map(|p| p.y).collect(),
-                    x.iter().map(|p| p.z).collect(),
-                ];
-                grid.refresh(0..n * n, [&by_axis[0], &by_axis[1], &by_axis[2]]);
-                let listed: HashSet<[u32; 2]> = grid.pairs().iter().copied().collect();
-                let mut near = 0;
-                for a in 0..n * n {
-                    for b in a + 1..n * n {
-                        if grid.exempt(a, b) || (x[a] - x[b]).length() >= reach + 0.5 * skin {
-                            continue;
-                        }
-                        near += 1;
-                        assert!(
-                            listed.contains(&[a as u32, b as u32]),
-                            "round {round}, crumpled {crumpled}: ({a}, {b}) {:e} m apart, not listed",
-                            (x[a] - x[b]).length()
-                        );
-                    }
-                }
+                let near = refresh_and_check(
+                    &mut grid,
+                    &x,
+                    reach + 0.5 * skin,
+                    &format!("round {round}, crumpled {crumpled}"),
+                );
                 if round == 100 && !crumpled {
                     assert!(near > 0, "the pair brought together is near");
                 }
@@ -877,13 +897,7 @@ mod tests {
     fn pressed_layers_are_listed_where_they_meet() {
         let (n, l, gap) = (12usize, 1e-3, 1.3e-3);
         let (reach, skin) = (0.9e-3, 0.45e-3);
-        let mut seed = 5u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut next = uniform(5);
         let tilt = glam::DQuat::from_rotation_x(-0.2) * glam::DQuat::from_rotation_y(0.5);
         let up = tilt * DVec3::Z;
         let mut x: Vec<DVec3> = (0..2 * n * n)
@@ -924,25 +938,7 @@ mod tests {
                 };
                 *p += (bulge + press) * up + DVec3::new(next(), next(), next()) * 0.02 * skin;
             }
-            let by_axis: [Vec<f64>; 3] = [
-                x.iter().map(|p| p.x).collect(),
-                x.iter().map(|p| p.y).collect(),
-                x.iter().map(|p| p.z).collect(),
-            ];
-            grid.refresh(0..2 * n * n, [&by_axis[0], &by_axis[1], &by_axis[2]]);
-            let listed: HashSet<[u32; 2]> = grid.pairs().iter().copied().collect();
-            for a in 0..2 * n * n {
-                for b in a + 1..2 * n * n {
-                    if grid.exempt(a, b) || (x[a] - x[b]).length() >= reach + 0.5 * skin {
-                        continue;
-                    }
-                    assert!(
-                        listed.contains(&[a as u32, b as u32]),
-                        "round {round}: ({a}, {b}) {:e} m apart, not listed",
-                        (x[a] - x[b]).length()
-                    );
-                }
-            }
+            refresh_and_check(&mut grid, &x, reach + 0.5 * skin, &format!("round {round}"));
         }
         assert!(!grid.pairs().is_empty(), "the pressed layers met");
     }
