@@ -19,7 +19,7 @@ pub use ball::Ball;
 pub(crate) use candidate::Candidate;
 pub use contact_body::{BodyShape, ContactBody};
 pub use contact_shape::{ContactShape, SurfacePoint};
-pub(crate) use pair_grid::PairGrid;
+pub(crate) use pair_grid::{DriftWatch, PairGrid};
 pub(crate) use projection::ContactSolver;
 pub use projection::{ContactParameters, ContactReport};
 pub(crate) use self_contact::{FREE, SelfContact};

@@ -158,14 +158,12 @@ pub(crate) struct PairGrid {
     /// Each node's hashed position, budget and bucket list links, in one
     /// record: what a look around reads of each node it meets.
     slots: Vec<Slot>,
-    /// The same by component, for [`Self::refresh`]'s vector loop.
-    hashed_by_axis: [Vec<f64>; 3],
-    /// Each node's budget and height budget squared, m², for the drift
-    /// scan.
+    /// Each node's position where it was hashed (m, by component), and its
+    /// budget and height budget squared (m²): what the drift test reads
+    /// ([`DriftWatch`]).
+    origin: [Vec<f64>; 3],
     budget2: Vec<f64>,
     height2: Vec<f64>,
-    /// Whether any node has a height budget (else the scan skips heights).
-    heights: bool,
     /// Each bucket's first node.
     head: Vec<u32>,
     /// Each node's bucket.
@@ -174,14 +172,13 @@ pub(crate) struct PairGrid {
     pairs: Vec<[u32; 2]>,
     /// The listed pairs as `i << 32 | j`.
     known: HashSet<u64, BuildHasherDefault<PairHasher>>,
-    /// The exempt nodes of each node (compressed rows, sorted): node `i`'s
-    /// are `exempt[start[i]..start[i + 1]]`.
+    /// The exempt nodes of each node (compressed rows, each padded to a
+    /// multiple of eight with [`NONE`]): node `i`'s are
+    /// `exempt[start[i]..start[i + 1]]`.
     start: Vec<u32>,
     exempt: Vec<u32>,
     /// Nodes hashed again since the start.
     rehashed: u64,
-    /// The nodes a refresh hashes again (kept, so that no step allocates).
-    movers: Vec<u32>,
 }
 
 impl PairGrid {
@@ -244,10 +241,13 @@ impl PairGrid {
             span,
             frame,
             slots: Vec::new(),
-            hashed_by_axis: [Vec::new(), Vec::new(), Vec::new()],
+            origin: [
+                positions.iter().map(|p| p.x).collect(),
+                positions.iter().map(|p| p.y).collect(),
+                positions.iter().map(|p| p.z).collect(),
+            ],
             budget2: vec![most * most; n],
             height2: vec![f64::INFINITY; n],
-            heights: false,
             head: vec![NONE; buckets],
             bucket: vec![0; n],
             pairs: Vec::new(),
@@ -255,7 +255,6 @@ impl PairGrid {
             start,
             exempt,
             rehashed: 0,
-            movers: Vec::new(),
         };
         grid.slots = positions
             .iter()
@@ -268,11 +267,6 @@ impl PairGrid {
                 prev: NONE,
             })
             .collect();
-        grid.hashed_by_axis = [
-            grid.slots.iter().map(|s| s.h.x).collect(),
-            grid.slots.iter().map(|s| s.h.y).collect(),
-            grid.slots.iter().map(|s| s.h.z).collect(),
-        ];
         for i in 0..n {
             let b = grid.bucket_of(grid.cell_of(grid.slots[i].h));
             grid.insert(i, b);
@@ -316,9 +310,9 @@ impl PairGrid {
         let c = self.cell;
         let z = match self.frame {
             Frame::Plane { .. } => 0,
-            Frame::Space => (h.z / c).floor() as i64,
+            Frame::Space => floor(h.z / c),
         };
-        [(h.x / c).floor() as i64, (h.y / c).floor() as i64, z]
+        [floor(h.x / c), floor(h.y / c), z]
     }
 
     fn bucket_of(&self, [x, y, z]: [i64; 3]) -> u32 {
@@ -362,12 +356,15 @@ impl PairGrid {
     }
 
     /// Whether the topology exempts `(i, j)`: linked, or both linked to a
-    /// common node (a scan of `i`'s row, a dozen nodes on a grid: no
-    /// branch to mispredict).
+    /// common node (a scan of `i`'s row, a dozen nodes on a grid, eight at
+    /// a time: no branch to mispredict within them).
     #[inline(always)]
     pub(crate) fn exempt(&self, i: usize, j: usize) -> bool {
         let row = &self.exempt[self.start[i] as usize..self.start[i + 1] as usize];
-        row.iter().fold(false, |found, &e| found | (e == j as u32))
+        let (eights, _) = row.as_chunks::<8>();
+        eights
+            .iter()
+            .any(|e| e.iter().fold(false, |found, &e| found | (e == j as u32)))
     }
 
     /// The square of the distance between two hashed positions `d` apart
@@ -398,7 +395,6 @@ impl PairGrid {
     fn set_height(&mut self, m: usize, beta: f64) {
         self.slots[m].height = beta;
         self.height2[m] = beta * beta;
-        self.heights |= beta.is_finite();
     }
 
     /// Node `i`'s budgets from the nodes hashed near `h_i`, and its pairs:
@@ -525,30 +521,36 @@ impl PairGrid {
         }
     }
 
-    /// Hashes again every node of `awake` that has drifted past its budget
-    /// from where it was hashed, `x` its positions by component.
-    pub(crate) fn refresh(&mut self, awake: Range<usize>, x: [&[f64]; 3]) {
-        let mut movers = std::mem::take(&mut self.movers);
-        movers.clear();
-        let r = awake.clone();
-        let h = &self.hashed_by_axis;
-        let (plane, heights) = match self.frame {
-            Frame::Plane { axes, normal, .. } => (Some([axes[0], axes[1], normal]), self.heights),
-            Frame::Space => (None, false),
+    /// What the drift test reads (see [`DriftWatch`]): the pass that moves
+    /// the nodes flags those past a budget, and [`Self::refresh`] hashes
+    /// them again.
+    pub(crate) fn watch(&self) -> DriftWatch<'_> {
+        let normal = match self.frame {
+            Frame::Plane { normal, .. } => normal,
+            Frame::Space => DVec3::ZERO,
         };
-        crate::simd::call(Movers {
-            start: awake.start,
-            x: [&x[0][r.clone()], &x[1][r.clone()], &x[2][r.clone()]],
-            h: [&h[0][r.clone()], &h[1][r.clone()], &h[2][r.clone()]],
-            budget2: &self.budget2[r.clone()],
-            height2: &self.height2[r],
-            plane,
-            heights,
-            movers: &mut movers,
-        });
-        for &k in &movers {
+        DriftWatch {
+            origin: [&self.origin[0], &self.origin[1], &self.origin[2]],
+            budget2: &self.budget2,
+            height2: &self.height2,
+            normal,
+        }
+    }
+
+    /// Hashes again every node of `flagged` that has drifted past a budget
+    /// from where it was hashed (a node not past, or met twice, is
+    /// skipped), `x` the positions by component. Every node that moved
+    /// since the last refresh must be in `flagged` if past: the
+    /// kick–drift's flags (nodes it moved past a budget) and the nodes a
+    /// body moved since.
+    pub(crate) fn refresh(&mut self, flagged: &[u32], x: [&[f64]; 3]) {
+        for &k in flagged {
             let k = k as usize;
-            let seen = self.seen(DVec3::new(x[0][k], x[1][k], x[2][k]));
+            let p = DVec3::new(x[0][k], x[1][k], x[2][k]);
+            if !self.watch().past(k, p) {
+                continue;
+            }
+            let seen = self.seen(p);
             // (a node whose height outran its budget lends none again: it
             // is moving out of the plane, and its pairs are listed)
             if (seen.z - self.slots[k].h.z).powi(2) > self.height2[k] {
@@ -556,7 +558,19 @@ impl PairGrid {
             }
             self.rehash(k, seen, x);
         }
-        self.movers = movers;
+    }
+
+    /// The nodes of `nodes` past a budget at `x` (by component), pushed
+    /// onto `out` in order: the drift test over a range, where no pass
+    /// flagged them.
+    #[cfg(test)]
+    pub(crate) fn drifted(&self, nodes: Range<usize>, x: [&[f64]; 3], out: &mut Vec<u32>) {
+        let watch = self.watch();
+        out.extend(
+            nodes
+                .filter(|&k| watch.past(k, DVec3::new(x[0][k], x[1][k], x[2][k])))
+                .map(|k| k as u32),
+        );
     }
 
     /// The square of a distance as the hash sees it, m², as a function of
@@ -585,7 +599,7 @@ impl PairGrid {
             self.insert(i, b);
         }
         self.slots[i].h = h;
-        for (axis, v) in self.hashed_by_axis.iter_mut().zip([h.x, h.y, h.z]) {
+        for (axis, v) in self.origin.iter_mut().zip([x[0][i], x[1][i], x[2][i]]) {
             axis[i] = v;
         }
         self.rehashed += 1;
@@ -611,113 +625,95 @@ impl PairGrid {
     }
 }
 
-/// The scan for the nodes a refresh hashes again, compiled for the vector
-/// path (it reads every awake node every step): pushes onto `movers` the
-/// nodes (`start` + the slices' index) whose drift from `h` is past their
-/// budget, in index order; eight at a time without a branch, then the
-/// movers of a block that has one.
-struct Movers<'a> {
-    start: usize,
-    /// The positions and hashed positions by component, from `start`.
-    x: [&'a [f64]; 3],
-    h: [&'a [f64]; 3],
+/// The broad phase's drift test, for the pass that moves the nodes (the
+/// kick–drift reads every awake node's new position anyway, so the test
+/// costs a few lane operations there rather than a scan of its own): node
+/// `k` at `x` has drifted `d = x − x_h` from where it was hashed, and is
+/// *past* a budget when
+///
+/// ```text
+/// |d|² − (d·n)² > b²   or   (d·n)² > β²
+/// ```
+///
+/// (in the plane of a flat sheet, normal `n`: the drift in the plane and
+/// in height; in space `n = 0`, and `β = ∞`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct DriftWatch<'a> {
+    /// Each node's position where hashed, by component, m.
+    origin: [&'a [f64]; 3],
+    /// Each node's budget and height budget squared, m².
     budget2: &'a [f64],
     height2: &'a [f64],
-    /// The plane's axes and normal (drift in the plane and in height), or
-    /// none (in space).
-    plane: Option<[DVec3; 3]>,
-    /// Whether any node has a height budget to test.
-    heights: bool,
-    movers: &'a mut Vec<u32>,
+    /// The plane's unit normal; zero in space.
+    normal: DVec3,
 }
 
-impl Movers<'_> {
-    /// Whether node `k` of the slices is past a budget.
-    #[inline(always)]
-    fn past(&self, k: usize) -> bool {
-        let (x, h) = (self.x, self.h);
-        match self.plane {
-            Some([e1, e2, n]) => {
-                let u = x[0][k] * e1.x + x[1][k] * e1.y + x[2][k] * e1.z - h[0][k];
-                let v = x[0][k] * e2.x + x[1][k] * e2.y + x[2][k] * e2.z - h[1][k];
-                let z = x[0][k] * n.x + x[1][k] * n.y + x[2][k] * n.z - h[2][k];
-                u * u + v * v > self.budget2[k] || z * z > self.height2[k]
-            }
-            None => {
-                (x[0][k] - h[0][k]).powi(2)
-                    + (x[1][k] - h[1][k]).powi(2)
-                    + (x[2][k] - h[2][k]).powi(2)
-                    > self.budget2[k]
-            }
+impl<'a> DriftWatch<'a> {
+    /// The watch of the nodes `nodes` (index 0 its first).
+    pub(crate) fn slice(&self, nodes: Range<usize>) -> Self {
+        let o = self.origin;
+        Self {
+            origin: [
+                &o[0][nodes.clone()],
+                &o[1][nodes.clone()],
+                &o[2][nodes.clone()],
+            ],
+            budget2: &self.budget2[nodes.clone()],
+            height2: &self.height2[nodes],
+            normal: self.normal,
         }
     }
 
-    /// Whether a node of the eight from `c` is past a budget.
+    /// Whether node `k` at `x` is past a budget.
     #[inline(always)]
-    fn any_past(&self, c: usize) -> bool {
-        let lane = |s: &[f64]| -> [f64; 8] { s[c..c + 8].try_into().expect("eight") };
-        let (x0, x1, x2) = (lane(self.x[0]), lane(self.x[1]), lane(self.x[2]));
-        let (h0, h1, h2, b2) = (
-            lane(self.h[0]),
-            lane(self.h[1]),
-            lane(self.h[2]),
-            lane(self.budget2),
+    pub(crate) fn past(&self, k: usize, x: DVec3) -> bool {
+        let o = self.origin;
+        let n = self.normal;
+        past(
+            [x.x - o[0][k], x.y - o[1][k], x.z - o[2][k]],
+            n,
+            self.budget2[k],
+            self.height2[k],
+        )
+    }
+
+    /// Whether any of the nodes `k..k + L` at `x` (by component, lane `l`
+    /// node `k + l`) is past a budget: the test of [`Self::past`] in lanes,
+    /// without a branch.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn any_past<const L: usize>(&self, k: usize, x: &[[f64; L]; 3]) -> bool {
+        let lane = |s: &'a [f64]| -> &'a [f64; L] { s[k..k + L].try_into().expect("L lanes") };
+        let (o0, o1, o2) = (
+            lane(self.origin[0]),
+            lane(self.origin[1]),
+            lane(self.origin[2]),
         );
+        let (b2, z2) = (lane(self.budget2), lane(self.height2));
         let mut far = false;
-        match self.plane {
-            Some([e1, e2, _]) if !self.heights => {
-                for l in 0..8 {
-                    let u = x0[l] * e1.x + x1[l] * e1.y + x2[l] * e1.z - h0[l];
-                    let v = x0[l] * e2.x + x1[l] * e2.y + x2[l] * e2.z - h1[l];
-                    far |= u * u + v * v > b2[l];
-                }
-            }
-            Some([e1, e2, n]) => {
-                let z2 = lane(self.height2);
-                for l in 0..8 {
-                    let u = x0[l] * e1.x + x1[l] * e1.y + x2[l] * e1.z - h0[l];
-                    let v = x0[l] * e2.x + x1[l] * e2.y + x2[l] * e2.z - h1[l];
-                    let z = x0[l] * n.x + x1[l] * n.y + x2[l] * n.z - h2[l];
-                    far |= (u * u + v * v > b2[l]) | (z * z > z2[l]);
-                }
-            }
-            None => {
-                for l in 0..8 {
-                    let d2 = (x0[l] - h0[l]) * (x0[l] - h0[l])
-                        + (x1[l] - h1[l]) * (x1[l] - h1[l])
-                        + (x2[l] - h2[l]) * (x2[l] - h2[l]);
-                    far |= d2 > b2[l];
-                }
-            }
+        for l in 0..L {
+            let d = [x[0][l] - o0[l], x[1][l] - o1[l], x[2][l] - o2[l]];
+            far |= past(d, self.normal, b2[l], z2[l]);
         }
         far
     }
 }
 
-impl crate::simd::Kernel for Movers<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn call(self) {
-        let n = self.budget2.len();
-        let mut found = std::mem::take(self.movers);
-        let mut c = 0;
-        while c + 8 <= n {
-            if self.any_past(c) {
-                found.extend(
-                    (c..c + 8)
-                        .filter(|&k| self.past(k))
-                        .map(|k| (self.start + k) as u32),
-                );
-            }
-            c += 8;
-        }
-        found.extend(
-            (c..n)
-                .filter(|&k| self.past(k))
-                .map(|k| (self.start + k) as u32),
-        );
-        *self.movers = found;
-    }
+/// The drift test of [`DriftWatch`] on one drift `d` (m), the budgets
+/// squared `b2`, `z2` (m²): one expression for the lanes and one node.
+#[inline(always)]
+fn past(d: [f64; 3], n: DVec3, b2: f64, z2: f64) -> bool {
+    let dn = d[0] * n.x + d[1] * n.y + d[2] * n.z;
+    let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    (dd - dn * dn > b2) | (dn * dn > z2)
+}
+
+/// `⌊q⌋` as an integer, without a call (the baseline target has no
+/// rounding instruction, and `f64::floor` calls the library's).
+#[inline(always)]
+fn floor(q: f64) -> i64 {
+    let t = q as i64;
+    t - i64::from((t as f64) > q)
 }
 
 /// The unit normal of the plane `positions` lie within `reach` (m) of,
@@ -762,28 +758,45 @@ fn flat_normal(positions: &[DVec3], reach: f64) -> Option<DVec3> {
     (thickness <= reach).then_some(n)
 }
 
-/// Each node's exempt nodes (compressed rows, each row sorted): its
-/// neighbours and theirs, itself left out.
+/// Each node's exempt nodes (compressed rows, each padded with [`NONE`] to
+/// a multiple of eight, for [`PairGrid::exempt`]'s lanes): its neighbours
+/// and theirs, itself left out, each once (in the order met). The neighbours are
+/// gathered into compressed rows first (counted, then filled), and a row's
+/// repeats are caught by a stamp per node: no row is sorted, and nothing
+/// is allocated per node.
 fn exemptions(n: usize, ends: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>) {
-    let mut neighbours = vec![Vec::new(); n];
+    let mut first = vec![0u32; n + 1];
     for &[a, b] in ends {
-        neighbours[a as usize].push(b);
-        neighbours[b as usize].push(a);
+        first[a as usize + 1] += 1;
+        first[b as usize + 1] += 1;
     }
-    let mut start = Vec::with_capacity(n + 1);
-    let mut exempt = Vec::new();
-    start.push(0);
-    let mut row = Vec::new();
-    for (i, ni) in neighbours.iter().enumerate() {
-        row.clear();
-        row.extend_from_slice(ni);
-        for &k in ni {
-            row.extend_from_slice(&neighbours[k as usize]);
+    for i in 0..n {
+        first[i + 1] += first[i];
+    }
+    let mut fill = first.clone();
+    let mut neighbours = vec![0u32; 2 * ends.len()];
+    for &[a, b] in ends {
+        for (p, q) in [(a, b), (b, a)] {
+            neighbours[fill[p as usize] as usize] = q;
+            fill[p as usize] += 1;
         }
-        row.sort_unstable();
-        row.dedup();
-        row.retain(|&k| k as usize != i);
-        exempt.extend_from_slice(&row);
+    }
+    let row = |i: usize| &neighbours[first[i] as usize..first[i + 1] as usize];
+    let mut stamp = vec![u32::MAX; n];
+    let mut start = Vec::with_capacity(n + 1);
+    let mut exempt = Vec::with_capacity(8 * n);
+    start.push(0);
+    for i in 0..n {
+        stamp[i] = i as u32;
+        for &k in row(i) {
+            for &m in std::iter::once(&k).chain(row(k as usize)) {
+                if stamp[m as usize] != i as u32 {
+                    stamp[m as usize] = i as u32;
+                    exempt.push(m);
+                }
+            }
+        }
+        exempt.resize(exempt.len().next_multiple_of(8), NONE);
         start.push(exempt.len() as u32);
     }
     (start, exempt)
@@ -812,7 +825,25 @@ mod tests {
             x.iter().map(|p| p.y).collect(),
             x.iter().map(|p| p.z).collect(),
         ];
-        grid.refresh(0..x.len(), [&by_axis[0], &by_axis[1], &by_axis[2]]);
+        let x3 = [&by_axis[0][..], &by_axis[1], &by_axis[2]];
+        // (the lanes' test, as the kick–drift makes it, is the one node
+        // test's)
+        let (mut flagged, mut one_by_one) = (Vec::new(), Vec::new());
+        let full = x.len() / 8 * 8;
+        for k in (0..full).step_by(8) {
+            let lanes = x3.map(|a| -> [f64; 8] { a[k..k + 8].try_into().expect("8") });
+            if grid.watch().any_past(k, &lanes) {
+                grid.drifted(k..k + 8, x3, &mut flagged);
+            } else {
+                let mut none = Vec::new();
+                grid.drifted(k..k + 8, x3, &mut none);
+                assert!(none.is_empty(), "{when}: the lanes miss {none:?}");
+            }
+        }
+        grid.drifted(full..x.len(), x3, &mut flagged);
+        grid.drifted(0..x.len(), x3, &mut one_by_one);
+        assert_eq!(flagged, one_by_one, "{when}: the lanes flag the nodes past");
+        grid.refresh(&flagged, x3);
         let known: HashSet<[u32; 2]> = grid.pairs().iter().copied().collect();
         let mut near = 0;
         for a in 0..x.len() {

@@ -15,6 +15,10 @@ pub(crate) struct SelfContact {
     pub(crate) grid: PairGrid,
     /// The pairs within `1.25·2r` this step, in index order.
     pub(crate) near: Vec<[u32; 2]>,
+    /// The nodes that may have drifted past a budget since the last
+    /// narrow phase: the kick–drift's flags ([`crate::contact::DriftWatch`])
+    /// and the nodes the bodies moved.
+    pub(crate) flagged: Vec<u32>,
     /// The body index holding each node this step ([`FREE`]: none); only
     /// the entries of `held_list` are set.
     pub(crate) held: Vec<u32>,
@@ -39,6 +43,7 @@ impl SelfContact {
         Self {
             grid: PairGrid::new(positions, ends, 2.0 * radius, radius),
             near: Vec::new(),
+            flagged: Vec::new(),
             held: vec![FREE; positions.len()],
             held_list: Vec::new(),
             body_poses: Vec::new(),
@@ -54,12 +59,15 @@ impl SelfContact {
     }
 
     /// The broad phase brought up to date with the positions `x` (by
-    /// component) of the `awake` nodes, then the narrow phase: `near`
+    /// component) of the `flagged` nodes (every node that has moved past a
+    /// budget is: the awake ones, whose positions the kick–drift tested,
+    /// and those a body moved), then the narrow phase: `near`
     /// becomes the listed pairs with an awake node within `1.25·2r`
     /// (every one of which is listed, whatever the hashing's history), in
     /// index order.
     pub(crate) fn narrow_phase(&mut self, awake: Range<usize>, x: [&[f64]; 3]) {
-        self.grid.refresh(awake.clone(), x);
+        self.grid.refresh(&self.flagged, x);
+        self.flagged.clear();
         let near2 = (1.25 * self.grid.reach()).powi(2);
         let far2 = self.grid.far().powi(2);
         let at = |i: usize| DVec3::new(x[0][i], x[1][i], x[2][i]);

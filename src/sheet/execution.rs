@@ -37,6 +37,8 @@ pub(crate) struct Workspace {
     pub ruptured: Vec<(u32, f64)>,
     /// Contact candidates found by this thread's kick–drift.
     pub candidates: Vec<Candidate>,
+    /// Nodes this thread's kick–drift moved past a self-contact budget.
+    pub drifted: Vec<u32>,
     /// The lowest and highest node of this thread's strip outside the awake
     /// range that the last link pass loaded.
     pub loaded: (Option<usize>, Option<usize>),

@@ -14,7 +14,7 @@
 //! order whatever thread or awake range it is computed in.
 
 use super::link_pass::{LANES, Lanes};
-use crate::contact::Candidate;
+use crate::contact::{Candidate, DriftWatch};
 use glam::DVec3;
 use std::ops::Range;
 
@@ -73,6 +73,9 @@ pub(crate) struct KickDriftNodes<'a> {
     pub velocity: [&'a mut [f64]; 3],
     pub force: [&'a [f64]; 3],
     pub inv_mass: &'a [f64],
+    /// The self contact's drift test, if it is on (index 0: the strip's
+    /// first node).
+    pub watch: Option<DriftWatch<'a>>,
 }
 
 /// The lane sums of a block, added in a fixed tree.
@@ -203,8 +206,9 @@ impl KickAcc {
 /// **Kick–drift** over `range` (strip indices; its start a multiple of
 /// [`LANES`] from the block start; `mass` the masses of `range`):
 /// `v += h·a`, `x += Δt·v`, the free nodes whose new position lies in
-/// `probe` listed (node indices offset by `first`). Returns the block's
-/// sums.
+/// `probe` listed (node indices offset by `first`), and, with a drift
+/// watch, the nodes whose new position is past a self-contact budget
+/// pushed onto `drifted`. Returns the block's sums.
 #[inline(always)]
 #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 pub(crate) fn kick_drift(
@@ -217,6 +221,7 @@ pub(crate) fn kick_drift(
     probe: Option<Probe>,
     first: usize,
     candidates: &mut Vec<Candidate>,
+    drifted: &mut Vec<u32>,
 ) -> KickSums {
     let mut acc = KickAcc::default();
     let g = gravity.to_array();
@@ -268,9 +273,15 @@ pub(crate) fn kick_drift(
         let (start, kick) = kick_drift_lanes(&mut chunk, h, dt, g, pulled, &mut acc);
         (cx[c], cy[c], cz[c]) = (chunk.position[0], chunk.position[1], chunk.position[2]);
         (cvx[c], cvy[c], cvz[c]) = (chunk.velocity[0], chunk.velocity[1], chunk.velocity[2]);
+        let i = r.start + c * LANES;
         if let Some(p) = probe {
-            let i = r.start + c * LANES;
             probe_chunk(&chunk, &start, &kick, LANES, p, first + i, candidates);
+        }
+        // (read back from the stored chunk: the lanes stay in registers)
+        if let Some(w) = &n.watch
+            && w.any_past(i, &[cx[c], cy[c], cz[c]])
+        {
+            push_drifted(w, &[cx[c], cy[c], cz[c]], LANES, i, first, drifted);
         }
     }
     let tail = r.start + full..r.end;
@@ -292,8 +303,33 @@ pub(crate) fn kick_drift(
         if let Some(p) = probe {
             probe_chunk(&chunk, &start, &kick, m, p, first + i, candidates);
         }
+        if let Some(w) = &n.watch {
+            push_drifted(w, &chunk.position, m, i, first, drifted);
+        }
     }
     acc.total()
+}
+
+/// The first `m` nodes of a drifted chunk at `x` (its first node strip
+/// node `i`, node `first + i`) past a self-contact budget, pushed onto
+/// `drifted`: rare, so out of line.
+#[cold]
+#[inline(never)]
+#[allow(clippy::needless_range_loop)]
+fn push_drifted(
+    w: &DriftWatch<'_>,
+    x: &[Lanes; 3],
+    m: usize,
+    i: usize,
+    first: usize,
+    drifted: &mut Vec<u32>,
+) {
+    for l in 0..m {
+        let at = DVec3::new(x[0][l], x[1][l], x[2][l]);
+        if w.past(i + l, at) {
+            drifted.push((first + i + l) as u32);
+        }
+    }
 }
 
 /// The first `m` nodes of a drifted chunk that are inside `p`,

@@ -27,6 +27,8 @@ pub(super) struct KickDriftPhase<'a> {
     pub(super) mass: &'a [f64],
     pub(super) mass_classes: &'a super::state::MassClasses,
     pub(super) inv_mass: &'a [f64],
+    /// The self contact's drift test, if it is on.
+    pub(super) watch: Option<crate::contact::DriftWatch<'a>>,
     pub(super) sums: Parts<'a, KickSums>,
     pub(super) work: Parts<'a, Workspace>,
 }
@@ -38,6 +40,7 @@ impl Phase for KickDriftPhase<'_> {
         let strip = plan.strip(m);
         let w = &mut self.work.take(m)[0];
         w.candidates.clear();
+        w.drifted.clear();
         let [x, y, z] = &self.position;
         let [vx, vy, vz] = &self.velocity;
         let [fx, fy, fz] = self.force;
@@ -46,7 +49,8 @@ impl Phase for KickDriftPhase<'_> {
             position: [x.take(m), y.take(m), z.take(m)],
             velocity: [vx.take(m), vy.take(m), vz.take(m)],
             force: [&fx[s.clone()], &fy[s.clone()], &fz[s.clone()]],
-            inv_mass: &self.inv_mass[s],
+            inv_mass: &self.inv_mass[s.clone()],
+            watch: self.watch.map(|w| w.slice(s)),
         };
         let sums = self.sums.take(m);
         let b0 = plan.block_cuts[m];
@@ -64,6 +68,7 @@ impl Phase for KickDriftPhase<'_> {
                 self.probe,
                 strip.start,
                 &mut w.candidates,
+                &mut w.drifted,
             );
         }
     }

@@ -213,6 +213,15 @@ impl Sheet {
             return;
         };
         let awake = self.execution.rest.awake();
+        // (the kick–drift flagged the nodes it moved past a budget; the
+        // bodies have moved some since)
+        let moved = self
+            .contact
+            .hits()
+            .iter()
+            .map(|&c| &self.candidates[c as usize]);
+        sc.flagged
+            .extend(moved.filter(|c| !c.fixed).map(|c| c.node));
         let x = self.state.network.nodes.position.components();
         sc.narrow_phase(awake, x);
         let reach = sc.grid.reach();

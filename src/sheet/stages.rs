@@ -98,6 +98,7 @@ impl Sheet {
                 mass: &nodes.mass,
                 mass_classes: &self.state.mass_classes,
                 inv_mass: &nodes.inv_mass,
+                watch: self.self_contact.as_ref().map(|s| s.grid.watch()),
                 sums: Parts::new(&mut self.execution.kick_sums[..], &plan.block_cuts),
                 work: Parts::new(
                     &mut self.execution.workspaces[..members],
@@ -106,8 +107,14 @@ impl Sheet {
             };
             self.execution.runner.run(members, &phase);
         }
+        if let Some(s) = self.self_contact.as_mut() {
+            s.flagged.clear();
+        }
         for w in &self.execution.workspaces[..self.execution.plan.members] {
             self.candidates.extend_from_slice(&w.candidates);
+            if let Some(s) = self.self_contact.as_mut() {
+                s.flagged.extend_from_slice(&w.drifted);
+            }
         }
         if let Some(p) = probe {
             let n = self.state.network.nodes.len();
