@@ -31,9 +31,10 @@ pub(crate) struct SelfContact {
     pub(crate) pairs_tested: u64,
     /// Pairs the narrow phase found within `1.25·2r`, since the start.
     pub(crate) pairs_near: u64,
-    /// The listed pairs a narrow phase drops (kept, so that no step
-    /// allocates).
+    /// The listed pairs a narrow phase drops, and the near pairs' keys
+    /// for their sort (kept, so that no step allocates).
     drops: Vec<u32>,
+    near_keys: Vec<u64>,
 }
 
 impl SelfContact {
@@ -50,6 +51,7 @@ impl SelfContact {
             pairs_tested: 0,
             pairs_near: 0,
             drops: Vec::new(),
+            near_keys: Vec::new(),
         }
     }
 
@@ -98,7 +100,19 @@ impl SelfContact {
         drops.clear();
         self.drops = drops;
         self.pairs_tested += tested;
-        self.near.sort_unstable();
+        // (as keys `a << 32 | b`, one comparison each: measured a third
+        // fewer instructions on two layers than sorting the pairs)
+        let keys = &mut self.near_keys;
+        keys.clear();
+        keys.extend(
+            self.near
+                .iter()
+                .map(|&[a, b]| (u64::from(a) << 32) | u64::from(b)),
+        );
+        keys.sort_unstable();
+        self.near.clear();
+        self.near
+            .extend(keys.iter().map(|&k| [(k >> 32) as u32, k as u32]));
         self.pairs_near += self.near.len() as u64;
     }
 
