@@ -21,8 +21,10 @@
 //! changes, so every other node's budget still holds.
 //!
 //! No global rebuild: the nodes a body sets moving are hashed again as
-//! they go, the rest of the sheet costs one distance test a step (a vector
-//! loop, compiled for each vector path). The cells live in a table of
+//! they go, the rest of the sheet costs one distance test a step, made in
+//! lanes by the kick–drift where it makes each new position
+//! ([`DriftWatch`]; measured 21 M fewer instructions on the paper case than
+//! the same test as a scan of its own). The cells live in a table of
 //! doubly linked buckets (Ten Minute Physics' dense hash), so hashing a
 //! node again allocates nothing. Pairs that have drifted apart
 //! (`|x_i − x_j| > G + 4B + b_min`, so `|h_i − h_j| > G + b_i + b_j +
