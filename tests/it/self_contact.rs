@@ -88,6 +88,44 @@ fn two_stacked_sheets_struck_at_300_m_s_stay_apart_and_keep_momentum() {
     );
 }
 
+/// The drift test is made by each thread over its strip of nodes in the
+/// kick–drift, and its flags gathered: two layers struck at 600 m/s on one
+/// and on two threads give the same nodes hashed again and the same
+/// positions to the bit, with the layers pressed together.
+#[test]
+fn two_layers_on_two_threads_are_the_same_bits_as_on_one() {
+    let run = |threads: usize| {
+        // (a radius whose `2.5r` is less than the spacing: the layers are
+        // held apart by heights until the bulge, then hashed again)
+        let mut s = two_layers(600.0, 2e-3, true);
+        s.sheet.contact_radius = Some(0.6e-3);
+        s.end.t_end = 30e-6;
+        s.threads = threads;
+        let mut sim = Simulation::new(&s).unwrap();
+        while sim.outcome().is_none() && sim.sheet().time() < 30e-6 {
+            sim.step().unwrap();
+        }
+        sim
+    };
+    let (one, two) = (run(1), run(2));
+    assert!(
+        two.sheet().threads() > 1 || maille::machine::cores() < 2,
+        "the second run has one thread"
+    );
+    let (w1, w2) = (
+        one.sheet().self_contact_work().unwrap(),
+        two.sheet().self_contact_work().unwrap(),
+    );
+    assert!(w1.rehashed > 100, "only {} nodes hashed again", w1.rehashed);
+    assert!(w1.pairs_near > 0, "the layers never came near");
+    assert_eq!(w1, w2, "the broad and narrow phases' work differ");
+    let (p1, p2) = (
+        one.sheet().network().nodes().positions().to_vec(),
+        two.sheet().network().nodes().positions().to_vec(),
+    );
+    assert!(p1 == p2, "the positions differ between one and two threads");
+}
+
 /// A free 15² sheet (1 mm links, contact radius 0.5 mm) met by a heavy thin
 /// rod (radius 0.3 mm, along y) at 30 m/s: its halves wrap round the rod
 /// and meet behind it.
