@@ -27,6 +27,8 @@ pub(crate) struct SelfContact {
     /// box there, for the stage's test of a node pushed into a body
     /// (kept between steps, so that no step allocates).
     pub(crate) body_poses: Vec<(DQuat, DVec3, DVec3, DVec3)>,
+    /// What the stage's sweeps keep between steps (see [`Sweeps`]).
+    pub(crate) sweeps: Sweeps,
     /// Listed pairs tested in the narrow phase, since the start.
     pub(crate) pairs_tested: u64,
     /// Pairs the narrow phase found within `1.25·2r`, since the start.
@@ -48,6 +50,7 @@ impl SelfContact {
             held: vec![FREE; positions.len()],
             held_list: Vec::new(),
             body_poses: Vec::new(),
+            sweeps: Sweeps::default(),
             pairs_tested: 0,
             pairs_near: 0,
             drops: Vec::new(),
@@ -129,4 +132,15 @@ impl SelfContact {
         }
         self.held_list.clear();
     }
+}
+
+/// What the self-contact stage's Gauss–Seidel sweeps read to skip the
+/// pairs that cannot move: a clock of pair visits (it only grows, over
+/// the whole run), each node's clock reading when a push last moved it,
+/// and each near pair's when last visited this step.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Sweeps {
+    pub(crate) clock: u64,
+    pub(crate) moved_at: Vec<u64>,
+    pub(crate) visited_at: Vec<u64>,
 }

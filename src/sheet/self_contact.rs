@@ -251,10 +251,30 @@ impl Sheet {
             reach,
             sums: Sums::default(),
         };
-        for _ in 0..SWEEPS {
+        // (a pair neither of whose nodes has moved since its last visit
+        // would not move: the sweeps after the first skip it, which pushes
+        // the same and visits fewer)
+        let n = push.nodes.len();
+        let sweeps = &mut sc.sweeps;
+        if sweeps.moved_at.len() != n {
+            sweeps.moved_at = vec![0; n];
+        }
+        sweeps.visited_at.clear();
+        sweeps.visited_at.resize(sc.near.len(), 0);
+        for sweep in 0..SWEEPS {
             let mut moved = false;
-            for &[a, b] in &sc.near {
-                moved |= push.pair(a as usize, b as usize);
+            for (&[a, b], seen) in sc.near.iter().zip(&mut sweeps.visited_at) {
+                let (a, b) = (a as usize, b as usize);
+                let at = &mut sweeps.moved_at;
+                if sweep > 0 && at[a] < *seen && at[b] < *seen {
+                    continue;
+                }
+                sweeps.clock += 1;
+                *seen = sweeps.clock;
+                if push.pair(a, b) {
+                    moved = true;
+                    (at[a], at[b]) = (sweeps.clock, sweeps.clock);
+                }
             }
             if !moved {
                 break;
