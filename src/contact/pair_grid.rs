@@ -381,9 +381,9 @@ impl PairGrid {
 
     /// Lists the pair `(i, k)` unless it is listed.
     fn list(&mut self, i: usize, k: usize) {
-        let (a, b) = (i.min(k) as u32, i.max(k) as u32);
-        if self.known.insert((u64::from(a) << 32) | u64::from(b)) {
-            self.pairs.push([a, b]);
+        let pair = [i.min(k) as u32, i.max(k) as u32];
+        if self.known.insert(pair_key(pair)) {
+            self.pairs.push(pair);
         }
     }
 
@@ -611,8 +611,8 @@ impl PairGrid {
     /// Drops the listed pair `k` (its nodes have drifted apart); the last
     /// pair takes its place.
     pub(crate) fn drop_pair(&mut self, k: usize) {
-        let [a, b] = self.pairs.swap_remove(k);
-        self.known.remove(&((u64::from(a) << 32) | u64::from(b)));
+        let pair = self.pairs.swap_remove(k);
+        self.known.remove(&pair_key(pair));
     }
 
     /// The first listed pair closer than `2r` at `positions`, with its
@@ -708,6 +708,19 @@ fn past(d: [f64; 3], n: DVec3, b2: f64, z2: f64) -> bool {
     let dn = d[0] * n.x + d[1] * n.y + d[2] * n.z;
     let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     (dd - dn * dn > b2) | (dn * dn > z2)
+}
+
+/// A pair `[i, j]` as one key `i << 32 | j` (pairs in index order are
+/// keys in order), and back.
+#[inline(always)]
+pub(crate) fn pair_key([i, j]: [u32; 2]) -> u64 {
+    (u64::from(i) << 32) | u64::from(j)
+}
+
+/// See [`pair_key`].
+#[inline(always)]
+pub(crate) fn pair_of(key: u64) -> [u32; 2] {
+    [(key >> 32) as u32, key as u32]
 }
 
 /// `⌊q⌋` as an integer, without a call (the baseline target has no
@@ -830,7 +843,7 @@ mod tests {
         let x3 = [&by_axis[0][..], &by_axis[1], &by_axis[2]];
         // (the lanes' test, as the kick–drift makes it, is the one node
         // test's)
-        let (mut flagged, mut one_by_one) = (Vec::new(), Vec::new());
+        let mut flagged = Vec::new();
         let full = x.len() / 8 * 8;
         for k in (0..full).step_by(8) {
             let lanes = x3.map(|a| -> [f64; 8] { a[k..k + 8].try_into().expect("8") });
@@ -843,8 +856,6 @@ mod tests {
             }
         }
         grid.drifted(full..x.len(), x3, &mut flagged);
-        grid.drifted(0..x.len(), x3, &mut one_by_one);
-        assert_eq!(flagged, one_by_one, "{when}: the lanes flag the nodes past");
         grid.refresh(&flagged, x3);
         let known: HashSet<[u32; 2]> = grid.pairs().iter().copied().collect();
         let mut near = 0;

@@ -3,6 +3,7 @@
 //! stage that uses it is the sheet's (`sheet/self_contact.rs`).
 
 use super::PairGrid;
+use super::pair_grid::{pair_key, pair_of};
 use glam::{DQuat, DVec3};
 use std::ops::Range;
 
@@ -107,15 +108,10 @@ impl SelfContact {
         // fewer instructions on two layers than sorting the pairs)
         let keys = &mut self.near_keys;
         keys.clear();
-        keys.extend(
-            self.near
-                .iter()
-                .map(|&[a, b]| (u64::from(a) << 32) | u64::from(b)),
-        );
+        keys.extend(self.near.iter().map(|&p| pair_key(p)));
         keys.sort_unstable();
         self.near.clear();
-        self.near
-            .extend(keys.iter().map(|&k| [(k >> 32) as u32, k as u32]));
+        self.near.extend(keys.iter().map(|&k| pair_of(k)));
         self.pairs_near += self.near.len() as u64;
     }
 

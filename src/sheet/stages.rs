@@ -107,12 +107,13 @@ impl Sheet {
             };
             self.execution.runner.run(members, &phase);
         }
+        let workspaces = &self.execution.workspaces[..self.execution.plan.members];
+        for w in workspaces {
+            self.candidates.extend_from_slice(&w.candidates);
+        }
         if let Some(s) = self.self_contact.as_mut() {
             s.flagged.clear();
-        }
-        for w in &self.execution.workspaces[..self.execution.plan.members] {
-            self.candidates.extend_from_slice(&w.candidates);
-            if let Some(s) = self.self_contact.as_mut() {
+            for w in workspaces {
                 s.flagged.extend_from_slice(&w.drifted);
             }
         }

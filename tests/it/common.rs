@@ -61,6 +61,16 @@ pub fn history_rows(sim: &maille::simulation::Simulation) -> Vec<String> {
         .collect()
 }
 
+/// A world for an impact: no gravity, rapier steps of 1 µs, and rapier's
+/// speed cap lifted (a projectile at hundreds of m/s).
+pub fn impact_world() -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::ZERO;
+    world.integration_parameters.dt = 1e-6;
+    ChainMailPipeline::lift_speed_cap(&mut world.integration_parameters);
+    world
+}
+
 /// Every node's position, to the bit.
 pub fn position_bits(sheet: &Sheet) -> Vec<[u64; 3]> {
     sheet
@@ -87,10 +97,7 @@ pub struct Struck {
 }
 
 pub fn struck(speed: f64, z: f64, threshold: Option<f64>) -> Struck {
-    let mut world = PhysicsWorld::new();
-    world.gravity = Vector::ZERO;
-    world.integration_parameters.dt = 1e-6;
-    ChainMailPipeline::lift_speed_cap(&mut world.integration_parameters);
+    let mut world = impact_world();
     let network = SquareGrid {
         side: 0.015,
         ..SquareGrid::paper().nodes_per_side(21)

@@ -903,10 +903,7 @@ fn a_ray_meets_a_sheet_at_the_analytic_distance() {
 #[test]
 fn coupling_all_colliders_sees_an_uncoupled_ball() {
     let run = |by_name: bool, all: Option<InteractionGroups>, ball_groups: InteractionGroups| {
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::ZERO;
-        world.integration_parameters.dt = 1e-6;
-        ChainMailPipeline::lift_speed_cap(&mut world.integration_parameters);
+        let mut world = crate::common::impact_world();
         let grid = SquareGrid {
             side: 0.015,
             ..SquareGrid::paper().nodes_per_side(15)

@@ -119,11 +119,10 @@ fn two_layers_on_two_threads_are_the_same_bits_as_on_one() {
     assert!(w1.rehashed > 100, "only {} nodes hashed again", w1.rehashed);
     assert!(w1.pairs_near > 0, "the layers never came near");
     assert_eq!(w1, w2, "the broad and narrow phases' work differ");
-    let (p1, p2) = (
-        one.sheet().network().nodes().positions().to_vec(),
-        two.sheet().network().nodes().positions().to_vec(),
+    assert!(
+        crate::common::position_bits(one.sheet()) == crate::common::position_bits(two.sheet()),
+        "the positions differ between one and two threads"
     );
-    assert!(p1 == p2, "the positions differ between one and two threads");
 }
 
 /// A free 15² sheet (1 mm links, contact radius 0.5 mm) met by a heavy thin

@@ -170,10 +170,7 @@ fn a_sheet_thrown_onto_another_stays_apart_with_momentum_kept() {
 #[test]
 fn two_sheets_of_one_set_struck_at_600_m_s_do_not_pass_through_each_other() {
     let run = |contact: bool| {
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::ZERO;
-        world.integration_parameters.dt = 1e-6;
-        ChainMailPipeline::lift_speed_cap(&mut world.integration_parameters);
+        let mut world = crate::common::impact_world();
         let frame = world.insert_body(RigidBodyBuilder::fixed());
         let mut sheets = SheetSet::new();
         let mut handles = Vec::new();
