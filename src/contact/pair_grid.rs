@@ -186,11 +186,19 @@ pub(crate) struct PairGrid {
 impl PairGrid {
     /// The grid of `positions` with links `ends`, contact distance `reach`
     /// (`2r`, m) and skin `skin` (`s`, m): every unexempt pair closer than
-    /// `2r + s/2` is listed.
-    pub(crate) fn new(positions: &[DVec3], ends: &[[u32; 2]], reach: f64, skin: f64) -> Self {
+    /// `2r + extra + s/2` is listed (`extra`, m: zero for the nodes' own
+    /// contact, half the longest link covered where nodes also meet links,
+    /// [`crate::contact::LinkContact`]).
+    pub(crate) fn new(
+        positions: &[DVec3],
+        ends: &[[u32; 2]],
+        reach: f64,
+        skin: f64,
+        extra: f64,
+    ) -> Self {
         let n = positions.len();
         let (start, exempt) = exemptions(n, ends);
-        let listed = reach + 0.5 * skin;
+        let listed = reach + extra + 0.5 * skin;
         let normal = flat_normal(positions, FLAT * reach);
         // (in space the budgets are all `s/4`: every pair within `2r + s`
         // is listed, as in a plain Verlet list; in a plane a node may
@@ -905,7 +913,7 @@ mod tests {
                     *p += DVec3::new(next(), next(), next()) * 6.0 * reach;
                 }
             }
-            let mut grid = PairGrid::new(&x, &ends, reach, skin);
+            let mut grid = PairGrid::new(&x, &ends, reach, skin, 0.0);
             assert_eq!(matches!(grid.frame, Frame::Plane { .. }), !crumpled);
             let up = tilt * DVec3::Z;
             for round in 0..200 {
@@ -962,7 +970,7 @@ mod tests {
                 }
             }
         }
-        let mut grid = PairGrid::new(&x, &ends, reach, skin);
+        let mut grid = PairGrid::new(&x, &ends, reach, skin, 0.0);
         assert!(matches!(grid.frame, Frame::Plane { .. }));
         assert!(grid.pairs().is_empty(), "{} pairs", grid.pairs().len());
         for round in 0..160 {

@@ -3,6 +3,7 @@
 //! stage that uses it is the sheet's (`sheet/self_contact.rs`).
 
 use super::PairGrid;
+use super::link_contact::{LINK_CONTACT_BELOW, LinkContact};
 use super::pair_grid::{pair_key, pair_of};
 use glam::{DQuat, DVec3};
 use std::ops::Range;
@@ -14,6 +15,9 @@ pub(crate) const FREE: u32 = u32::MAX;
 #[derive(Clone, Debug)]
 pub(crate) struct SelfContact {
     pub(crate) grid: PairGrid,
+    /// Contact between nodes and links, where the radius needs it
+    /// ([`LinkContact`]: `r < L/(2√2)`, `L` the longest link).
+    pub(crate) links: Option<LinkContact>,
     /// The pairs within `1.25·2r` this step, in index order.
     pub(crate) near: Vec<[u32; 2]>,
     /// The nodes that may have drifted past a budget since the last
@@ -41,11 +45,31 @@ pub(crate) struct SelfContact {
 }
 
 impl SelfContact {
-    /// The contact of `positions`, linked by `ends`, at contact radius
-    /// `radius` (m): skin `r`, so every pair closer than `2.5r` is listed.
-    pub(crate) fn new(positions: &[DVec3], ends: &[[u32; 2]], radius: f64) -> Self {
+    /// The contact of `positions`, linked by `ends` of rest lengths `rest`
+    /// (m), at contact radius `radius` (m): skin `r`, so every pair closer
+    /// than `2.5r` is listed; with links too below `L/(2√2)`, covering
+    /// links up to twice the longest rest length.
+    pub(crate) fn new(positions: &[DVec3], ends: &[[u32; 2]], rest: &[f64], radius: f64) -> Self {
+        let longest = rest.iter().copied().fold(0.0, f64::max);
+        Self::covering(positions, ends, rest, radius, 2.0 * longest)
+    }
+
+    /// As [`Self::new`], the node–link contact (if on) covering links up to
+    /// `cover` long (m).
+    pub(crate) fn covering(
+        positions: &[DVec3],
+        ends: &[[u32; 2]],
+        rest: &[f64],
+        radius: f64,
+        cover: f64,
+    ) -> Self {
+        let longest = rest.iter().copied().fold(0.0, f64::max);
+        let links = (radius < LINK_CONTACT_BELOW * longest)
+            .then(|| LinkContact::new(positions.len(), ends, rest, cover));
+        let extra = links.as_ref().map_or(0.0, |l| 0.5 * l.cover());
         Self {
-            grid: PairGrid::new(positions, ends, 2.0 * radius, radius),
+            grid: PairGrid::new(positions, ends, 2.0 * radius, radius, extra),
+            links,
             near: Vec::new(),
             flagged: Vec::new(),
             held: vec![FREE; positions.len()],
@@ -139,4 +163,7 @@ pub(crate) struct Sweeps {
     pub(crate) clock: u64,
     pub(crate) moved_at: Vec<u64>,
     pub(crate) visited_at: Vec<u64>,
+    /// Each near (node, link) pair's clock reading when last visited
+    /// this step.
+    pub(crate) visited_links: Vec<u64>,
 }

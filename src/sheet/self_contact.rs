@@ -41,7 +41,7 @@
 use super::Sheet;
 use super::rest::Rest;
 use super::state::{ExternalTerms, Supports};
-use crate::contact::{ContactBody, FREE, PairGrid, SelfContact};
+use crate::contact::{ContactBody, FREE, PairGrid, SelfContact, inner_distance2};
 use crate::error::{MailleError, Result};
 use crate::network::{Nodes, Vec3s};
 use glam::{DMat3, DQuat, DVec3};
@@ -97,6 +97,11 @@ pub struct SelfContactWork {
     /// Of those, the pairs within `1.25·2r` that the stage pushed or
     /// checked, over all steps.
     pub pairs_near: u64,
+    /// (node, link) pairs within `1.25·2r` that the stage pushed or
+    /// checked, over all steps: zero unless the radius is below
+    /// `L/(2√2)`, `L` the longest link (the rings leave gaps there, and
+    /// links take part in contact).
+    pub link_pairs_near: u64,
 }
 
 impl Sheet {
@@ -107,6 +112,7 @@ impl Sheet {
             pairs_listed: s.grid.pairs().len(),
             pairs_tested: s.pairs_tested,
             pairs_near: s.pairs_near,
+            link_pairs_near: s.links.as_ref().map_or(0, |l| l.pairs_near),
         })
     }
 
@@ -163,8 +169,13 @@ impl Sheet {
     pub(super) fn rehash_self_contact(&mut self) {
         if let Some(radius) = self.contact_radius() {
             let positions = self.state.network.nodes.position.to_vec();
-            let ends = self.state.network.links.ends();
-            self.self_contact = Some(SelfContact::new(&positions, ends, radius));
+            let links = &self.state.network.links;
+            self.self_contact = Some(SelfContact::new(
+                &positions,
+                links.ends(),
+                &links.rest_length,
+                radius,
+            ));
         }
     }
 
@@ -186,7 +197,8 @@ impl Sheet {
             return Ok(());
         }
         let positions = self.state.network.nodes.position.to_vec();
-        let contact = SelfContact::new(&positions, self.state.network.links.ends(), radius);
+        let links = &self.state.network.links;
+        let contact = SelfContact::new(&positions, links.ends(), &links.rest_length, radius);
         if let Some((a, b, d)) = contact.grid.first_overlap(&positions) {
             return Err(MailleError::InvalidParameter {
                 name: "sheet.contact_radius".into(),
@@ -201,14 +213,84 @@ impl Sheet {
                           radius)",
             });
         }
+        let on_link = contact
+            .links
+            .as_ref()
+            .and_then(|l| l.first_overlap(&contact.grid, &positions, 2.0 * radius));
+        if let Some((c, l, d)) = on_link {
+            let [a, b] = self.state.network.links.ends()[l as usize];
+            return Err(MailleError::InvalidParameter {
+                name: "sheet.contact_radius".into(),
+                value: format!(
+                    "node {c} starts {:.4} mm from link {l} (nodes {a} and {b}), less than twice \
+                     the contact radius ({:.4} mm)",
+                    d * 1e3,
+                    2e3 * radius
+                ),
+                allowed: "nodes at least twice the contact radius from every link whose ends \
+                          are neither linked to them nor to a common node (below 0.354 of the \
+                          longest link the links take part in contact too: layers farther \
+                          apart, or a smaller radius)",
+            });
+        }
         self.self_contact = Some(contact);
         Ok(())
+    }
+
+    /// Builds the self contact again, covering links twice as long as the
+    /// longest now, once an intact link has stretched past `0.866` of the
+    /// longest its node–link broad phase covers (read from the links'
+    /// strains of the last link pass, a step's motion before the cover;
+    /// see `contact/link_contact.rs`). Only with node–link contact on.
+    fn cover_long_links(&mut self) {
+        let Some(sc) = self.self_contact.as_ref() else {
+            return;
+        };
+        let Some(lc) = sc.links.as_ref() else {
+            return;
+        };
+        let limit = self.material.law.strain(lc.stretch_limit_sq());
+        let links = &self.state.network.links;
+        let mut most = [f64::MIN; 8];
+        let (strain, intact) = (links.strain.as_chunks::<8>(), links.intact.as_chunks::<8>());
+        for (e, ok) in strain.0.iter().zip(intact.0) {
+            for l in 0..8 {
+                most[l] = if ok[l] { most[l].max(e[l]) } else { most[l] };
+            }
+        }
+        let tail = strain.1.iter().zip(intact.1).filter(|(_, ok)| **ok);
+        let most = tail.fold(most.into_iter().fold(f64::MIN, f64::max), |m, (e, _)| {
+            m.max(*e)
+        });
+        if most <= limit {
+            return;
+        }
+        let p = &self.state.network.nodes.position;
+        let longest = links
+            .ends()
+            .iter()
+            .zip(&links.intact)
+            .filter(|(_, ok)| **ok)
+            .map(|(&[a, b], _)| (p.get(b as usize) - p.get(a as usize)).length())
+            .fold(0.0, f64::max);
+        let positions = p.to_vec();
+        let (radius, tested, near) = (sc.radius(), sc.pairs_tested, sc.pairs_near);
+        let link_near = lc.pairs_near;
+        let ends = links.ends();
+        let mut fresh =
+            SelfContact::covering(&positions, ends, &links.rest_length, radius, 2.0 * longest);
+        (fresh.pairs_tested, fresh.pairs_near) = (tested, near);
+        if let Some(l) = fresh.links.as_mut() {
+            l.pairs_near = link_near;
+        }
+        self.self_contact = Some(fresh);
     }
 
     /// The self-contact stage (module docs), after the bodies' projection:
     /// `bodies` are the step's bodies, which take the reaction of the
     /// nodes they hold.
     pub(crate) fn project_self_contact(&mut self, bodies: &mut [ContactBody], dt: f64) {
+        self.cover_long_links();
         let Some(sc) = self.self_contact.as_mut() else {
             return;
         };
@@ -223,15 +305,20 @@ impl Sheet {
         sc.flagged
             .extend(moved.filter(|c| !c.fixed).map(|c| c.node));
         let x = self.state.network.nodes.position.components();
-        sc.narrow_phase(awake, x);
+        sc.narrow_phase(awake.clone(), x);
         let reach = sc.grid.reach();
+        if let Some(links) = sc.links.as_mut() {
+            let intact = &self.state.network.links.intact;
+            links.narrow_phase(&sc.grid, awake, x, intact, reach);
+        }
         let totals = &mut self.state.totals;
-        if sc.near.is_empty() {
+        if sc.near.is_empty() && sc.links.as_ref().is_none_or(|l| l.near.is_empty()) {
             return;
         }
         for (c, &body) in self.contact.hits().iter().zip(self.contact.hit_bodies()) {
             sc.hold(self.candidates[*c as usize].node, body);
         }
+        let link_near: &[[u32; 2]] = sc.links.as_ref().map_or(&[], |l| &l.near);
         sc.body_poses.clear();
         sc.body_poses.extend(bodies.iter().map(|b| {
             let (r, t, _) = b.predicted_pose(b.linvel, b.angvel, dt);
@@ -261,6 +348,9 @@ impl Sheet {
         }
         sweeps.visited_at.clear();
         sweeps.visited_at.resize(sc.near.len(), 0);
+        sweeps.visited_links.clear();
+        sweeps.visited_links.resize(link_near.len(), 0);
+        let link_ends = |l: u32| sc.links.as_ref().map_or([0, 0], |c| c.ends(l as usize));
         for sweep in 0..SWEEPS {
             let mut moved = false;
             for (&[a, b], seen) in sc.near.iter().zip(&mut sweeps.visited_at) {
@@ -276,15 +366,36 @@ impl Sheet {
                     (at[a], at[b]) = (sweeps.clock, sweeps.clock);
                 }
             }
+            for (&[c, l], seen) in link_near.iter().zip(&mut sweeps.visited_links) {
+                let [a, b] = link_ends(l);
+                let trio = [c as usize, a as usize, b as usize];
+                let at = &mut sweeps.moved_at;
+                if sweep > 0 && trio.iter().all(|&i| at[i] < *seen) {
+                    continue;
+                }
+                sweeps.clock += 1;
+                *seen = sweeps.clock;
+                if push.link(trio) {
+                    moved = true;
+                    for i in trio {
+                        at[i] = sweeps.clock;
+                    }
+                }
+            }
             if !moved {
                 break;
             }
         }
         let p = &push.nodes.position;
+        let on_links = link_near.iter().filter_map(|&[c, l]| {
+            let [a, b] = link_ends(l).map(|i| p.get(i as usize));
+            inner_distance2(p.get(c as usize), a, b).map(f64::sqrt)
+        });
         let closest = sc
             .near
             .iter()
             .map(|&[a, b]| (p.get(b as usize) - p.get(a as usize)).length())
+            .chain(on_links)
             .fold(f64::INFINITY, f64::min);
         totals.lower_contact_gap(closest - reach);
         let sums = push.sums;
@@ -421,6 +532,146 @@ impl Push<'_> {
         for (i, other, j) in [(a, b, -j_b), (b, a, j_b)] {
             if self.weight(i, other) == 0.0 {
                 self.react(i, j);
+            }
+        }
+        true
+    }
+
+    /// The inverse masses node `c` and the ends `a`, `b` of a link move
+    /// with in a node–link push: as [`Self::weight`], the link held when
+    /// both its ends are.
+    fn link_weights(&self, [c, a, b]: [usize; 3]) -> [f64; 3] {
+        let link_held = self.held[a] != FREE && self.held[b] != FREE;
+        let w = |i: usize, other_held: bool| {
+            if self.held[i] == FREE || other_held {
+                self.nodes.inv_mass[i]
+            } else {
+                0.0
+            }
+        };
+        let c_held = self.held[c] != FREE;
+        [w(c, link_held), w(a, c_held), w(b, c_held)]
+    }
+
+    /// Pushes node `c` off the link `a–b` to `2r` from its closest point
+    /// `q = (1 − t)·x_a + t·x_b` if it is closer there (`0 < t < 1`);
+    /// whether it moved. The node pair's push ([`Self::pair`]) for the
+    /// separation `D = x_c − q = Σ g_k·x_k`, `g = (1, −(1 − t), −t)` at
+    /// `t` held fixed: each node moves by `g_k·w_k/W` of the change of `D`,
+    /// `W = Σ g_k²·w_k` (the inverse mass of the pair's separation), so the
+    /// impulses `g_k·Λ` sum to zero and their moment about the start
+    /// positions, `D⁰ × Λ`, vanishes along `n⁰ = D⁰/|D⁰|`: momentum and
+    /// angular momentum are kept as in a node pair.
+    fn link(&mut self, trio: [usize; 3]) -> bool {
+        let [c, a, b] = trio;
+        let reach = self.reach;
+        let p = &self.nodes.position;
+        let (xc, xa, xb) = (p.get(c), p.get(a), p.get(b));
+        let e = xb - xa;
+        let t = (xc - xa).dot(e) / e.length_squared();
+        if !(t > 0.0 && t < 1.0) {
+            return false;
+        }
+        let g = [1.0, t - 1.0, -t];
+        let sep = xc - xa - t * e;
+        let d = sep.length();
+        if d >= reach * (1.0 - 1e-9) {
+            return false;
+        }
+        let w = self.link_weights(trio);
+        let total: f64 = (0..3).map(|k| g[k] * g[k] * w[k]).sum();
+        if total == 0.0 {
+            return false;
+        }
+        // (a free node the push would take into a body is held by it for
+        // this pair, as in a node pair)
+        let away = sep / d.max(f64::MIN_POSITIVE);
+        let gap = reach - d;
+        let mut held = [false; 3];
+        for k in 0..3 {
+            let i = trio[k];
+            let to = p.get(i) + gap * g[k] * w[k] / total * away;
+            if self.held[i] == FREE
+                && let Some(body) = self.body_at(to)
+            {
+                held[k] = true;
+                self.held[i] = body;
+            }
+        }
+        let moved = self.push_link(trio, g, d);
+        for (&i, h) in trio.iter().zip(held) {
+            if h {
+                self.held[i] = FREE;
+            }
+        }
+        moved
+    }
+
+    /// [`Self::link`]'s push of `trio` with coefficients `g` (the
+    /// separation `d` long), the holds set.
+    fn push_link(&mut self, trio: [usize; 3], g: [f64; 3], d: f64) -> bool {
+        let (reach, dt) = (self.reach, self.dt);
+        let w = self.link_weights(trio);
+        let total: f64 = (0..3).map(|k| g[k] * g[k] * w[k]).sum();
+        if total == 0.0 {
+            return false;
+        }
+        let (p, v) = (&self.nodes.position, &self.nodes.velocity);
+        let sum = |f: &dyn Fn(usize) -> DVec3| (0..3).map(|k| g[k] * f(trio[k])).sum::<DVec3>();
+        let sep = sum(&|i| p.get(i));
+        let start = sum(&|i| p.get(i) - dt * v.get(i));
+        let d0 = start.length();
+        let (c, n0) = if d0 > 0.0 {
+            let n0 = start / d0;
+            let along = sep.dot(n0);
+            let target = d0.min(reach);
+            let disc = along * along - d * d + target * target;
+            (if disc > 0.0 { disc.sqrt() - along } else { 0.0 }, n0)
+        } else {
+            (0.0, DVec3::Z)
+        };
+        let c = c.max(0.0);
+        let pushed = sep + c * n0;
+        let dp = pushed.length();
+        let chord = if dp > 0.0 { pushed / dp } else { n0 };
+        let heal = (reach - dp.max(d0)).max(0.0);
+        if c <= 1e-9 * reach && heal <= 1e-9 * reach {
+            return false;
+        }
+        for k in 0..3 {
+            let share = g[k] * w[k] / total;
+            if share != 0.0 {
+                self.move_node(trio[k], c * share * n0, heal * share * chord);
+            }
+        }
+        // The shift turned the trio's angular momentum by
+        // `(s/W)·chord × Σ g_k·v_k` (the movable nodes'); the impulses
+        // `g_k·J`, `J = −s/(W·(d + s))·v_rel⊥`, turn it back (a held end's
+        // share taken by its body or support).
+        let v = &self.nodes.velocity;
+        let rel: DVec3 = (0..3)
+            .filter(|&k| w[k] > 0.0)
+            .map(|k| g[k] * v.get(trio[k]))
+            .sum();
+        let turn = if heal > 0.0 {
+            -heal / (total * (dp + heal)) * (rel - rel.dot(chord) * chord)
+        } else {
+            DVec3::ZERO
+        };
+        let push = c / (total * dt) * n0;
+        for k in 0..3 {
+            let i = trio[k];
+            if w[k] > 0.0 {
+                if heal > 0.0 {
+                    self.kick_node(i, w[k] * g[k] * turn);
+                }
+            } else {
+                // (the immovable node's share of both: its holder takes it)
+                self.react(i, g[k] * push);
+                if heal > 0.0 {
+                    let at = self.nodes.position.get(i);
+                    self.react_at(i, g[k] * turn, at);
+                }
             }
         }
         true

@@ -16,6 +16,7 @@ mod hardening;
 mod implicit;
 mod large_step;
 mod layers;
+mod link_contact;
 mod link_law;
 mod momentum;
 mod parallel;

@@ -475,7 +475,7 @@ mod tests {
             DVec3::X * 2.0 * l,
             DVec3::new(0.3e-3, 0.0, 1.02e-3),
         ];
-        let grid = PairGrid::new(&positions, &[[0, 1], [1, 2]], l, 0.5 * l);
+        let grid = PairGrid::new(&positions, &[[0, 1], [1, 2]], l, 0.5 * l, 0.0);
         let start = Start {
             x0: positions.to_vec(),
             v0: vec![DVec3::ZERO; 4],

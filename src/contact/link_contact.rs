@@ -1,0 +1,209 @@
+//! Contact between a node and a link (point–segment): where the nodes'
+//! rings leave gaps that another node could pass between two linked
+//! nodes, or through a cell.
+//!
+//! Two nodes `2r` apart cover a link of length `L` only while `L < 4r`
+//! (a node crossing it at its middle is `L/2` from both ends), and the
+//! middle of a square cell only while `L < 2√2·r` (its corners are
+//! `L/√2` away). Below that radius, `r < L/(2√2) ≈ 0.354·L`, each intact
+//! link is also a segment of contact radius `r` (the ring's wire along
+//! it, a capsule): a node `c` the topology does not exempt from both its
+//! ends is kept `2r` from the link's closest point
+//!
+//! ```text
+//! q = (1 − t)·x_a + t·x_b,   t = (x_c − x_a)·(x_b − x_a)/|x_b − x_a|²  in (0, 1)
+//! ```
+//!
+//! (at `t = 0` or `1` the closest point is an end, which the nodes' own
+//! contact keeps). At the default radius `r = L/2` it is off: the rings
+//! already cover the links and cells, and the bits are the nodes' own
+//! contact's.
+//!
+//! **Broad phase.** A node within `ρ` of a link is within `ρ + ℓ/2` of
+//! its nearer end (`ℓ` the link's length: every point of a segment is
+//! within `ℓ/2` of an end), so the node grid ([`PairGrid`]) lists its
+//! pairs out to `ℓ_c/2` farther (`ℓ_c`, the *cover*: twice the longest
+//! link at the start), and each (node, link) is found from the listed
+//! pair of the node and the link's nearer end, once. A link longer than
+//! `0.866·ℓ_c` (the check reads the links' strains: [`Self::stretch_limit_sq`])
+//! has the grid built again with a cover twice its length, before a
+//! step's motion could take it past `ℓ_c`.
+//!
+//! Exempt: a node and a link one of whose ends is exempt from it (linked,
+//! or linked to a common node), so a node never meets its own links or
+//! its neighbours'.
+
+use super::PairGrid;
+use super::pair_grid::{pair_key, pair_of};
+use glam::DVec3;
+use std::ops::Range;
+
+/// The radius below which links take part, a fraction of the longest
+/// link: `1/(2√2)`, where the rings stop covering a square cell's middle.
+pub(crate) const LINK_CONTACT_BELOW: f64 = 0.353_553_390_593_273_8;
+
+/// The node–link part of a sheet's self contact (module docs).
+#[derive(Clone, Debug)]
+pub(crate) struct LinkContact {
+    /// Each link's end nodes.
+    ends: Vec<[u32; 2]>,
+    /// Each node's links (compressed rows): node `i`'s are
+    /// `links[start[i]..start[i + 1]]`.
+    start: Vec<u32>,
+    links: Vec<u32>,
+    /// The cover `ℓ_c`, m: the longest link the grid's listing covers.
+    cover: f64,
+    /// The longest rest length, m.
+    longest_rest: f64,
+    /// The (node, link) pairs within `1.25·2r` this step, in index order.
+    pub(crate) near: Vec<[u32; 2]>,
+    keys: Vec<u64>,
+    /// (node, link) pairs the narrow phase found within `1.25·2r`, since
+    /// the start.
+    pub(crate) pairs_near: u64,
+}
+
+impl LinkContact {
+    /// The node–link contact of `n` nodes linked by `ends` with rest
+    /// lengths `rest` (m), covering links up to `cover` long (m).
+    pub(crate) fn new(n: usize, ends: &[[u32; 2]], rest: &[f64], cover: f64) -> Self {
+        let mut start = vec![0u32; n + 1];
+        for &[a, b] in ends {
+            start[a as usize + 1] += 1;
+            start[b as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut links = vec![0u32; start[n] as usize];
+        for (l, &[a, b]) in ends.iter().enumerate() {
+            for e in [a, b] {
+                links[fill[e as usize] as usize] = l as u32;
+                fill[e as usize] += 1;
+            }
+        }
+        Self {
+            ends: ends.to_vec(),
+            start,
+            links,
+            cover,
+            longest_rest: rest.iter().copied().fold(0.0, f64::max),
+            near: Vec::new(),
+            keys: Vec::new(),
+            pairs_near: 0,
+        }
+    }
+
+    /// The cover `ℓ_c` (m): half of it is the node grid's extra listing
+    /// distance.
+    pub(crate) fn cover(&self) -> f64 {
+        self.cover
+    }
+
+    /// The squared stretch `λ² = ℓ²/L0²` past which a link of the longest
+    /// rest length would be longer than `0.866·ℓ_c`: where the grid must
+    /// be built again (a shorter link is further from it).
+    pub(crate) fn stretch_limit_sq(&self) -> f64 {
+        0.75 * (self.cover / self.longest_rest).powi(2)
+    }
+
+    /// Link `l`'s end nodes.
+    pub(crate) fn ends(&self, l: usize) -> [u32; 2] {
+        self.ends[l]
+    }
+
+    /// The near (node, link) pairs at `x` (by component): those of the
+    /// listed pairs of `grid` with an awake node whose node is within
+    /// `1.25·2r` of an intact link's inner points (`intact`), in index
+    /// order (module docs). `reach` is `2r`, m.
+    pub(crate) fn narrow_phase(
+        &mut self,
+        grid: &PairGrid,
+        awake: Range<usize>,
+        x: [&[f64]; 3],
+        intact: &[bool],
+        reach: f64,
+    ) {
+        let near2 = (1.25 * reach).powi(2);
+        let filter = 1.25 * reach + 0.5 * self.cover;
+        let at = |i: usize| DVec3::new(x[0][i], x[1][i], x[2][i]);
+        self.keys.clear();
+        let (lo, len) = (awake.start, awake.len());
+        for &[a, b] in grid.pairs() {
+            let (a, b) = (a as usize, b as usize);
+            let in_play = (a.wrapping_sub(lo) < len) | (b.wrapping_sub(lo) < len);
+            if !in_play || (at(b) - at(a)).length_squared() >= filter * filter {
+                continue;
+            }
+            for (c, end) in [(a, b), (b, a)] {
+                let (xc, xe) = (at(c), at(end));
+                let de2 = (xc - xe).length_squared();
+                let row = self.start[end] as usize..self.start[end + 1] as usize;
+                for &l in &self.links[row] {
+                    let [p, q] = self.ends[l as usize];
+                    let other = if p as usize == end { q } else { p } as usize;
+                    if !intact[l as usize] || other == c || grid.exempt(c, other) {
+                        continue;
+                    }
+                    // (from the nearer end only, the lower index on a tie:
+                    // each pair once)
+                    let xo = at(other);
+                    let do2 = (xc - xo).length_squared();
+                    if do2 < de2 || (do2 == de2 && other < end) {
+                        continue;
+                    }
+                    if inner_distance2(xc, xe, xo).is_some_and(|d2| d2 < near2) {
+                        self.keys.push(pair_key([c as u32, l]));
+                    }
+                }
+            }
+        }
+        self.keys.sort_unstable();
+        self.near.clear();
+        self.near.extend(self.keys.iter().map(|&k| pair_of(k)));
+        self.pairs_near += self.near.len() as u64;
+    }
+
+    /// The first (node, link) pair closer than `reach` (m) at `positions`
+    /// whose closest point is inside the link, with its distance (m), in
+    /// index order: an overlap at the start.
+    pub(crate) fn first_overlap(
+        &self,
+        grid: &PairGrid,
+        positions: &[DVec3],
+        reach: f64,
+    ) -> Option<(u32, u32, f64)> {
+        let mut found: Option<(u32, u32, f64)> = None;
+        for &[a, b] in grid.pairs() {
+            for (c, end) in [(a as usize, b as usize), (b as usize, a as usize)] {
+                let row = self.start[end] as usize..self.start[end + 1] as usize;
+                for &l in &self.links[row] {
+                    let [p, q] = self.ends[l as usize];
+                    let other = if p as usize == end { q } else { p } as usize;
+                    if other == c || grid.exempt(c, other) {
+                        continue;
+                    }
+                    let d2 = inner_distance2(positions[c], positions[end], positions[other]);
+                    if let Some(d2) = d2.filter(|&d2| d2 < reach * reach)
+                        && found.is_none_or(|(fc, fl, _)| (c as u32, l) < (fc, fl))
+                    {
+                        found = Some((c as u32, l, d2.sqrt()));
+                    }
+                }
+            }
+        }
+        found
+    }
+}
+
+/// The square of the distance (m²) from `c` to the segment `a–b` where
+/// its closest point is inside it (`0 < t < 1`); `None` where it is an
+/// end (or the segment has no length).
+#[inline]
+pub(crate) fn inner_distance2(c: DVec3, a: DVec3, b: DVec3) -> Option<f64> {
+    let e = b - a;
+    let ee = e.length_squared();
+    let t = (c - a).dot(e) / ee;
+    (t > 0.0 && t < 1.0).then(|| (c - a - t * e).length_squared())
+}

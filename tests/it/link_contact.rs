@@ -1,0 +1,141 @@
+//! Contact between a node and a link: below a contact radius of
+//! `L/(2√2)` the rings leave gaps, and a node is kept `2r` from every link
+//! it is not a neighbour of. A node striking a link is caught as a
+//! perfectly inelastic two-body capture (closed form), with momentum and
+//! angular momentum kept and the loss in the ledger's contact column; a
+//! layer offset by half a cell over another does not pass through its
+//! cells.
+
+use crate::common::{AREA, NODE_MASS, SPACING};
+use maille::contact::ContactBody;
+use maille::glam::DVec3;
+use maille::integrators::{CentralDifference, Integrator};
+use maille::material::{Material, ModelSwitches};
+use maille::network::{Links, Network, Nodes};
+use maille::sheet::Sheet;
+
+/// A free link along x from the origin, `SPACING` long, and a free node
+/// `h` above the point `t` along it, falling onto it at `speed` (m/s);
+/// contact radius `radius` (m).
+fn node_onto_link(t: f64, h: f64, speed: f64, radius: f64) -> Sheet {
+    let mut nodes = Nodes::default();
+    nodes.push(DVec3::ZERO, NODE_MASS, 300.0);
+    nodes.push(DVec3::new(SPACING, 0.0, 0.0), NODE_MASS, 300.0);
+    nodes.push(DVec3::new(t * SPACING, 0.0, h), NODE_MASS, 300.0);
+    nodes.velocities_mut().set(2, DVec3::new(0.0, 0.0, -speed));
+    let mut links = Links::default();
+    links.push(0, 1, AREA);
+    let network = Network::new(nodes, links).unwrap();
+    Sheet::new(network, Material::default(), ModelSwitches::default())
+        .unwrap()
+        .with_contact_radius(radius)
+        .unwrap()
+}
+
+fn angular_momentum(sheet: &Sheet) -> DVec3 {
+    let n = sheet.network().nodes();
+    (0..n.len())
+        .map(|i| NODE_MASS * n.position(i).cross(n.velocities().get(i)))
+        .sum()
+}
+
+/// The node's height over the link's line at its place along it.
+fn height_over_link(sheet: &Sheet) -> f64 {
+    let n = sheet.network().nodes();
+    let (a, b, c) = (n.position(0), n.position(1), n.position(2));
+    let e = (b - a).normalize();
+    let q = a + (c - a).dot(e) * e;
+    (c - q).z.signum() * (c - q).length()
+}
+
+#[test]
+fn a_node_caught_by_a_link_s_middle_moves_on_with_it_at_a_third_of_its_speed() {
+    // r = 0.2 L: two rings 2r apart leave the link's middle open (its ends
+    // are L/2 = 2.5 r from a node crossing there), so only the link can
+    // catch the node.
+    let (r, v) = (0.2 * SPACING, 100.0);
+    let mut sheet = node_onto_link(0.5, 1.2 * SPACING, v, r);
+    let dt = 1e-8;
+    let mut none: [ContactBody; 0] = [];
+    let kinetic0 = 0.5 * NODE_MASS * v * v;
+    let mut lowest = f64::INFINITY;
+    for _ in 0..2000 {
+        CentralDifference::default()
+            .step(&mut sheet, &mut none, dt)
+            .unwrap();
+        lowest = lowest.min(height_over_link(&sheet));
+    }
+    assert!(
+        lowest > 2.0 * r * (1.0 - 1e-9),
+        "the node came {lowest:e} m from the link, 2r = {:e} m",
+        2.0 * r
+    );
+    // Inelastic capture at the middle: the link's point there weighs 2m
+    // (W = w + w/4 + w/4), so the three move on at v/3.
+    let vel = sheet.network().nodes().velocities();
+    for i in 0..3 {
+        let u = vel.get(i);
+        assert!((u.z + v / 3.0).abs() < 1e-9 * v, "node {i}: {u:?}");
+        assert!(u.x.abs() + u.y.abs() < 1e-9 * v, "node {i}: {u:?}");
+    }
+    let p = sheet.momentum();
+    assert!((p.z + NODE_MASS * v).abs() < 1e-12 * NODE_MASS * v, "{p:?}");
+    // It lost 2/3 of its kinetic energy, to the contact column.
+    let ledger = sheet.ledger(0.0, kinetic0);
+    let lost = ledger.contact_dissipation;
+    assert!(
+        (lost - 2.0 / 3.0 * kinetic0).abs() < 1e-6 * kinetic0,
+        "lost {lost:e} J of {kinetic0:e} J"
+    );
+    assert!(ledger.balance_error().abs() < 1e-9, "{ledger:?}");
+    let work = sheet.self_contact_work().unwrap();
+    assert!(work.link_pairs_near > 0, "{work:?}");
+}
+
+#[test]
+fn a_node_striking_a_link_off_its_middle_keeps_momentum_and_angular_momentum() {
+    let (r, v) = (0.2 * SPACING, 100.0);
+    let mut sheet = node_onto_link(0.25, 1.2 * SPACING, v, r);
+    let dt = 1e-8;
+    let mut none: [ContactBody; 0] = [];
+    let (p0, l0) = (sheet.momentum(), angular_momentum(&sheet));
+    let mut lowest = f64::INFINITY;
+    for _ in 0..2000 {
+        CentralDifference::default()
+            .step(&mut sheet, &mut none, dt)
+            .unwrap();
+        let (p, l) = (sheet.momentum(), angular_momentum(&sheet));
+        assert!((p - p0).length() < 1e-12 * p0.length(), "{p:?} {p0:?}");
+        // (about the origin: the node's lever arm is ~0.2 mm)
+        let scale = NODE_MASS * v * SPACING;
+        assert!((l - l0).length() < 1e-10 * scale, "{l:?} {l0:?}");
+        lowest = lowest.min(height_over_link(&sheet));
+    }
+    assert!(lowest > 2.0 * r * (1.0 - 1e-9), "{lowest:e}");
+    // The link turned: its near end (t = 0.25 from it) took 3/4 of the
+    // blow, its far end 1/4.
+    let vel = sheet.network().nodes().velocities();
+    assert!(
+        vel.get(0).z < vel.get(1).z,
+        "{:?} {:?}",
+        vel.get(0),
+        vel.get(1)
+    );
+}
+
+#[test]
+fn at_the_default_radius_links_take_no_part() {
+    // r = L/2: the rings cover links and cells; r = 0.36 L still covers a
+    // cell's middle (0.707 L from its corners < 2r).
+    for (r, on) in [(0.5, false), (0.36, false), (0.35, true), (0.2, true)] {
+        let mut sheet = node_onto_link(0.5, 1.2 * SPACING, 100.0, r * SPACING);
+        let mut none: [ContactBody; 0] = [];
+        for _ in 0..2000 {
+            CentralDifference::default()
+                .step(&mut sheet, &mut none, 1e-8)
+                .unwrap();
+        }
+        let work = sheet.self_contact_work().unwrap();
+        assert_eq!(work.link_pairs_near > 0, on, "r = {r} L: {work:?}");
+    }
+}
