@@ -139,3 +139,62 @@ fn at_the_default_radius_links_take_no_part() {
         assert_eq!(work.link_pairs_near > 0, on, "r = {r} L: {work:?}");
     }
 }
+
+/// A 21² sheet on its edges (cells 0.75 mm) and a free 11² patch 1 mm
+/// behind it, shifted half a cell along both axes so that each of its
+/// cells lies over one of the sheet's nodes; rings of radius 0.25 mm
+/// (`0.33·L`: two rings 2r apart leave a cell's middle open, 0.53 mm from
+/// its corners); the sphere at 300 m/s.
+const OFFSET_PATCH: &str = r#"
+name = "offset-patch"
+[[sheets]]
+grid = { nodes_per_side = 21, side = 0.015, contact_radius = 0.25e-3 }
+[[sheets]]
+grid = { nodes_per_side = 11, side = 0.0075, contact_radius = 0.25e-3 }
+centre = [0.375e-3, 0.375e-3, 1e-3]
+supports = []
+[[projectiles]]
+speed = 300.0
+[end]
+t_end = 30e-6
+stop_on_perforation = false
+"#;
+
+/// Nodes of the sheet beyond (larger z than) the middle of the patch's
+/// cell over them: the sheet's node `(i + 6, j + 6)` lies under the
+/// cell whose first corner is the patch's node `(i, j)`.
+fn through_the_cells(sim: &maille::simulation::Simulation) -> usize {
+    let p = sim.sheet().network().nodes().positions();
+    let back = |i: usize, j: usize| p.get(441 + i + 11 * j);
+    let mut count = 0;
+    for j in 0..10 {
+        for i in 0..10 {
+            let middle = 0.25 * (back(i, j) + back(i + 1, j) + back(i, j + 1) + back(i + 1, j + 1));
+            count += usize::from(p.get((i + 6) + 21 * (j + 6)).z > middle.z);
+        }
+    }
+    count
+}
+
+#[test]
+fn a_sheet_does_not_pass_through_the_cells_of_a_patch_offset_over_it() {
+    let scenario = maille::scenario::parse(OFFSET_PATCH, "offset-patch.toml".as_ref()).unwrap();
+    let mut sim = maille::simulation::Simulation::new(&scenario).unwrap();
+    let p0 = sim.sheet().momentum() + sim.projectile_momentum();
+    let (mut worst_p, mut worst_through) = (0.0f64, 0);
+    while sim.outcome().is_none() && sim.sheet().time() < 30e-6 {
+        sim.step().unwrap();
+        let p = sim.sheet().momentum() + sim.projectile_momentum();
+        let support = sim.sheet().totals().support_impulse;
+        worst_p = worst_p.max((p - p0 - support).length() / p0.length());
+        worst_through = worst_through.max(through_the_cells(&sim));
+    }
+    assert!(worst_p < 1e-9, "momentum off by {worst_p:e}");
+    assert_eq!(worst_through, 0, "sheet nodes went through the patch's cells");
+    let summary = sim.summary();
+    let gap = summary.min_gap_m.expect("the sheets came near");
+    assert!(gap > -1e-6, "closest gap {gap:e} m");
+    assert!(summary.energy_balance_error < 3e-3, "{summary:?}");
+    let work = sim.sheet().self_contact_work().unwrap();
+    assert!(work.link_pairs_near > 1000, "{work:?}");
+}
