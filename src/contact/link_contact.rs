@@ -113,6 +113,11 @@ impl LinkContact {
         self.ends[l]
     }
 
+    /// How many links.
+    pub(crate) fn len(&self) -> usize {
+        self.ends.len()
+    }
+
     /// The near (node, link) pairs at `x` (by component): those of the
     /// listed pairs of `grid` with an awake node whose node is within
     /// `1.25·2r` of an intact link's inner points (`intact`), in index

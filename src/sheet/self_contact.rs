@@ -41,7 +41,7 @@
 use super::Sheet;
 use super::rest::Rest;
 use super::state::{ExternalTerms, Supports};
-use crate::contact::{ContactBody, FREE, PairGrid, SelfContact, inner_distance2};
+use crate::contact::{ContactBody, FREE, LinkContact, PairGrid, SelfContact, inner_distance2};
 use crate::error::{MailleError, Result};
 use crate::network::{Nodes, Vec3s};
 use glam::{DMat3, DQuat, DVec3};
@@ -121,6 +121,13 @@ impl Sheet {
     #[cfg_attr(not(feature = "large-step"), allow(dead_code))]
     pub(crate) fn self_contact_grid(&self) -> Option<&PairGrid> {
         self.self_contact.as_ref().map(|s| &s.grid)
+    }
+
+    /// The self contact's links, where they take part (a contact radius
+    /// below `L/(2√2)`), for the large step's node–link pairs.
+    #[cfg_attr(not(feature = "large-step"), allow(dead_code))]
+    pub(crate) fn self_contact_links(&self) -> Option<&LinkContact> {
+        self.self_contact.as_ref().and_then(|s| s.links.as_ref())
     }
 
     /// Lowers the smallest contact gap seen (see [`Self::min_contact_gap`])

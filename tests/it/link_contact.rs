@@ -190,11 +190,51 @@ fn a_sheet_does_not_pass_through_the_cells_of_a_patch_offset_over_it() {
         worst_through = worst_through.max(through_the_cells(&sim));
     }
     assert!(worst_p < 1e-9, "momentum off by {worst_p:e}");
-    assert_eq!(worst_through, 0, "sheet nodes went through the patch's cells");
+    assert_eq!(
+        worst_through, 0,
+        "sheet nodes went through the patch's cells"
+    );
     let summary = sim.summary();
     let gap = summary.min_gap_m.expect("the sheets came near");
     assert!(gap > -1e-6, "closest gap {gap:e} m");
     assert!(summary.energy_balance_error < 3e-3, "{summary:?}");
     let work = sim.sheet().self_contact_work().unwrap();
     assert!(work.link_pairs_near > 1000, "{work:?}");
+}
+
+#[test]
+fn at_large_steps_a_node_falling_onto_a_link_s_middle_stays_on_its_side() {
+    use maille::integrators::{BackwardEuler, BackwardEulerSettings};
+    // Steps of 1 µs, a hundred of the explicit step: the node covers 0.14
+    // of the link a step, so only the CCD-filtered line keeps it out.
+    let (r, v) = (0.2 * SPACING, 100.0);
+    let mut sheet = node_onto_link(0.5, 1.2 * SPACING, v, r);
+    let mut be = BackwardEuler::new(BackwardEulerSettings {
+        max_step: 1e-6,
+        ..Default::default()
+    });
+    let mut none: [ContactBody; 0] = [];
+    let p0 = sheet.momentum();
+    let mut lowest = f64::INFINITY;
+    let mut done = 0.0;
+    while done < 30e-6 {
+        done += be.step(&mut sheet, &mut none, 1e-6).unwrap().dt;
+        let p = sheet.momentum();
+        assert!((p - p0).length() < 1e-12 * p0.length(), "{p:?} {p0:?}");
+        lowest = lowest.min(height_over_link(&sheet));
+    }
+    assert!(
+        lowest > 2.0 * r,
+        "the node came {lowest:e} m from the link, 2r = {:e}",
+        2.0 * r
+    );
+    // It was caught: the three move on together at about v/3.
+    let vel = sheet.network().nodes().velocities();
+    for i in 0..3 {
+        assert!(
+            (vel.get(i).z + v / 3.0).abs() < 0.05 * v,
+            "node {i}: {:?}",
+            vel.get(i)
+        );
+    }
 }

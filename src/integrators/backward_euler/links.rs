@@ -239,8 +239,16 @@ impl<'a> LinkData<'a> {
         if contact && let Some(p) = &self.pairs {
             p.touches(x, |t| {
                 let push = t.terms[1] * t.normal;
-                force[t.a] += push;
-                force[t.b] -= push;
+                if t.len == 2 {
+                    force[t.nodes[0]] += push;
+                    force[t.nodes[1]] -= push;
+                } else {
+                    // (a node and a link: the push on the node, shared by
+                    // the link's ends as `q` is, `g = (1, −(1 − t), −t)`)
+                    for k in 0..3 {
+                        force[t.nodes[k]] += t.coef[k] * push;
+                    }
+                }
                 energy += t.terms[0];
             });
         }

@@ -24,10 +24,25 @@
 //! explicit step left, or a scene set up so) gets `ρ_ij` a gap `d̂` below
 //! its start distance (at least half of it): it holds no energy at the
 //! start and comes no closer.
+//!
+//! **Nodes and links.** Where the explicit step's links take part (a
+//! radius below `L/(2√2)`, `contact/link_contact.rs`), a node `c` and an
+//! intact link `a–b` neither of whose ends is exempt from it are a pair
+//! too, of gap `g = |D| − ρ`, `D = x_c − q`, `q = (1 − t)·x_a + t·x_b` the
+//! link's closest point (`t` clamped to `[0, 1]`: the distance to the
+//! segment, smooth outside it). With `g_k = (1, −(1 − t), −t)` its force
+//! on node `k` is `g_k·(−κ·b'·n)` (`t` minimises the distance, so this is
+//! the gradient) and its stiffness `κ·b''·g gᵀ ⊗ n⊗n` (the terms of `t`'s
+//! and `n`'s change dropped, as the pairs' curvature). Its swept box is
+//! the union of its ends'; its first time along a line is found by
+//! conservative advancement (the distance changes no faster than
+//! `max(|u_c − u_a|, |u_c − u_b|)` per unit `α`, the relative step of `c`
+//! to either end: each point of the link moves by a mix of its ends'
+//! steps), so no iterate takes a node through a link.
 
 use super::contact::barrier;
 use super::start::Start;
-use crate::contact::PairGrid;
+use crate::contact::{LinkContact, PairGrid};
 use glam::DVec3;
 use std::cell::RefCell;
 
@@ -35,12 +50,16 @@ use std::cell::RefCell;
 /// every node instead.
 const MAX_CELLS: usize = 512;
 
+/// No link: a pair of two nodes.
+const NO_LINK: u32 = u32::MAX;
+
 /// One pair that the line in hand may bring within the gap.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Pair {
-    /// Its nodes, `a < b`.
+    /// Its nodes, `a < b`; or a node `a` and a link `link` (`b` unused).
     pub(super) a: u32,
     pub(super) b: u32,
+    link: u32,
     /// Its contact distance `ρ`, m.
     reach: f64,
 }
@@ -48,9 +67,14 @@ pub(super) struct Pair {
 /// One pair within the gap at some positions.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct PairTouch {
-    pub(super) a: usize,
-    pub(super) b: usize,
-    /// From `b` to `a`, unit.
+    /// Its nodes: two, or a node and a link's ends (`len` of them), with
+    /// the coefficients `g_k` of their separation `D = Σ g_k·x_k`.
+    pub(super) nodes: [usize; 3],
+    pub(super) coef: [f64; 3],
+    pub(super) len: usize,
+    /// The link of a node–link pair, for its ends' block.
+    pub(super) link: Option<usize>,
+    /// Along `D`, unit.
     pub(super) normal: DVec3,
     /// `[κ·b, −κ·b', κ·b'']`: energy (J), the push on `a` along the
     /// normal (N), the stiffness (N/m).
@@ -61,6 +85,8 @@ pub(super) struct PairTouch {
 /// docs).
 pub(super) struct PairBarrier<'a> {
     grid: &'a PairGrid,
+    /// The links, where they take part, and which are intact.
+    links: Option<(&'a LinkContact, Vec<bool>)>,
     /// `2r`, m.
     reach: f64,
     /// d̂, m.
@@ -84,7 +110,13 @@ impl<'a> PairBarrier<'a> {
     /// weight and its fastest node's momentum over the step, `F = m·(|g| +
     /// |v|max/Δt)`, over `d̂`: one pair carrying all of it rests at about
     /// 0.6 `d̂` (as `contact.rs`'s body barrier).
-    pub(super) fn of(grid: Option<&'a PairGrid>, start: &Start, dt: f64, gap: f64) -> Option<Self> {
+    pub(super) fn of(
+        grid: Option<&'a PairGrid>,
+        links: Option<(&'a LinkContact, &[bool])>,
+        start: &Start,
+        dt: f64,
+        gap: f64,
+    ) -> Option<Self> {
         let grid = grid?;
         let (mut mass, mut fastest) = (0.0, 0.0f64);
         for i in (0..start.x0.len()).filter(|&i| start.free[i]) {
@@ -94,6 +126,7 @@ impl<'a> PairBarrier<'a> {
         let load = mass * (start.g.length() + fastest / dt);
         Some(Self {
             grid,
+            links: links.map(|(l, intact)| (l, intact.to_vec())),
             reach: grid.reach(),
             gap,
             stiffness: load.max(f64::MIN_POSITIVE) / gap,
@@ -107,12 +140,85 @@ impl<'a> PairBarrier<'a> {
 
     /// Pair `(a, b)`'s contact distance `ρ` (module docs), m.
     fn reach_of(&self, a: usize, b: usize) -> f64 {
-        let d0 = (self.x0[a] - self.x0[b]).length();
+        self.reach_at((self.x0[a] - self.x0[b]).length())
+    }
+
+    /// The contact distance `ρ` of a pair `d0` apart at the start, m.
+    fn reach_at(&self, d0: f64) -> f64 {
         if d0 > self.reach {
             self.reach
         } else {
             (d0 - self.gap).max(0.5 * d0)
         }
+    }
+
+    /// Pair `c`'s nodes, coefficients `g_k` and separation `D = Σ g_k·x_k`
+    /// at `x` (module docs).
+    fn geometry(&self, c: &Pair, x: &[DVec3]) -> ([usize; 3], [f64; 3], usize, DVec3) {
+        let (a, b) = (c.a as usize, c.b as usize);
+        match self.link_ends(c) {
+            None => ([a, b, b], [1.0, -1.0, 0.0], 2, x[a] - x[b]),
+            Some([p, q]) => {
+                let e = x[q] - x[p];
+                let ee = e.length_squared();
+                let t = if ee > 0.0 {
+                    ((x[a] - x[p]).dot(e) / ee).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                ([a, p, q], [1.0, t - 1.0, -t], 3, x[a] - x[p] - t * e)
+            }
+        }
+    }
+
+    /// The ends of pair `c`'s link, if it is a node–link pair.
+    fn link_ends(&self, c: &Pair) -> Option<[usize; 2]> {
+        let (links, _) = self.links.as_ref()?;
+        (c.link != NO_LINK).then(|| links.ends(c.link as usize).map(|i| i as usize))
+    }
+
+    /// The distance of pair `c` at `x` (between its nodes, or from its
+    /// node to its link), m.
+    fn distance(&self, c: &Pair, x: &[DVec3]) -> f64 {
+        self.geometry(c, x).3.length()
+    }
+
+    /// The first `α ≥ 0` at which pair `c`, at `x` and moving by
+    /// `step_of`, comes within a tenth of its gap there (as
+    /// [`first_time`]), if it does for some `α ≤ 1`: exact for two nodes,
+    /// by conservative advancement for a node and a link (module docs;
+    /// after 64 advances, the `α` reached: no contact before it).
+    fn first_time_of(
+        &self,
+        c: &Pair,
+        x: &[DVec3],
+        step_of: &impl Fn(usize) -> Option<DVec3>,
+    ) -> Option<f64> {
+        let u = |i: usize| step_of(i).unwrap_or(DVec3::ZERO);
+        let Some([p, q]) = self.link_ends(c) else {
+            let (a, b) = (c.a as usize, c.b as usize);
+            return first_time(c.reach, x[a] - x[b], u(a) - u(b));
+        };
+        let a = c.a as usize;
+        let speed = (u(a) - u(p)).length().max((u(a) - u(q)).length());
+        let d = self.distance(c, x);
+        let goal = c.reach + 0.1 * (d - c.reach).max(0.0);
+        if speed == 0.0 {
+            return None;
+        }
+        let mut alpha = 0.0;
+        for _ in 0..64 {
+            let at = |i: usize| x[i] + alpha * u(i);
+            let left = segment_distance(at(a), at(p), at(q)) - goal;
+            if left <= 1e-9 * c.reach {
+                return Some(alpha);
+            }
+            alpha += left / speed;
+            if alpha > 1.0 {
+                return None;
+            }
+        }
+        Some(alpha)
     }
 
     /// Makes the line in hand the line from `x` along `step_of` (`None`:
@@ -144,6 +250,17 @@ impl<'a> PairBarrier<'a> {
         let mut line = self.line.borrow_mut();
         line.clear();
         for c in self.listed.borrow().iter() {
+            if let Some([p, q]) = self.link_ends(c) {
+                // (within the gap somewhere on the line only if within it
+                // plus the fastest relative step now: module docs)
+                let a = c.a as usize;
+                let u = |i: usize| step_of(i).unwrap_or(DVec3::ZERO);
+                let speed = (u(a) - u(p)).length().max((u(a) - u(q)).length());
+                if self.distance(c, x) - speed < c.reach + self.gap {
+                    line.push(*c);
+                }
+                continue;
+            }
             let (a, b) = (c.a as usize, c.b as usize);
             let p = x[a] - x[b];
             let u = step_of(a).unwrap_or(DVec3::ZERO) - step_of(b).unwrap_or(DVec3::ZERO);
@@ -176,17 +293,56 @@ impl<'a> PairBarrier<'a> {
             .collect();
         let mut listed = self.listed.borrow_mut();
         listed.clear();
+        let Some((links, intact)) = &self.links else {
+            for [a, b] in overlapping(&boxes, 2.0 * (half + margin)) {
+                self.list_nodes(a, b, &mut listed);
+            }
+            return;
+        };
+        // (with links: each intact link's box, its ends' boxes' union,
+        // after the nodes' boxes)
+        let mut boxes = boxes;
+        let mut link_of = Vec::new();
+        for l in (0..links.len()).filter(|&l| intact[l]) {
+            let [p, q] = links.ends(l).map(|i| boxes[i as usize]);
+            boxes.push((p.0.min(q.0), p.1.max(q.1)));
+            link_of.push(l as u32);
+        }
         for [a, b] in overlapping(&boxes, 2.0 * (half + margin)) {
             let (a_, b_) = (a as usize, b as usize);
-            if !(self.free[a_] || self.free[b_]) || self.grid.exempt(a_, b_) {
-                continue;
+            if b_ < n {
+                self.list_nodes(a, b, &mut listed);
+            } else if a_ < n {
+                let link = link_of[b_ - n];
+                let [p, q] = links.ends(link as usize).map(|i| i as usize);
+                let exempt =
+                    a_ == p || a_ == q || self.grid.exempt(a_, p) || self.grid.exempt(a_, q);
+                if exempt || !(self.free[a_] || self.free[p] || self.free[q]) {
+                    continue;
+                }
+                let d0 = segment_distance(self.x0[a_], self.x0[p], self.x0[q]);
+                listed.push(Pair {
+                    a,
+                    b: a,
+                    link,
+                    reach: self.reach_at(d0),
+                });
             }
-            listed.push(Pair {
-                a,
-                b,
-                reach: self.reach_of(a_, b_),
-            });
         }
+    }
+
+    /// Lists the pair of nodes `a < b` unless exempt or both held.
+    fn list_nodes(&self, a: u32, b: u32, listed: &mut Vec<Pair>) {
+        let (a_, b_) = (a as usize, b as usize);
+        if !(self.free[a_] || self.free[b_]) || self.grid.exempt(a_, b_) {
+            return;
+        }
+        listed.push(Pair {
+            a,
+            b,
+            link: NO_LINK,
+            reach: self.reach_of(a_, b_),
+        });
     }
 
     /// The longest fraction (at most 1) of the step `step_of` from `x` on
@@ -200,9 +356,7 @@ impl<'a> PairBarrier<'a> {
     ) -> f64 {
         let mut top = 1.0f64;
         for c in self.line.borrow().iter() {
-            let (a, b) = (c.a as usize, c.b as usize);
-            let u = step_of(a).unwrap_or(DVec3::ZERO) - step_of(b).unwrap_or(DVec3::ZERO);
-            if let Some(t) = first_time(c.reach, x[a] - x[b], u) {
+            if let Some(t) = self.first_time_of(c, x, &step_of) {
                 top = top.min(t);
             }
         }
@@ -220,11 +374,15 @@ impl<'a> PairBarrier<'a> {
             self.set_line(&self.x0, |i| Some(steps[i]));
             let mut moved = false;
             for c in self.line.borrow().iter() {
-                let (a, b) = (c.a as usize, c.b as usize);
-                let u = steps[a] - steps[b];
-                if first_time(c.reach, self.x0[a] - self.x0[b], u).is_some_and(|t| t < 1.0) {
-                    x[a] = self.x0[a];
-                    x[b] = self.x0[b];
+                let step = |i: usize| Some(steps[i]);
+                if self
+                    .first_time_of(c, &self.x0, &step)
+                    .is_some_and(|t| t < 1.0)
+                {
+                    let (nodes, _, len, _) = self.geometry(c, &self.x0);
+                    for &i in &nodes[..len] {
+                        x[i] = self.x0[i];
+                    }
                     moved = true;
                 }
             }
@@ -245,8 +403,7 @@ impl<'a> PairBarrier<'a> {
     }
 
     fn touch(&self, c: &Pair, x: &[DVec3]) -> Option<PairTouch> {
-        let (a, b) = (c.a as usize, c.b as usize);
-        let to = x[a] - x[b];
+        let (nodes, coef, len, to) = self.geometry(c, x);
         let d = to.length();
         let g = d - c.reach;
         if g >= self.gap {
@@ -258,8 +415,10 @@ impl<'a> PairBarrier<'a> {
             [_, b1, b2] = barrier(floor, self.gap);
         }
         Some(PairTouch {
-            a,
-            b,
+            nodes,
+            coef,
+            len,
+            link: (c.link != NO_LINK).then_some(c.link as usize),
             normal: if d > 0.0 { to / d } else { DVec3::Z },
             terms: [
                 self.stiffness * e,
@@ -286,32 +445,66 @@ impl<'a> PairBarrier<'a> {
         energy
     }
 
-    /// The nodes of the pairs of the line in hand within the gap at `x`.
+    /// The unlinked node pairs (`a < b`) whose blocks the pairs of the
+    /// line in hand within the gap at `x` need.
     pub(super) fn touching(&self, x: &[DVec3]) -> Vec<[u32; 2]> {
         let mut pairs = Vec::new();
-        self.touches(x, |t| pairs.push([t.a as u32, t.b as u32]));
+        self.touches(x, |t| {
+            push_blocks(&t.nodes[..t.len], t.link.is_some(), &mut pairs)
+        });
         pairs
     }
 
-    /// The nodes of the pairs of the line in hand within twice the gap at
-    /// `x` (those a Newton step may bring within it).
+    /// As [`Self::touching`], for the pairs within twice the gap at `x`
+    /// (those a Newton step may bring within it).
     pub(super) fn nearly_touching(&self, x: &[DVec3]) -> Vec<[u32; 2]> {
-        self.line
-            .borrow()
-            .iter()
-            .filter(|c| (x[c.a as usize] - x[c.b as usize]).length() < c.reach + 2.0 * self.gap)
-            .map(|c| [c.a, c.b])
-            .collect()
+        let mut pairs = Vec::new();
+        for c in self.line.borrow().iter() {
+            let (nodes, _, len, to) = self.geometry(c, x);
+            if to.length() < c.reach + 2.0 * self.gap {
+                push_blocks(&nodes[..len], len == 3, &mut pairs);
+            }
+        }
+        pairs
     }
 
-    /// The smallest `|x_i − x_j| − 2r` of the line in hand at `x`, m.
+    /// The smallest distance less `2r` of the line in hand's pairs at
+    /// `x`, m.
     pub(super) fn closest_gap(&self, x: &[DVec3]) -> Option<f64> {
         self.line
             .borrow()
             .iter()
-            .map(|c| (x[c.a as usize] - x[c.b as usize]).length() - self.reach)
+            .map(|c| self.distance(c, x) - self.reach)
             .reduce(f64::min)
     }
+}
+
+/// The blocks (`a < b`) a pair of `nodes` needs beyond its links': both
+/// of a node pair's; of a node and a link (`with_link`), the node's with
+/// each end (the ends' is the link's own).
+fn push_blocks(nodes: &[usize], with_link: bool, pairs: &mut Vec<[u32; 2]>) {
+    let c = nodes[0] as u32;
+    let others = if with_link {
+        &nodes[1..3]
+    } else {
+        &nodes[1..2]
+    };
+    for &o in others {
+        let o = o as u32;
+        pairs.push([c.min(o), c.max(o)]);
+    }
+}
+
+/// The distance from `c` to the segment `a–b`, m.
+fn segment_distance(c: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let e = b - a;
+    let ee = e.length_squared();
+    let t = if ee > 0.0 {
+        ((c - a).dot(e) / ee).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (c - a - t * e).length()
 }
 
 /// When the separation `p + α·u` of a pair with contact distance `reach`
@@ -484,7 +677,7 @@ mod tests {
             g: DVec3::new(0.0, 0.0, -9.81),
         };
         let gap = 1e-4;
-        let p = PairBarrier::of(Some(&grid), &start, 1e-3, gap).unwrap();
+        let p = PairBarrier::of(Some(&grid), None, &start, 1e-3, gap).unwrap();
         let x = positions.to_vec();
         p.set_line(&x, |_| None);
         let touching = p.touching(&x);
@@ -496,8 +689,8 @@ mod tests {
         let mut force = [DVec3::ZERO; 4];
         let mut k = 0.0;
         p.touches(&x, |t| {
-            force[t.a] += t.terms[1] * t.normal;
-            force[t.b] -= t.terms[1] * t.normal;
+            force[t.nodes[0]] += t.terms[1] * t.normal;
+            force[t.nodes[1]] -= t.terms[1] * t.normal;
             k = t.terms[2];
         });
         assert!((force[0] + force[3]).length() < 1e-12 * force[0].length());
@@ -527,5 +720,86 @@ mod tests {
         };
         let dk = -(push_at(x[3] + h * n) - push_at(x[3] - h * n)) / (2.0 * h);
         assert!((dk - k).abs() < 1e-6 * k, "{dk} against {k}");
+    }
+
+    /// A node over a link, not exempt from it: the forces `g_k·(−κb'·n)`
+    /// are minus the energy's gradient for each of the three nodes
+    /// (central differences, to 1e-6 relative), sum to zero and have no
+    /// moment; a Newton step that would carry the node through the link
+    /// is cut short of it.
+    #[test]
+    fn a_node_and_a_link_s_barrier_forces_are_its_energy_s_gradient() {
+        use crate::contact::LinkContact;
+        let l = 1e-3;
+        // a link 0–1 and, far along a chain, a node 3 over the link's
+        // inner point t = 0.3, 0.21 mm from it (2r = 0.2 mm)
+        let positions = [
+            DVec3::ZERO,
+            DVec3::X * l,
+            DVec3::new(5.0 * l, 0.0, 0.0),
+            DVec3::new(0.3 * l, 0.0, 0.21e-3),
+        ];
+        let ends = [[0, 1], [2, 3]];
+        let (reach, cover) = (0.2e-3, 2.0 * 5.0 * l);
+        let grid = PairGrid::new(&positions, &ends, reach, 0.5 * reach, 0.5 * cover);
+        let rest = [l, (positions[3] - positions[2]).length()];
+        let links = LinkContact::new(4, &ends, &rest, cover);
+        let intact = [true, true];
+        let start = Start {
+            x0: positions.to_vec(),
+            v0: vec![DVec3::ZERO; 4],
+            mass: vec![1e-3; 4],
+            free: vec![true; 4],
+            g: DVec3::new(0.0, 0.0, -9.81),
+        };
+        let gap = 0.05e-3;
+        let p = PairBarrier::of(Some(&grid), Some((&links, &intact)), &start, 1e-3, gap).unwrap();
+        let x = positions.to_vec();
+        p.set_line(&x, |_| None);
+        assert_eq!(
+            p.touching(&x),
+            vec![[0, 3], [1, 3]],
+            "the node's blocks with both ends"
+        );
+        let mut force = [DVec3::ZERO; 4];
+        p.touches(&x, |t| {
+            assert_eq!(t.len, 3);
+            for k in 0..3 {
+                force[t.nodes[k]] += t.coef[k] * t.terms[1] * t.normal;
+            }
+        });
+        let total: DVec3 = force.iter().copied().sum();
+        assert!(total.length() < 1e-12 * force[3].length(), "{force:?}");
+        let moment: DVec3 = (0..4).map(|i| x[i].cross(force[i])).sum();
+        assert!(
+            moment.length() < 1e-12 * force[3].length() * l,
+            "{moment:?}"
+        );
+        assert!(force[3].z > 0.0 && force[0].z < force[1].z, "{force:?}");
+        for node in [0, 1, 3] {
+            for axis in 0..3 {
+                let h = 1e-10;
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[node][axis] += h;
+                xm[node][axis] -= h;
+                let fd = -(p.energy(&xp) - p.energy(&xm)) / (2.0 * h);
+                assert!(
+                    (fd - force[node][axis]).abs() < 1e-6 * force[3].length(),
+                    "node {node} axis {axis}: {fd} against {}",
+                    force[node][axis]
+                );
+            }
+        }
+        // a step carrying the node 0.5 mm down, through the link: cut
+        // where the gap is a tenth of what it is
+        let down = |i: usize| (i == 3).then_some(DVec3::new(0.0, 0.0, -0.5e-3));
+        p.set_line(&x, down);
+        let alpha = p.longest_step(&x, down);
+        let z = 0.21e-3 - alpha * 0.5e-3;
+        let goal = reach + 0.1 * (0.21e-3 - reach);
+        assert!(
+            z >= goal * (1.0 - 1e-6) && z < goal * 1.01,
+            "stopped at {z:e}, goal {goal:e}"
+        );
     }
 }

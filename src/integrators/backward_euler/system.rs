@@ -325,11 +325,12 @@ impl System {
             return;
         };
         p.touches(x, |t| {
+            let nodes = &t.nodes[..t.len];
             // the lighter free node's mass: the cap on the pair's stiffness
-            let mass = [t.a, t.b]
-                .into_iter()
-                .filter(|&i| start.free[i])
-                .map(|i| start.mass[i])
+            let mass = nodes
+                .iter()
+                .filter(|&&i| start.free[i])
+                .map(|&i| start.mass[i])
                 .fold(f64::INFINITY, f64::min);
             let k = (dt2 * t.terms[2]).min(PAIR_STIFFNESS_CAP * mass);
             let nn = t.normal;
@@ -338,15 +339,40 @@ impl System {
                 [nn.y * nn.x, nn.y * nn.y, nn.y * nn.z],
                 [nn.z * nn.x, nn.z * nn.y, nn.z * nn.z],
             ];
-            for node in [t.a, t.b] {
-                self.add_diagonal(node, k, &block);
-            }
-            if let Some(Some(o)) = self.extra.get(&[t.a as u32, t.b as u32]) {
-                for r in 0..3 {
-                    for c in 0..3 {
-                        self.values[o[r][c]] -= k * block[r][c];
+            if t.len == 2 {
+                let (a, b) = (t.nodes[0], t.nodes[1]);
+                for node in [a, b] {
+                    self.add_diagonal(node, k, &block);
+                }
+                if let Some(Some(o)) = self.extra.get(&[a as u32, b as u32]) {
+                    for r in 0..3 {
+                        for c in 0..3 {
+                            self.values[o[r][c]] -= k * block[r][c];
+                        }
                     }
                 }
+                return;
+            }
+            // a node and a link: `κ·b''·g gᵀ ⊗ n⊗n`, `g = (1, −(1 − t), −t)`
+            let g = t.coef;
+            for (&node, gk) in nodes.iter().zip(g) {
+                self.add_diagonal(node, k * gk * gk, &block);
+            }
+            let (c, ends) = (nodes[0] as u32, [nodes[1] as u32, nodes[2] as u32]);
+            let mut add = |o: &[[usize; 3]; 3], scale: f64| {
+                for r in 0..3 {
+                    for col in 0..3 {
+                        self.values[o[r][col]] += scale * block[r][col];
+                    }
+                }
+            };
+            for (e, ge) in ends.into_iter().zip([g[1], g[2]]) {
+                if let Some(Some(o)) = self.extra.get(&[c.min(e), c.max(e)]) {
+                    add(o, k * ge);
+                }
+            }
+            if let Some(o) = t.link.and_then(|l| self.off[l].as_ref()) {
+                add(o, k * g[1] * g[2]);
             }
         });
     }
