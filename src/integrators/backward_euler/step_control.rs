@@ -59,7 +59,7 @@ pub(super) fn solve_step<'a>(
     let mut force_evaluations = 0;
     loop {
         data.barrier = Barrier::near(bodies, start, dt, shortest, gap);
-        let links = sheet.self_contact_links().map(|l| (l, &data.intact[..]));
+        let links = sheet.self_contact_links().map(|l| (l, data.intact));
         data.pairs = PairBarrier::of(sheet.self_contact_grid(), links, start, dt, gap);
         // (a macro: the attempt borrows `data`, which friction's updates
         // change between attempts)
