@@ -238,3 +238,62 @@ fn at_large_steps_a_node_falling_onto_a_link_s_middle_stays_on_its_side() {
         );
     }
 }
+
+/// The smallest distance from a node to a link's inner points, over the
+/// nodes at least three grid steps from both its ends, on an `n × n`
+/// grid (links between grid neighbours), m.
+fn closest_node_to_link(sim: &maille::simulation::Simulation, n: usize) -> f64 {
+    let net = sim.sheet().network();
+    let p = net.nodes().positions();
+    let (links, intact) = (net.links().ends(), net.links().intact());
+    let far = |a: usize, b: usize| (a % n).abs_diff(b % n) + (a / n).abs_diff(b / n) >= 3;
+    let mut closest = f64::INFINITY;
+    for (l, &[a, b]) in links.iter().enumerate() {
+        let (a, b) = (a as usize, b as usize);
+        if !intact[l] {
+            continue;
+        }
+        for c in (0..n * n).filter(|&c| far(c, a) && far(c, b)) {
+            let (xa, xb, xc) = (p.get(a), p.get(b), p.get(c));
+            let e = xb - xa;
+            let t = (xc - xa).dot(e) / e.length_squared();
+            if t > 0.0 && t < 1.0 {
+                closest = closest.min((xc - xa - t * e).length());
+            }
+        }
+    }
+    closest
+}
+
+#[test]
+fn a_sheet_of_thin_rings_folding_round_a_rod_keeps_its_nodes_off_its_links() {
+    use crate::self_contact::{crossed, fold_over_a_rod_at};
+    use maille::integrators::{BackwardEulerSettings, IntegratorSettings};
+    // Rings of 0.3 mm on 1 mm links (0.3 L): links take part.
+    let large = Some(IntegratorSettings::BackwardEuler(BackwardEulerSettings {
+        max_step: 20e-6,
+        ..BackwardEulerSettings::default()
+    }));
+    for (name, integrator) in [("explicit", None), ("large steps", large)] {
+        let sim = fold_over_a_rod_at(true, integrator, Some(0.3e-3));
+        let gap = sim.sheet().min_contact_gap().expect("the halves came near");
+        let closest = closest_node_to_link(&sim, 15);
+        let work = sim.sheet().self_contact_work().unwrap();
+        eprintln!(
+            "{name}: {} steps, smallest gap {:.2} µm, closest node to link {:.4} mm, {} crossed, \
+             ledger {:.1e}, {work:?}",
+            sim.sheet().totals().steps,
+            gap * 1e6,
+            closest * 1e3,
+            crossed(&sim, 15),
+            sim.ledger().balance_error()
+        );
+        assert!(gap >= -1e-6, "{name}: overlapped by {:.3} µm", -gap * 1e6);
+        assert_eq!(crossed(&sim, 15), 0, "{name}: the halves crossed");
+        assert!(
+            closest > 0.6e-3 - 1e-6,
+            "{name}: a node {closest:e} m from a link"
+        );
+        assert!(sim.ledger().balance_error().abs() < 1e-3, "{name}");
+    }
+}

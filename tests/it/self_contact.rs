@@ -134,10 +134,20 @@ fn fold_over_a_rod(self_contact: bool) -> Simulation {
 
 /// The same, with the integrator `integrator` (default: explicit).
 fn fold_over_a_rod_with(self_contact: bool, integrator: Option<IntegratorSettings>) -> Simulation {
+    fold_over_a_rod_at(self_contact, integrator, None)
+}
+
+/// The same, at contact radius `radius` (m; default: half a link).
+pub(crate) fn fold_over_a_rod_at(
+    self_contact: bool,
+    integrator: Option<IntegratorSettings>,
+    radius: Option<f64>,
+) -> Simulation {
     let mut s = Scenario::paper(SupportCase::Edges, 30.0);
     s.name = "fold".into();
     s.sheet = SquareGrid {
         side: 0.014,
+        contact_radius: radius,
         ..SquareGrid::paper().nodes_per_side(15)
     };
     s.supports.clear();
@@ -168,7 +178,7 @@ fn fold_over_a_rod_with(self_contact: bool, integrator: Option<IntegratorSetting
 
 /// Nodes of the sheet's `x < 0` half on the far side (larger x) of their
 /// mirror image in the other half: the halves crossed behind the rod.
-fn crossed(sim: &Simulation, n: usize) -> usize {
+pub(crate) fn crossed(sim: &Simulation, n: usize) -> usize {
     let p = sim.sheet().network().nodes().positions();
     (0..n)
         .flat_map(|j| (0..n / 2).map(move |i| (i + n * j, n - 1 - i + n * j)))
