@@ -158,6 +158,10 @@ impl Sheet {
     /// link apart, the distance of neighbours, as XPBD cloth keeps
     /// `min(2r, L)`; the centre of a square cell is `0.71·L` from its
     /// corners, so a node cannot pass through a cell of another layer).
+    /// Below `L/(2√2) ≈ 0.354·L` (`L` the longest link) the rings leave
+    /// gaps, and each node is also kept `2r` from every link whose ends
+    /// are not exempt from it (`contact/link_contact.rs`), in the explicit
+    /// step and the large step alike.
     /// With self contact switched off this switches nothing on and only
     /// checks `radius`.
     ///
@@ -165,7 +169,9 @@ impl Sheet {
     /// [`MailleError::InvalidParameter`] naming `sheet.contact_radius`
     /// for a radius that is not a number in `(0, L]`, `L` the shortest
     /// link; naming both nodes if two nodes the topology does not exempt
-    /// start closer than `2r` (overlapping layers).
+    /// start closer than `2r` (overlapping layers); naming the node, the
+    /// link and its ends if, with links taking part, a node starts closer
+    /// than `2r` to a link's inner points.
     pub fn with_contact_radius(mut self, radius: f64) -> Result<Self> {
         self.set_contact_radius(radius)?;
         Ok(self)

@@ -297,3 +297,89 @@ fn a_sheet_of_thin_rings_folding_round_a_rod_keeps_its_nodes_off_its_links() {
         assert!(sim.ledger().balance_error().abs() < 1e-3, "{name}");
     }
 }
+
+#[test]
+fn a_node_starting_on_a_link_is_refused_naming_the_node_and_the_link() {
+    // 0.2 mm over the middle of a 0.73 mm link, rings of 0.2 L (2r = 0.29
+    // mm): clear of both ends (0.42 mm away), on the link.
+    let mut nodes = Nodes::default();
+    nodes.push(DVec3::ZERO, NODE_MASS, 300.0);
+    nodes.push(DVec3::new(SPACING, 0.0, 0.0), NODE_MASS, 300.0);
+    nodes.push(DVec3::new(0.5 * SPACING, 0.0, 0.2e-3), NODE_MASS, 300.0);
+    let mut links = Links::default();
+    links.push(0, 1, AREA);
+    let network = Network::new(nodes, links)
+        .unwrap()
+        .with_contact_radius(0.2 * SPACING);
+    let e = Sheet::new(network, Material::default(), ModelSwitches::default()).unwrap_err();
+    match &e {
+        maille::MailleError::InvalidParameter {
+            name,
+            value,
+            allowed,
+        } => {
+            assert_eq!(name, "sheet.contact_radius");
+            assert!(
+                value.contains("node 2 starts 0.2000 mm from link 0 (nodes 0 and 1)"),
+                "{value}"
+            );
+            assert!(allowed.contains("every link"), "{allowed}");
+        }
+        e => panic!("not refused by name: {e}"),
+    }
+}
+
+#[test]
+fn a_link_stretched_past_what_the_broad_phase_covers_still_catches_a_node() {
+    // A soft link (1 kPa, no rupture) whose ends fly apart at 190 m/s
+    // each: it is 4 L long when the node falling onto its middle arrives,
+    // 2 L from either end — beyond the pairs a grid covering links of 2 L
+    // lists. The grid is built again once the link passes 0.87 of that.
+    let (r, v) = (0.2 * SPACING, 100.0);
+    let mut nodes = Nodes::default();
+    nodes.push(DVec3::ZERO, NODE_MASS, 300.0);
+    nodes.push(DVec3::new(SPACING, 0.0, 0.0), NODE_MASS, 300.0);
+    nodes.push(
+        DVec3::new(0.5 * SPACING, 0.0, 1.2 * SPACING),
+        NODE_MASS,
+        300.0,
+    );
+    nodes.velocities_mut().set(0, DVec3::new(-190.0, 0.0, 0.0));
+    nodes.velocities_mut().set(1, DVec3::new(190.0, 0.0, 0.0));
+    nodes.velocities_mut().set(2, DVec3::new(0.0, 0.0, -v));
+    let mut links = Links::default();
+    links.push(0, 1, AREA);
+    let material = Material {
+        youngs_modulus: 1e3,
+        ..Material::default()
+    };
+    let switches = ModelSwitches {
+        rupture: false,
+        ..ModelSwitches::default()
+    };
+    let mut sheet = Sheet::new(Network::new(nodes, links).unwrap(), material, switches)
+        .unwrap()
+        .with_contact_radius(r)
+        .unwrap();
+    let mut none: [ContactBody; 0] = [];
+    let mut lowest = f64::INFINITY;
+    for _ in 0..1000 {
+        CentralDifference::default()
+            .step(&mut sheet, &mut none, 1e-8)
+            .unwrap();
+        lowest = lowest.min(height_over_link(&sheet));
+    }
+    let n = sheet.network().nodes();
+    let length = (n.position(1) - n.position(0)).length();
+    assert!(
+        length > 4.0 * SPACING,
+        "the link is {:.2} L long",
+        length / SPACING
+    );
+    assert!(
+        lowest > 2.0 * r * (1.0 - 1e-9),
+        "the node came {lowest:e} m from the link"
+    );
+    let work = sheet.self_contact_work().unwrap();
+    assert!(work.link_pairs_near > 0, "{work:?}");
+}
