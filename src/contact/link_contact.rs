@@ -5,10 +5,15 @@
 //! Two nodes `2r` apart cover a link of length `L` only while `L < 4r`
 //! (a node crossing it at its middle is `L/2` from both ends), and the
 //! middle of a square cell only while `L < 2√2·r` (its corners are
-//! `L/√2` away). Below that radius, `r < L/(2√2) ≈ 0.354·L`, each intact
-//! link is also a segment of contact radius `r` (the ring's wire along
-//! it, a capsule): a node `c` the topology does not exempt from both its
-//! ends is kept `2r` from the link's closest point
+//! `L/√2` away); and just above that a ring resting in a cell's middle
+//! leans on the four corners at a shallow angle, `sin θ = √(1 −
+//! L²/8r²)` out of the sheet's plane, so the corners' pushes are mostly
+//! sideways and a squeeze resolves slowly (measured: a sheet under a
+//! patch offset half a cell, `r = 0.36·L`, left a gap of −3.6 µm). Below
+//! `r = L/√6 ≈ 0.408·L` (`θ = 30°`), each intact link is also a segment
+//! of contact radius `r` (the ring's wire along it, a capsule): a node
+//! `c` the topology does not exempt from both its ends is kept `2r` from
+//! the link's closest point
 //!
 //! ```text
 //! q = (1 − t)·x_a + t·x_b,   t = (x_c − x_a)·(x_b − x_a)/|x_b − x_a|²  in (0, 1)
@@ -39,8 +44,9 @@ use glam::DVec3;
 use std::ops::Range;
 
 /// The radius below which links take part, a fraction of the longest
-/// link: `1/(2√2)`, where the rings stop covering a square cell's middle.
-pub(crate) const LINK_CONTACT_BELOW: f64 = 0.353_553_390_593_273_8;
+/// link: `1/√6`, where a ring resting in a square cell's middle leans on
+/// its corners at 30° (module docs).
+pub(crate) const LINK_CONTACT_BELOW: f64 = 0.408_248_290_463_863;
 
 /// The node–link part of a sheet's self contact (module docs).
 #[derive(Clone, Debug)]

@@ -16,7 +16,7 @@ pub(crate) const FREE: u32 = u32::MAX;
 pub(crate) struct SelfContact {
     pub(crate) grid: PairGrid,
     /// Contact between nodes and links, where the radius needs it
-    /// ([`LinkContact`]: `r < L/(2√2)`, `L` the longest link).
+    /// ([`LinkContact`]: `r < L/√6`, `L` the longest link).
     pub(crate) links: Option<LinkContact>,
     /// The pairs within `1.25·2r` this step, in index order.
     pub(crate) near: Vec<[u32; 2]>,
@@ -47,7 +47,7 @@ pub(crate) struct SelfContact {
 impl SelfContact {
     /// The contact of `positions`, linked by `ends` of rest lengths `rest`
     /// (m), at contact radius `radius` (m): skin `r`, so every pair closer
-    /// than `2.5r` is listed; with links too below `L/(2√2)`, covering
+    /// than `2.5r` is listed; with links too below `L/√6`, covering
     /// links up to twice the longest rest length.
     pub(crate) fn new(positions: &[DVec3], ends: &[[u32; 2]], rest: &[f64], radius: f64) -> Self {
         let longest = rest.iter().copied().fold(0.0, f64::max);

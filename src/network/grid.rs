@@ -73,8 +73,9 @@ pub struct SquareGrid {
     /// Each node's contact radius `r` for the sheet's self contact, m
     /// (default: none, half the link spacing `h/2`, so nodes are kept a
     /// link apart: see [`crate::sheet::Sheet::with_contact_radius`]); above
-    /// zero and at most `h`. Below `h/(2√2) ≈ 0.354·h` the links take part
-    /// in contact too (the rings alone leave gaps a ring could pass).
+    /// zero and at most `h`. Below `h/√6 ≈ 0.408·h` the links take part
+    /// in contact too (the rings alone leave gaps a ring could pass, or
+    /// nearly).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_radius: Option<f64>,
 }

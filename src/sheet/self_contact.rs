@@ -99,7 +99,7 @@ pub struct SelfContactWork {
     pub pairs_near: u64,
     /// (node, link) pairs within `1.25·2r` that the stage pushed or
     /// checked, over all steps: zero unless the radius is below
-    /// `L/(2√2)`, `L` the longest link (the rings leave gaps there, and
+    /// `L/√6`, `L` the longest link (the rings leave gaps there, and
     /// links take part in contact).
     pub link_pairs_near: u64,
 }
@@ -124,7 +124,7 @@ impl Sheet {
     }
 
     /// The self contact's links, where they take part (a contact radius
-    /// below `L/(2√2)`), for the large step's node–link pairs.
+    /// below `L/√6`), for the large step's node–link pairs.
     #[cfg_attr(not(feature = "large-step"), allow(dead_code))]
     pub(crate) fn self_contact_links(&self) -> Option<&LinkContact> {
         self.self_contact.as_ref().and_then(|s| s.links.as_ref())
@@ -158,7 +158,7 @@ impl Sheet {
     /// link apart, the distance of neighbours, as XPBD cloth keeps
     /// `min(2r, L)`; the centre of a square cell is `0.71·L` from its
     /// corners, so a node cannot pass through a cell of another layer).
-    /// Below `L/(2√2) ≈ 0.354·L` (`L` the longest link) the rings leave
+    /// Below `L/√6 ≈ 0.408·L` (`L` the longest link) the rings leave
     /// gaps, and each node is also kept `2r` from every link whose ends
     /// are not exempt from it (`contact/link_contact.rs`), in the explicit
     /// step and the large step alike.
@@ -241,7 +241,7 @@ impl Sheet {
                     2e3 * radius
                 ),
                 allowed: "nodes at least twice the contact radius from every link whose ends \
-                          are neither linked to them nor to a common node (below 0.354 of the \
+                          are neither linked to them nor to a common node (below 0.408 of the \
                           longest link the links take part in contact too: layers farther \
                           apart, or a smaller radius)",
             });

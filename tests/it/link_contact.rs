@@ -1,5 +1,5 @@
 //! Contact between a node and a link: below a contact radius of
-//! `L/(2√2)` the rings leave gaps, and a node is kept `2r` from every link
+//! `L/√6` the rings leave gaps (or nearly), and a node is kept `2r` from every link
 //! it is not a neighbour of. A node striking a link is caught as a
 //! perfectly inelastic two-body capture (closed form), with momentum and
 //! angular momentum kept and the loss in the ledger's contact column; a
@@ -125,9 +125,9 @@ fn a_node_striking_a_link_off_its_middle_keeps_momentum_and_angular_momentum() {
 
 #[test]
 fn at_the_default_radius_links_take_no_part() {
-    // r = L/2: the rings cover links and cells; r = 0.36 L still covers a
-    // cell's middle (0.707 L from its corners < 2r).
-    for (r, on) in [(0.5, false), (0.36, false), (0.35, true), (0.2, true)] {
+    // r = L/2: the rings cover links and cells; r = 0.42 L still holds a
+    // ring resting in a cell's middle at more than 30° (threshold L/√6).
+    for (r, on) in [(0.5, false), (0.42, false), (0.40, true), (0.2, true)] {
         let mut sheet = node_onto_link(0.5, 1.2 * SPACING, 100.0, r * SPACING);
         let mut none: [ContactBody; 0] = [];
         for _ in 0..2000 {

@@ -26,7 +26,7 @@
 //! start and comes no closer.
 //!
 //! **Nodes and links.** Where the explicit step's links take part (a
-//! radius below `L/(2√2)`, `contact/link_contact.rs`), a node `c` and an
+//! radius below `L/√6`, `contact/link_contact.rs`), a node `c` and an
 //! intact link `a–b` neither of whose ends is exempt from it are a pair
 //! too, of gap `g = |D| − ρ`, `D = x_c − q`, `q = (1 − t)·x_a + t·x_b` the
 //! link's closest point (`t` clamped to `[0, 1]`: the distance to the
