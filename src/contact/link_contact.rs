@@ -27,11 +27,11 @@
 //! **Broad phase.** A node within `ρ` of a link is within `ρ + ℓ/2` of
 //! its nearer end (`ℓ` the link's length: every point of a segment is
 //! within `ℓ/2` of an end), so the node grid ([`PairGrid`]) lists its
-//! pairs out to `ℓ_c/2` farther (`ℓ_c`, the *cover*: twice the longest
+//! pairs out to `ℓ_c/2` farther (`ℓ_c`, the *cover*: 1.5 times the longest
 //! link at the start), and each (node, link) is found from the listed
 //! pair of the node and the link's nearer end, once. A link longer than
 //! `0.866·ℓ_c` (the check reads the links' strains: [`Self::stretch_limit_sq`])
-//! has the grid built again with a cover twice its length, before a
+//! has the grid built again with a cover 1.5 times its length, before a
 //! step's motion could take it past `ℓ_c`.
 //!
 //! Exempt: a node and a link one of whose ends is exempt from it (linked,

@@ -24,4 +24,4 @@ pub(crate) use link_contact::{LinkContact, inner_distance2};
 pub(crate) use pair_grid::{DriftWatch, PairGrid};
 pub(crate) use projection::ContactSolver;
 pub use projection::{ContactParameters, ContactReport};
-pub(crate) use self_contact::{FREE, SelfContact};
+pub(crate) use self_contact::{COVER, FREE, SelfContact};

@@ -8,6 +8,11 @@ use super::pair_grid::{pair_key, pair_of};
 use glam::{DQuat, DVec3};
 use std::ops::Range;
 
+/// The longest link the node–link broad phase covers, in the longest
+/// rest length, where it is built ([`LinkContact`]; built again, covering
+/// this many times the longest link then, once a link passes 0.87 of it).
+pub(crate) const COVER: f64 = 1.5;
+
 /// No body holds the node.
 pub(crate) const FREE: u32 = u32::MAX;
 
@@ -48,10 +53,10 @@ impl SelfContact {
     /// The contact of `positions`, linked by `ends` of rest lengths `rest`
     /// (m), at contact radius `radius` (m): skin `r`, so every pair closer
     /// than `2.5r` is listed; with links too below `L/√6`, covering
-    /// links up to twice the longest rest length.
+    /// links up to [`COVER`] times the longest rest length.
     pub(crate) fn new(positions: &[DVec3], ends: &[[u32; 2]], rest: &[f64], radius: f64) -> Self {
         let longest = rest.iter().copied().fold(0.0, f64::max);
-        Self::covering(positions, ends, rest, radius, 2.0 * longest)
+        Self::covering(positions, ends, rest, radius, COVER * longest)
     }
 
     /// As [`Self::new`], the node–link contact (if on) covering links up to

@@ -41,7 +41,9 @@
 use super::Sheet;
 use super::rest::Rest;
 use super::state::{ExternalTerms, Supports};
-use crate::contact::{ContactBody, FREE, LinkContact, PairGrid, SelfContact, inner_distance2};
+use crate::contact::{
+    COVER, ContactBody, FREE, LinkContact, PairGrid, SelfContact, inner_distance2,
+};
 use crate::error::{MailleError, Result};
 use crate::network::{Nodes, Vec3s};
 use glam::{DMat3, DQuat, DVec3};
@@ -250,8 +252,8 @@ impl Sheet {
         Ok(())
     }
 
-    /// Builds the self contact again, covering links twice as long as the
-    /// longest now, once an intact link has stretched past `0.866` of the
+    /// Builds the self contact again, covering links [`COVER`] times as long
+    /// as the longest now, once an intact link has stretched past `0.866` of the
     /// longest its node–link broad phase covers (read from the links'
     /// strains of the last link pass, a step's motion before the cover;
     /// see `contact/link_contact.rs`). Only with node–link contact on.
@@ -290,8 +292,13 @@ impl Sheet {
         let (radius, tested, near) = (sc.radius(), sc.pairs_tested, sc.pairs_near);
         let link_near = lc.pairs_near;
         let ends = links.ends();
-        let mut fresh =
-            SelfContact::covering(&positions, ends, &links.rest_length, radius, 2.0 * longest);
+        let mut fresh = SelfContact::covering(
+            &positions,
+            ends,
+            &links.rest_length,
+            radius,
+            COVER * longest,
+        );
         (fresh.pairs_tested, fresh.pairs_near) = (tested, near);
         if let Some(l) = fresh.links.as_mut() {
             l.pairs_near = link_near;

@@ -333,7 +333,7 @@ fn a_node_starting_on_a_link_is_refused_naming_the_node_and_the_link() {
 fn a_link_stretched_past_what_the_broad_phase_covers_still_catches_a_node() {
     // A soft link (1 kPa, no rupture) whose ends fly apart at 190 m/s
     // each: it is 4 L long when the node falling onto its middle arrives,
-    // 2 L from either end — beyond the pairs a grid covering links of 2 L
+    // 2 L from either end — beyond the pairs a grid covering links of 1.5 L
     // lists. The grid is built again once the link passes 0.87 of that.
     let (r, v) = (0.2 * SPACING, 100.0);
     let mut nodes = Nodes::default();

@@ -139,6 +139,10 @@ pub struct SelfContactTiming {
     pub tested_per_node_step: f64,
     /// Pairs within `1.25·2r` (pushed or checked), over the run.
     pub pairs_near: u64,
+    /// (node, link) pairs within `1.25·2r`, over the run (zero above a
+    /// radius of `L/√6`, where links take no part).
+    #[serde(default)]
+    pub link_pairs_near: u64,
     /// The wall time the case adds over the reference, ns a node-step.
     pub added_ns_per_node_step: f64,
 }
@@ -531,8 +535,10 @@ fn self_contact_run(
 }
 
 /// Self contact: the paper case (105², edges, 600 m/s) with it on against
-/// off, and the paper's sheet in two layers 1 mm apart against one layer,
-/// each pair of runs interleaved.
+/// off, the paper's sheet in two layers 1 mm apart against one layer, and
+/// thin rings (`r = 0.25 mm = 0.34·h`: links take part) against rings
+/// just too thick for them (`0.30 mm = 0.41·h`), each pair of runs
+/// interleaved.
 fn bench_self_contact(
     settings: &BenchSettings,
     progress: &mut dyn FnMut(&str),
@@ -544,9 +550,20 @@ fn bench_self_contact(
     };
     let mut two = on.clone();
     two.sheet.layers = 2;
+    let radius = |r: f64| {
+        let mut s = on.clone();
+        s.sheet.contact_radius = Some(r);
+        s
+    };
     let cases = [
         ("the paper case, self contact on", "off", on.clone(), paper),
-        ("two layers 1 mm apart", "one layer", two, on),
+        ("two layers 1 mm apart", "one layer", two, on.clone()),
+        (
+            "thin rings 0.25 mm, with links",
+            "0.30 mm",
+            radius(0.25e-3),
+            radius(0.30e-3),
+        ),
     ];
     let mut rows = Vec::new();
     for (case, against, s, reference) in cases {
@@ -576,6 +593,7 @@ fn bench_self_contact(
             rehashed_per_node_step: work.rehashed as f64 / node_steps,
             tested_per_node_step: work.pairs_tested as f64 / node_steps,
             pairs_near: work.pairs_near,
+            link_pairs_near: work.link_pairs_near,
             added_ns_per_node_step: (wall_s - reference_s) * 1e9 / node_steps,
         });
     }
@@ -984,7 +1002,7 @@ impl BenchReport {
             );
             let _ = writeln!(
                 s,
-                "{:<34} {:>10} {:>8} {:>8} {:>7} {:>10} {:>10} {:>10} {:>11}",
+                "{:<34} {:>10} {:>8} {:>8} {:>7} {:>10} {:>10} {:>10} {:>10} {:>11}",
                 "",
                 "against",
                 "case, s",
@@ -993,12 +1011,13 @@ impl BenchReport {
                 "rehash/n·st",
                 "tested/n·st",
                 "near",
+                "links near",
                 "+ns/node·st"
             );
             for r in &self.self_contact {
                 let _ = writeln!(
                     s,
-                    "{:<34} {:>10} {:>8.3} {:>8.3} {:>7.2} {:>10.4} {:>10.4} {:>10} {:>11.1}",
+                    "{:<34} {:>10} {:>8.3} {:>8.3} {:>7.2} {:>10.4} {:>10.4} {:>10} {:>10} {:>11.1}",
                     r.case,
                     r.against,
                     r.wall_s,
@@ -1007,6 +1026,7 @@ impl BenchReport {
                     r.rehashed_per_node_step,
                     r.tested_per_node_step,
                     r.pairs_near,
+                    r.link_pairs_near,
                     r.added_ns_per_node_step
                 );
             }
