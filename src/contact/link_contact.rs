@@ -119,6 +119,11 @@ impl LinkContact {
         self.ends[l]
     }
 
+    /// The links of node `i`.
+    pub(crate) fn links_of(&self, i: usize) -> &[u32] {
+        &self.links[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
     /// How many links.
     pub(crate) fn len(&self) -> usize {
         self.ends.len()

@@ -26,6 +26,18 @@
 //! both sheets each substep). Sheets whose boxes over the engine step do
 //! not meet cost nothing; whose boxes in a substep do not, one box each. A sheet taking large steps, or without
 //! a contact radius (self contact off), takes no part.
+//!
+//! **Thin rings.** A sheet whose links take part in its own self contact
+//! (a radius below `L/√6`, `contact/link_contact.rs`) offers them to the
+//! other sheet's nodes too: node `c` of one and the link `p–q` of the
+//! other, closest point `x_q' = (1 − t)·x_p + t·x_q` inside it, take the
+//! same speculative impulse for the separation `D = x_c − x_q'`, shared as
+//! `g = (1, −(1 − t), −t)` with `W = w_c + (1 − t)²·w_p + t²·w_q`: the
+//! impulses sum to zero. The list then holds node pairs out to half the
+//! longest such link farther, and each (node, link) is met from the pair
+//! of its nearer end. (A sheet's links take part when they do in its own
+//! contact: a sheet of thinner rings against them, `r_A + r_B < 2r_B`,
+//! finds them as that sheet's own nodes would.)
 
 use crate::sheet::Sheet;
 use glam::DVec3;
@@ -46,6 +58,9 @@ pub(crate) trait SubstepSheets {
 /// A sheet as the stage sees it.
 struct Side {
     radius: f64,
+    /// Half the longest link its links' contact covers, m (zero: its
+    /// links take no part).
+    half_cover: f64,
     lo: DVec3,
     hi: DVec3,
     fastest: f64,
@@ -63,6 +78,7 @@ fn side(sheet: &Sheet) -> Option<Side> {
     }
     Some(Side {
         radius,
+        half_cover: sheet.self_contact_links().map_or(0.0, |l| 0.5 * l.cover()),
         lo,
         hi,
         fastest: fastest.sqrt(),
@@ -80,6 +96,9 @@ pub(crate) struct SheetContactScratch {
     marks: [Marks; 2],
     /// The listed pairs within `ρ + h·(|v|max_A + |v|max_B)` this substep.
     near: Vec<(u32, u32)>,
+    /// The (node, link) pairs within it this substep: a node of the first
+    /// sheet and a link of the second (`.0`), or the reverse (`.1`).
+    near_links: [Vec<(u32, u32)>; 2],
 }
 
 /// The nodes of one sheet whose velocity the stage changed in a substep,
@@ -164,6 +183,7 @@ pub(crate) fn between_sheets(
             continue;
         };
         let reach = sa.radius + sb.radius;
+        let extra = sa.half_cover.max(sb.half_cover);
         let closing = h * (sa.fastest + sb.fastest);
         // (a skin of ρ, or more for sheets so fast that a list made now
         // holds for this substep only)
@@ -172,6 +192,7 @@ pub(crate) fn between_sheets(
             sa.lo.max(sb.lo) - (reach + skin),
             sa.hi.min(sb.hi) + (reach + skin),
         );
+        let (lo, hi) = (lo - extra, hi + extra);
         if !lo.cmple(hi).all() {
             continue;
         }
@@ -185,7 +206,7 @@ pub(crate) fn between_sheets(
                     skin,
                     at_a: sheet_a.network().nodes().positions().iter().collect(),
                     at_b: sheet_b.network().nodes().positions().iter().collect(),
-                    pairs: find_pairs(sheet_a, sheet_b, (lo, hi), reach + skin, scratch),
+                    pairs: find_pairs(sheet_a, sheet_b, (lo, hi), reach + extra + skin, scratch),
                 };
                 match at {
                     Some(k) => {
@@ -211,16 +232,81 @@ pub(crate) fn between_sheets(
                 (pb.get(j as usize) - pa.get(i as usize)).length_squared() < near2
             }),
         );
-        if !scratch.near.is_empty() {
+        if extra > 0.0 {
+            let far2 = (reach + closing + extra).powi(2);
+            let listed = &scratch.lists[k].pairs;
+            near_links(
+                sheet_a,
+                sheet_b,
+                listed,
+                far2,
+                reach + closing,
+                &mut scratch.near_links,
+            );
+        }
+        let links = &scratch.near_links;
+        if !scratch.near.is_empty() || links.iter().any(|l| !l.is_empty()) {
             push_pairs(
                 sheet_a,
                 sheet_b,
                 reach,
                 h,
                 &scratch.near,
+                links,
                 &mut scratch.marks,
             );
         }
+    }
+}
+
+/// The (node, link) pairs of `a` and `b` within `near` (m) of a link's
+/// inner points (module docs), from the `listed` node pairs within
+/// `√far2` (m), each from its link's nearer end: `out[0]` a node of `a`
+/// and a link of `b`, `out[1]` the reverse.
+fn near_links(
+    a: &Sheet,
+    b: &Sheet,
+    listed: &[(u32, u32)],
+    far2: f64,
+    near: f64,
+    out: &mut [Vec<(u32, u32)>; 2],
+) {
+    for o in out.iter_mut() {
+        o.clear();
+    }
+    let (pa, pb) = (
+        a.network().nodes().positions(),
+        b.network().nodes().positions(),
+    );
+    let (la, lb) = (a.self_contact_links(), b.self_contact_links());
+    let (ia, ib) = (a.network().links().intact(), b.network().links().intact());
+    for &(i, j) in listed {
+        let (xi, xj) = (pa.get(i as usize), pb.get(j as usize));
+        if (xj - xi).length_squared() >= far2 {
+            continue;
+        }
+        // (a node of one, and the links of the other at its partner)
+        let sides = [(xi, j, lb, ib, pb, 0), (xj, i, la, ia, pa, 1)];
+        for (xc, end, links, intact, p, side) in sides {
+            let (Some(links), c) = (links, if side == 0 { i } else { j }) else {
+                continue;
+            };
+            let xe = p.get(end as usize);
+            for &l in links.links_of(end as usize) {
+                let [u, v] = links.ends(l as usize);
+                let other = if u == end { v } else { u };
+                let xo = p.get(other as usize);
+                let (de2, do2) = ((xc - xe).length_squared(), (xc - xo).length_squared());
+                let nearer = de2 < do2 || (de2 == do2 && end < other);
+                let inside = crate::contact::inner_distance2(xc, xe, xo);
+                if intact[l as usize] && nearer && inside.is_some_and(|d2| d2 < near * near) {
+                    out[side].push((c, l));
+                }
+            }
+        }
+    }
+    for o in out.iter_mut() {
+        o.sort_unstable();
     }
 }
 
@@ -314,6 +400,7 @@ fn push_pairs(
     reach: f64,
     h: f64,
     pairs: &[(u32, u32)],
+    links: &[Vec<(u32, u32)>; 2],
     marks: &mut [Marks; 2],
 ) {
     let mut pushed = false;
@@ -344,6 +431,13 @@ fn push_pairs(
             pushed = true;
             moved = true;
         }
+        for &(c, l) in &links[0] {
+            moved |= push_link(a, b, c as usize, l as usize, reach, h, marks, [0, 1]);
+        }
+        for &(c, l) in &links[1] {
+            moved |= push_link(b, a, c as usize, l as usize, reach, h, marks, [1, 0]);
+        }
+        pushed |= moved;
         if !moved {
             break;
         }
@@ -357,4 +451,53 @@ fn push_pairs(
     let loss = (-(da + db)).max(0.0);
     a.book_sheet_contact(da + 0.5 * loss, 0.5 * loss);
     b.book_sheet_contact(db + 0.5 * loss, 0.5 * loss);
+}
+
+/// The speculative impulse between node `c` of `x` and link `l` of `y`
+/// (module docs, "Thin rings"), `marks[k[0]]` noting `x`'s nodes and
+/// `marks[k[1]]` `y`'s; whether it pushed.
+#[allow(clippy::too_many_arguments)]
+fn push_link(
+    x: &mut Sheet,
+    y: &mut Sheet,
+    c: usize,
+    l: usize,
+    reach: f64,
+    h: f64,
+    marks: &mut [Marks; 2],
+    k: [usize; 2],
+) -> bool {
+    let Some(links) = y.self_contact_links() else {
+        return false;
+    };
+    let [p, q] = links.ends(l).map(|i| i as usize);
+    let (nx, ny) = (x.network().nodes(), y.network().nodes());
+    let (xc, xp, xq) = (nx.position(c), ny.position(p), ny.position(q));
+    let e = xq - xp;
+    let t = (xc - xp).dot(e) / e.length_squared();
+    if !(t > 0.0 && t < 1.0) {
+        return false;
+    }
+    let (wc, wp, wq) = (nx.inv_masses()[c], ny.inv_masses()[p], ny.inv_masses()[q]);
+    let total = wc + (1.0 - t).powi(2) * wp + t * t * wq;
+    if total == 0.0 {
+        return false;
+    }
+    let to = xc - xp - t * e;
+    let d = to.length();
+    let n = if d > 0.0 { to / d } else { DVec3::Z };
+    let goal = -(d - reach) / h;
+    let (vc, vp, vq) = (nx.velocity(c), ny.velocity(p), ny.velocity(q));
+    let u = (vc - (1.0 - t) * vp - t * vq).dot(n);
+    if u >= goal - 1e-9 * goal.abs() {
+        return false;
+    }
+    marks[k[0]].note(x, c);
+    marks[k[1]].note(y, p);
+    marks[k[1]].note(y, q);
+    let j = (goal - u) / total;
+    x.set_node_velocity(c, vc + wc * j * n);
+    y.set_node_velocity(p, vp - (1.0 - t) * wp * j * n);
+    y.set_node_velocity(q, vq - t * wq * j * n);
+    true
 }

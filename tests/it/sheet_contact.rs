@@ -231,3 +231,87 @@ fn two_sheets_of_one_set_struck_at_600_m_s_do_not_pass_through_each_other() {
         "the second sheet did not slow the sphere: {speed} m/s"
     );
 }
+
+/// Thin rings (`r = 0.2·h`, so `r_A + r_B = 0.4·h` leaves a link's middle
+/// open between its two rings): a free 21² sheet thrown at 20 m/s onto
+/// another, shifted half a spacing along x so that each of its nodes
+/// lands on the middle of a link of the lower one. The links catch them;
+/// without node–link contact they pass between the rings.
+#[test]
+fn thin_rings_of_one_set_land_on_the_other_sheet_s_links() {
+    let h = 0.015 / 20.0;
+    let thin = |dx: f64, z: f64, vz: f64| {
+        let network = SquareGrid {
+            side: 0.015,
+            ..SquareGrid::paper().nodes_per_side(21)
+        }
+        .build_at(SheetPose {
+            centre: DVec3::new(dx, 0.0, z),
+            ..Default::default()
+        })
+        .unwrap()
+        .with_contact_radius(0.2 * h);
+        let mut network = network;
+        for i in 0..21 * 21 {
+            network
+                .nodes_mut()
+                .velocities_mut()
+                .set(i, DVec3::new(0.0, 0.0, vz * bulge(i)));
+        }
+        let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
+        ChainMailSheet::new(sheet).with_integrator(
+            &IntegratorSettings::CentralDifference {},
+            TimeStep::Stable { safety: 0.4 },
+        )
+    };
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::ZERO;
+    world.integration_parameters.dt = 1e-6;
+    let mut sheets = SheetSet::new();
+    let low = sheets.insert(thin(0.0, 0.0, 0.0));
+    let high = sheets.insert(thin(0.5 * h, 1e-3, -20.0));
+    let mut pipeline = ChainMailPipeline::new();
+    let p0 = sheets_momentum(&sheets, [low, high]);
+    let initial: Vec<f64> = [low, high]
+        .iter()
+        .map(|&h| sheets[h].sheet().ledger(0.0, 0.0).total())
+        .collect();
+    let (mut passed, mut worst_p, mut closest) = (0, 0.0f64, f64::INFINITY);
+    let mut ledger = 0.0f64;
+    for _ in 0..250 {
+        pipeline.step_world(&mut world, &mut sheets).unwrap();
+        let p = sheets_momentum(&sheets, [low, high]);
+        worst_p = worst_p.max((p - p0).length() / p0.length());
+        for (k, &s) in [low, high].iter().enumerate() {
+            let e = sheets[s].sheet().ledger(0.0, initial[k]).balance_error();
+            ledger = ledger.max(e.abs());
+        }
+        let (a, b) = (
+            sheets[low].sheet().network().nodes().positions(),
+            sheets[high].sheet().network().nodes().positions(),
+        );
+        // upper node (i, j) over the lower link (i, j)–(i + 1, j)
+        for j in 1..20 {
+            for i in 1..19 {
+                let (p, q, c) = (a.get(i + 21 * j), a.get(i + 1 + 21 * j), b.get(i + 21 * j));
+                passed += usize::from(c.z < 0.5 * (p.z + q.z));
+                let e = q - p;
+                let t = ((c - p).dot(e) / e.length_squared()).clamp(0.0, 1.0);
+                closest = closest.min((c - p - t * e).length());
+            }
+        }
+    }
+    eprintln!(
+        "thin rings: {passed} node-steps through, closest node to link {:.4} mm (ρ = {:.4} mm), \
+         momentum {worst_p:.1e}, ledger {ledger:.1e}",
+        closest * 1e3,
+        0.4 * h * 1e3
+    );
+    assert!(ledger < 1e-3, "ledger off by {ledger:e}");
+    assert_eq!(
+        passed, 0,
+        "upper nodes went between the lower sheet's rings"
+    );
+    assert!(closest > 0.4 * h - 1e-6, "a node {closest:e} m from a link");
+    assert!(worst_p < 1e-12, "momentum off by {worst_p:e}");
+}
