@@ -39,7 +39,7 @@
 //! its neighbours'.
 
 use super::PairGrid;
-use super::pair_grid::{pair_key, pair_of};
+use super::pair_grid::{incident_links, pair_key, pair_of};
 use glam::DVec3;
 use std::ops::Range;
 
@@ -73,22 +73,7 @@ impl LinkContact {
     /// The node–link contact of `n` nodes linked by `ends` with rest
     /// lengths `rest` (m), covering links up to `cover` long (m).
     pub(crate) fn new(n: usize, ends: &[[u32; 2]], rest: &[f64], cover: f64) -> Self {
-        let mut start = vec![0u32; n + 1];
-        for &[a, b] in ends {
-            start[a as usize + 1] += 1;
-            start[b as usize + 1] += 1;
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut links = vec![0u32; start[n] as usize];
-        for (l, &[a, b]) in ends.iter().enumerate() {
-            for e in [a, b] {
-                links[fill[e as usize] as usize] = l as u32;
-                fill[e as usize] += 1;
-            }
-        }
+        let (start, links) = incident_links(n, ends);
         Self {
             ends: ends.to_vec(),
             start,
@@ -129,6 +114,38 @@ impl LinkContact {
         self.ends.len()
     }
 
+    /// Calls `f(l, d²)` for each link `l` of node `end` that `skip(l,
+    /// other end)` lets through, whose closest point to `xc` (m) is inside
+    /// it, `d` from it (m), and of which `end` is the nearer end to `xc`
+    /// (the lower index on a tie): so each (node, link) pair is met from
+    /// one node pair only. `at` gives the positions (m).
+    pub(crate) fn each_link_from_nearer_end(
+        &self,
+        xc: DVec3,
+        end: usize,
+        at: impl Fn(usize) -> DVec3,
+        skip: impl Fn(usize, usize) -> bool,
+        mut f: impl FnMut(u32, f64),
+    ) {
+        let xe = at(end);
+        let de2 = (xc - xe).length_squared();
+        for &l in self.links_of(end) {
+            let [p, q] = self.ends[l as usize];
+            let other = if p as usize == end { q } else { p } as usize;
+            if skip(l as usize, other) {
+                continue;
+            }
+            let xo = at(other);
+            let do2 = (xc - xo).length_squared();
+            if do2 < de2 || (do2 == de2 && other < end) {
+                continue;
+            }
+            if let Some(d2) = inner_distance2(xc, xe, xo) {
+                f(l, d2);
+            }
+        }
+    }
+
     /// The near (node, link) pairs at `x` (by component): those of the
     /// listed pairs of `grid` with an awake node whose node is within
     /// `1.25·2r` of an intact link's inner points (`intact`), in index
@@ -144,7 +161,8 @@ impl LinkContact {
         let near2 = (1.25 * reach).powi(2);
         let filter = 1.25 * reach + 0.5 * self.cover;
         let at = |i: usize| DVec3::new(x[0][i], x[1][i], x[2][i]);
-        self.keys.clear();
+        let mut keys = std::mem::take(&mut self.keys);
+        keys.clear();
         let (lo, len) = (awake.start, awake.len());
         for &[a, b] in grid.pairs() {
             let (a, b) = (a as usize, b as usize);
@@ -153,31 +171,18 @@ impl LinkContact {
                 continue;
             }
             for (c, end) in [(a, b), (b, a)] {
-                let (xc, xe) = (at(c), at(end));
-                let de2 = (xc - xe).length_squared();
-                let row = self.start[end] as usize..self.start[end + 1] as usize;
-                for &l in &self.links[row] {
-                    let [p, q] = self.ends[l as usize];
-                    let other = if p as usize == end { q } else { p } as usize;
-                    if !intact[l as usize] || other == c || grid.exempt(c, other) {
-                        continue;
+                let skip = |l: usize, o: usize| !intact[l] || o == c || grid.exempt(c, o);
+                self.each_link_from_nearer_end(at(c), end, at, skip, |l, d2| {
+                    if d2 < near2 {
+                        keys.push(pair_key([c as u32, l]));
                     }
-                    // (from the nearer end only, the lower index on a tie:
-                    // each pair once)
-                    let xo = at(other);
-                    let do2 = (xc - xo).length_squared();
-                    if do2 < de2 || (do2 == de2 && other < end) {
-                        continue;
-                    }
-                    if inner_distance2(xc, xe, xo).is_some_and(|d2| d2 < near2) {
-                        self.keys.push(pair_key([c as u32, l]));
-                    }
-                }
+                });
             }
         }
-        self.keys.sort_unstable();
+        keys.sort_unstable();
         self.near.clear();
-        self.near.extend(self.keys.iter().map(|&k| pair_of(k)));
+        self.near.extend(keys.iter().map(|&k| pair_of(k)));
+        self.keys = keys;
         self.pairs_near += self.near.len() as u64;
     }
 
@@ -193,20 +198,19 @@ impl LinkContact {
         let mut found: Option<(u32, u32, f64)> = None;
         for &[a, b] in grid.pairs() {
             for (c, end) in [(a as usize, b as usize), (b as usize, a as usize)] {
-                let row = self.start[end] as usize..self.start[end + 1] as usize;
-                for &l in &self.links[row] {
-                    let [p, q] = self.ends[l as usize];
-                    let other = if p as usize == end { q } else { p } as usize;
-                    if other == c || grid.exempt(c, other) {
-                        continue;
-                    }
-                    let d2 = inner_distance2(positions[c], positions[end], positions[other]);
-                    if let Some(d2) = d2.filter(|&d2| d2 < reach * reach)
-                        && found.is_none_or(|(fc, fl, _)| (c as u32, l) < (fc, fl))
-                    {
-                        found = Some((c as u32, l, d2.sqrt()));
-                    }
-                }
+                let skip = |_: usize, o: usize| o == c || grid.exempt(c, o);
+                self.each_link_from_nearer_end(
+                    positions[c],
+                    end,
+                    |i| positions[i],
+                    skip,
+                    |l, d2| {
+                        let key = (c as u32, l);
+                        if d2 < reach * reach && found.is_none_or(|(fc, fl, _)| key < (fc, fl)) {
+                            found = Some((key.0, key.1, d2.sqrt()));
+                        }
+                    },
+                );
             }
         }
         found
@@ -218,8 +222,16 @@ impl LinkContact {
 /// end (or the segment has no length).
 #[inline]
 pub(crate) fn inner_distance2(c: DVec3, a: DVec3, b: DVec3) -> Option<f64> {
+    inner_point(c, a, b).map(|(_, sep)| sep.length_squared())
+}
+
+/// The closest point of the segment `a–b` to `c` where it is inside the
+/// segment: its place `t` in `(0, 1)` and the separation `c − q`, `q =
+/// a + t·(b − a)` (m); `None` where it is an end (or the segment has no
+/// length).
+#[inline]
+pub(crate) fn inner_point(c: DVec3, a: DVec3, b: DVec3) -> Option<(f64, DVec3)> {
     let e = b - a;
-    let ee = e.length_squared();
-    let t = (c - a).dot(e) / ee;
-    (t > 0.0 && t < 1.0).then(|| (c - a - t * e).length_squared())
+    let t = (c - a).dot(e) / e.length_squared();
+    (t > 0.0 && t < 1.0).then(|| (t, c - a - t * e))
 }

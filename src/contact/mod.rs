@@ -20,7 +20,7 @@ pub use ball::Ball;
 pub(crate) use candidate::Candidate;
 pub use contact_body::{BodyShape, ContactBody};
 pub use contact_shape::{ContactShape, SurfacePoint};
-pub(crate) use link_contact::{LinkContact, inner_distance2};
+pub(crate) use link_contact::{LinkContact, inner_distance2, inner_point};
 pub(crate) use pair_grid::{DriftWatch, PairGrid};
 pub(crate) use projection::ContactSolver;
 pub use projection::{ContactParameters, ContactReport};

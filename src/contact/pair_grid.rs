@@ -788,22 +788,16 @@ fn flat_normal(positions: &[DVec3], reach: f64) -> Option<DVec3> {
 /// repeats are caught by a stamp per node: no row is sorted, and nothing
 /// is allocated per node.
 fn exemptions(n: usize, ends: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>) {
-    let mut first = vec![0u32; n + 1];
-    for &[a, b] in ends {
-        first[a as usize + 1] += 1;
-        first[b as usize + 1] += 1;
-    }
-    for i in 0..n {
-        first[i + 1] += first[i];
-    }
-    let mut fill = first.clone();
-    let mut neighbours = vec![0u32; 2 * ends.len()];
-    for &[a, b] in ends {
-        for (p, q) in [(a, b), (b, a)] {
-            neighbours[fill[p as usize] as usize] = q;
-            fill[p as usize] += 1;
-        }
-    }
+    let (first, links) = incident_links(n, ends);
+    let neighbours: Vec<u32> = (0..n)
+        .flat_map(|i| {
+            let row = &links[first[i] as usize..first[i + 1] as usize];
+            row.iter().map(move |&l| {
+                let [a, b] = ends[l as usize];
+                if a as usize == i { b } else { a }
+            })
+        })
+        .collect();
     let row = |i: usize| &neighbours[first[i] as usize..first[i + 1] as usize];
     let mut stamp = vec![u32::MAX; n];
     let mut start = Vec::with_capacity(n + 1);
@@ -823,6 +817,29 @@ fn exemptions(n: usize, ends: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>) {
         start.push(exempt.len() as u32);
     }
     (start, exempt)
+}
+
+/// Each node's links, in index order, as compressed rows (counted, then
+/// filled): node `i`'s are `links[start[i]..start[i + 1]]`. Returns
+/// `(start, links)`.
+pub(crate) fn incident_links(n: usize, ends: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; n + 1];
+    for &[a, b] in ends {
+        start[a as usize + 1] += 1;
+        start[b as usize + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut links = vec![0u32; start[n] as usize];
+    for (l, &[a, b]) in ends.iter().enumerate() {
+        for e in [a, b] {
+            links[fill[e as usize] as usize] = l as u32;
+            fill[e as usize] += 1;
+        }
+    }
+    (start, links)
 }
 
 #[cfg(test)]

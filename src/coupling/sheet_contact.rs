@@ -291,18 +291,13 @@ fn near_links(
             let (Some(links), c) = (links, if side == 0 { i } else { j }) else {
                 continue;
             };
-            let xe = p.get(end as usize);
-            for &l in links.links_of(end as usize) {
-                let [u, v] = links.ends(l as usize);
-                let other = if u == end { v } else { u };
-                let xo = p.get(other as usize);
-                let (de2, do2) = ((xc - xe).length_squared(), (xc - xo).length_squared());
-                let nearer = de2 < do2 || (de2 == do2 && end < other);
-                let inside = crate::contact::inner_distance2(xc, xe, xo);
-                if intact[l as usize] && nearer && inside.is_some_and(|d2| d2 < near * near) {
+            let at = |k: usize| p.get(k);
+            let broken = |l: usize, _: usize| !intact[l];
+            links.each_link_from_nearer_end(xc, end as usize, at, broken, |l, d2| {
+                if d2 < near * near {
                     out[side].push((c, l));
                 }
-            }
+            });
         }
     }
     for o in out.iter_mut() {
@@ -472,18 +467,15 @@ fn push_link(
     };
     let [p, q] = links.ends(l).map(|i| i as usize);
     let (nx, ny) = (x.network().nodes(), y.network().nodes());
-    let (xc, xp, xq) = (nx.position(c), ny.position(p), ny.position(q));
-    let e = xq - xp;
-    let t = (xc - xp).dot(e) / e.length_squared();
-    if !(t > 0.0 && t < 1.0) {
+    let Some((t, to)) = crate::contact::inner_point(nx.position(c), ny.position(p), ny.position(q))
+    else {
         return false;
-    }
+    };
     let (wc, wp, wq) = (nx.inv_masses()[c], ny.inv_masses()[p], ny.inv_masses()[q]);
     let total = wc + (1.0 - t).powi(2) * wp + t * t * wq;
     if total == 0.0 {
         return false;
     }
-    let to = xc - xp - t * e;
     let d = to.length();
     let n = if d > 0.0 { to / d } else { DVec3::Z };
     let goal = -(d - reach) / h;

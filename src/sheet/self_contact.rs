@@ -42,7 +42,7 @@ use super::Sheet;
 use super::rest::Rest;
 use super::state::{ExternalTerms, Supports};
 use crate::contact::{
-    COVER, ContactBody, FREE, LinkContact, PairGrid, SelfContact, inner_distance2,
+    COVER, ContactBody, FREE, LinkContact, PairGrid, SelfContact, inner_distance2, inner_point,
 };
 use crate::error::{MailleError, Result};
 use crate::network::{Nodes, Vec3s};
@@ -431,6 +431,48 @@ impl Sheet {
     }
 }
 
+/// Where a push takes a separation `sep` (`d = |sep|`, m) that started
+/// the step at `start` (m), to contact distance `reach` (m): the
+/// velocity-carrying part `c` along the start line `n⁰`, to `2r` or, for a
+/// pair that started closer, to its start distance; then the rest of the
+/// way to `2r`, `heal`, along the `chord` of the pushed separation (`dp`
+/// long), without velocity. Shared by the node pair's and the node–link
+/// push; `None` when neither part moves anything.
+struct PushLine {
+    c: f64,
+    n0: DVec3,
+    chord: DVec3,
+    dp: f64,
+    heal: f64,
+}
+
+impl PushLine {
+    fn of(sep: DVec3, d: f64, start: DVec3, reach: f64) -> Option<Self> {
+        let d0 = start.length();
+        let (c, n0) = if d0 > 0.0 {
+            let n0 = start / d0;
+            let along = sep.dot(n0);
+            let target = d0.min(reach);
+            let disc = along * along - d * d + target * target;
+            (if disc > 0.0 { disc.sqrt() - along } else { 0.0 }, n0)
+        } else {
+            (0.0, DVec3::Z)
+        };
+        let c = c.max(0.0);
+        let pushed = sep + c * n0;
+        let dp = pushed.length();
+        let chord = if dp > 0.0 { pushed / dp } else { n0 };
+        let heal = (reach - dp.max(d0)).max(0.0);
+        (c > 1e-9 * reach || heal > 1e-9 * reach).then_some(Self {
+            c,
+            n0,
+            chord,
+            dp,
+            heal,
+        })
+    }
+}
+
 impl Push<'_> {
     /// The inverse mass node `i` moves with in a pair with `other`.
     fn weight(&self, i: usize, other: usize) -> f64 {
@@ -495,27 +537,16 @@ impl Push<'_> {
         }
         let v = &self.nodes.velocity;
         let start = (xb - dt * v.get(b)) - (xa - dt * v.get(a));
-        let d0 = start.length();
-        // The velocity-carrying push along the start line n⁰, to `2r` or,
-        // for a pair that started closer, to its start distance; the rest
-        // of the way to `2r` along the chord, without velocity.
-        let (c, n0) = if d0 > 0.0 {
-            let n0 = start / d0;
-            let along = (xb - xa).dot(n0);
-            let target = d0.min(reach);
-            let disc = along * along - d * d + target * target;
-            (if disc > 0.0 { disc.sqrt() - along } else { 0.0 }, n0)
-        } else {
-            (0.0, DVec3::Z)
-        };
-        let c = c.max(0.0);
-        let pushed = (xb - xa) + c * n0;
-        let dp = pushed.length();
-        let chord = if dp > 0.0 { pushed / dp } else { n0 };
-        let heal = (reach - dp.max(d0)).max(0.0);
-        if c <= 1e-9 * reach && heal <= 1e-9 * reach {
+        let Some(PushLine {
+            c,
+            n0,
+            chord,
+            dp,
+            heal,
+        }) = PushLine::of(xb - xa, d, start, reach)
+        else {
             return false;
-        }
+        };
         let mut j_b = DVec3::ZERO;
         for (i, share, sign) in [(a, -wa / (wa + wb), -1.0), (b, wb / (wa + wb), 1.0)] {
             if share != 0.0 {
@@ -586,14 +617,10 @@ impl Push<'_> {
         let [c, a, b] = trio;
         let reach = self.reach;
         let p = &self.nodes.position;
-        let (xc, xa, xb) = (p.get(c), p.get(a), p.get(b));
-        let e = xb - xa;
-        let t = (xc - xa).dot(e) / e.length_squared();
-        if !(t > 0.0 && t < 1.0) {
+        let Some((t, sep)) = inner_point(p.get(c), p.get(a), p.get(b)) else {
             return false;
-        }
+        };
         let g = [1.0, t - 1.0, -t];
-        let sep = xc - xa - t * e;
         let d = sep.length();
         if d >= reach * (1.0 - 1e-9) {
             return false;
@@ -640,24 +667,16 @@ impl Push<'_> {
         let sum = |f: &dyn Fn(usize) -> DVec3| (0..3).map(|k| g[k] * f(trio[k])).sum::<DVec3>();
         let sep = sum(&|i| p.get(i));
         let start = sum(&|i| p.get(i) - dt * v.get(i));
-        let d0 = start.length();
-        let (c, n0) = if d0 > 0.0 {
-            let n0 = start / d0;
-            let along = sep.dot(n0);
-            let target = d0.min(reach);
-            let disc = along * along - d * d + target * target;
-            (if disc > 0.0 { disc.sqrt() - along } else { 0.0 }, n0)
-        } else {
-            (0.0, DVec3::Z)
-        };
-        let c = c.max(0.0);
-        let pushed = sep + c * n0;
-        let dp = pushed.length();
-        let chord = if dp > 0.0 { pushed / dp } else { n0 };
-        let heal = (reach - dp.max(d0)).max(0.0);
-        if c <= 1e-9 * reach && heal <= 1e-9 * reach {
+        let Some(PushLine {
+            c,
+            n0,
+            chord,
+            dp,
+            heal,
+        }) = PushLine::of(sep, d, start, reach)
+        else {
             return false;
-        }
+        };
         for k in 0..3 {
             let share = g[k] * w[k] / total;
             if share != 0.0 {

@@ -16,12 +16,19 @@ use maille::sheet::Sheet;
 /// edges (it bends as it lands); stepped at `safety` times its critical
 /// step.
 fn sheet_at(shift: f64, z: f64, vz: f64, safety: f64) -> ChainMailSheet {
+    sheet_centred(DVec3::new(shift, shift, z), vz, safety, None)
+}
+
+/// The same sheet centred at `centre` (m), of contact radius `radius` (m;
+/// default half a spacing).
+fn sheet_centred(centre: DVec3, vz: f64, safety: f64, radius: Option<f64>) -> ChainMailSheet {
     let mut network = SquareGrid {
         side: 0.015,
+        contact_radius: radius,
         ..SquareGrid::paper().nodes_per_side(21)
     }
     .build_at(SheetPose {
-        centre: DVec3::new(shift, shift, z),
+        centre,
         ..Default::default()
     })
     .unwrap();
@@ -240,30 +247,8 @@ fn two_sheets_of_one_set_struck_at_600_m_s_do_not_pass_through_each_other() {
 #[test]
 fn thin_rings_of_one_set_land_on_the_other_sheet_s_links() {
     let h = 0.015 / 20.0;
-    let thin = |dx: f64, z: f64, vz: f64| {
-        let network = SquareGrid {
-            side: 0.015,
-            ..SquareGrid::paper().nodes_per_side(21)
-        }
-        .build_at(SheetPose {
-            centre: DVec3::new(dx, 0.0, z),
-            ..Default::default()
-        })
-        .unwrap()
-        .with_contact_radius(0.2 * h);
-        let mut network = network;
-        for i in 0..21 * 21 {
-            network
-                .nodes_mut()
-                .velocities_mut()
-                .set(i, DVec3::new(0.0, 0.0, vz * bulge(i)));
-        }
-        let sheet = Sheet::new(network, Material::aluminium(), ModelSwitches::default()).unwrap();
-        ChainMailSheet::new(sheet).with_integrator(
-            &IntegratorSettings::CentralDifference {},
-            TimeStep::Stable { safety: 0.4 },
-        )
-    };
+    let thin =
+        |dx: f64, z: f64, vz: f64| sheet_centred(DVec3::new(dx, 0.0, z), vz, 0.4, Some(0.2 * h));
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::ZERO;
     world.integration_parameters.dt = 1e-6;

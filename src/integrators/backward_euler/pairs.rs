@@ -159,14 +159,8 @@ impl<'a> PairBarrier<'a> {
         match self.link_ends(c) {
             None => ([a, b, b], [1.0, -1.0, 0.0], 2, x[a] - x[b]),
             Some([p, q]) => {
-                let e = x[q] - x[p];
-                let ee = e.length_squared();
-                let t = if ee > 0.0 {
-                    ((x[a] - x[p]).dot(e) / ee).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                ([a, p, q], [1.0, t - 1.0, -t], 3, x[a] - x[p] - t * e)
+                let (t, sep) = segment_closest(x[a], x[p], x[q]);
+                ([a, p, q], [1.0, t - 1.0, -t], 3, sep)
             }
         }
     }
@@ -497,6 +491,13 @@ fn push_blocks(nodes: &[usize], with_link: bool, pairs: &mut Vec<[u32; 2]>) {
 
 /// The distance from `c` to the segment `a–b`, m.
 fn segment_distance(c: DVec3, a: DVec3, b: DVec3) -> f64 {
+    segment_closest(c, a, b).1.length()
+}
+
+/// The closest point of the segment `a–b` to `c`: its place `t` in `[0,
+/// 1]` (0 for a segment of no length) and the separation `c − q`, `q = a +
+/// t·(b − a)` (m).
+fn segment_closest(c: DVec3, a: DVec3, b: DVec3) -> (f64, DVec3) {
     let e = b - a;
     let ee = e.length_squared();
     let t = if ee > 0.0 {
@@ -504,7 +505,7 @@ fn segment_distance(c: DVec3, a: DVec3, b: DVec3) -> f64 {
     } else {
         0.0
     };
-    (c - a - t * e).length()
+    (t, c - a - t * e)
 }
 
 /// When the separation `p + α·u` of a pair with contact distance `reach`
@@ -658,6 +659,19 @@ mod tests {
     /// The forces are minus the energy's gradient (central differences,
     /// to 1e-6 relative) and sum to zero; the stiffness along the normal
     /// is the push's derivative.
+    /// A start at rest at `positions`, every node free and of 1 g, under
+    /// gravity (which gives the barrier its stiffness).
+    fn at_rest(positions: &[DVec3]) -> Start {
+        let n = positions.len();
+        Start {
+            x0: positions.to_vec(),
+            v0: vec![DVec3::ZERO; n],
+            mass: vec![1e-3; n],
+            free: vec![true; n],
+            g: DVec3::new(0.0, 0.0, -9.81),
+        }
+    }
+
     #[test]
     fn the_pair_barrier_s_forces_are_its_energy_s_gradient() {
         let l = 1e-3;
@@ -669,13 +683,7 @@ mod tests {
             DVec3::new(0.3e-3, 0.0, 1.02e-3),
         ];
         let grid = PairGrid::new(&positions, &[[0, 1], [1, 2]], l, 0.5 * l, 0.0);
-        let start = Start {
-            x0: positions.to_vec(),
-            v0: vec![DVec3::ZERO; 4],
-            mass: vec![1e-3; 4],
-            free: vec![true; 4],
-            g: DVec3::new(0.0, 0.0, -9.81),
-        };
+        let start = at_rest(&positions);
         let gap = 1e-4;
         let p = PairBarrier::of(Some(&grid), None, &start, 1e-3, gap).unwrap();
         let x = positions.to_vec();
@@ -745,13 +753,7 @@ mod tests {
         let rest = [l, (positions[3] - positions[2]).length()];
         let links = LinkContact::new(4, &ends, &rest, cover);
         let intact = [true, true];
-        let start = Start {
-            x0: positions.to_vec(),
-            v0: vec![DVec3::ZERO; 4],
-            mass: vec![1e-3; 4],
-            free: vec![true; 4],
-            g: DVec3::new(0.0, 0.0, -9.81),
-        };
+        let start = at_rest(&positions);
         let gap = 0.05e-3;
         let p = PairBarrier::of(Some(&grid), Some((&links, &intact)), &start, 1e-3, gap).unwrap();
         let x = positions.to_vec();
